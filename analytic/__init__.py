@@ -1,0 +1,1 @@
+"""Analytic inverse dynamics of the 6-UPU platform (virtual work). numpy/scipy only."""

@@ -1,0 +1,509 @@
+"""Platform parameter sets: loading and validating ``models/*.toml`` (pure numpy).
+
+The TOML schema is documented inside the shipped files (``models/nsrt.toml``,
+``models/tsai2000.toml``). Every error names the file, the key and the problem, and is a
+:class:`ParameterError`. Loaded parameters are frozen dataclasses holding read-only arrays.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .rotations import rpy_to_matrix
+
+#: Folder of the shipped parameter sets.
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+#: The default parameter set.
+DEFAULT_PARAMS = MODELS_DIR / "nsrt.toml"
+
+#: Minimum distance (m) between two joint centres of the same circle.
+MIN_JOINT_SEPARATION = 1e-3
+#: Largest |cos| between a U-joint first axis and its home leg (U-joint singularity margin).
+MAX_AXIS_LEG_COS = 0.95
+
+
+class ParameterError(ValueError):
+    """A parameter file is malformed or physically inconsistent."""
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """Mass properties of a rigid body.
+
+    Attributes
+    ----------
+    mass : float, kg
+    com : (3,) m, centre of mass in the body's reference frame
+    inertia : (3, 3) kg m^2, about the centre of mass, body axes
+    """
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True)
+class LegBody:
+    """An axisymmetric leg body (cylinder or piston).
+
+    Attributes
+    ----------
+    mass : float, kg
+    com_offset : float, m. Cylinder: e1, CoM at ``b_i + e1 s_i``. Piston: e2, CoM at
+        ``a_i - e2 s_i`` (measured from the platform joint).
+    inertia_normal : float, kg m^2, about the CoM, normal to the leg axis (I_n)
+    inertia_axial : float, kg m^2, about the leg axis (I_a)
+    """
+
+    mass: float
+    com_offset: float
+    inertia_normal: float
+    inertia_axial: float
+
+
+@dataclass(frozen=True)
+class FixedMount:
+    """Base fixed in the world; gravity is a constant vector in base coordinates (m/s^2)."""
+
+    gravity: np.ndarray
+    type: str = field(default="fixed", init=False)
+
+
+@dataclass(frozen=True)
+class ElevationMount:
+    """Base on the primary reflector, turning about the elevation (and azimuth) axis.
+
+    Attributes
+    ----------
+    axis_offset : float, m. d_el: the elevation axis passes through (0, 0, d_el) in B.
+    elevation_min, elevation_max : float, rad
+    elevation_rate_max : float, rad/s
+    elevation_acc_max : float, rad/s^2
+    gravity : float, m/s^2, magnitude (world gravity is (0, 0, -gravity))
+    """
+
+    axis_offset: float
+    elevation_min: float
+    elevation_max: float
+    elevation_rate_max: float
+    elevation_acc_max: float
+    gravity: float
+    type: str = field(default="elevation", init=False)
+
+    def gravity_in_base(self, elevation: np.ndarray) -> np.ndarray:
+        """g_B = g (0, -cos E, sin E) at azimuth-independent elevation E (rad): (N,) -> (N, 3)."""
+        e = np.asarray(elevation, dtype=float)
+        return self.gravity * np.stack([np.zeros_like(e), -np.cos(e), np.sin(e)], -1)
+
+
+@dataclass(frozen=True)
+class SinusoidSpec:
+    """Default multi-axis sinusoid (x, y, z in m; roll, pitch, yaw in rad)."""
+
+    amplitude: np.ndarray
+    frequency: np.ndarray
+    phase: np.ndarray
+    duration: float
+    sample_rate: float
+    elevation: float | None  # rad, None for a fixed mount
+
+
+@dataclass(frozen=True)
+class PlatformParams:
+    """A validated 6-UPU platform description (SI units).
+
+    Attributes
+    ----------
+    name, description : str
+    source : str, the file it was loaded from
+    sha256 : str, hash of the file's bytes
+    estimate : bool, True if the numbers are estimates rather than published values
+    base_joints : (6, 3) m, b_i in B
+    platform_joints : (6, 3) m, a_i in P
+    base_axes : (6, 3) unit, h1_i (first axis of the base U-joint) in B
+    platform_axes : (6, 3) unit, h4_i (platform-side axis of the top U-joint) in P
+    platform : RigidBody, platform with subreflector (com in P, inertia about the CoM);
+        excludes the yokes
+    cylinder, piston : LegBody
+    yoke : RigidBody, one top-joint yoke fixed to the platform, CoM at the joint centre
+        (com is zero), inertia about the joint centre in P axes
+    home_position : (3,) m; home_rpy : (3,) rad; home_rotation : (3, 3) platform2base
+    leg_length_min, leg_length_max : (6,) m, actuator stroke limits
+    mount : FixedMount | ElevationMount
+    default_motion : SinusoidSpec
+    focus_sin, focus_cos : (3,) m, focus-correction coefficients for slews
+    """
+
+    name: str
+    description: str
+    source: str
+    sha256: str
+    estimate: bool
+    base_joints: np.ndarray
+    platform_joints: np.ndarray
+    base_axes: np.ndarray
+    platform_axes: np.ndarray
+    platform: RigidBody
+    cylinder: LegBody
+    piston: LegBody
+    yoke: RigidBody
+    home_position: np.ndarray
+    home_rpy: np.ndarray
+    home_rotation: np.ndarray
+    leg_length_min: np.ndarray
+    leg_length_max: np.ndarray
+    mount: FixedMount | ElevationMount
+    default_motion: SinusoidSpec
+    focus_sin: np.ndarray
+    focus_cos: np.ndarray
+
+    @property
+    def home_leg_vectors(self) -> np.ndarray:
+        """(6, 3) m, d_i = p + R a_i - b_i at home, in B."""
+        return (self.home_position + self.platform_joints @ self.home_rotation.T
+                - self.base_joints)
+
+    @property
+    def home_leg_lengths(self) -> np.ndarray:
+        """(6,) m, leg lengths at the home pose."""
+        return np.linalg.norm(self.home_leg_vectors, axis=1)
+
+    def gravity_in_base(self, elevation: np.ndarray | float | None = None) -> np.ndarray:
+        """Gravity (m/s^2) in base coordinates: (N,) elevations (rad) -> (N, 3).
+
+        For a fixed mount the elevation is ignored and may be None.
+        """
+        if isinstance(self.mount, FixedMount):
+            n = 1 if elevation is None else np.size(elevation)
+            return np.broadcast_to(self.mount.gravity, (n, 3)).copy()
+        if elevation is None:
+            raise ValueError("an elevation mount needs an elevation angle")
+        return self.mount.gravity_in_base(np.atleast_1d(elevation))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Resolved parameters as plain JSON-able data (SI units, radians)."""
+
+        def conv(x: Any) -> Any:
+            if isinstance(x, np.ndarray):
+                return x.tolist()
+            if hasattr(x, "__dataclass_fields__"):
+                return {k: conv(getattr(x, k)) for k in x.__dataclass_fields__}
+            return x
+
+        return conv(self)
+
+
+# --------------------------------------------------------------------------- loading
+
+class _Reader:
+    """Typed access to one TOML table, with errors naming file and key."""
+
+    def __init__(self, path: str, table: dict[str, Any], prefix: str):
+        self.path, self.table, self.prefix, self.used = path, table, prefix, set()
+
+    def err(self, key: str, problem: str) -> ParameterError:
+        name = f"{self.prefix}.{key}" if self.prefix else key
+        return ParameterError(f"{self.path}: [{name}] {problem}")
+
+    def has(self, key: str) -> bool:
+        return key in self.table
+
+    def raw(self, key: str, default: Any = ...) -> Any:
+        if key not in self.table:
+            if default is ...:
+                raise self.err(key, "is missing")
+            return default
+        self.used.add(key)
+        return self.table[key]
+
+    def sub(self, key: str, required: bool = True) -> _Reader | None:
+        v = self.raw(key, ... if required else None)
+        if v is None:
+            return None
+        if not isinstance(v, dict):
+            raise self.err(key, f"must be a table, got {type(v).__name__}")
+        return _Reader(self.path, v, f"{self.prefix}.{key}" if self.prefix else key)
+
+    def number(self, key: str, default: Any = ..., *, positive: bool = False,
+               nonneg: bool = False) -> float:
+        v = self.raw(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.err(key, f"must be a number, got {v!r}")
+        v = float(v)
+        if not math.isfinite(v):
+            raise self.err(key, f"must be finite, got {v}")
+        if positive and v <= 0:
+            raise self.err(key, f"must be > 0, got {v}")
+        if nonneg and v < 0:
+            raise self.err(key, f"must be >= 0, got {v}")
+        return v
+
+    def string(self, key: str, default: Any = ...) -> str:
+        v = self.raw(key, default)
+        if not isinstance(v, str):
+            raise self.err(key, f"must be a string, got {v!r}")
+        return v
+
+    def array(self, key: str, shape: tuple[int, ...], default: Any = ...) -> np.ndarray:
+        v = self.raw(key, default)
+        try:
+            a = np.array(v, dtype=float)
+        except (TypeError, ValueError):
+            raise self.err(key, f"must be a numeric array of shape {shape}, got {v!r}") from None
+        if a.shape != shape:
+            raise self.err(key, f"must have shape {shape}, got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise self.err(key, "must be finite")
+        return a
+
+    def check_unknown(self) -> None:
+        unknown = sorted(set(self.table) - self.used)
+        if unknown:
+            raise self.err(unknown[0], f"unknown key (known here: {sorted(self.used)})")
+
+
+def _check_inertia(r: _Reader, key: str, inertia: np.ndarray, allow_zero: bool = False) -> None:
+    if not np.allclose(inertia, inertia.T, rtol=1e-9, atol=1e-12 * max(1.0, abs(inertia).max())):
+        raise r.err(key, "inertia tensor must be symmetric")
+    if allow_zero and not np.any(inertia):
+        return
+    ev = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    if ev[0] <= 0:
+        raise r.err(key, f"inertia tensor must be positive definite (eigenvalues {ev})")
+    tol = 1e-9 * ev.sum()
+    if ev[2] > ev[0] + ev[1] + tol:
+        raise r.err(key, f"principal moments {ev} violate the triangle inequality "
+                         "(I3 <= I1 + I2)")
+
+
+def _leg_body(r: _Reader, offset_key: str) -> LegBody:
+    body = LegBody(
+        mass=r.number("mass", positive=True),
+        com_offset=r.number(offset_key, nonneg=True),
+        inertia_normal=r.number("inertia_normal", positive=True),
+        inertia_axial=r.number("inertia_axial", positive=True),
+    )
+    # Axisymmetric principal moments (I_n, I_n, I_a): triangle inequality I_a <= 2 I_n.
+    if body.inertia_axial > 2.0 * body.inertia_normal * (1 + 1e-12):
+        raise r.err("inertia_axial", f"{body.inertia_axial} > 2 * inertia_normal "
+                    f"({body.inertia_normal}) violates the triangle inequality")
+    r.check_unknown()
+    return body
+
+
+def _circle(r: _Reader, radius_key: str, angles_key: str) -> np.ndarray:
+    radius = r.number(radius_key, positive=True)
+    ang = np.deg2rad(r.array(angles_key, (6,)))
+    return np.stack([radius * np.cos(ang), radius * np.sin(ang), np.zeros(6)], -1)
+
+
+def _auto_axes(legs: np.ndarray) -> np.ndarray:
+    """Axes normal to z and to each leg direction (rows of ``legs``)."""
+    ax = np.cross(np.array([0.0, 0.0, 1.0]), legs)
+    n = np.linalg.norm(ax, axis=1, keepdims=True)
+    if np.any(n < 1e-9):
+        raise ValueError("a home leg is parallel to z: give the U-joint axes explicitly")
+    return ax / n
+
+
+def _axes(r: _Reader, key: str, home_legs_local: np.ndarray) -> np.ndarray:
+    v = r.raw(key, "auto")
+    if isinstance(v, str):
+        if v != "auto":
+            raise r.err(key, f"must be \"auto\" or a 6x3 list of unit vectors, got {v!r}")
+        try:
+            return _auto_axes(home_legs_local)
+        except ValueError as e:
+            raise r.err(key, str(e)) from None
+    ax = r.array(key, (6, 3))
+    n = np.linalg.norm(ax, axis=1)
+    if np.any(np.abs(n - 1.0) > 1e-6):
+        raise r.err(key, f"axes must be unit vectors (norms {np.round(n, 9).tolist()})")
+    ax = ax / n[:, None]
+    s = home_legs_local / np.linalg.norm(home_legs_local, axis=1, keepdims=True)
+    c = np.abs(np.sum(ax * s, axis=1))
+    if np.any(c > MAX_AXIS_LEG_COS):
+        i = int(np.argmax(c))
+        raise r.err(key, f"axis of leg {i + 1} is within {math.degrees(math.acos(c[i])):.1f} deg "
+                         "of the home leg direction (U-joint singularity)")
+    return ax
+
+
+def _check_separation(r: _Reader, key: str, pts: np.ndarray) -> None:
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=-1) + np.eye(6) * 1e9
+    i, j = np.unravel_index(np.argmin(d), d.shape)
+    if d[i, j] < MIN_JOINT_SEPARATION:
+        raise r.err(key, f"joints {i + 1} and {j + 1} coincide (distance {d[i, j]:.3g} m)")
+
+
+def load_params(path: str | Path = DEFAULT_PARAMS) -> PlatformParams:
+    """Load and validate a platform parameter file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML file, or the bare name of a shipped set (``"nsrt"``, ``"tsai2000"``).
+
+    Returns
+    -------
+    PlatformParams
+
+    Raises
+    ------
+    ParameterError
+        Naming the file, the key and the problem.
+    """
+    p = Path(path)
+    if not p.exists() and not p.suffix and (MODELS_DIR / f"{p.name}.toml").exists():
+        p = MODELS_DIR / f"{p.name}.toml"
+    if not p.is_file():
+        raise ParameterError(f"{path}: parameter file not found")
+    data = p.read_bytes()
+    try:
+        doc = tomllib.loads(data.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ParameterError(f"{p}: not valid TOML: {e}") from None
+    return _from_document(doc, str(p), hashlib.sha256(data).hexdigest())
+
+
+def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
+    top = _Reader(path, doc, "")
+    meta = top.sub("meta")
+    name = meta.string("name")
+    description = meta.string("description", "")
+    estimate = meta.raw("estimate", False)
+    if not isinstance(estimate, bool):
+        raise meta.err("estimate", "must be true or false")
+    meta.check_unknown()
+
+    geo = top.sub("geometry")
+    if geo.has("base_joints"):
+        b = geo.array("base_joints", (6, 3))
+    else:
+        b = _circle(geo, "base_radius", "base_angles_deg")
+    if geo.has("platform_joints"):
+        a = geo.array("platform_joints", (6, 3))
+    else:
+        a = _circle(geo, "platform_radius", "platform_angles_deg")
+    _check_separation(geo, "base_joints" if geo.has("base_joints") else "base_angles_deg", b)
+    _check_separation(geo, "platform_joints" if geo.has("platform_joints")
+                      else "platform_angles_deg", a)
+
+    home = top.sub("home")
+    p0 = home.array("position", (3,))
+    rpy0 = home.array("orientation_rpy", (3,))
+    R0 = rpy_to_matrix(rpy0)
+    home.check_unknown()
+    legs = p0 + a @ R0.T - b
+    l0 = np.linalg.norm(legs, axis=1)
+    if np.any(l0 < 1e-6):
+        raise home.err("position", f"home leg {int(np.argmin(l0)) + 1} has zero length")
+    h1 = _axes(geo, "base_joint_axes", legs)
+    h4 = _axes(geo, "platform_joint_axes", legs @ R0)  # home legs in platform coordinates
+    geo.check_unknown()
+
+    st = top.sub("stroke")
+    if st.has("half_range"):
+        hr = st.number("half_range", positive=True)
+        lmin, lmax = l0 - hr, l0 + hr
+    else:
+        lmin = st.array("min_length", (6,))
+        lmax = st.array("max_length", (6,))
+    st.check_unknown()
+    if np.any(lmin <= 0):
+        raise st.err("half_range" if st.has("half_range") else "min_length",
+                     "leg length limits must be > 0")
+    bad = np.flatnonzero((l0 < lmin) | (l0 > lmax))
+    if bad.size:
+        i = bad[0]
+        raise home.err("position", f"home pose is outside the stroke: leg {i + 1} length "
+                       f"{l0[i]:.6g} m not in [{lmin[i]:.6g}, {lmax[i]:.6g}] m")
+
+    pl = top.sub("platform")
+    platform = RigidBody(pl.number("mass", positive=True), pl.array("com", (3,)),
+                         pl.array("inertia", (3, 3)))
+    _check_inertia(pl, "inertia", platform.inertia)
+    pl.check_unknown()
+
+    cyl = _leg_body(top.sub("cylinder"), "com_from_base_joint")
+    pis = _leg_body(top.sub("piston"), "com_from_platform_joint")
+
+    yk = top.sub("yoke")
+    yoke = RigidBody(yk.number("mass", nonneg=True), np.zeros(3), yk.array("inertia", (3, 3)))
+    _check_inertia(yk, "inertia", yoke.inertia, allow_zero=True)
+    if (yoke.mass == 0) != (not np.any(yoke.inertia)):
+        raise yk.err("mass", "a massless yoke must have zero inertia and vice versa")
+    yk.check_unknown()
+
+    mt = top.sub("mount")
+    mtype = mt.string("type")
+    if mtype == "fixed":
+        mount: FixedMount | ElevationMount = FixedMount(_ro(mt.array("gravity_vector", (3,))))
+    elif mtype == "elevation":
+        emin = math.radians(mt.number("elevation_min_deg"))
+        emax = math.radians(mt.number("elevation_max_deg"))
+        if not (-math.pi / 2 <= emin < emax <= math.pi / 2 + 1e-12):
+            raise mt.err("elevation_max_deg", "need -90 <= elevation_min_deg < "
+                         "elevation_max_deg <= 90")
+        mount = ElevationMount(
+            axis_offset=mt.number("axis_offset"),
+            elevation_min=emin,
+            elevation_max=emax,
+            elevation_rate_max=math.radians(mt.number("elevation_rate_max_deg", positive=True)),
+            elevation_acc_max=math.radians(mt.number("elevation_acc_max_deg", positive=True)),
+            gravity=mt.number("gravity", positive=True),
+        )
+    else:
+        raise mt.err("type", f"must be \"fixed\" or \"elevation\", got {mtype!r}")
+    mt.check_unknown()
+
+    dm = top.sub("default_motion")
+    amp = dm.array("amplitude", (6,))
+    freq = dm.array("frequency", (6,))
+    if np.any(freq < 0):
+        raise dm.err("frequency", "frequencies must be >= 0")
+    phase = dm.array("phase", (6,), default=[0.0] * 6)
+    dur = dm.number("duration", positive=True)
+    rate = dm.number("sample_rate", positive=True)
+    if mtype == "elevation":
+        el = math.radians(dm.number("elevation_deg"))
+        if not (mount.elevation_min - 1e-12 <= el <= mount.elevation_max + 1e-12):
+            raise dm.err("elevation_deg", "outside the mount's elevation limits")
+    else:
+        el = None
+        if dm.has("elevation_deg"):
+            raise dm.err("elevation_deg", "a fixed mount has no elevation")
+    dm.check_unknown()
+    default_motion = SinusoidSpec(_ro(amp), _ro(freq), _ro(phase), dur, rate, el)
+
+    fc = top.sub("focus_correction", required=False)
+    if fc is not None:
+        fs, fcos = fc.array("sin_coeff", (3,)), fc.array("cos_coeff", (3,))
+        fc.check_unknown()
+    else:
+        fs, fcos = np.zeros(3), np.zeros(3)
+    top.check_unknown()
+
+    return PlatformParams(
+        name=name, description=description, source=path, sha256=sha, estimate=estimate,
+        base_joints=_ro(b), platform_joints=_ro(a), base_axes=_ro(h1), platform_axes=_ro(h4),
+        platform=RigidBody(platform.mass, _ro(platform.com), _ro(platform.inertia)),
+        cylinder=cyl, piston=pis,
+        yoke=RigidBody(yoke.mass, _ro(yoke.com), _ro(yoke.inertia)),
+        home_position=_ro(p0), home_rpy=_ro(rpy0), home_rotation=_ro(R0),
+        leg_length_min=_ro(lmin), leg_length_max=_ro(lmax), mount=mount,
+        default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos),
+    )

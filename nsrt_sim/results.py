@@ -1,0 +1,106 @@
+"""The one result type both engines return (pure numpy).
+
+Field names, units, frames and sign conventions are shared (shared/architecture.md, rule 2).
+A field an engine cannot produce is ``None``, never silently zero.
+
+Conventions
+-----------
+- ``actuator_force`` (N, 6) N: positive pushes the platform away from the base.
+- ``drive_torque`` (N, 2) N m: torque the elevation drive (about +x_B) and the azimuth drive
+  (about world +Z) exert on the moving mount to drive the hexapod's bodies (platform,
+  yokes, legs); the dish's own inertia is not included. Zero columns for a fixed mount.
+- ``top_joint_force`` / ``top_joint_moment`` (N, 6, 3) N, N m: wrench that the piston exerts
+  on the platform-side body (the yoke, rigidly part of the platform) through the top joint,
+  about the top joint centre, in base coordinates.
+- ``base_joint_force`` / ``base_joint_moment`` (N, 6, 3) N, N m: wrench that the base exerts on
+  the cylinder through the base U-joint, about the base joint centre, in base coordinates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+import numpy as np
+
+#: Field -> (unit, description), for reports and CSV headers.
+FIELD_UNITS: dict[str, tuple[str, str]] = {
+    "t": ("s", "time"),
+    "actuator_force": ("N", "actuator force, positive pushes the platform away from the base"),
+    "leg_length": ("m", "leg length between joint centres"),
+    "leg_rate": ("m/s", "leg extension rate"),
+    "drive_torque": ("N m", "elevation (about +x_B) and azimuth (about world +Z) drive torque"),
+    "top_joint_force": ("N", "force of the piston on the platform side at the top joint, B"),
+    "top_joint_moment": ("N m", "moment of the piston on the platform side at the top joint, B"),
+    "base_joint_force": ("N", "force of the base on the cylinder at the base joint, B"),
+    "base_joint_moment": ("N m", "moment of the base on the cylinder at the base joint, B"),
+    "passive_rotation_rate": ("rad/s", "spin rate of the piston relative to the cylinder"),
+    "closure_residual": ("m", "largest closure constraint violation"),
+    "condition": ("1", "condition number of the linear system solved"),
+    "position_error": ("m", "platform position tracking error (norm)"),
+    "orientation_error": ("rad", "platform orientation tracking error (angle)"),
+    "leg_length_error": ("m", "leg length tracking error, actual - reference"),
+}
+
+
+@dataclass(frozen=True)
+class Result:
+    """Per-sample outputs of one engine along one motion (N samples).
+
+    See the module docstring for frames and signs. Optional fields are None when the engine
+    does not produce them.
+    """
+
+    t: np.ndarray
+    actuator_force: np.ndarray
+    leg_length: np.ndarray
+    leg_rate: np.ndarray
+    drive_torque: np.ndarray
+    top_joint_force: np.ndarray | None = None
+    top_joint_moment: np.ndarray | None = None
+    base_joint_force: np.ndarray | None = None
+    base_joint_moment: np.ndarray | None = None
+    passive_rotation_rate: np.ndarray | None = None
+    closure_residual: np.ndarray | None = None
+    condition: np.ndarray | None = None
+    position_error: np.ndarray | None = None
+    orientation_error: np.ndarray | None = None
+    leg_length_error: np.ndarray | None = None
+    #: engine-specific extra arrays (e.g. per-body inertia wrenches), name -> array
+    extras: dict[str, np.ndarray] = field(default_factory=dict)
+    #: engine, variant, versions, parameter hash, ...
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n = np.shape(self.t)[0]
+        expect = {"actuator_force": (n, 6), "leg_length": (n, 6), "leg_rate": (n, 6),
+                  "drive_torque": (n, 2), "top_joint_force": (n, 6, 3),
+                  "top_joint_moment": (n, 6, 3), "base_joint_force": (n, 6, 3),
+                  "base_joint_moment": (n, 6, 3), "passive_rotation_rate": (n, 6),
+                  "closure_residual": (n,), "condition": (n,), "position_error": (n,),
+                  "orientation_error": (n,), "leg_length_error": (n, 6)}
+        for k, shape in expect.items():
+            v = getattr(self, k)
+            if v is None:
+                continue
+            if np.shape(v) != shape:
+                raise ValueError(f"Result.{k} must have shape {shape}, got {np.shape(v)}")
+
+    @property
+    def elevation_torque(self) -> np.ndarray:
+        """(N,) N m, the elevation drive torque (``drive_torque[:, 0]``)."""
+        return self.drive_torque[:, 0]
+
+    @property
+    def azimuth_torque(self) -> np.ndarray:
+        """(N,) N m, the azimuth drive torque (``drive_torque[:, 1]``)."""
+        return self.drive_torque[:, 1]
+
+    def available(self) -> list[str]:
+        """Names of the array fields that are not None."""
+        return [f.name for f in fields(self)
+                if f.name not in ("extras", "meta") and getattr(self, f.name) is not None]
+
+    def with_meta(self, **meta: Any) -> Result:
+        """A copy with ``meta`` updated."""
+        return replace(self, meta={**self.meta, **meta})

@@ -1,0 +1,1 @@
+"""Cross-validation of the analytic and MuJoCo models."""
