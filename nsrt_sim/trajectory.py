@@ -13,6 +13,7 @@ raise :class:`MotionError` naming the time and the leg.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -110,10 +111,24 @@ def leg_lengths(params: PlatformParams, position: np.ndarray, rotation: np.ndarr
 def check_motion(params: PlatformParams, motion: Motion) -> Motion:
     """Raise :class:`MotionError` if the motion leaves the stroke or the mount limits.
 
+    Checks, in this order: rotation matrices orthonormal (to 1e-8), every leg length within
+    ``[leg_length_min, leg_length_max]`` (to 1e-9 m), no base motion for a fixed mount,
+    elevation within the mount's limits, |elevation rate| and |elevation acceleration| within
+    the mount's maxima (to 1e-9 relative). The message names the motion, the first offending
+    time and, for the stroke, the leg (1-based).
+
     Returns the motion unchanged, so constructors can ``return check_motion(...)``.
     """
     t = motion.t
     tol = 1e-9
+    R = motion.rotation
+    ortho = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max(axis=(-2, -1))
+    det = np.linalg.det(R)
+    bad_rot = (ortho > 1e-8) | (det < 0)
+    if np.any(bad_rot):
+        k = int(np.argmax(bad_rot))
+        raise MotionError(f"{motion.name}: rotation at t = {t[k]:.6g} s is not a rotation "
+                          f"matrix (|R^T R - I| = {ortho[k]:.3g}, det = {det[k]:.6g})")
     lengths = leg_lengths(params, motion.position, motion.rotation)
     lo = lengths < params.leg_length_min - tol
     hi = lengths > params.leg_length_max + tol
@@ -125,9 +140,13 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
             f"(length {lengths[k, i]:.6g} m, limit {lim:.6g} m)")
     m = params.mount
     if isinstance(m, FixedMount):
-        if motion.moving_base or np.any(motion.elevation) or np.any(motion.azimuth):
+        base = np.stack([motion.elevation, motion.elevation_rate, motion.elevation_acc,
+                         motion.azimuth, motion.azimuth_rate, motion.azimuth_acc], -1)
+        moving = np.any(base != 0, axis=1)
+        if np.any(moving):
+            k = int(np.argmax(moving))
             raise MotionError(f"{motion.name}: a fixed mount ({params.name}) cannot have "
-                              "elevation or azimuth motion")
+                              f"elevation or azimuth motion (nonzero at t = {t[k]:.6g} s)")
         return motion
     assert isinstance(m, ElevationMount)
     checks = [
@@ -151,46 +170,90 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
 
 # --------------------------------------------------------------------------- helpers
 
+#: A base angle: a constant (rad) or (mean rad, amplitude rad, frequency Hz).
+AngleSpec = float | tuple[float, float, float] | None
+
+
 def _as_times(t: np.ndarray) -> np.ndarray:
     t = np.atleast_1d(np.asarray(t, dtype=float))
     if t.ndim != 1 or t.size == 0:
         raise MotionError("t must be a non-empty 1-D array of sample times (s)")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise MotionError("t must be finite and strictly increasing (s)")
     return t
 
 
 def _vec6(x: object, name: str) -> np.ndarray:
-    a = np.asarray(x, dtype=float)
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise MotionError(f"{name} must be a scalar or a 6-vector over x, y, z, roll, pitch, "
+                          f"yaw, got {x!r}") from None
     if a.ndim == 0:
         a = np.full(6, float(a))
     if a.shape != (6,) or not np.all(np.isfinite(a)):
-        raise MotionError(f"{name} must be a scalar or a 6-vector over x, y, z, roll, pitch, "
-                          f"yaw, got shape {a.shape}")
+        raise MotionError(f"{name} must be a scalar or a finite 6-vector over x, y, z, roll, "
+                          f"pitch, yaw, got shape {a.shape}")
     return a
 
 
-def elevation_profile(
-    params: PlatformParams, t: np.ndarray, elevation: float | tuple[float, float, float] | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """E(t), Edot, Eddot (rad, rad/s, rad/s^2) for a constant angle or (mean, amp, freq Hz)."""
+def _angle_profile(t: np.ndarray, spec: AngleSpec, what: str
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Angle, rate, acceleration (rad, rad/s, rad/s^2) of a constant or a sinusoid spec."""
     n = t.size
-    if isinstance(params.mount, FixedMount):
-        if elevation not in (None, 0, 0.0):
-            raise MotionError(f"parameter set {params.name} has a fixed mount: "
-                              "give no elevation")
-        return np.zeros(n), np.zeros(n), np.zeros(n)
-    if elevation is None:
-        raise MotionError(f"parameter set {params.name} has an elevation mount: "
-                          "give an elevation (rad)")
-    if np.ndim(elevation) == 0:
-        return np.full(n, float(elevation)), np.zeros(n), np.zeros(n)
-    e = np.asarray(elevation, dtype=float)
-    if e.shape != (3,):
-        raise MotionError("elevation must be an angle (rad) or (mean rad, amplitude rad, "
-                          "frequency Hz)")
+    if spec is None:
+        z = np.zeros(n)
+        return z, z.copy(), z.copy()
+    try:
+        e = np.asarray(spec, dtype=float)
+    except (TypeError, ValueError):
+        e = np.empty(0)
+    if e.ndim == 0 and np.isfinite(e):
+        return np.full(n, float(e)), np.zeros(n), np.zeros(n)
+    if e.shape != (3,) or not np.all(np.isfinite(e)):
+        raise MotionError(f"{what} must be an angle (rad) or (mean rad, amplitude rad, "
+                          f"frequency Hz), got {spec!r}")
     mean, amp, f = e
     w = 2 * np.pi * f
     return (mean + amp * np.sin(w * t), amp * w * np.cos(w * t),
             -amp * w**2 * np.sin(w * t))
+
+
+def _is_zero_spec(spec: AngleSpec) -> bool:
+    return spec is None or (np.ndim(spec) == 0 and float(spec) == 0.0)
+
+
+def elevation_profile(
+    params: PlatformParams, t: np.ndarray, elevation: AngleSpec
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """E(t), Edot, Eddot (rad, rad/s, rad/s^2) for a constant angle or (mean, amp, freq Hz).
+
+    The sinusoid form is ``E(t) = mean + amplitude sin(2 pi f t)``. A fixed mount takes
+    None (or 0); an elevation mount requires an elevation.
+    """
+    t = np.asarray(t, dtype=float)
+    if isinstance(params.mount, FixedMount):
+        if not _is_zero_spec(elevation):
+            raise MotionError(f"parameter set {params.name} has a fixed mount: "
+                              "give no elevation")
+        return _angle_profile(t, None, "elevation")
+    if elevation is None:
+        raise MotionError(f"parameter set {params.name} has an elevation mount: "
+                          "give an elevation (rad)")
+    return _angle_profile(t, elevation, "elevation")
+
+
+def azimuth_profile(
+    params: PlatformParams, t: np.ndarray, azimuth: AngleSpec
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A(t), Adot, Addot (rad, rad/s, rad/s^2); same forms as :func:`elevation_profile`.
+
+    None means azimuth 0 at rest. A fixed mount accepts only None (or 0).
+    """
+    t = np.asarray(t, dtype=float)
+    if isinstance(params.mount, FixedMount) and not _is_zero_spec(azimuth):
+        raise MotionError(f"parameter set {params.name} has a fixed mount: give no azimuth")
+    return _angle_profile(t, azimuth, "azimuth")
 
 
 def from_rpy(
@@ -204,7 +267,10 @@ def from_rpy(
     azimuth: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     check: bool = True,
 ) -> Motion:
-    """Build a motion from (N, 6) poses (x, y, z m; roll, pitch, yaw rad) and derivatives."""
+    """Build a motion from (N, 6) poses (x, y, z m; roll, pitch, yaw rad) and derivatives.
+
+    ``elevation`` and ``azimuth`` are (angle, rate, acceleration) triples of (N,) arrays.
+    """
     w, wd = rpy_rates_to_angular(pose[:, 3:], pose_dot[:, 3:], pose_ddot[:, 3:])
     z = np.zeros(t.size)
     az = azimuth if azimuth is not None else (z, z, z)
@@ -220,29 +286,37 @@ def _home6(params: PlatformParams) -> np.ndarray:
     return np.concatenate([params.home_position, params.home_rpy])
 
 
+def _renamed(m: Motion, name: str) -> Motion:
+    return Motion(**{k: getattr(m, k) for k in _ARRAY_FIELDS}, name=name)
+
+
 # --------------------------------------------------------------------------- constructors
 
-def static(params: PlatformParams, t: np.ndarray, elevation: float | None = None,
-           pose: np.ndarray | None = None) -> Motion:
+def static(params: PlatformParams, t: np.ndarray, elevation: AngleSpec = None,
+           pose: np.ndarray | None = None, azimuth: AngleSpec = None) -> Motion:
     """Platform at rest at ``pose`` (default home) with the dish at a fixed elevation.
 
     Parameters
     ----------
     params : PlatformParams
     t : (N,) s
-    elevation : float, rad; required for an elevation mount, None for a fixed mount
+    elevation : float, rad; required for an elevation mount, None for a fixed mount.
+        (mean, amplitude, frequency Hz) is accepted too: the platform then rests relative
+        to a pitching base.
     pose : (6,) x, y, z (m), roll, pitch, yaw (rad, ``R = Rz Ry Rx``); default home
+    azimuth : float rad or (mean rad, amplitude rad, frequency Hz); None = 0
     """
     t = _as_times(t)
     p6 = _home6(params) if pose is None else _vec6(pose, "pose")
     z = np.zeros((t.size, 6))
     return from_rpy(params, t, np.broadcast_to(p6, (t.size, 6)).copy(), z, z,
-                    elevation_profile(params, t, elevation), f"static E={elevation}")
+                    elevation_profile(params, t, elevation), f"static E={elevation}",
+                    azimuth=azimuth_profile(params, t, azimuth))
 
 
 def sinusoid(params: PlatformParams, t: np.ndarray, amplitude: np.ndarray,
              frequency: np.ndarray, phase: np.ndarray | float = 0.0,
-             elevation: float | tuple[float, float, float] | None = None) -> Motion:
+             elevation: AngleSpec = None, azimuth: AngleSpec = None) -> Motion:
     """Multi-axis sinusoid about home: ``pose(t) = home + amplitude sin(2 pi f t + phase)``.
 
     Parameters
@@ -255,6 +329,7 @@ def sinusoid(params: PlatformParams, t: np.ndarray, amplitude: np.ndarray,
     phase : (6,) or scalar, rad
     elevation : rad, or (mean rad, amplitude rad, frequency Hz) for
         ``E(t) = mean + amplitude sin(2 pi f t)``; None for a fixed mount
+    azimuth : same forms as ``elevation``; None = 0 (the default, backwards compatible)
     """
     t = _as_times(t)
     amp, f, ph = (_vec6(amplitude, "amplitude"), _vec6(frequency, "frequency"),
@@ -267,7 +342,7 @@ def sinusoid(params: PlatformParams, t: np.ndarray, amplitude: np.ndarray,
     pose_d = amp * w * np.cos(arg)
     pose_dd = -amp * w**2 * np.sin(arg)
     return from_rpy(params, t, pose, pose_d, pose_dd, elevation_profile(params, t, elevation),
-                    "sinusoid")
+                    "sinusoid", azimuth=azimuth_profile(params, t, azimuth))
 
 
 def default_motion(params: PlatformParams, elevation: float | None = None,
@@ -276,8 +351,386 @@ def default_motion(params: PlatformParams, elevation: float | None = None,
     spec = params.default_motion
     dur = spec.duration if duration is None else duration
     rate = spec.sample_rate if sample_rate is None else sample_rate
+    if not (dur > 0 and rate > 0):
+        raise MotionError(f"duration ({dur} s) and sample_rate ({rate} Hz) must be > 0")
     n = int(round(dur * rate)) + 1
     t = np.linspace(0.0, dur, n)
     el = spec.elevation if elevation is None else elevation
     m = sinusoid(params, t, spec.amplitude, spec.frequency, spec.phase, elevation=el)
-    return Motion(**{k: getattr(m, k) for k in _ARRAY_FIELDS}, name="default sinusoid")
+    return _renamed(m, "default sinusoid")
+
+
+def min_jerk_profile(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-jerk blend s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 and ds/dtau, d2s/dtau2.
+
+    ``tau`` is clipped to [0, 1], so the blend holds (s = 0 or 1, zero derivatives) outside.
+    """
+    u = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
+    s = u**3 * (10.0 + u * (-15.0 + 6.0 * u))
+    ds = 30.0 * u**2 * (1.0 - u) ** 2
+    dds = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
+    return s, ds, dds
+
+
+def min_jerk(params: PlatformParams, t: np.ndarray, start: np.ndarray, end: np.ndarray,
+             t0: float | None = None, t1: float | None = None, elevation: AngleSpec = None,
+             azimuth: AngleSpec = None) -> Motion:
+    """Minimum-jerk point-to-point motion between two platform poses.
+
+    Position ``p0 + (p1 - p0) s(tau)`` and orientation ``R0 Exp(s(tau) phi)`` with
+    ``phi = rotvec(R0^T R1)`` (rotation vector in platform coordinates at the start, the
+    shorter way round), ``tau = (t - t0) / (t1 - t0)``, ``s = 10 tau^3 - 15 tau^4 + 6 tau^5``.
+    Hence ``w = R0 phi sdot`` and ``wdot = R0 phi sddot`` (base coordinates): the platform
+    turns about one fixed axis. The pose holds at ``start`` before t0 and at ``end`` after t1.
+
+    Parameters
+    ----------
+    params : PlatformParams
+    t : (N,) s, sample times
+    start, end : (6,) poses x, y, z (m), roll, pitch, yaw (rad, ``R = Rz Ry Rx``)
+    t0, t1 : float, s; start and end of the move (defaults ``t[0]``, ``t[-1]``), t1 > t0
+    elevation, azimuth : as for :func:`sinusoid`
+
+    Returns
+    -------
+    Motion
+    """
+    from .rotations import matrix_to_rotvec, rotvec_to_matrix
+
+    t = _as_times(t)
+    q0, q1 = _vec6(start, "start"), _vec6(end, "end")
+    t0 = float(t[0]) if t0 is None else float(t0)
+    t1 = float(t[-1]) if t1 is None else float(t1)
+    if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
+        raise MotionError(f"min_jerk needs t1 > t0, got t0 = {t0} s, t1 = {t1} s")
+    T = t1 - t0
+    s, ds, dds = min_jerk_profile((t - t0) / T)
+    sd, sdd = ds / T, dds / T**2
+    dp = q1[:3] - q0[:3]
+    R0, R1 = rpy_to_matrix(q0[3:]), rpy_to_matrix(q1[3:])
+    phi = matrix_to_rotvec(R0.T @ R1)
+    axis_b = R0 @ phi  # the fixed rotation axis (times angle) in base coordinates
+    m = Motion(
+        t=t,
+        position=q0[:3] + np.outer(s, dp),
+        rotation=R0 @ rotvec_to_matrix(np.outer(s, phi)),
+        velocity=np.outer(sd, dp),
+        angular_velocity=np.outer(sd, axis_b),
+        acceleration=np.outer(sdd, dp),
+        angular_acceleration=np.outer(sdd, axis_b),
+        **_base_fields(params, t, elevation, azimuth),
+        name="min_jerk",
+    )
+    return check_motion(params, m)
+
+
+def _base_fields(params: PlatformParams, t: np.ndarray, elevation: AngleSpec,
+                 azimuth: AngleSpec) -> dict[str, np.ndarray]:
+    e, ed, edd = elevation_profile(params, t, elevation)
+    a, ad, add = azimuth_profile(params, t, azimuth)
+    return dict(elevation=e, elevation_rate=ed, elevation_acc=edd, azimuth=a,
+                azimuth_rate=ad, azimuth_acc=add)
+
+
+def trapezoid_profile(t: np.ndarray, x0: float, x1: float, rate: float, acc: float
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Rest-to-rest trapezoidal rate profile from x0 at t = 0 to x1 (triangular if short).
+
+    Accelerates at ``acc`` to ``rate``, cruises, decelerates at ``acc``; when
+    ``|x1 - x0| < rate^2 / acc`` the rate is never reached and the profile is triangular
+    (peak rate ``sqrt(acc |x1 - x0|)``). Holds x0 before 0 and x1 after the end.
+
+    Returns
+    -------
+    x, xdot, xddot : (N,) arrays, units of x, x/s, x/s^2
+    duration : float, s
+    """
+    t = np.asarray(t, dtype=float)
+    dist = abs(x1 - x0)
+    sgn = 1.0 if x1 >= x0 else -1.0
+    if dist >= rate**2 / acc:
+        ta, vp = rate / acc, rate
+        tc = dist / rate - ta
+    else:
+        ta = np.sqrt(dist / acc)
+        vp, tc = acc * ta, 0.0
+    T = 2.0 * ta + tc
+    u = T - t  # time left
+    acc_phase = (t >= 0) & (t < ta)
+    cruise = (t >= ta) & (t < ta + tc)
+    dec = (t >= ta + tc) & (t < T)
+    after = t >= T
+    x = np.full(t.shape, float(x0))
+    xd = np.zeros(t.shape)
+    xdd = np.zeros(t.shape)
+    x[acc_phase] = x0 + sgn * 0.5 * acc * t[acc_phase] ** 2
+    xd[acc_phase] = sgn * acc * t[acc_phase]
+    xdd[acc_phase] = sgn * acc
+    x[cruise] = x0 + sgn * (0.5 * acc * ta**2 + vp * (t[cruise] - ta))
+    xd[cruise] = sgn * vp
+    x[dec] = x1 - sgn * 0.5 * acc * u[dec] ** 2
+    xd[dec] = sgn * acc * u[dec]
+    xdd[dec] = -sgn * acc
+    x[after] = x1
+    return x, xd, xdd, float(T)
+
+
+def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | None = None,
+         acc: float | None = None, sample_rate: float | None = None,
+         t: np.ndarray | None = None, t0: float = 0.0, azimuth: float | None = None) -> Motion:
+    """Elevation slew with a trapezoidal rate profile; the platform follows focus correction.
+
+    The elevation goes rest-to-rest from ``e_start`` at ``t0`` to ``e_end`` (see
+    :func:`trapezoid_profile`; triangular if too short to reach ``rate``), E, Edot, Eddot
+    analytic and piecewise. The platform position is the focus-correction curve
+    ``p(E) = home + focus_sin sin E + focus_cos cos E`` (``params.focus_sin/focus_cos``) with
+    ``v = p'(E) Edot`` and ``a = p'(E) Eddot + p''(E) Edot^2``; orientation at home.
+
+    Parameters
+    ----------
+    params : PlatformParams, with an elevation mount
+    e_start, e_end : float, rad
+    rate, acc : float, rad/s and rad/s^2; default the mount's maxima (larger values are
+        rejected by :func:`check_motion`)
+    sample_rate : float, Hz, for the default samples ``t0 .. t0 + duration`` (both ends
+        included); default the parameter set's default-motion sample rate
+    t : (N,) s, explicit sample times instead (the elevation holds outside the slew)
+    t0 : float, s, start of the slew
+    azimuth : float, rad, constant azimuth (None = 0)
+
+    Raises
+    ------
+    MotionError
+        For a fixed mount, non-positive rate/acc, or a slew outside the mount limits.
+    """
+    m = params.mount
+    if not isinstance(m, ElevationMount):
+        raise MotionError(f"slew: parameter set {params.name} has a fixed mount; an "
+                          "elevation slew needs an elevation mount")
+    rate = m.elevation_rate_max if rate is None else float(rate)
+    acc = m.elevation_acc_max if acc is None else float(acc)
+    if not (np.isfinite(rate) and rate > 0 and np.isfinite(acc) and acc > 0):
+        raise MotionError(f"slew: rate ({rate} rad/s) and acc ({acc} rad/s^2) must be > 0")
+    e0, e1 = float(e_start), float(e_end)
+    if not (np.isfinite(e0) and np.isfinite(e1)):
+        raise MotionError("slew: e_start and e_end must be finite (rad)")
+    if t is None:
+        sr = params.default_motion.sample_rate if sample_rate is None else float(sample_rate)
+        if not sr > 0:
+            raise MotionError(f"slew: sample_rate must be > 0 Hz, got {sr}")
+        T = trapezoid_profile(np.zeros(1), e0, e1, rate, acc)[3]
+        n = int(np.ceil(T * sr - 1e-9)) + 1
+        t = t0 + np.linspace(0.0, T, n) if n > 1 else np.array([t0])
+    t = _as_times(t)
+    E, Ed, Edd, _ = trapezoid_profile(t - t0, e0, e1, rate, acc)
+    if azimuth is not None and np.ndim(azimuth) != 0:
+        raise MotionError("slew: azimuth must be a constant angle (rad)")
+    A, Ad, Add = _angle_profile(t, azimuth, "azimuth")
+    fs, fc = params.focus_sin, params.focus_cos
+    sE, cE = np.sin(E)[:, None], np.cos(E)[:, None]
+    dp = fs * cE - fc * sE  # dp/dE
+    ddp = -(fs * sE + fc * cE)  # d2p/dE2
+    n = t.size
+    mo = Motion(
+        t=t,
+        position=params.home_position + fs * sE + fc * cE,
+        rotation=np.broadcast_to(params.home_rotation, (n, 3, 3)),
+        velocity=dp * Ed[:, None],
+        angular_velocity=np.zeros((n, 3)),
+        acceleration=dp * Edd[:, None] + ddp * Ed[:, None] ** 2,
+        angular_acceleration=np.zeros((n, 3)),
+        elevation=E, elevation_rate=Ed, elevation_acc=Edd,
+        azimuth=A, azimuth_rate=Ad, azimuth_acc=Add,
+        name=f"slew {np.degrees(e0):.6g}->{np.degrees(e1):.6g} deg",
+    )
+    return check_motion(params, mo)
+
+
+# --------------------------------------------------------------------------- CSV
+
+#: Required CSV columns, in order: time and pose (roll, pitch, yaw: ``R = Rz Ry Rx``).
+CSV_POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad")
+#: Optional CSV columns: the base angles.
+CSV_BASE_COLUMNS = ("elevation_rad", "azimuth_rad")
+#: Fewest rows a quintic spline fit accepts.
+CSV_MIN_ROWS = 6
+
+
+def _read_csv_table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
+    """Header, (rows, cols) values and the 1-based file line of each row."""
+    import csv
+
+    if not path.is_file():
+        raise MotionError(f"{path}: motion CSV file not found")
+    header: list[str] | None = None
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    with path.open(newline="") as fh:
+        for lineno, rec in enumerate(csv.reader(fh), start=1):
+            if not rec or all(not c.strip() for c in rec) or rec[0].lstrip().startswith("#"):
+                continue
+            if header is None:
+                header = [c.strip() for c in rec]
+                continue
+            if len(rec) != len(header):
+                raise MotionError(f"{path}: line {lineno} has {len(rec)} fields, the header "
+                                  f"has {len(header)}")
+            vals = []
+            for col, cell in zip(header, rec, strict=True):
+                try:
+                    v = float(cell)
+                except ValueError:
+                    raise MotionError(f"{path}: line {lineno}, column {col}: not a number: "
+                                      f"{cell.strip()!r}") from None
+                if not np.isfinite(v):
+                    raise MotionError(f"{path}: line {lineno}, column {col}: value {cell.strip()}"
+                                      " is not finite")
+                vals.append(v)
+            rows.append(vals)
+            lines.append(lineno)
+    if header is None:
+        raise MotionError(f"{path}: empty motion CSV (no header line)")
+    return header, np.array(rows, dtype=float).reshape(len(rows), len(header)), lines
+
+
+def _spline(t: np.ndarray, y: np.ndarray, rms: float | None):
+    from scipy.interpolate import make_interp_spline, make_splrep
+
+    if rms is None or rms == 0:
+        return make_interp_spline(t, y, k=5)
+    return make_splrep(t, y, k=5, s=t.size * rms**2)
+
+
+def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None = None,
+             smoothing: tuple[float, float] | None = None, elevation: AngleSpec = None,
+             name: str | None = None) -> Motion:
+    """Load a motion from a CSV of poses; derivatives from a quintic spline fit.
+
+    File format: comma-separated, lines starting with ``#`` and blank lines ignored, one
+    header line naming the columns (any order):
+
+    - required ``t_s`` (s, strictly increasing), ``x_m, y_m, z_m`` (m, platform origin in
+      B), ``roll_rad, pitch_rad, yaw_rad`` (rad, ``R = Rz(yaw) Ry(pitch) Rx(roll)``);
+    - optional ``elevation_rad``, ``azimuth_rad`` (rad); without ``elevation_rad`` the
+      ``elevation`` argument is used as in :func:`sinusoid`, without ``azimuth_rad`` it is 0.
+
+    Each column is fitted, as a function of time, by a quintic (k = 5) spline: by default the
+    interpolating spline with not-a-knot ends (``scipy.interpolate.make_interp_spline``),
+    which reproduces the samples and gives C4-continuous derivatives; with ``smoothing`` a
+    smoothing quintic spline (``scipy.interpolate.make_splrep``) whose residual RMS is at
+    most ``smoothing = (position m, angle rad)``. Velocities and accelerations are the
+    spline's derivatives; angular velocity and acceleration follow from the rpy rates.
+    Angle columns are unwrapped (``numpy.unwrap``) before fitting, so a +-pi wrap is fine.
+    Derivatives are least accurate within a few samples of either end.
+
+    Parameters
+    ----------
+    params : PlatformParams
+    path : CSV file
+    t : (M,) s, optional sample times within the file's time span (default: the file's)
+    smoothing : (float m, float rad) or None (interpolate)
+    elevation : used when the file has no ``elevation_rad`` column
+    name : motion name (default the file name)
+
+    Raises
+    ------
+    MotionError
+        Naming the file, line and column: missing, duplicate or unknown columns, a
+        non-number or non-finite value, non-increasing time, fewer than 6 rows, a motion
+        leaving the stroke or the mount limits.
+    """
+    path = Path(path)
+    header, data, lines = _read_csv_table(path)
+    known = CSV_POSE_COLUMNS + CSV_BASE_COLUMNS
+    dup = sorted({c for c in header if header.count(c) > 1})
+    if dup:
+        raise MotionError(f"{path}: duplicate column(s) {dup} in the header")
+    unknown = [c for c in header if c not in known]
+    if unknown:
+        raise MotionError(f"{path}: unknown column(s) {unknown} in the header; "
+                          f"known: {list(known)}")
+    missing = [c for c in CSV_POSE_COLUMNS if c not in header]
+    if missing:
+        raise MotionError(f"{path}: missing column(s) {missing}; the header must name "
+                          f"{list(CSV_POSE_COLUMNS)} (optional {list(CSV_BASE_COLUMNS)})")
+    if data.shape[0] < CSV_MIN_ROWS:
+        raise MotionError(f"{path}: {data.shape[0]} data rows, need at least {CSV_MIN_ROWS} "
+                          "for the quintic spline fit")
+    col = {c: data[:, header.index(c)] for c in header}
+    tt = col["t_s"]
+    bad = np.flatnonzero(np.diff(tt) <= 0)
+    if bad.size:
+        k = bad[0] + 1
+        raise MotionError(f"{path}: line {lines[k]}, column t_s: time {tt[k]:.9g} s does not "
+                          f"increase (previous row {tt[k - 1]:.9g} s)")
+    if smoothing is not None:
+        try:
+            sm = np.asarray(smoothing, dtype=float)
+        except (TypeError, ValueError):
+            sm = np.empty(0)
+        if sm.shape != (2,) or not np.all(np.isfinite(sm)) or np.any(sm < 0):
+            raise MotionError(f"smoothing must be (position RMS m, angle RMS rad) >= 0, "
+                              f"got {smoothing!r}")
+        rms_p, rms_a = float(sm[0]), float(sm[1])
+    else:
+        rms_p = rms_a = None
+    if t is None:
+        ts = tt
+    else:
+        ts = _as_times(t)
+        if ts[0] < tt[0] - 1e-12 or ts[-1] > tt[-1] + 1e-12:
+            raise MotionError(f"{path}: requested times [{ts[0]:.6g}, {ts[-1]:.6g}] s leave "
+                              f"the file's span [{tt[0]:.6g}, {tt[-1]:.6g}] s")
+
+    def fit(c: str, rms: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        y = col[c] if c.endswith("_m") else np.unwrap(col[c])
+        sp = _spline(tt, y, rms)
+        return sp(ts), sp(ts, 1), sp(ts, 2)
+
+    fits = [fit(c, rms_p if c.endswith("_m") else rms_a) for c in CSV_POSE_COLUMNS[1:]]
+    pose = np.stack([f[0] for f in fits], -1)
+    pose_d = np.stack([f[1] for f in fits], -1)
+    pose_dd = np.stack([f[2] for f in fits], -1)
+    if "elevation_rad" in col:
+        if elevation is not None:
+            raise MotionError(f"{path}: the file has an elevation_rad column; give no "
+                              "elevation argument")
+        el = fit("elevation_rad", rms_a)
+    else:
+        el = elevation_profile(params, ts, elevation)
+    az = fit("azimuth_rad", rms_a) if "azimuth_rad" in col else None
+    m = from_rpy(params, ts, pose, pose_d, pose_dd, el, name or path.name, azimuth=az,
+                 check=False)
+    try:
+        return check_motion(params, m)
+    except MotionError as e:
+        raise MotionError(f"{path}: {e}") from None
+
+
+def to_csv(motion: Motion, path: str | Path, *, base: bool = True) -> Path:
+    """Write the motion's poses as a CSV that :func:`from_csv` reads back.
+
+    Columns ``t_s, x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad`` (rpy from the rotation,
+    ``R = Rz Ry Rx``) and, if ``base``, ``elevation_rad, azimuth_rad``; 17 significant
+    digits, so the samples round-trip exactly. Derivatives are not written: from_csv refits
+    them. Raises :class:`MotionError` if a pitch is within 1e-6 rad of +-pi/2 (rpy singular).
+
+    Returns the path written.
+    """
+    from .rotations import matrix_to_rpy
+
+    path = Path(path)
+    rpy = matrix_to_rpy(motion.rotation)
+    near = np.abs(np.abs(rpy[:, 1]) - np.pi / 2) < 1e-6
+    if np.any(near):
+        k = int(np.argmax(near))
+        raise MotionError(f"{motion.name}: pitch at t = {motion.t[k]:.6g} s is at +-90 deg, "
+                          "where roll-pitch-yaw is singular; cannot write it as rpy")
+    cols = [motion.t[:, None], motion.position, rpy]
+    names = list(CSV_POSE_COLUMNS)
+    if base:
+        cols += [motion.elevation[:, None], motion.azimuth[:, None]]
+        names += list(CSV_BASE_COLUMNS)
+    np.savetxt(path, np.hstack(cols), delimiter=",", fmt="%.17g", header=",".join(names),
+               comments="")
+    return path
