@@ -1,0 +1,174 @@
+"""Writing and reading :class:`~nsrt_sim.results.Result` time series and JSON summaries.
+
+CSV layout: one row per sample, one column per scalar, the unit in every header
+(``t_s``, ``actuator_force_1_N``, ``top_joint_force_3_x_N``, ``drive_torque_elevation_N_m``).
+Legs and joints are numbered 1..6 as in the parameter files; vector components are x, y, z
+in base coordinates (frame B). Fields that are None are left out (never written as zeros).
+Optionally the motion's reference pose is written beside the result (``position_x_m``,
+``roll_rad`` ...; orientation as roll-pitch-yaw, ``R = Rz(yaw) Ry(pitch) Rx(roll)``).
+Pure numpy: no engine is imported here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .results import FIELD_UNITS, Result
+from .rotations import matrix_to_rpy
+from .trajectory import Motion
+
+#: Result array fields in CSV order.
+RESULT_FIELDS = ("actuator_force", "leg_length", "leg_rate", "drive_torque",
+                 "top_joint_force", "top_joint_moment", "base_joint_force",
+                 "base_joint_moment", "passive_rotation_rate", "closure_residual",
+                 "condition", "position_error", "orientation_error", "leg_length_error")
+
+_AXES = ("x", "y", "z")
+_DRIVES = ("elevation", "azimuth")
+
+
+def unit_token(unit: str) -> str:
+    """A unit as a header-safe token: ``"N m" -> "N_m"``, ``"m/s" -> "m_per_s"``, ``"1" -> "1"``."""
+    return unit.replace("/", "_per_").replace(" ", "_").replace("^", "")
+
+
+def field_columns(name: str, shape: tuple[int, ...]) -> list[str]:
+    """Column headers of one Result field with per-sample ``shape`` (without the N axis).
+
+    Examples: ``actuator_force`` (6,) -> ``actuator_force_1_N`` .. ``_6_N``;
+    ``top_joint_force`` (6, 3) -> ``top_joint_force_1_x_N`` ..; ``drive_torque`` (2,) ->
+    ``drive_torque_elevation_N_m``, ``drive_torque_azimuth_N_m``.
+    """
+    unit = unit_token(FIELD_UNITS[name][0]) if name in FIELD_UNITS else "1"
+    if shape == ():
+        return [f"{name}_{unit}"]
+    if name == "drive_torque" and shape == (2,):
+        return [f"{name}_{d}_{unit}" for d in _DRIVES]
+    if len(shape) == 1:
+        return [f"{name}_{i + 1}_{unit}" for i in range(shape[0])]
+    if len(shape) == 2 and shape[1] == 3:
+        return [f"{name}_{i + 1}_{c}_{unit}" for i in range(shape[0]) for c in _AXES]
+    raise ValueError(f"field {name}: cannot write per-sample shape {shape} to CSV")
+
+
+def result_columns(result: Result, motion: Motion | None = None) -> tuple[list[str], np.ndarray]:
+    """Headers and the (N, K) table of a result (and optionally the motion's reference pose).
+
+    Parameters
+    ----------
+    result : Result
+    motion : Motion, optional; must have the same sample times as ``result``.
+
+    Returns
+    -------
+    headers : list of K str
+    table : (N, K) float
+    """
+    n = result.t.shape[0]
+    headers, cols = ["t_s"], [np.asarray(result.t, float)[:, None]]
+    if motion is not None:
+        if len(motion) != n or not np.allclose(motion.t, result.t, rtol=0, atol=1e-9):
+            raise ValueError("result_columns: the motion and the result have different "
+                             "sample times")
+        rpy = matrix_to_rpy(motion.rotation)
+        headers += [f"position_{c}_m" for c in _AXES] + ["roll_rad", "pitch_rad", "yaw_rad"]
+        headers += [f"velocity_{c}_m_per_s" for c in _AXES]
+        headers += [f"angular_velocity_{c}_rad_per_s" for c in _AXES]
+        headers += ["elevation_rad", "elevation_rate_rad_per_s", "elevation_acc_rad_per_s2"]
+        cols += [motion.position, rpy, motion.velocity, motion.angular_velocity,
+                 np.stack([motion.elevation, motion.elevation_rate, motion.elevation_acc], 1)]
+    for name in RESULT_FIELDS:
+        v = getattr(result, name)
+        if v is None:
+            continue
+        v = np.asarray(v, float)
+        headers += field_columns(name, v.shape[1:])
+        cols.append(v.reshape(n, -1))
+    return headers, np.concatenate(cols, axis=1)
+
+
+def write_csv(path: str | Path, result: Result, motion: Motion | None = None) -> Path:
+    """Write a result as CSV (units in every header). Returns the path written."""
+    headers, table = result_columns(result, motion)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    # 17 significant digits: the file round-trips float64 exactly.
+    np.savetxt(tmp, table, delimiter=",", header=",".join(headers), comments="", fmt="%.17g")
+    os.replace(tmp, path)
+    return path
+
+
+def read_csv_table(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a CSV written by :func:`write_csv`: header -> (N,) column."""
+    path = Path(path)
+    with path.open() as f:
+        headers = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.shape[1] != len(headers):
+        raise ValueError(f"{path}: {len(headers)} headers but {data.shape[1]} columns")
+    return {h: data[:, k] for k, h in enumerate(headers)}
+
+
+def read_csv(path: str | Path) -> Result:
+    """Read a CSV written by :func:`write_csv` back into a Result (motion columns dropped)."""
+    table = read_csv_table(path)
+    n = table["t_s"].shape[0]
+    kw: dict[str, Any] = {"t": table["t_s"]}
+    shapes = {"actuator_force": (6,), "leg_length": (6,), "leg_rate": (6,),
+              "drive_torque": (2,), "top_joint_force": (6, 3), "top_joint_moment": (6, 3),
+              "base_joint_force": (6, 3), "base_joint_moment": (6, 3),
+              "passive_rotation_rate": (6,), "closure_residual": (), "condition": (),
+              "position_error": (), "orientation_error": (), "leg_length_error": (6,)}
+    for name, shape in shapes.items():
+        cols = field_columns(name, shape)
+        if all(c in table for c in cols):
+            kw[name] = np.stack([table[c] for c in cols], 1).reshape((n,) + shape)
+    missing = [k for k in ("actuator_force", "leg_length", "leg_rate", "drive_torque")
+               if k not in kw]
+    if missing:
+        raise ValueError(f"{path}: required columns missing for {missing}")
+    return Result(**kw)
+
+
+# --------------------------------------------------------------------------- JSON
+
+def to_jsonable(x: Any) -> Any:
+    """Plain JSON data from numpy arrays/scalars, dataclasses, paths; NaN/inf -> None."""
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return {f.name: to_jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
+    if isinstance(x, dict):
+        return {str(k): to_jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [to_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return to_jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        return to_jsonable(x.item())
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, Path):
+        return str(x)
+    return x
+
+
+def write_json(path: str | Path, data: Any) -> Path:
+    """Write ``data`` as indented JSON atomically (a killed writer leaves no partial file)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n")
+    os.replace(tmp, path)
+    return path
+
+
+def read_json(path: str | Path) -> Any:
+    """Read a JSON file."""
+    return json.loads(Path(path).read_text())

@@ -1,0 +1,239 @@
+"""The validation case catalog: parameter set x motion x elevation x engine/variant pairing.
+
+Every case names its reference and test runs, the fields it compares with a tolerance each
+(relative to the reference field's peak), absolute bounds on single-result fields (tracking
+errors) and the reason for its tolerances. ``kind == "effect"`` cases report measured
+modelling effects (status ``info``), never pass/fail.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from nsrt_sim.params import MODELS_DIR, PlatformParams, load_params
+from nsrt_sim.trajectory import Motion
+
+from . import motions
+
+TSAI_PARAMS = MODELS_DIR / "tsai2000.toml"
+
+#: Two exact closed-chain inverse dynamics of one mechanism differ by round-off only; issue 4
+#: asks for <= 1e-8 of the peak (leaves ~1e6 x eps for the closure solve and assembly).
+TOL_INVERSE = 1e-8
+#: Forward simulation with soft closures (solimp 0.9999) and PD tracking: issue 3/4 target.
+TOL_FORWARD = 1e-3
+#: Tracking targets of the forward simulation (issue 3), m and rad.
+TOL_TRACK_POSITION = 1e-5
+TOL_TRACK_ORIENTATION = 1e-5
+
+REASON_INVERSE = ("independent exact inverse dynamics of the same mechanism: only round-off "
+                  "may differ (issue 4: <= 1e-8 of peak)")
+REASON_FORWARD = ("forward simulation under PD + feed-forward with stiff soft closures "
+                  "(issue 3/4: forces within 0.1 % of peak)")
+REASON_TRACK = "tracking target of the forward simulation (issue 3)"
+
+
+@dataclass(frozen=True)
+class MotionSpec:
+    """A motion by name (see :mod:`validation.motions`); angles in degrees for readability.
+
+    Attributes
+    ----------
+    name : "default", "static", "slew" or "static-elevations"
+    elevation_deg : float or None; start elevation for a slew, elevation otherwise
+    elevations_deg : tuple of float, for "static-elevations"
+    duration : float or None, s
+    sample_rate : float or None, Hz
+    end_deg : float or None, end elevation of a slew (None: far end of the mount range)
+    """
+
+    name: str
+    elevation_deg: float | None = None
+    elevations_deg: tuple[float, ...] = ()
+    duration: float | None = None
+    sample_rate: float | None = None
+    end_deg: float | None = None
+
+    @property
+    def label(self) -> str:
+        """Short file-safe label, e.g. ``default-E45``."""
+        if self.name == "static-elevations":
+            e = self.elevations_deg
+            return f"static-E{e[0]:g}to{e[-1]:g}" if e else "static"
+        s = self.name
+        if self.elevation_deg is not None:
+            s += f"-E{self.elevation_deg:g}"
+        if self.end_deg is not None:
+            s += f"to{self.end_deg:g}"
+        if self.duration is not None and self.name != "slew":
+            s += f"-{self.duration:g}s"
+        return s
+
+    def build(self, params: PlatformParams) -> Motion:
+        """The Motion for ``params``."""
+        el = None if self.elevation_deg is None else np.radians(self.elevation_deg)
+        if self.name == "static-elevations":
+            return motions.static_elevations(params, np.radians(self.elevations_deg))
+        if self.name == "slew" and self.end_deg is not None:
+            return motions.slew(params, el if el is not None else params.mount.elevation_min,
+                                np.radians(self.end_deg), sample_rate=self.sample_rate)
+        return motions.make_motion(params, self.name, el, duration=self.duration,
+                                   sample_rate=self.sample_rate)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One engine run: engine, variant and whether the base motion is held (gravity only)."""
+
+    engine: str
+    variant: str
+    hold_base: bool = False
+
+    @property
+    def label(self) -> str:
+        """E.g. ``mujoco-inverse upu`` or ``analytic exact (base held)``."""
+        return f"{self.engine} {self.variant}" + (" (base held)" if self.hold_base else "")
+
+    @property
+    def slug(self) -> str:
+        """File-safe label."""
+        return f"{self.engine}-{self.variant}" + ("-held" if self.hold_base else "")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One validation case.
+
+    Attributes
+    ----------
+    name : str, unique, file-safe (``nsrt/inverse-upu/default-E45``)
+    params : str, parameter file path
+    motion : MotionSpec
+    kind : "agreement", "forward" or "effect"
+    reference, test : Run
+    fields : tuple of (field, relative tolerance)
+    bounds : tuple of (field, absolute tolerance, unit), on the test result
+    reason : str, why these tolerances
+    effect : str, the effect's name (kind "effect")
+    quick : bool, part of ``validate --quick``
+    """
+
+    name: str
+    params: str
+    motion: MotionSpec
+    kind: str
+    reference: Run
+    test: Run
+    fields: tuple[tuple[str, float], ...] = ()
+    bounds: tuple[tuple[str, float, str], ...] = ()
+    reason: str = ""
+    effect: str = ""
+    quick: bool = False
+
+    @property
+    def slug(self) -> str:
+        """File-safe name."""
+        return self.name.replace("/", "__")
+
+
+def _inverse_fields(variant: str, elevation: bool) -> tuple[tuple[str, float], ...]:
+    f = [("actuator_force", TOL_INVERSE)]
+    if elevation:
+        f.append(("elevation_torque", TOL_INVERSE))
+    f.append(("top_joint_force", TOL_INVERSE))
+    if variant == "upu":  # a ball joint (ups) transmits no moment
+        f.append(("top_joint_moment", TOL_INVERSE))
+    f.append(("base_joint_force", TOL_INVERSE))
+    return tuple(f)
+
+
+def _forward_fields(elevation: bool) -> tuple[tuple[str, float], ...]:
+    f = [("actuator_force", TOL_FORWARD)]
+    if elevation:
+        f.append(("elevation_torque", TOL_FORWARD))
+    f.append(("top_joint_force", TOL_FORWARD))
+    return tuple(f)
+
+
+_BOUNDS = (("position_error", TOL_TRACK_POSITION, "m"),
+           ("orientation_error", TOL_TRACK_ORIENTATION, "rad"))
+_PAIRS = (("exact", "upu"), ("exact_ups", "ups"))
+
+
+def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case]:
+    """Cases for one parameter set (elevation cases only for an elevation mount)."""
+    tag = params.name
+    el = motions.has_elevation(params)
+    out: list[Case] = []
+    e_def = None if not el else float(np.degrees(params.default_motion.elevation))
+    default = MotionSpec("default", e_def)
+
+    for a_var, m_var in _PAIRS:
+        out.append(Case(f"{tag}/inverse-{m_var}/{default.label}", path, default, "agreement",
+                        Run("analytic", a_var), Run("mujoco-inverse", m_var),
+                        _inverse_fields(m_var, el), reason=REASON_INVERSE, quick=True))
+    if el:
+        lo = float(np.degrees(params.mount.elevation_min))
+        hi = float(np.degrees(params.mount.elevation_max))
+        grid = tuple(float(x) for x in np.arange(np.ceil(lo / 5) * 5, hi + 1e-9, 5.0))
+        stat = MotionSpec("static-elevations", elevations_deg=grid)
+        full_slew = MotionSpec("slew", lo, end_deg=hi)
+        mid = 0.5 * (lo + hi)
+        short_slew = MotionSpec("slew", mid, end_deg=mid + 5.0)
+        for a_var, m_var in _PAIRS:
+            out.append(Case(f"{tag}/inverse-{m_var}/{stat.label}", path, stat, "agreement",
+                            Run("analytic", a_var), Run("mujoco-inverse", m_var),
+                            _inverse_fields(m_var, True), reason=REASON_INVERSE,
+                            quick=m_var == "upu"))
+            for sl, quick in ((short_slew, True), (full_slew, False)):
+                out.append(Case(f"{tag}/inverse-{m_var}/{sl.label}", path, sl, "agreement",
+                                Run("analytic", a_var), Run("mujoco-inverse", m_var),
+                                _inverse_fields(m_var, True), reason=REASON_INVERSE,
+                                quick=quick and m_var == "upu"))
+    fwd_quick = MotionSpec("default", e_def, duration=2.0)
+    for a_var, m_var in _PAIRS:
+        for spec, quick in ((fwd_quick, True), (default, False)):
+            out.append(Case(f"{tag}/forward-{m_var}/{spec.label}", path, spec, "forward",
+                            Run("analytic", a_var), Run("mujoco-forward", m_var),
+                            _forward_fields(el), _BOUNDS, REASON_FORWARD,
+                            quick=quick and m_var == "upu"))
+    if el:
+        out.append(Case(f"{tag}/forward-upu/{full_slew.label}", path, full_slew, "forward",
+                        Run("analytic", "exact"), Run("mujoco-forward", "upu"),
+                        _forward_fields(True), _BOUNDS, REASON_FORWARD))
+
+    effects = [("passive-rotation", "simplified", "complete"),
+               ("cylinder-spin", "complete", "exact")]
+    for eff, ref, test in effects:
+        out.append(Case(f"{tag}/effect-{eff}/{default.label}", path, default, "effect",
+                        Run("analytic", ref), Run("analytic", test), effect=eff, quick=True))
+    if el:
+        for sl, quick in ((short_slew, True), (full_slew, False)):
+            out.append(Case(f"{tag}/effect-moving-base/{sl.label}", path, sl, "effect",
+                            Run("analytic", "exact", hold_base=True), Run("analytic", "exact"),
+                            effect="moving-base", quick=quick))
+    return [c for c in out if c.quick] if quick_only else out
+
+
+def catalog(params_path: str | Path, quick: bool = False) -> list[Case]:
+    """All cases for the parameter file ``params_path`` plus the Tsai set (fixed mount).
+
+    Parameters
+    ----------
+    params_path : str or Path, the main parameter set
+    quick : bool, only the quick subset (``validate --quick``)
+    """
+    main = load_params(params_path)
+    cases = _set_cases(main.source, main, quick)
+    if Path(main.source).resolve() != TSAI_PARAMS.resolve():
+        tsai = load_params(TSAI_PARAMS)
+        tsai_cases = _set_cases(str(TSAI_PARAMS), tsai, False)
+        # The Tsai set: inverse agreement in quick; everything else in the full suite.
+        cases += [c for c in tsai_cases if not quick or (c.kind == "agreement"
+                                                         and c.test.variant == "upu")]
+    names = [c.name for c in cases]
+    assert len(set(names)) == len(names), "duplicate case names"
+    return cases

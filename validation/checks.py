@@ -1,0 +1,133 @@
+"""Checks: a metric, its value, a tolerance, a status and the reason for the tolerance.
+
+Status values
+-------------
+- ``pass`` / ``fail``: value <= tolerance or not;
+- ``info``: a measured number (modelling effects), not judged;
+- ``n/a``: the metric cannot be computed (a field an engine does not produce), with the reason;
+- ``error``: an engine raised; the message is the reason.
+
+Only ``fail`` and ``error`` make a validation run fail.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from nsrt_sim.results import Result
+
+from .compare import FieldDiff, compare_field, max_of
+
+PASS, FAIL, INFO, NA, ERROR = "pass", "fail", "info", "n/a", "error"
+FAILING = (FAIL, ERROR)
+
+
+@dataclass(frozen=True)
+class Check:
+    """One line of the validation table.
+
+    Attributes
+    ----------
+    case : str, the case name
+    check : str, what is checked (e.g. ``actuator_force``)
+    metric : str, how the value is computed (e.g. ``max|diff|/peak``)
+    value : float or None
+    tolerance : float or None (None for info / n/a / error)
+    unit : str, of value and tolerance ("1" for ratios)
+    status : str, see module docstring
+    reason : str, why this tolerance, or why n/a / error
+    detail : dict, extra numbers (absolute error, peak, worst sample ...)
+    """
+
+    case: str
+    check: str
+    metric: str
+    value: float | None
+    tolerance: float | None
+    unit: str
+    status: str
+    reason: str
+    detail: dict | None = None
+
+
+def judge(value: float, tolerance: float) -> str:
+    """pass if value <= tolerance (NaN fails)."""
+    return PASS if bool(value <= tolerance) else FAIL
+
+
+def relative_check(case: str, diff: FieldDiff, tolerance: float, reason: str) -> Check:
+    """A check ``max|test - ref| / peak|ref| <= tolerance`` from a :class:`FieldDiff`."""
+    if not diff.available:
+        return Check(case, diff.field, "max|diff|/peak", None, tolerance, "1", NA, diff.reason)
+    detail = {"max_abs": diff.max_abs, "peak": diff.peak, "unit": diff.unit,
+              "worst_index": list(diff.worst), "worst_time_s": diff.worst_time}
+    return Check(case, diff.field, "max|diff|/peak", diff.relative, tolerance, "1",
+                 judge(diff.relative, tolerance), reason, detail)
+
+
+def compare_checks(case: str, reference: Result, test: Result, fields: dict[str, float],
+                   reason: str, ref_label: str, test_label: str) -> list[Check]:
+    """Relative checks for each field name -> tolerance."""
+    out = []
+    for name, tol in fields.items():
+        d = compare_field(reference, test, name, ref_label=ref_label, test_label=test_label)
+        out.append(relative_check(case, d, tol, reason))
+    return out
+
+
+def bound_check(case: str, result: Result, name: str, tolerance: float, unit: str,
+                reason: str, label: str) -> Check:
+    """A check ``max |result.name| <= tolerance`` (absolute, in ``unit``)."""
+    v, why = max_of(result, name, label)
+    if v is None:
+        return Check(case, name, "max|value|", None, tolerance, unit, NA, why)
+    return Check(case, name, "max|value|", v, tolerance, unit, judge(v, tolerance), reason)
+
+
+def effect_checks(case: str, reference: Result, test: Result, effect: str,
+                  ref_label: str, test_label: str) -> list[Check]:
+    """Info lines: per actuator max |test - ref| (N) and in % of that actuator's peak force.
+
+    The percentage is relative to the peak |force| of that actuator in the reference.
+    """
+    d = compare_field(reference, test, "actuator_force", ref_label=ref_label,
+                      test_label=test_label)
+    if not d.available:
+        return [Check(case, effect, "max|diff|", None, None, "N", NA, d.reason)]
+    out = []
+    for i in range(6):
+        mx, pk = float(d.per_leg_max_abs[i]), float(d.per_leg_peak[i])
+        pct = 100.0 * mx / pk if pk > 0 else float("nan")
+        out.append(Check(case, f"actuator {i + 1}", "max|diff|", mx, None, "N", INFO,
+                         f"{effect}: {test_label} minus {ref_label}",
+                         {"percent_of_peak": pct, "peak_N": pk}))
+    return out
+
+
+def error_check(case: str, what: str, exc: BaseException) -> Check:
+    """An ``error`` line for an engine that raised."""
+    return Check(case, what, "-", None, None, "", ERROR, f"{type(exc).__name__}: {exc}")
+
+
+def overall_status(checks: list[Check]) -> bool:
+    """True if no check failed or errored."""
+    return not any(c.status in FAILING for c in checks)
+
+
+def counts(checks: list[Check]) -> dict[str, int]:
+    """Number of checks per status."""
+    out = {s: 0 for s in (PASS, FAIL, INFO, NA, ERROR)}
+    for c in checks:
+        out[c.status] += 1
+    return out
+
+
+def format_value(x: float | None) -> str:
+    """Compact number for the terminal table."""
+    if x is None:
+        return "-"
+    if not np.isfinite(x):
+        return str(x)
+    return f"{x:.3g}"

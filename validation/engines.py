@@ -1,0 +1,152 @@
+"""The one place where the engines are called: (engine, variant) -> callable returning a Result.
+
+Engines
+-------
+- ``analytic``: :func:`analytic.inverse_dynamics` (variants simplified, complete, exact,
+  exact_ups);
+- ``mujoco-inverse``: :func:`nsrt_sim.driver.inverse` (variants upu, ups), exact closed-chain
+  inverse dynamics;
+- ``mujoco-forward``: :func:`nsrt_sim.driver.simulate` (variants upu, ups), forward
+  simulation under PD + feed-forward.
+
+Engines are imported lazily, so the validation framework works (and reports a clear
+:class:`EngineUnavailable`) while an engine is missing. Tests may register replacements
+with :func:`register`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from nsrt_sim.params import PlatformParams
+from nsrt_sim.results import Result
+from nsrt_sim.trajectory import Motion
+
+ANALYTIC_VARIANTS = ("simplified", "complete", "exact", "exact_ups")
+MUJOCO_VARIANTS = ("upu", "ups")
+VARIANTS: dict[str, tuple[str, ...]] = {
+    "analytic": ANALYTIC_VARIANTS,
+    "mujoco-inverse": MUJOCO_VARIANTS,
+    "mujoco-forward": MUJOCO_VARIANTS,
+}
+#: Default variant per engine: the real mechanism (6-UPU).
+DEFAULT_VARIANT = {"analytic": "exact", "mujoco-inverse": "upu", "mujoco-forward": "upu"}
+#: The MuJoCo model variant that realises each analytic variant's mechanism, if any.
+MUJOCO_EQUIVALENT = {"exact": "upu", "exact_ups": "ups"}
+
+EngineFn = Callable[..., Result]
+
+
+class EngineError(ValueError):
+    """Unknown engine or variant."""
+
+
+class EngineUnavailable(EngineError):
+    """The engine's module cannot be imported (not installed or not written yet)."""
+
+
+# engine -> (module, function name, keyword of the variant)
+_TARGETS = {
+    "analytic": ("analytic", "inverse_dynamics"),
+    "mujoco-inverse": ("nsrt_sim.driver", "inverse"),
+    "mujoco-forward": ("nsrt_sim.driver", "simulate"),
+}
+_OVERRIDES: dict[str, EngineFn] = {}
+
+
+def register(engine: str, fn: EngineFn | None) -> None:
+    """Replace the callable of ``engine`` (``fn(params, motion, variant=..., **options)``).
+
+    ``fn=None`` restores the real engine. Used by tests to run the framework on synthetic
+    results.
+    """
+    if engine not in VARIANTS:
+        raise EngineError(f"unknown engine {engine!r} (known: {', '.join(VARIANTS)})")
+    if fn is None:
+        _OVERRIDES.pop(engine, None)
+    else:
+        _OVERRIDES[engine] = fn
+
+
+def check_variant(engine: str, variant: str | None) -> str:
+    """Validate ``engine`` and ``variant`` (None: the engine's default); return the variant."""
+    if engine not in VARIANTS:
+        raise EngineError(f"unknown engine {engine!r} (known: {', '.join(VARIANTS)})")
+    v = DEFAULT_VARIANT[engine] if variant is None else variant
+    if v not in VARIANTS[engine]:
+        raise EngineError(f"unknown variant {v!r} for engine {engine} "
+                          f"(known: {', '.join(VARIANTS[engine])})")
+    return v
+
+
+def engine_function(engine: str) -> EngineFn:
+    """The callable behind ``engine`` (imported on first use)."""
+    check_variant(engine, None)
+    if engine in _OVERRIDES:
+        return _OVERRIDES[engine]
+    module, name = _TARGETS[engine]
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as e:
+        raise EngineUnavailable(f"engine {engine}: cannot import {module} ({e})") from None
+    fn = getattr(mod, name, None)
+    if fn is None:
+        raise EngineUnavailable(f"engine {engine}: {module} has no function {name}()")
+    return fn
+
+
+def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion,
+        **options: Any) -> Result:
+    """Run one engine on one motion; the result's meta gains engine, variant and wall time.
+
+    Parameters
+    ----------
+    engine : "analytic", "mujoco-inverse" or "mujoco-forward"
+    variant : str or None (engine default)
+    params : PlatformParams
+    motion : Motion
+    **options : passed to the engine (e.g. forward-simulation settings)
+
+    Returns
+    -------
+    Result, with ``meta["engine"]``, ``meta["variant"]``, ``meta["wall_time_s"]``.
+    """
+    v = check_variant(engine, variant)
+    fn = engine_function(engine)
+    t0 = time.perf_counter()
+    res = fn(params, motion, variant=v, **options)
+    dt = time.perf_counter() - t0
+    if not isinstance(res, Result):
+        raise TypeError(f"engine {engine} returned {type(res).__name__}, not a Result")
+    return res.with_meta(engine=engine, variant=v, wall_time_s=dt)
+
+
+def write_mjcf(params: PlatformParams, variant: str, path: str | Path) -> Path:
+    """Write the MuJoCo model (MJCF) of ``variant`` ("upu" or "ups") to ``path``."""
+    v = check_variant("mujoco-inverse", variant)
+    try:
+        mjcf = importlib.import_module("nsrt_sim.mjcf")
+    except ImportError as e:
+        raise EngineUnavailable(f"cannot import nsrt_sim.mjcf ({e})") from None
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    mjcf.write_xml(params, v, path)
+    return path
+
+
+def versions() -> dict[str, str | None]:
+    """Versions of Python and of the numerical packages (None if not installed)."""
+    import platform
+    from importlib import metadata
+
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for pkg in ("numpy", "scipy", "mujoco", "matplotlib", "nsrt-sim"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = None
+    return out

@@ -1,0 +1,130 @@
+"""Named motions for the validation cases, the sweep and the CLI (angles in radians here).
+
+Names
+-----
+- ``default``: the parameter file's default sinusoid (``[default_motion]``), at the given
+  elevation (default: the file's);
+- ``static``: the platform at rest at home for the default motion's duration;
+- ``slew``: a full elevation slew over the mount range (trapezoidal rate profile, focus
+  correction; :func:`nsrt_sim.trajectory.slew`), from ``elevation`` if given;
+- ``static-elevations``: one sample per elevation of a list, platform at home, base at rest at
+  each sample's elevation (a quasi-static sweep of the sky in one motion).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nsrt_sim import trajectory
+from nsrt_sim.params import ElevationMount, FixedMount, PlatformParams
+from nsrt_sim.trajectory import Motion, MotionError
+
+MOTIONS = ("default", "static", "slew")
+
+
+def has_elevation(params: PlatformParams) -> bool:
+    """True for an elevation mount."""
+    return isinstance(params.mount, ElevationMount)
+
+
+def check_elevation(params: PlatformParams, elevation: float | None, where: str = "") -> None:
+    """Raise MotionError if ``elevation`` (rad) is outside the mount limits or not allowed."""
+    at = f" ({where})" if where else ""
+    if isinstance(params.mount, FixedMount):
+        if elevation is not None:
+            raise MotionError(f"parameter set {params.name} has a fixed mount: it takes no "
+                              f"elevation{at}")
+        return
+    if elevation is None:
+        return
+    m = params.mount
+    if not (m.elevation_min - 1e-12 <= elevation <= m.elevation_max + 1e-12):
+        raise MotionError(f"elevation {np.degrees(elevation):.6g} deg{at} is outside the mount "
+                          f"limits {np.degrees(m.elevation_min):.6g}.."
+                          f"{np.degrees(m.elevation_max):.6g} deg of {params.name}")
+
+
+def make_motion(params: PlatformParams, name: str, elevation: float | None = None, *,
+                duration: float | None = None, sample_rate: float | None = None) -> Motion:
+    """Build the motion ``name`` (see module docstring).
+
+    Parameters
+    ----------
+    params : PlatformParams
+    name : "default", "static" or "slew"
+    elevation : float, rad, or None (the file's default elevation; ignored for a fixed mount
+        only when None)
+    duration : float, s; default the file's default-motion duration (not for ``slew``)
+    sample_rate : float, Hz; default the file's default-motion sample rate
+
+    Raises
+    ------
+    MotionError
+        Unknown name, elevation out of range, motion outside the stroke.
+    """
+    check_elevation(params, elevation)
+    spec = params.default_motion
+    if duration is not None and not duration > 0:
+        raise MotionError(f"duration must be > 0 s, got {duration}")
+    if sample_rate is not None and not sample_rate > 0:
+        raise MotionError(f"sample rate must be > 0 Hz, got {sample_rate}")
+    el = elevation if elevation is not None else spec.elevation
+    if name == "default":
+        return trajectory.default_motion(params, elevation=el, duration=duration,
+                                         sample_rate=sample_rate)
+    if name == "static":
+        dur = spec.duration if duration is None else duration
+        rate = spec.sample_rate if sample_rate is None else sample_rate
+        t = np.linspace(0.0, dur, int(round(dur * rate)) + 1)
+        m = trajectory.static(params, t, elevation=el)
+        return _renamed(m, "static at home")
+    if name == "slew":
+        if not has_elevation(params):
+            raise MotionError(f"parameter set {params.name} has a fixed mount: no slew")
+        mt = params.mount
+        start = mt.elevation_min if elevation is None else elevation
+        end = mt.elevation_max if start < 0.5 * (mt.elevation_min + mt.elevation_max) \
+            else mt.elevation_min
+        if duration is not None:
+            # A slew of ``duration`` s at the rate limit, towards the far end of the range.
+            span = min(abs(end - start), mt.elevation_rate_max * duration)
+            end = start + np.sign(end - start) * span
+        return slew(params, start, end, sample_rate=sample_rate)
+    raise MotionError(f"unknown motion {name!r} (known: {', '.join(MOTIONS)})")
+
+
+def slew(params: PlatformParams, start: float, end: float,
+         sample_rate: float | None = None) -> Motion:
+    """Elevation slew from ``start`` to ``end`` (rad) at the mount's rate/acc limits."""
+    return _renamed(trajectory.slew(params, start, end, sample_rate=sample_rate),
+                    f"slew {np.degrees(start):.4g}->{np.degrees(end):.4g} deg")
+
+
+def static_elevations(params: PlatformParams, elevations: np.ndarray) -> Motion:
+    """Platform at home, one sample per elevation (rad), base at rest (1 s apart)."""
+    e = np.asarray(elevations, dtype=float)
+    for x in e:
+        check_elevation(params, float(x))
+    one = trajectory.static(params, np.zeros(1), elevation=float(e[0]))
+    n = e.size
+    kw = {k: np.repeat(getattr(one, k), n, axis=0) for k in trajectory._ARRAY_FIELDS}
+    kw["t"] = np.arange(n, dtype=float)
+    kw["elevation"] = e
+    m = Motion(**kw, name="static elevations")
+    return trajectory.check_motion(params, m)
+
+
+def hold_base(motion: Motion) -> Motion:
+    """The same platform motion with the base held at each sample's angles (zero rates).
+
+    The gravity-only model of the moving base: elevation and azimuth are kept sample by
+    sample, their rates and accelerations are set to zero.
+    """
+    kw = {k: getattr(motion, k) for k in trajectory._ARRAY_FIELDS}
+    z = np.zeros(len(motion))
+    kw.update(elevation_rate=z, elevation_acc=z, azimuth_rate=z, azimuth_acc=z)
+    return Motion(**kw, name=motion.name + " (base held)")
+
+
+def _renamed(m: Motion, name: str) -> Motion:
+    return Motion(**{k: getattr(m, k) for k in trajectory._ARRAY_FIELDS}, name=name)

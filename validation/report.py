@@ -1,0 +1,53 @@
+"""Reporting: the terminal table and the environment record (versions, git commit)."""
+
+from __future__ import annotations
+
+import platform
+import subprocess
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from .checks import Check, format_value
+from .engines import versions
+
+REPO_DIR = Path(__file__).resolve().parent.parent
+
+
+def git_commit(repo: Path = REPO_DIR) -> dict[str, str | bool | None]:
+    """The checkout's commit and whether it has uncommitted changes (None if not a repo)."""
+    try:
+        head = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"],
+                              capture_output=True, text=True, timeout=10)
+        if head.returncode != 0:
+            return {"commit": None, "dirty": None}
+        st = subprocess.run(["git", "-C", str(repo), "status", "--porcelain",
+                             "--untracked-files=no"], capture_output=True, text=True,
+                            timeout=10)
+        return {"commit": head.stdout.strip(), "dirty": bool(st.stdout.strip())}
+    except (OSError, subprocess.SubprocessError):
+        return {"commit": None, "dirty": None}
+
+
+def environment() -> dict:
+    """Versions, platform and git state for summary files."""
+    return {"versions": versions(), "platform": platform.platform(), "git": git_commit()}
+
+
+def print_table(checks: Sequence[Check], echo: Callable[[str], None] = print,
+                width: int = 64) -> None:
+    """Fixed-width table: check, metric, value, tolerance, status."""
+    head = f"{'check':<{width}} {'metric':<15} {'value':>10} {'tolerance':>10} {'status':>6}"
+    echo(head)
+    echo("-" * len(head))
+    for c in checks:
+        name = f"{c.case}: {c.check}"
+        if len(name) > width:
+            name = "..." + name[-(width - 3):]
+        unit = "" if c.unit in ("1", "") else f" {c.unit}"
+        val = format_value(c.value) + (unit if c.value is not None else "")
+        if c.status == "info" and c.detail and "percent_of_peak" in c.detail:
+            val += f" ({c.detail['percent_of_peak']:.3g} %)"
+        tol = format_value(c.tolerance)
+        echo(f"{name:<{width}} {c.metric:<15} {val:>10} {tol:>10} {c.status:>6}")
+        if c.status in ("n/a", "error"):
+            echo(f"{'':<4}-> {c.reason}")
