@@ -12,6 +12,7 @@ raise :class:`MotionError` naming the time and the leg.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -598,7 +599,12 @@ def _spline(t: np.ndarray, y: np.ndarray, rms: float | None):
 
     if rms is None or rms == 0:
         return make_interp_spline(t, y, k=5)
-    return make_splrep(t, y, k=5, s=t.size * rms**2)
+    # FITPACK's knot search sometimes stops ~1 % off the requested residual and warns
+    # ("theoretically impossible result"); the fit is still a valid, slightly different
+    # smoothing spline, so the warning is not passed on to the user.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return make_splrep(t, y, k=5, s=t.size * rms**2)
 
 
 def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None = None,
@@ -617,9 +623,10 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
     Each column is fitted, as a function of time, by a quintic (k = 5) spline: by default the
     interpolating spline with not-a-knot ends (``scipy.interpolate.make_interp_spline``),
     which reproduces the samples and gives C4-continuous derivatives; with ``smoothing`` a
-    smoothing quintic spline (``scipy.interpolate.make_splrep``) whose residual RMS is at
-    most ``smoothing = (position m, angle rad)``. Velocities and accelerations are the
-    spline's derivatives; angular velocity and acceleration follow from the rpy rates.
+    smoothing quintic spline (``scipy.interpolate.make_splrep``) whose residual RMS is
+    ``smoothing = (position m, angle rad)`` (FITPACK meets it to about 1 %). Velocities and
+    accelerations are the spline's derivatives; angular velocity and acceleration follow
+    from the rpy rates.
     Angle columns are unwrapped (``numpy.unwrap``) before fitting, so a +-pi wrap is fine.
     Derivatives are least accurate within a few samples of either end.
 

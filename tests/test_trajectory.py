@@ -1,0 +1,498 @@
+"""Trajectory constructors: analytic derivatives, endpoints, limits, CSV I/O, rejections.
+
+Derivative references are 4th-order central finite differences of the constructors' own
+positions, rotations and base angles, evaluated at shifted sample times (w from
+vee(Rdot R^T), wdot from vee((Rddot - [w]^2 R) R^T)).
+"""
+
+import re
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from nsrt_sim import trajectory as tr
+from nsrt_sim.params import load_params
+from nsrt_sim.rotations import matrix_to_rpy, rotvec_to_matrix, rpy_to_matrix, skew
+from nsrt_sim.trajectory import Motion, MotionError
+
+NSRT = load_params("nsrt")
+TSAI = load_params("tsai2000")
+DEG = np.pi / 180
+H = 1e-3  # s, finite-difference step
+# FD tolerances. Truncation h^4 f^(5)/30 < 1e-13 for these motions (|f^(5)| < 1e2); rounding
+# of O(1) m / rad values: (18/12) eps / h ~ 2e-13 (first), (64/12) eps / h^2 ~ 6e-10 (second).
+ATOL_V, ATOL_A = 1e-10, 5e-9
+
+
+def vee(S):
+    return 0.5 * np.stack([S[..., 2, 1] - S[..., 1, 2], S[..., 0, 2] - S[..., 2, 0],
+                           S[..., 1, 0] - S[..., 0, 1]], -1)
+
+
+def fd4(f, t, h, order):
+    fm2, fm1, fp1, fp2 = f(t - 2 * h), f(t - h), f(t + h), f(t + 2 * h)
+    if order == 1:
+        return (fm2 - 8 * fm1 + 8 * fp1 - fp2) / (12 * h)
+    return (-fm2 + 16 * fm1 - 30 * f(t) + 16 * fp1 - fp2) / (12 * h**2)
+
+
+def assert_fd_derivatives(make, t, atol_v=ATOL_V, atol_a=ATOL_A):
+    """make(t) -> Motion; analytic derivatives of every field vs finite differences."""
+    m = make(t)
+    cache = {}
+
+    def field(name):
+        def f(s):
+            key = float(s[0])
+            if key not in cache:
+                cache[key] = make(s)
+            return getattr(cache[key], name)
+        return f
+
+    assert_allclose(m.velocity, fd4(field("position"), t, H, 1), atol=atol_v)
+    assert_allclose(m.acceleration, fd4(field("position"), t, H, 2), atol=atol_a)
+    R = m.rotation
+    Rt = np.swapaxes(R, 1, 2)
+    w_fd = vee(fd4(field("rotation"), t, H, 1) @ Rt)
+    assert_allclose(m.angular_velocity, w_fd, atol=atol_v)
+    W = skew(m.angular_velocity)
+    wdot_fd = vee((fd4(field("rotation"), t, H, 2) - W @ W @ R) @ Rt)
+    assert_allclose(m.angular_acceleration, wdot_fd, atol=atol_a)
+    for ang in ("elevation", "azimuth"):
+        assert_allclose(getattr(m, f"{ang}_rate"), fd4(field(ang), t, H, 1), atol=atol_v)
+        assert_allclose(getattr(m, f"{ang}_acc"), fd4(field(ang), t, H, 2), atol=atol_a)
+    return m
+
+
+def home6(p):
+    return np.concatenate([p.home_position, p.home_rpy])
+
+
+def leg_lengths_loop(p, m):
+    """Leg lengths by the definition l_i = |p + R a_i - b_i|, one sample at a time."""
+    out = np.empty((len(m), 6))
+    for k in range(len(m)):
+        for i in range(6):
+            out[k, i] = np.linalg.norm(m.position[k] + m.rotation[k] @ p.platform_joints[i]
+                                       - p.base_joints[i])
+    return out
+
+
+# --------------------------------------------------------------------------- derivatives
+
+T_SAMPLES = np.linspace(0.013, 9.37, 37)  # no sample within 2H of a breakpoint
+
+
+def test_sinusoid_derivatives_with_moving_base():
+    amp = NSRT.default_motion.amplitude
+    freq = NSRT.default_motion.frequency
+    m = assert_fd_derivatives(
+        lambda s: tr.sinusoid(NSRT, s, amp, freq, phase=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
+                              elevation=(45 * DEG, 10 * DEG, 0.005),
+                              azimuth=(0.3, 0.2, 0.02)), T_SAMPLES)
+    assert m.moving_base
+    # E(t) = mean + amp sin(2 pi f t): value check against the closed form.
+    assert_allclose(m.elevation, 45 * DEG + 10 * DEG * np.sin(2 * np.pi * 0.005 * m.t),
+                    atol=1e-15)
+
+
+def test_sinusoid_pose_closed_form_and_rpy_convention():
+    amp = np.array([0.01, -0.02, 0.03, 0.02, -0.01, 0.015])
+    t = np.linspace(0, 3, 31)
+    m = tr.sinusoid(NSRT, t, amp, 0.4, phase=0.3, elevation=0.5)
+    arg = 2 * np.pi * 0.4 * t + 0.3
+    pose = home6(NSRT) + np.outer(np.sin(arg), amp)
+    assert_allclose(m.position, pose[:, :3], atol=1e-15)
+    from scipy.spatial.transform import Rotation
+    assert_allclose(m.rotation, Rotation.from_euler("xyz", pose[:, 3:]).as_matrix(),
+                    atol=1e-15)
+
+
+def test_tsai_default_motion_is_the_published_one():
+    # Tsai (2000): p(t) = (-1.5 + 0.2 sin 3t, 0.2 sin 3t, 1 + 0.2 sin 3t), R = I.
+    m = tr.default_motion(TSAI)
+    t = m.t
+    assert t[0] == 0 and t[-1] == pytest.approx(2.0) and len(t) == 401
+    s3 = 0.2 * np.sin(3 * t)
+    assert_allclose(m.position, np.stack([-1.5 + s3, s3, 1 + s3], -1), atol=1e-14)
+    assert_allclose(m.velocity, np.outer(0.6 * np.cos(3 * t), [1, 1, 1]), atol=1e-14)
+    assert_allclose(m.acceleration, np.outer(-1.8 * np.sin(3 * t), [1, 1, 1]), atol=1e-14)
+    assert_allclose(m.rotation, np.broadcast_to(np.eye(3), (len(t), 3, 3)), atol=0)
+    assert not m.moving_base
+
+
+def test_static_is_at_rest_and_derivatives_of_pitching_base():
+    pose = home6(NSRT) + [0.01, -0.02, 0.03, 0.01, 0.02, -0.03]
+    m = tr.static(NSRT, np.linspace(0, 1, 5), elevation=30 * DEG, pose=pose)
+    assert_allclose(m.position, np.broadcast_to(pose[:3], (5, 3)), atol=0)
+    assert_allclose(m.rotation[0], rpy_to_matrix(pose[3:]), atol=0)
+    for k in ("velocity", "acceleration", "angular_velocity", "angular_acceleration",
+              "elevation_rate", "elevation_acc", "azimuth", "azimuth_rate", "azimuth_acc"):
+        assert not np.any(getattr(m, k)), k
+    assert_allclose(m.elevation, 30 * DEG, atol=0)
+    assert_fd_derivatives(
+        lambda s: tr.static(NSRT, s, elevation=(60 * DEG, 20 * DEG, 0.003), azimuth=1.0),
+        T_SAMPLES)
+
+
+def test_min_jerk_derivatives():
+    start = home6(NSRT) + [0.02, -0.01, -0.03, 0.01, -0.02, 0.03]
+    end = home6(NSRT) + [-0.03, 0.02, 0.04, -0.02, 0.015, -0.04]
+    t = np.sort(np.concatenate([np.linspace(0.51, 2.49, 23), [0.2, 2.8]]))  # moving, holding
+    assert_fd_derivatives(
+        lambda s: tr.min_jerk(NSRT, s, start, end, t0=0.5, t1=2.5, elevation=0.4), t)
+
+
+def test_min_jerk_endpoints_hold_and_single_axis():
+    start = home6(NSRT) + [0.02, -0.01, -0.03, 0.01, -0.02, 0.03]
+    end = home6(NSRT) + [-0.03, 0.02, 0.04, -0.02, 0.015, -0.04]
+    t = np.linspace(0.0, 3.0, 301)
+    m = tr.min_jerk(NSRT, t, start, end, t0=0.5, t1=2.5, elevation=0.4)
+    before, after = t <= 0.5, t >= 2.5
+    assert_allclose(m.position[before], np.broadcast_to(start[:3], (before.sum(), 3)),
+                    atol=1e-15)
+    assert_allclose(m.position[after], np.broadcast_to(end[:3], (after.sum(), 3)), atol=1e-15)
+    assert_allclose(m.rotation[before], np.broadcast_to(rpy_to_matrix(start[3:]),
+                                                        (before.sum(), 3, 3)), atol=1e-15)
+    assert_allclose(m.rotation[after], np.broadcast_to(rpy_to_matrix(end[3:]),
+                                                       (after.sum(), 3, 3)), atol=1e-14)
+    for k in ("velocity", "acceleration", "angular_velocity", "angular_acceleration"):
+        assert_allclose(getattr(m, k)[before | after], 0, atol=1e-15, err_msg=k)
+    # s'(1/2) = 30/16: peak speed 1.875 |dp| / T at mid-move (closed form).
+    mid = np.argmin(np.abs(t - 1.5))
+    dp = end[:3] - start[:3]
+    assert_allclose(m.velocity[mid], 1.875 * dp / 2.0, rtol=1e-12)
+    # One fixed rotation axis: w parallel to R0 rotvec(R0^T R1) throughout.
+    R0, R1 = rpy_to_matrix(start[3:]), rpy_to_matrix(end[3:])
+    w = m.angular_velocity[(~before) & (~after)]
+    assert_allclose(np.cross(w, R0 @ np.array(_rotvec(R0.T @ R1))), 0, atol=1e-15)
+
+
+def _rotvec(R):
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_matrix(R).as_rotvec()
+
+
+def test_min_jerk_defaults_span_the_samples():
+    start, end = home6(NSRT), home6(NSRT) + [0.01, 0, 0, 0, 0, 0.02]
+    m = tr.min_jerk(NSRT, np.linspace(1.0, 2.0, 11), start, end, elevation=0.5)
+    assert_allclose(m.position[[0, -1], 0], [start[0], end[0]], atol=1e-15)
+    assert_allclose(m.rotation[-1], rotvec_to_matrix(np.array([0, 0, 0.02])), atol=1e-15)
+
+
+# --------------------------------------------------------------------------- slew
+
+def _trapezoid_reference(d, rate, acc):
+    """Closed-form duration and peak rate of a rest-to-rest slew of |d| rad."""
+    if d >= rate**2 / acc:
+        return d / rate + rate / acc, rate
+    return 2 * np.sqrt(d / acc), np.sqrt(acc * d)
+
+
+@pytest.mark.parametrize("e0, e1", [(10, 80), (80, 10), (30, 30.2)])
+def test_slew_limits_endpoints_and_focus_curve(e0, e1):
+    mt = NSRT.mount
+    m = tr.slew(NSRT, e0 * DEG, e1 * DEG)
+    T, vpk = _trapezoid_reference(abs(e1 - e0) * DEG, mt.elevation_rate_max,
+                                  mt.elevation_acc_max)
+    assert_allclose(m.t[[0, -1]], [0.0, T], rtol=1e-12, atol=0)
+    # Sample spacing at most 1 / sample_rate (linspace rounds t ~ 141 s to ~3e-12 relative).
+    assert np.diff(m.t).max() <= 1 / NSRT.default_motion.sample_rate * (1 + 1e-10)
+    assert_allclose(m.elevation[[0, -1]], [e0 * DEG, e1 * DEG], atol=1e-15)
+    assert_allclose(m.elevation_rate[[0, -1]], 0, atol=1e-15)
+    assert np.all(np.abs(m.elevation_rate) <= mt.elevation_rate_max * (1 + 1e-12))
+    assert np.all(np.abs(m.elevation_acc) <= mt.elevation_acc_max * (1 + 1e-12))
+    # The profile reaches its closed-form peak rate (sampled within one step of acc).
+    assert_allclose(np.abs(m.elevation_rate).max(), vpk,
+                    atol=mt.elevation_acc_max / NSRT.default_motion.sample_rate)
+    # Monotonic, and the focus-correction curve p(E) with the orientation at home.
+    assert np.all(np.diff(m.elevation) * np.sign(e1 - e0) >= 0)
+    E = m.elevation[:, None]
+    assert_allclose(m.position, NSRT.home_position + NSRT.focus_sin * np.sin(E)
+                    + NSRT.focus_cos * np.cos(E), atol=1e-15)
+    assert_allclose(m.rotation, np.broadcast_to(NSRT.home_rotation, (len(m), 3, 3)), atol=0)
+    assert m.moving_base
+
+
+def test_slew_derivatives_away_from_breakpoints():
+    # 10 -> 80 deg at 0.5 deg/s, 0.5 deg/s^2: breakpoints at 1 s, 140 s, 141 s.
+    t = np.concatenate([np.linspace(0.05, 0.95, 7), np.linspace(1.05, 139.9, 9),
+                        np.linspace(140.05, 140.95, 7), [-1.0, 142.0]])
+    t.sort()
+    assert_fd_derivatives(lambda s: tr.slew(NSRT, 10 * DEG, 80 * DEG, t=s), t)
+    # Triangular profile, custom rate/acc, starting at t0 = 2 s (peak at 2 + 0.4 s).
+    t = np.concatenate([np.linspace(2.01, 2.39, 5), np.linspace(2.41, 2.79, 5)])
+    assert_fd_derivatives(
+        lambda s: tr.slew(NSRT, 40 * DEG, 39.92 * DEG, rate=0.4 * DEG, acc=0.5 * DEG, t=s,
+                          t0=2.0), t)
+
+
+def test_slew_elevation_is_continuous_at_breakpoints():
+    mt = NSRT.mount
+    ta = mt.elevation_rate_max / mt.elevation_acc_max
+    _, _, _, T = tr.trapezoid_profile(np.zeros(1), 10 * DEG, 80 * DEG,
+                                      mt.elevation_rate_max, mt.elevation_acc_max)
+    for bp in (ta, T - ta, T):
+        m = tr.slew(NSRT, 10 * DEG, 80 * DEG, t=np.array([bp - 1e-9, bp + 1e-9]))
+        # Jump over 2e-9 s at <= 0.5 deg/s: < 2e-11 rad; the rate is continuous too.
+        assert_allclose(m.elevation[0], m.elevation[1], atol=2e-11)
+        assert_allclose(m.elevation_rate[0], m.elevation_rate[1], atol=1e-11)
+
+
+# --------------------------------------------------------------------------- CSV
+
+def _csv_tolerance(amp, freq, h, order):
+    """Quintic spline error scale |f^(6)| h^(6-order) for f = A sin(2 pi f t)."""
+    return np.max(np.abs(amp) * (2 * np.pi * freq) ** 6) * h ** (6 - order)
+
+
+def test_csv_round_trip_reproduces_sinusoid_derivatives(tmp_path):
+    m = tr.default_motion(NSRT)
+    path = tr.to_csv(m, tmp_path / "m.csv")
+    assert path.read_text().splitlines()[0] == ",".join(tr.CSV_POSE_COLUMNS
+                                                        + tr.CSV_BASE_COLUMNS)
+    r = tr.from_csv(NSRT, path)
+    assert_allclose(r.t, m.t, atol=0)
+    # Interpolation reproduces the samples up to rounding of the spline evaluation.
+    assert_allclose(r.position, m.position, atol=1e-14)
+    assert_allclose(r.rotation, m.rotation, atol=1e-14)
+    spec = NSRT.default_motion
+    h = 1 / spec.sample_rate
+    tol_v = _csv_tolerance(spec.amplitude, spec.frequency, h, 1)  # 4e-9
+    tol_a = _csv_tolerance(spec.amplitude, spec.frequency, h, 2)  # 4e-7
+    for k, tol in (("velocity", tol_v), ("angular_velocity", tol_v),
+                   ("acceleration", tol_a), ("angular_acceleration", tol_a)):
+        assert_allclose(getattr(r, k), getattr(m, k), atol=tol, err_msg=k)
+    assert_allclose(r.elevation, m.elevation, atol=1e-15)
+    assert_allclose(r.elevation_rate, 0, atol=1e-12)
+
+
+def test_csv_resampled_derivatives_are_the_spline_derivatives(tmp_path):
+    m = tr.sinusoid(TSAI, np.linspace(0, 2, 81), [0.1, 0.05, 0.1, 0.1, 0.05, 0.1], 0.7)
+    path = tr.to_csv(m, tmp_path / "m.csv")
+    t = np.linspace(0.1, 1.9, 17)
+    assert_fd_derivatives(lambda s: tr.from_csv(TSAI, path, t=s), t,
+                          atol_v=ATOL_V, atol_a=1e-8)  # spline: 2x larger |f^(5)|
+
+
+def test_csv_angles_are_unwrapped(tmp_path):
+    m = tr.default_motion(NSRT, duration=2.0)
+    tr.to_csv(m, tmp_path / "a.csv")
+    lines = (tmp_path / "a.csv").read_text().splitlines()
+    head, rows = lines[0].split(","), [r.split(",") for r in lines[1:]]
+    iy = head.index("yaw_rad")
+    for r in rows[50:120]:  # the same rotation, written 2 pi higher
+        r[iy] = repr(float(r[iy]) + 2 * np.pi)
+    (tmp_path / "b.csv").write_text("\n".join([lines[0]] + [",".join(r) for r in rows]))
+    a, b = tr.from_csv(NSRT, tmp_path / "a.csv"), tr.from_csv(NSRT, tmp_path / "b.csv")
+    # 2 pi added to ~6 rad loses ~1e-15 rad per sample; the spline amplifies it by ~1/h^2.
+    assert_allclose(b.rotation, a.rotation, atol=1e-14)
+    assert_allclose(b.angular_acceleration, a.angular_acceleration, atol=1e-9)
+
+
+def test_csv_smoothing_reduces_noise(tmp_path):
+    m = tr.default_motion(NSRT)
+    rng = np.random.default_rng(11)
+    noise = 1e-6  # m and rad, white
+    data = np.column_stack([m.t, m.position + rng.normal(0, noise, (len(m), 3)),
+                            matrix_to_rpy(m.rotation) + rng.normal(0, noise, (len(m), 3)),
+                            m.elevation])
+    path = tmp_path / "noisy.csv"
+    np.savetxt(path, data, delimiter=",", fmt="%.17g", comments="",
+               header="t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,elevation_rad")
+    raw = tr.from_csv(NSRT, path)
+    smooth = tr.from_csv(NSRT, path, smoothing=(noise, noise))
+    # The smoothing spline meets its residual RMS; FITPACK's knot search may stop ~1 % off
+    # (seen: 0.76 % on pitch), hence 2 %.
+    res_p = np.sqrt(np.mean((smooth.position - data[:, 1:4]) ** 2, axis=0))
+    res_a = np.sqrt(np.mean((matrix_to_rpy(smooth.rotation) - data[:, 4:7]) ** 2, axis=0))
+    assert_allclose(np.r_[res_p, res_a], noise, rtol=0.02)
+    err_raw = np.abs(raw.acceleration - m.acceleration).max()
+    err_smooth = np.abs(smooth.acceleration - m.acceleration).max()
+    # Interpolating noise sigma amplifies it by ~1/h^2 = 1e4 (~1e-2 m/s^2); a spline that
+    # averages over many samples must be at least 10x better.
+    assert err_smooth < err_raw / 10
+
+
+def test_csv_fixed_mount_round_trip_and_comments(tmp_path):
+    m = tr.default_motion(TSAI)
+    path = tr.to_csv(m, tmp_path / "t.csv")
+    path.write_text("# Tsai motion\n\n" + path.read_text())
+    r = tr.from_csv(TSAI, path, name="tsai csv")
+    assert r.name == "tsai csv" and not r.moving_base
+    # Tsai: f^(6) = 0.2 * 3^6; h = 5 ms: acceleration error scale 0.2*729*6e-10 ~ 1e-7.
+    assert_allclose(r.acceleration, m.acceleration, atol=1e-7)
+
+
+# --------------------------------------------------------------------------- CSV errors
+
+GOOD_HEADER = "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad"
+
+
+def _rows(n=8, z=1.0):
+    return [f"{0.1 * k:.3f},-1.5,0,{z},0,0,0" for k in range(n)]
+
+
+@pytest.mark.parametrize("lines, pattern", [
+    (["t_s,x_m,y_m,roll_rad,pitch_rad,yaw_rad"] + ["0,0,0,0,0,0"] * 8,
+     r"missing column\(s\) \['z_m'\]"),
+    ([GOOD_HEADER + ",speed"] + [r + ",1" for r in _rows()], r"unknown column\(s\) \['speed'\]"),
+    ([GOOD_HEADER + ",x_m"] + [r + ",1" for r in _rows()], r"duplicate column\(s\) \['x_m'\]"),
+    ([GOOD_HEADER] + _rows()[:3] + ["0.150,-1.5,0,1,0,0,0"] + _rows()[4:],
+     r"line 5, column t_s: time 0.15 s does not increase"),
+    ([GOOD_HEADER] + _rows()[:2] + ["0.200,-1.5,nan,1,0,0,0"] + _rows()[3:],
+     r"line 4, column y_m: value nan is not finite"),
+    ([GOOD_HEADER] + _rows()[:2] + ["0.200,-1.5,abc,1,0,0,0"] + _rows()[3:],
+     r"line 4, column y_m: not a number: 'abc'"),
+    ([GOOD_HEADER] + _rows()[:2] + ["0.200,-1.5,0,1,0,0"] + _rows()[3:],
+     r"line 4 has 6 fields, the header has 7"),
+    ([GOOD_HEADER] + _rows(5), r"5 data rows, need at least 6"),
+    (["# only a comment"], r"empty motion CSV"),
+    ([GOOD_HEADER] + _rows(z=2.0), r"leg \d leaves the stroke at t = 0 s"),
+])
+def test_csv_errors_name_file_line_and_column(tmp_path, lines, pattern):
+    path = tmp_path / "bad.csv"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(MotionError, match=re.escape(str(path)) + ".*" + pattern):
+        tr.from_csv(TSAI, path)
+
+
+def test_csv_missing_file_and_conflicting_elevation(tmp_path):
+    with pytest.raises(MotionError, match=r"nope.csv: motion CSV file not found"):
+        tr.from_csv(NSRT, tmp_path / "nope.csv")
+    path = tr.to_csv(tr.default_motion(NSRT, duration=1.0), tmp_path / "e.csv")
+    with pytest.raises(MotionError, match="elevation_rad column; give no elevation"):
+        tr.from_csv(NSRT, path, elevation=0.5)
+    with pytest.raises(MotionError, match=r"requested times .* leave the file's span"):
+        tr.from_csv(NSRT, path, t=np.array([0.5, 1.5]))
+    with pytest.raises(MotionError, match="smoothing must be"):
+        tr.from_csv(NSRT, path, smoothing=1e-3)
+    # Without an elevation column an elevation mount needs the argument.
+    no_base = tr.to_csv(tr.default_motion(NSRT, duration=1.0), tmp_path / "n.csv", base=False)
+    with pytest.raises(MotionError, match="give an elevation"):
+        tr.from_csv(NSRT, no_base)
+    assert_allclose(tr.from_csv(NSRT, no_base, elevation=0.3).elevation, 0.3, atol=0)
+
+
+# --------------------------------------------------------------------------- rejections
+
+def _first_violation(lengths, lo, hi):
+    bad = (lengths < lo) | (lengths > hi)
+    k, i = np.argwhere(bad)[0]
+    return k, i
+
+
+@pytest.mark.parametrize("amp", [[0.0, 0.3, 0, 0, 0, 0], [0, 0, 0, 0.3, 0, 0],
+                                 [0, 0, -0.2, 0, 0, 0]])
+def test_stroke_rejection_names_time_and_leg(amp):
+    t = np.linspace(0, 2, 201)
+    unchecked = tr.from_rpy(NSRT, t, home6(NSRT) + np.outer(np.sin(np.pi * t), amp),
+                            np.zeros((201, 6)), np.zeros((201, 6)),
+                            tr.elevation_profile(NSRT, t, 0.5), "u", check=False)
+    k, i = _first_violation(leg_lengths_loop(NSRT, unchecked), NSRT.leg_length_min,
+                            NSRT.leg_length_max)
+    with pytest.raises(MotionError, match=rf"sinusoid: leg {i + 1} leaves the stroke at "
+                                          rf"t = {t[k]:.6g} s"):
+        tr.sinusoid(NSRT, t, amp, 0.5, elevation=0.5)
+
+
+def test_leg_lengths_match_definition():
+    m = tr.default_motion(NSRT, duration=1.0)
+    assert_allclose(tr.leg_lengths(NSRT, m.position, m.rotation), leg_lengths_loop(NSRT, m),
+                    atol=1e-15)
+
+
+def test_elevation_limit_rejections_name_time():
+    t = np.arange(0.0, 200.0, 1.0)
+    with pytest.raises(MotionError, match=r"elevation below the minimum at t = 0 s"):
+        tr.static(NSRT, t, elevation=0.0)
+    # E = 80 + 20 sin(2 pi t / 1000) deg passes 90 deg after 1000/12 = 83.3 s.
+    with pytest.raises(MotionError, match=r"elevation above the maximum at t = 84 s"):
+        tr.sinusoid(NSRT, t, 0, 0, elevation=(80 * DEG, 20 * DEG, 1e-3))
+
+
+def test_rate_and_acceleration_rejections_name_time():
+    mt = NSRT.mount
+    t = np.arange(0.0, 5.0, 0.01) + 0.005
+    # Edot = acc t exceeds rate_max (= acc_max here) after 1 s: first sample 1.005 s.
+    with pytest.raises(MotionError, match=r"elevation rate above the limit at t = 1.005 s"):
+        tr.slew(NSRT, 10 * DEG, 80 * DEG, rate=2 * mt.elevation_rate_max, t=t)
+    with pytest.raises(MotionError, match=r"elevation acceleration above the limit at "
+                                          r"t = 0.005 s"):
+        tr.slew(NSRT, 10 * DEG, 80 * DEG, acc=2 * mt.elevation_acc_max, t=t)
+    # Edot = 1 deg * 2 pi 0.5 Hz cos(...) = pi deg/s > 0.5 deg/s from the first sample.
+    with pytest.raises(MotionError, match=r"elevation rate above the limit at t = 0.005 s"):
+        tr.sinusoid(NSRT, t, 0, 0, elevation=(45 * DEG, 1 * DEG, 0.5))
+
+
+def test_fixed_mount_rejects_base_motion():
+    t = np.linspace(0, 1, 11)
+    with pytest.raises(MotionError, match="fixed mount: give no elevation"):
+        tr.static(TSAI, t, elevation=0.3)
+    with pytest.raises(MotionError, match="fixed mount: give no azimuth"):
+        tr.sinusoid(TSAI, t, 0, 0, azimuth=(0, 0.1, 1))
+    with pytest.raises(MotionError, match="slew: parameter set tsai2000 has a fixed mount"):
+        tr.slew(TSAI, 0.1, 0.2)
+    m = tr.static(TSAI, t)
+    rate = np.zeros(11)
+    rate[4] = 1e-3
+    bad = Motion(**{k: getattr(m, k) for k in tr._ARRAY_FIELDS if k != "azimuth_rate"},
+                 azimuth_rate=rate, name="hand-made")
+    with pytest.raises(MotionError, match=r"hand-made: a fixed mount \(tsai2000\) cannot have "
+                                          r"elevation or azimuth motion \(nonzero at t = 0.4 s\)"):
+        tr.check_motion(TSAI, bad)
+
+
+def test_elevation_mount_needs_elevation_and_valid_specs():
+    t = np.linspace(0, 1, 11)
+    with pytest.raises(MotionError, match="has an elevation mount: give an elevation"):
+        tr.static(NSRT, t)
+    with pytest.raises(MotionError, match=r"elevation must be an angle \(rad\) or"):
+        tr.static(NSRT, t, elevation=(0.5, 0.1))
+    with pytest.raises(MotionError, match=r"azimuth must be an angle"):
+        tr.static(NSRT, t, elevation=0.5, azimuth="north")
+
+
+def test_bad_shapes_and_arguments():
+    t = np.linspace(0, 1, 11)
+    with pytest.raises(MotionError, match=r"amplitude must be a scalar or a finite 6-vector.*"
+                                          r"shape \(5,\)"):
+        tr.sinusoid(NSRT, t, np.zeros(5), 0.1, elevation=0.5)
+    with pytest.raises(MotionError, match="frequency must be >= 0"):
+        tr.sinusoid(NSRT, t, 0.01, -1.0, elevation=0.5)
+    with pytest.raises(MotionError, match="pose must be"):
+        tr.static(NSRT, t, elevation=0.5, pose=[0, 0, 1])
+    with pytest.raises(MotionError, match="strictly increasing"):
+        tr.static(NSRT, t[::-1], elevation=0.5)
+    with pytest.raises(MotionError, match="non-empty 1-D"):
+        tr.static(NSRT, np.zeros((2, 2)), elevation=0.5)
+    with pytest.raises(MotionError, match="t1 > t0"):
+        tr.min_jerk(NSRT, t, home6(NSRT), home6(NSRT), t0=1.0, t1=1.0, elevation=0.5)
+    with pytest.raises(MotionError, match="rate .* and acc .* must be > 0"):
+        tr.slew(NSRT, 0.2, 0.3, rate=0.0)
+    m = tr.static(NSRT, t, elevation=0.5)
+    kw = {k: getattr(m, k) for k in tr._ARRAY_FIELDS}
+    with pytest.raises(MotionError, match=r"Motion.position must have shape \(11, 3\)"):
+        Motion(**{**kw, "position": np.zeros((11, 2))})
+    with pytest.raises(MotionError, match="Motion.velocity contains non-finite"):
+        Motion(**{**kw, "velocity": np.full((11, 3), np.nan)})
+    R = m.rotation.copy()
+    R[3] *= 1.01
+    with pytest.raises(MotionError, match=r"rotation at t = 0.3 s is not a rotation matrix"):
+        tr.check_motion(NSRT, Motion(**{**kw, "rotation": R}, name="m"))
+
+
+def test_to_csv_rejects_rpy_singularity(tmp_path):
+    m = tr.static(TSAI, [0.0])
+    R = rpy_to_matrix(np.array([0.0, np.pi / 2, 0.0]))[None]
+    kw = {k: getattr(m, k) for k in tr._ARRAY_FIELDS}
+    with pytest.raises(MotionError, match=r"pitch at t = 0 s is at \+-90 deg"):
+        tr.to_csv(Motion(**{**kw, "rotation": R}, name="m"), tmp_path / "x.csv")
+
+
+def test_motion_select_keeps_fields():
+    m = tr.default_motion(NSRT, duration=1.0)
+    s = m.select(slice(10, 20))
+    assert len(s) == 10 and s.name == m.name
+    assert_allclose(s.acceleration, m.acceleration[10:20], atol=0)
