@@ -129,7 +129,7 @@ def series_by_elevation(path: str | Path, t: np.ndarray, forces: dict[float, np.
     cmap = plt.get_cmap("viridis")
     keys = sorted(forces)
     for k, e in enumerate(keys):
-        c = cmap(k / max(len(keys) - 1, 1))
+        c = cmap(0.9 * k / max(len(keys) - 1, 1))  # avoid the faint yellow end
         for i, ax in enumerate(axes):
             ax.plot(t, forces[e][:, i], color=c, lw=1.0, label=f"{model}, E = {e:g} deg")
     _legend(axes, len(keys))

@@ -1,0 +1,426 @@
+"""Elevation sweep: actuator loads over the sky, in parallel, resumable.
+
+For every elevation the chosen motion runs through the chosen engine(s); per actuator the
+max, min and RMS force, whether it sees tension (< 0) and/or compression (> 0), the peak
+top-joint reaction and the peak elevation-drive torque are kept. Each completed elevation is
+written at once (``elevations/E045.00.json`` + ``.npz``, atomically; the JSON is the
+completion marker), so an interrupted sweep keeps its work and ``resume=True`` skips it.
+
+The static fit: per actuator, the force at rest at the home pose is fitted over the swept
+elevations as ``f(E) = a sin E + b cos E`` and ``f(E) = a sin E + b cos E + c`` by least
+squares (exact for a rigid mechanism at rest: gravity in B is g (0, -cos E, sin E) and the
+static forces are linear in gravity, physics-notes section 5), with the fit residual.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nsrt_sim import plots, result_io
+from nsrt_sim.params import FixedMount, PlatformParams, load_params
+from nsrt_sim.trajectory import MotionError
+
+from . import engines, motions
+
+#: --engine choices -> engines run
+ENGINE_CHOICES = {"analytic": ("analytic",), "mujoco": ("mujoco-inverse",),
+                  "both": ("analytic", "mujoco-inverse")}
+_LABEL = {"analytic": "analytic", "mujoco-inverse": "mujoco"}
+
+
+class SweepError(ValueError):
+    """Bad sweep settings (elevations, engine, resume of a different sweep)."""
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """What one sweep computes (compared on ``--resume``).
+
+    Attributes
+    ----------
+    params : str, parameter file
+    params_sha256 : str
+    motion : str, motion name (validation.motions)
+    duration, sample_rate : float or None, s and Hz
+    engine : "analytic", "mujoco" or "both"
+    analytic_variant, mujoco_variant : str
+    """
+
+    params: str
+    params_sha256: str
+    motion: str
+    duration: float | None
+    sample_rate: float | None
+    engine: str
+    analytic_variant: str = "exact"
+    mujoco_variant: str = "upu"
+
+    def runs(self) -> list[tuple[str, str]]:
+        """(engine, variant) pairs to run."""
+        if self.engine not in ENGINE_CHOICES:
+            raise SweepError(f"unknown engine {self.engine!r} "
+                             f"(known: {', '.join(ENGINE_CHOICES)})")
+        var = {"analytic": self.analytic_variant, "mujoco-inverse": self.mujoco_variant}
+        return [(e, engines.check_variant(e, var[e])) for e in ENGINE_CHOICES[self.engine]]
+
+    def key(self) -> dict[str, Any]:
+        """The settings that must match for ``--resume`` (the file path itself may move)."""
+        d = asdict(self)
+        d.pop("params")
+        return d
+
+
+def parse_elevations(spec: str | None, params: PlatformParams) -> np.ndarray:
+    """Elevations in degrees from ``"10,20,30"``, ``"5:90:5"`` (end included) or None.
+
+    None gives 5..90 deg in 5 deg steps within the mount limits. Raises SweepError for a
+    malformed list, a fixed mount, or an elevation outside the mount limits.
+    """
+    if isinstance(params.mount, FixedMount):
+        raise SweepError(f"parameter set {params.name} has a fixed mount: nothing to sweep")
+    lo, hi = np.degrees(params.mount.elevation_min), np.degrees(params.mount.elevation_max)
+    if spec is None:
+        e = np.arange(5.0, 90.0 + 1e-9, 5.0)
+        e = e[(e >= lo - 1e-9) & (e <= hi + 1e-9)]
+    else:
+        try:
+            if ":" in spec:
+                parts = [float(x) for x in spec.split(":")]
+                if len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0]:
+                    raise ValueError
+                n = int(np.floor((parts[1] - parts[0]) / parts[2] + 1e-9)) + 1
+                e = parts[0] + parts[2] * np.arange(n)
+            else:
+                e = np.array([float(x) for x in spec.split(",") if x.strip()])
+        except ValueError:
+            raise SweepError(f"--elevations {spec!r}: give a list like 10,20,30 or a range "
+                             "start:stop:step in degrees (stop included)") from None
+        if e.size == 0 or not np.all(np.isfinite(e)):
+            raise SweepError(f"--elevations {spec!r}: no elevations")
+    bad = e[(e < lo - 1e-9) | (e > hi + 1e-9)]
+    if bad.size:
+        raise SweepError(f"elevation {bad[0]:g} deg is outside the mount limits "
+                         f"{lo:g}..{hi:g} deg of {params.name}")
+    return np.unique(np.round(e, 9))
+
+
+def _stem(elevation_deg: float) -> str:
+    return f"E{elevation_deg:06.2f}"
+
+
+def elevation_stats(result_force: np.ndarray, t: np.ndarray, top: np.ndarray | None,
+                    drive: np.ndarray | None) -> dict[str, Any]:
+    """Per-actuator load statistics of one run.
+
+    Parameters
+    ----------
+    result_force : (N, 6) N
+    t : (N,) s
+    top : (N, 6, 3) N or None, top-joint reaction forces
+    drive : (N, 2) N m or None
+
+    Returns
+    -------
+    dict with max, min, rms (6,) N; tension, compression (6,) bool; peak_top_joint (6,) N or
+    None; peak_elevation_torque N m or None; worst (actuator 1..6, time s, force N).
+    """
+    f = np.asarray(result_force)
+    k, i = np.unravel_index(int(np.argmax(np.abs(f))), f.shape)
+    return {
+        "max": f.max(0), "min": f.min(0), "rms": np.sqrt(np.mean(f**2, 0)),
+        "tension": f.min(0) < 0, "compression": f.max(0) > 0,
+        "peak_top_joint": None if top is None else np.linalg.norm(top, axis=-1).max(0),
+        "peak_elevation_torque": None if drive is None else float(np.abs(drive[:, 0]).max()),
+        "worst": {"actuator": int(i) + 1, "time_s": float(t[k]), "force_N": float(f[k, i])},
+    }
+
+
+def run_elevation(config: SweepConfig, elevation_deg: float, out: str | Path) -> dict[str, Any]:
+    """Compute one elevation and write its files; returns its JSON record."""
+    params = load_params(config.params)
+    el = float(np.radians(elevation_deg))
+    motion = motions.make_motion(params, config.motion, el, duration=config.duration,
+                                 sample_rate=config.sample_rate)
+    home = motions.make_motion(params, "static", el, duration=1.0, sample_rate=1.0)
+    record: dict[str, Any] = {"elevation_deg": elevation_deg, "config": config.key(),
+                              "engines": {}}
+    arrays: dict[str, np.ndarray] = {"t": motion.t}
+    forces = {}
+    t0 = time.perf_counter()
+    for engine, variant in config.runs():
+        res = engines.run(engine, variant, params, motion)
+        stat = engines.run(engine, variant, params, home)
+        name = _LABEL[engine]
+        forces[name] = res.actuator_force
+        arrays[f"force_{name}"] = res.actuator_force
+        s = elevation_stats(res.actuator_force, res.t, res.top_joint_force, res.drive_torque)
+        s["variant"] = variant
+        s["static_force"] = stat.actuator_force[0]
+        s["wall_time_s"] = res.meta.get("wall_time_s")
+        record["engines"][name] = s
+    if len(forces) == 2:
+        record["max_abs_difference_N"] = float(np.abs(forces["analytic"]
+                                                      - forces["mujoco"]).max())
+    record["wall_time_s"] = time.perf_counter() - t0
+    out = Path(out) / "elevations"
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / (_stem(elevation_deg) + ".tmp.npz")
+    np.savez(tmp, **arrays)
+    tmp.replace(out / (_stem(elevation_deg) + ".npz"))
+    result_io.write_json(out / (_stem(elevation_deg) + ".json"), record)  # completion marker
+    return result_io.to_jsonable(record)
+
+
+def completed(out: str | Path, config: SweepConfig) -> dict[float, dict]:
+    """Elevation (deg) -> record of the elevations already on disk for this config.
+
+    Raises SweepError if the folder holds elevations of a different sweep.
+    """
+    found = {}
+    d = Path(out) / "elevations"
+    for p in sorted(d.glob("E*.json")) if d.is_dir() else []:
+        rec = result_io.read_json(p)
+        if rec.get("config") != result_io.to_jsonable(config.key()):
+            raise SweepError(f"{p}: holds a sweep with other settings; use another --out or "
+                             "run without --resume")
+        if p.with_suffix(".npz").exists():
+            found[float(rec["elevation_deg"])] = rec
+    return found
+
+
+def static_fit(elevation_deg: np.ndarray, force: np.ndarray) -> dict[str, Any]:
+    """Least-squares fits f = a sin E + b cos E (+ c) per actuator.
+
+    Parameters
+    ----------
+    elevation_deg : (M,) deg
+    force : (M, 6) N
+
+    Returns
+    -------
+    dict: "sin_cos" and "sin_cos_const", each with coefficients a, b (and c) (6,) N, and the
+    residual max and RMS (6,) N; "force_scale" N (max |force|); None entries if there are
+    too few elevations.
+    """
+    e = np.radians(np.asarray(elevation_deg, float))
+    f = np.asarray(force, float)
+    scale = float(np.abs(f).max())
+    out: dict[str, Any] = {"force_scale_N": scale}
+    for name, cols in (("sin_cos", [np.sin(e), np.cos(e)]),
+                       ("sin_cos_const", [np.sin(e), np.cos(e), np.ones_like(e)])):
+        A = np.stack(cols, 1)
+        if e.size < A.shape[1]:
+            out[name] = None
+            continue
+        coef, *_ = np.linalg.lstsq(A, f, rcond=None)
+        r = A @ coef - f
+        fit = {"a_N": coef[0], "b_N": coef[1], "residual_max_N": np.abs(r).max(0),
+               "residual_rms_N": np.sqrt(np.mean(r**2, 0)),
+               "residual_relative": float(np.abs(r).max() / scale) if scale > 0 else 0.0,
+               "exactly_determined": bool(e.size == A.shape[1])}
+        if A.shape[1] == 3:
+            fit["c_N"] = coef[2]
+        out[name] = fit
+    return out
+
+
+def summarize(records: dict[float, dict], rating: float | None) -> dict[str, Any]:
+    """Aggregate per-elevation records: arrays per engine, worst case, margin, static fit."""
+    elev = np.array(sorted(records))
+    first = records[elev[0]]
+    summary: dict[str, Any] = {"elevations_deg": elev, "engines": {}}
+    for name in first["engines"]:
+        rows = [records[e]["engines"][name] for e in elev]
+        arr = {k: np.array([r[k] for r in rows], float) for k in ("max", "min", "rms",
+                                                                  "static_force")}
+        worst_row = max(range(len(rows)), key=lambda j: abs(rows[j]["worst"]["force_N"]))
+        w = rows[worst_row]["worst"]
+        worst = {**w, "elevation_deg": float(elev[worst_row]),
+                 "kind": "compression" if w["force_N"] > 0 else "tension"}
+        eng: dict[str, Any] = {
+            "variant": rows[0]["variant"],
+            "max_N": arr["max"], "min_N": arr["min"], "rms_N": arr["rms"],
+            "tension": np.array([r["tension"] for r in rows]),
+            "compression": np.array([r["compression"] for r in rows]),
+            "peak_top_joint_N": None if rows[0]["peak_top_joint"] is None
+            else np.array([r["peak_top_joint"] for r in rows], float),
+            "peak_elevation_torque_N_m": None if rows[0]["peak_elevation_torque"] is None
+            else np.array([r["peak_elevation_torque"] for r in rows], float),
+            "worst": worst,
+            "static_force_N": arr["static_force"],
+            "static_fit": static_fit(elev, arr["static_force"]),
+        }
+        if rating is not None:
+            eng["rating_N"] = rating
+            eng["margin_N"] = rating - abs(worst["force_N"])
+            eng["utilisation"] = abs(worst["force_N"]) / rating
+        summary["engines"][name] = eng
+    if all("max_abs_difference_N" in records[e] for e in elev):
+        summary["max_abs_difference_N"] = np.array([records[e]["max_abs_difference_N"]
+                                                    for e in elev])
+    return summary
+
+
+@dataclass
+class SweepOutcome:
+    """What :func:`run_sweep` did: summary, records, and which elevations were computed."""
+
+    summary: dict[str, Any]
+    computed: list[float]
+    skipped: list[float]
+    out: Path
+
+
+def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | Path, *,
+              jobs: int = 1, resume: bool = False, rating: float | None = None,
+              plot: bool = True, plot_elevations: Sequence[float] | None = None,
+              progress: bool = True) -> SweepOutcome:
+    """Run (or resume) a sweep and write sweep.json, sweep.csv, static_fit.csv and plots.
+
+    Parameters
+    ----------
+    config : SweepConfig
+    elevations_deg : elevations, deg (already checked: :func:`parse_elevations`)
+    out : output folder
+    jobs : worker processes (1: in this process)
+    resume : skip elevations already on disk (same config)
+    rating : actuator rating, N (margin = rating - worst |force|)
+    plot_elevations : elevations for the time-series plot (default: up to 5 spread out)
+    progress : show a tqdm progress bar (on stderr)
+    """
+    if jobs < 1:
+        raise SweepError(f"--jobs must be >= 1, got {jobs}")
+    if rating is not None and not rating > 0:
+        raise SweepError(f"--rating must be > 0 N, got {rating}")
+    config.runs()  # validate engine and variants before starting workers
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    elev = [float(e) for e in elevations_deg]
+    done = completed(out, config) if resume else {}
+    todo = [e for e in elev if not any(abs(e - d) < 1e-9 for d in done)]
+    skipped = [e for e in elev if e not in todo]
+    records = {e: r for e, r in done.items() if any(abs(e - x) < 1e-9 for x in elev)}
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(elev), initial=len(skipped), unit="elevation", disable=not progress,
+               desc="sweep")
+    if jobs == 1 or len(todo) <= 1:
+        for e in todo:
+            records[e] = run_elevation(config, e, out)
+            bar.update(1)
+    else:
+        with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
+            futs = {pool.submit(run_elevation, config, e, out): e for e in todo}
+            for fut in cf.as_completed(futs):
+                records[futs[fut]] = fut.result()
+                bar.update(1)
+    bar.close()
+    summary = summarize(records, rating)
+    summary["config"] = config
+    summary["computed_deg"], summary["skipped_deg"] = todo, skipped
+    _write_tables(out, summary)
+    if plot:
+        summary["plots"] = _plots(out, summary, plot_elevations)
+    result_io.write_json(out / "sweep.json", summary)
+    return SweepOutcome(summary, todo, skipped, out)
+
+
+def _write_tables(out: Path, summary: dict) -> None:
+    elev = summary["elevations_deg"]
+    lines = ["engine,elevation_deg,actuator,max_N,min_N,rms_N,tension,compression,"
+             "peak_top_joint_N,peak_elevation_torque_N_m,static_force_N"]
+    for name, eng in summary["engines"].items():
+        for j, e in enumerate(elev):
+            for i in range(6):
+                top = "" if eng["peak_top_joint_N"] is None else repr(eng["peak_top_joint_N"][j, i])
+                drv = ("" if eng["peak_elevation_torque_N_m"] is None
+                       else repr(eng["peak_elevation_torque_N_m"][j]))
+                lines.append(f"{name},{e!r},{i + 1},{eng['max_N'][j, i]!r},"
+                             f"{eng['min_N'][j, i]!r},{eng['rms_N'][j, i]!r},"
+                             f"{int(eng['tension'][j, i])},{int(eng['compression'][j, i])},"
+                             f"{top},{drv},{eng['static_force_N'][j, i]!r}")
+    (out / "sweep.csv").write_text("\n".join(lines) + "\n")
+    fit_lines = ["engine,actuator,model,a_N,b_N,c_N,residual_max_N,residual_rms_N"]
+    for name, eng in summary["engines"].items():
+        for model, fit in eng["static_fit"].items():
+            if model == "force_scale_N" or fit is None:
+                continue
+            for i in range(6):
+                c = repr(fit["c_N"][i]) if "c_N" in fit else ""
+                fit_lines.append(f"{name},{i + 1},{model},{fit['a_N'][i]!r},{fit['b_N'][i]!r},"
+                                 f"{c},{fit['residual_max_N'][i]!r},"
+                                 f"{fit['residual_rms_N'][i]!r}")
+    (out / "static_fit.csv").write_text("\n".join(fit_lines) + "\n")
+
+
+def _plots(out: Path, summary: dict, plot_elevations: Sequence[float] | None) -> list[str]:
+    elev = np.asarray(summary["elevations_deg"])
+    cfg = summary["config"]
+    files = []
+    if plot_elevations is None:
+        idx = np.unique(np.linspace(0, elev.size - 1, min(5, elev.size)).round().astype(int))
+        sel = [float(elev[i]) for i in idx]
+    else:
+        sel = [float(e) for e in plot_elevations if np.any(np.abs(elev - e) < 1e-9)]
+    for name, eng in summary["engines"].items():
+        model = f"{name} {eng['variant']}"
+        files.append(plots.force_envelope(
+            out / "plots" / f"envelope_{name}.png", elev, eng["max_N"], eng["min_N"],
+            eng["rms_N"], f"Actuator force envelope vs elevation: {cfg.motion} motion, "
+            f"{Path(cfg.params).stem}", model, eng.get("rating_N")))
+        series = {}
+        t = None
+        for e in sel:
+            with np.load(out / "elevations" / (_stem(e) + ".npz")) as z:
+                t = z["t"]
+                series[e] = z[f"force_{name}"]
+        if series:
+            files.append(plots.series_by_elevation(
+                out / "plots" / f"forces_vs_time_{name}.png", t, series,
+                f"Actuator driving force vs time at selected elevations: {cfg.motion} motion, "
+                f"{Path(cfg.params).stem}", model))
+    return [str(Path(f).relative_to(out)) for f in files]
+
+
+def format_summary(summary: dict) -> str:
+    """A short readable text summary of a sweep."""
+    lines = []
+    elev = summary["elevations_deg"]
+    lines.append(f"swept {len(elev)} elevations {elev[0]:g}..{elev[-1]:g} deg "
+                 f"({len(summary['computed_deg'])} computed, "
+                 f"{len(summary['skipped_deg'])} resumed from disk)")
+    for name, eng in summary["engines"].items():
+        w = eng["worst"]
+        lines.append(f"{name} {eng['variant']}: worst |force| {abs(w['force_N']):.4g} N "
+                     f"({w['kind']}) on actuator {w['actuator']} at E = "
+                     f"{w['elevation_deg']:g} deg, t = {w['time_s']:.4g} s")
+        if "margin_N" in eng:
+            lines.append(f"  rating {eng['rating_N']:g} N: margin {eng['margin_N']:.4g} N "
+                         f"({100 * eng['utilisation']:.1f} % used)")
+        if eng["peak_elevation_torque_N_m"] is not None:
+            pk = np.asarray(eng["peak_elevation_torque_N_m"])
+            lines.append(f"  peak elevation-drive torque {pk.max():.4g} N m at E = "
+                         f"{elev[int(np.argmax(pk))]:g} deg")
+        fit = eng["static_fit"]["sin_cos"]
+        if fit is not None:
+            lines.append(f"  static fit f = a sin E + b cos E: max residual "
+                         f"{np.max(fit['residual_max_N']):.3g} N "
+                         f"({fit['residual_relative']:.2g} of "
+                         f"{eng['static_fit']['force_scale_N']:.4g} N)")
+            lines.append("    a (N): " + ", ".join(f"{x:.4g}" for x in fit["a_N"]))
+            lines.append("    b (N): " + ", ".join(f"{x:.4g}" for x in fit["b_N"]))
+    if "max_abs_difference_N" in summary:
+        lines.append(f"analytic vs mujoco: max |difference| "
+                     f"{np.max(summary['max_abs_difference_N']):.3g} N")
+    return "\n".join(lines)
+
+
+__all__ = ["SweepConfig", "SweepError", "parse_elevations", "run_sweep", "static_fit",
+           "format_summary", "MotionError"]
