@@ -1,0 +1,222 @@
+"""Mass model and inertia wrenches of every moving body (pure numpy, component-first).
+
+Inertia wrench of a body (physics-notes section 4), including gravity:
+``F^ = m (g - a_c)`` and ``n^ = -(I wdot + w x I w)`` about the centre of mass, with the
+*absolute* (inertial-frame) CoM acceleration, angular velocity and angular acceleration
+expressed in base coordinates (section 5):
+
+    a_abs = Omdot x X + Om x (Om x X) + 2 Om x v_rel + a_rel,   X = x - r_EB
+    w_abs = Om + w_rel,  wdot_abs = Omdot + Om x w_rel + wdot_rel
+
+where X is the point relative to the world origin (the elevation axis point r_EB, fixed in
+the world) and the ``_rel`` quantities are relative to B.
+
+Leg spins per variant (physics-notes section 3 table): cylinder ``w = w_perp + lam_c s``,
+piston ``w = w_perp + lam_p s``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from nsrt_sim.params import ElevationMount, PlatformParams
+
+from .kinematics import LegState, rotate_points
+from .vec3 import cross, dot
+
+#: variant -> (cylinder spin from the base U-joint, piston spin from the top U-joint,
+#: piston spins with the cylinder)
+VARIANT_SPINS: dict[str, tuple[bool, bool, bool]] = {
+    "simplified": (False, False, True),
+    "complete": (False, True, False),
+    "exact": (True, True, False),
+    "exact_ups": (True, False, True),
+}
+
+
+@dataclass(frozen=True)
+class MassModel:
+    """Mass properties in the form the model uses.
+
+    Attributes
+    ----------
+    platform_mass : kg, platform + subreflector + the six yokes (composite)
+    platform_com : (3,) m, composite CoM in P
+    platform_inertia : (3, 3) kg m^2, composite inertia about its CoM, P axes
+    m1, e1, in1, ia1 : cylinder mass, CoM offset from b_i, normal and axial inertia
+    m2, e2, in2, ia2 : piston mass, CoM offset from a_i, normal and axial inertia
+    yoke_mass : kg; yoke_inertia : (3, 3) kg m^2 about the joint centre, P axes
+    axis_point : (3,) m, r_EB in B (zero for a fixed mount)
+    """
+
+    platform_mass: float
+    platform_com: np.ndarray
+    platform_inertia: np.ndarray
+    m1: float
+    e1: float
+    in1: float
+    ia1: float
+    m2: float
+    e2: float
+    in2: float
+    ia2: float
+    yoke_mass: float
+    yoke_inertia: np.ndarray
+    axis_point: np.ndarray
+
+    @staticmethod
+    def of(params: PlatformParams) -> MassModel:
+        """Composite platform (platform + yokes rigid with it) and leg bodies of ``params``."""
+        pl, yk = params.platform, params.yoke
+        a = np.asarray(params.platform_joints)
+        m = pl.mass + 6 * yk.mass
+        com = (pl.mass * pl.com + yk.mass * a.sum(0)) / m
+
+        def shift(mass: float, d: np.ndarray) -> np.ndarray:
+            # Parallel-axis term of a point mass at offset d.
+            return mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+
+        inertia = pl.inertia + shift(pl.mass, pl.com - com)
+        for ai in a:
+            # yoke inertia is given about the joint centre: move it to the yoke CoM (= a_i,
+            # zero shift) and then to the composite CoM.
+            inertia = inertia + yk.inertia + shift(yk.mass, ai - com)
+        ax = (np.array([0.0, 0.0, params.mount.axis_offset])
+              if isinstance(params.mount, ElevationMount) else np.zeros(3))
+        c, p = params.cylinder, params.piston
+        return MassModel(m, com, inertia, c.mass, c.com_offset, c.inertia_normal,
+                         c.inertia_axial, p.mass, p.com_offset, p.inertia_normal,
+                         p.inertia_axial, yk.mass, np.asarray(yk.inertia), ax)
+
+
+@dataclass
+class BaseChunk:
+    """Mount motion of n samples, component-first: (3, n, 1) arrays; ``om`` None if at rest."""
+
+    om: np.ndarray | None
+    omd: np.ndarray | None
+    g: np.ndarray
+
+
+@dataclass
+class BodyWrenches:
+    """Inertia wrenches (gravity included) of one chunk, component-first, in B.
+
+    Leg bodies: (3, n, 6) forces and moments about their CoMs; platform: (3, n, 1), about
+    the composite CoM. ``lam_c``/``lam_p`` (n, 6) are the spins used (rad/s).
+    """
+
+    f1: np.ndarray
+    n1: np.ndarray
+    f2: np.ndarray
+    n2: np.ndarray
+    fp: np.ndarray
+    np_: np.ndarray
+    c: np.ndarray          # R c_P, composite CoM relative to the platform origin, (3, n, 1)
+    x1: np.ndarray         # cylinder CoMs relative to the world origin, (3, n, 6)
+    x2: np.ndarray         # piston CoMs relative to the world origin
+    xp: np.ndarray         # composite CoM relative to the world origin, (3, n, 1)
+    lam_c: np.ndarray
+    lam_p: np.ndarray
+    wp: np.ndarray         # platform absolute angular velocity, (3, n, 1)
+    wdp: np.ndarray        # platform absolute angular acceleration
+
+
+def _to_absolute(bc: BaseChunk, x: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    if bc.om is None:
+        return a
+    return a + cross(bc.omd, x) + cross(bc.om, cross(bc.om, x) + 2.0 * v)
+
+
+def _leg_moment(s: np.ndarray, w: np.ndarray, wd: np.ndarray, i_n: float,
+                i_a: float) -> np.ndarray:
+    """-(I wdot + w x I w) for I = I_n (1 - s s^T) + I_a s s^T."""
+    di = i_a - i_n
+    return -(i_n * wd + di * (dot(s, wd) * s + dot(s, w) * cross(w, s)))
+
+
+def mat_vec(rot: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``R x`` for (n, 3, 3) and (3, n, 1) -> (3, n, 1)."""
+    return np.stack([rot[:, k, 0:1] * x[0] + rot[:, k, 1:2] * x[1] + rot[:, k, 2:3] * x[2]
+                     for k in range(3)])
+
+
+def mat_t_vec(rot: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``R^T x`` for (n, 3, 3) and (3, n, 1) -> (3, n, 1)."""
+    return np.stack([rot[:, 0, k:k + 1] * x[0] + rot[:, 1, k:k + 1] * x[1]
+                     + rot[:, 2, k:k + 1] * x[2] for k in range(3)])
+
+
+def rigid_moment(rot: np.ndarray, inertia_p: np.ndarray, w: np.ndarray,
+                 wd: np.ndarray) -> np.ndarray:
+    """-(I wdot + w x I w) with ``I = R I_P R^T``; rot (n, 3, 3), w, wd (3, n, 1)."""
+    iw = mat_vec(rot, np.einsum("ij,jnk->ink", inertia_p, mat_t_vec(rot, w)))
+    iwd = mat_vec(rot, np.einsum("ij,jnk->ink", inertia_p, mat_t_vec(rot, wd)))
+    return -(iwd + cross(w, iw))
+
+
+def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rot: np.ndarray,
+                  v: np.ndarray, w: np.ndarray, vd: np.ndarray, wd: np.ndarray,
+                  bc: BaseChunk, b: np.ndarray) -> BodyWrenches:
+    """Inertia wrenches of all bodies for one chunk (see the module docstring).
+
+    Parameters
+    ----------
+    mm : MassModel
+    st : LegState with the spins the variant needs
+    variant : one of :data:`VARIANT_SPINS`
+    p, v, vd, w, wd : (3, n, 1) platform pose/twist/acceleration relative to B
+    rot : (n, 3, 3) platform2base
+    bc : BaseChunk
+    b : (3, 1, 6) base joint centres
+    """
+    base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
+    s, sd, sdd, length, rate = st.s, st.sdot, st.sddot, st.length, st.rate
+    zero = np.zeros_like(length)
+    lam_c, lamd_c = (st.lam_c, st.lamdot_c) if base_spin else (zero, zero)
+    if with_cyl:
+        lam_p, lamd_p = lam_c, lamd_c
+    else:
+        lam_p, lamd_p = (st.lam_p, st.lamdot_p) if top_spin else (zero, zero)
+    ax = mm.axis_point[:, None, None]
+    g = bc.g
+    # Cylinder: CoM b + e1 s.
+    x1 = b - ax + mm.e1 * s
+    v1 = mm.e1 * sd
+    a1 = _to_absolute(bc, x1, v1, mm.e1 * sdd)
+    f1 = mm.m1 * (g - a1)
+    # Piston: CoM b + (l - e2) s.
+    le = length - mm.e2
+    x2 = b - ax + le * s
+    v2 = le * sd + rate * s
+    a2 = _to_absolute(bc, x2, v2, le * sdd + 2.0 * rate * sd + st.acc * s)
+    f2 = mm.m2 * (g - a2)
+    # Leg angular velocities and accelerations.
+    wc = st.w_perp + lam_c * s
+    wdc = st.wdot_perp + lamd_c * s + lam_c * sd
+    wpi = st.w_perp + lam_p * s
+    wdpi = st.wdot_perp + lamd_p * s + lam_p * sd
+    if bc.om is not None:
+        wdc = wdc + bc.omd + cross(bc.om, wc)
+        wdpi = wdpi + bc.omd + cross(bc.om, wpi)
+        wc = wc + bc.om
+        wpi = wpi + bc.om
+    n1 = _leg_moment(s, wc, wdc, mm.in1, mm.ia1)
+    n2 = _leg_moment(s, wpi, wdpi, mm.in2, mm.ia2)
+    # Composite platform.
+    c = rotate_points(rot, mm.platform_com[None, :])
+    xp = p + c - ax
+    wc_ = cross(w, c)
+    vp = v + wc_
+    ap = _to_absolute(bc, xp, vp, vd + cross(wd, c) + cross(w, wc_))
+    fp = mm.platform_mass * (g - ap)
+    if bc.om is not None:
+        wdp = wd + bc.omd + cross(bc.om, w)
+        wp = w + bc.om
+    else:
+        wdp, wp = wd, w
+    npl = rigid_moment(rot, mm.platform_inertia, wp, wdp)
+    return BodyWrenches(f1=f1, n1=n1, f2=f2, n2=n2, fp=fp, np_=npl, c=c, x1=x1, x2=x2, xp=xp,
+                        lam_c=lam_c, lam_p=lam_p, wp=wp, wdp=wdp)

@@ -1,0 +1,237 @@
+"""Inverse dynamics of the 6-UPU platform by Tsai's principle of virtual work.
+
+Physics-notes sections 4 and 5. With the inertia wrenches of every body (gravity included,
+absolute accelerations, :mod:`analytic.bodies`) and each body's velocity Jacobian with respect
+to the platform twist ``xdot = [v; w]`` *relative to the base*,
+
+    J_p^T tau = -[ F^_pl + sum_i ( J_c1^T f^_1 + J_wc^T n^_c + J_c2^T f^_2 + J_wp^T n^_p ) ].
+
+Per leg every term is ``J_b^T y_i`` (a force y_i at a_i, ``J_b^T y = [y; r x y]``) plus a
+pure moment from the top U-joint spin Jacobian:
+
+    y_i = (e1/l) P F1 + ((l - e2)/l) P F2 + (s.F2) s + (n_sum x s) / l,   P = 1 - s s^T
+    n_sum = n1 + n2 + kc h1 + kp (h4.s) h4
+    kc = (h1.s) s.(n1 [+ n2 for exact_ups]) / (1 - (h1.s)^2)    (base U-joint spin Jacobian)
+    kp = s.n2 / (1 - (h4.s)^2),  moment kp (s - (h4.s) h4)       (top U-joint spin Jacobian)
+
+The drive torques are the generalised forces of the mount coordinates: a virtual rotation of
+the whole mount about the elevation axis (x_B through r_EB) or the azimuth axis (world Z
+through the world origin) with the relative pose frozen; the actuator forces are internal
+and do no work in it:
+
+    tau_E = -x_B . M_O,   tau_A = -Z . M_O,   M_O = sum_bodies (X x F^ + n^)
+
+with X the CoM relative to the world origin. They are the torques the drives must apply to
+move the hexapod's bodies (the dish's own inertia excluded); zero for a fixed mount.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nsrt_sim.params import ElevationMount, PlatformParams
+from nsrt_sim.results import Result
+from nsrt_sim.trajectory import Motion
+
+from .bodies import VARIANT_SPINS, BaseChunk, MassModel, body_wrenches, rigid_moment
+from .kinematics import (
+    DEFAULT_MIN_SIN,
+    LegGeometry,
+    SingularJacobianError,
+    condition_number,
+    jacobian_transpose,
+    leg_state,
+    solve6,
+)
+from .reactions import leg_reactions
+from .vec3 import cross, dot, to_first
+
+#: The model variants (physics-notes section 3).
+VARIANTS: tuple[str, ...] = tuple(VARIANT_SPINS)
+#: Condition number of J_p above which the solve is refused.
+MAX_CONDITION = 1e12
+
+
+class VariantError(ValueError):
+    """An unknown model variant name."""
+
+
+def check_variant(variant: str) -> str:
+    """Return ``variant`` if it is one of :data:`VARIANTS`, else raise :class:`VariantError`."""
+    if variant not in VARIANT_SPINS:
+        raise VariantError(f"unknown analytic variant {variant!r}; valid variants: "
+                           f"{', '.join(VARIANTS)}")
+    return variant
+
+
+def _generalised_force(st, bw, variant: str, mm: MassModel, h1: np.ndarray) -> np.ndarray:
+    """Q (n, 6) = F^_pl + sum of the legs' J^T wrench terms (module docstring)."""
+    base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
+    s, inv_l = st.s, 1.0 / st.length
+    f1, f2, n1, n2 = bw.f1, bw.f2, bw.n1, bw.n2
+    sf1, sf2 = dot(s, f1), dot(s, f2)
+    coef1, coef2 = mm.e1 * inv_l, (st.length - mm.e2) * inv_l
+    n_sum = n1 + n2
+    m_extra = None
+    if base_spin:
+        ns = dot(s, n1 + n2) if with_cyl else dot(s, n1)
+        n_sum = n_sum + (st.c1 * ns / (1.0 - st.c1 * st.c1)) * h1
+    if top_spin:
+        kp = dot(s, n2) / (1.0 - st.c4 * st.c4)
+        n_sum = n_sum + (kp * st.c4) * st.h4
+        m_extra = kp * (s - st.c4 * st.h4)
+    y = (coef1 * f1 + coef2 * f2 + (mm.e2 * inv_l * sf2 - coef1 * sf1) * s
+         + cross(n_sum, s) * inv_l)
+    mom = cross(st.r, y)
+    if m_extra is not None:
+        mom += m_extra
+    q = np.empty((s.shape[1], 6))
+    q[:, 0:3] = (y.sum(-1) + bw.fp[..., 0]).T
+    q[:, 3:6] = (mom.sum(-1) + (cross(bw.c, bw.fp) + bw.np_)[..., 0]).T
+    return q
+
+
+def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exact", *,
+                     reactions: bool = True, extras: bool = True, condition_norm: str = "fro",
+                     min_sin: float = DEFAULT_MIN_SIN, chunk: int = 2048) -> Result:
+    """Actuator forces, drive torques and joint reactions along a motion.
+
+    Parameters
+    ----------
+    params : PlatformParams
+    motion : Motion, platform motion relative to the base plus the mount's motion
+    variant : "simplified", "complete", "exact" (the real 6-UPU) or "exact_ups"
+    reactions : compute the joint reactions (:mod:`analytic.reactions`)
+    extras : store per-body inertia wrenches and spins in ``Result.extras``
+    condition_norm : "fro" (cheap, default) or "2" for ``Result.condition``
+    min_sin : U-joint singularity margin, see :func:`analytic.kinematics.leg_state`
+    chunk : samples per block (keeps the working set in cache)
+
+    Returns
+    -------
+    Result
+        ``actuator_force`` (N, 6) N, positive pushes the platform away from the base;
+        ``leg_length``, ``leg_rate`` (N, 6); ``drive_torque`` (N, 2) N m (elevation about
+        +x_B, azimuth about world +Z); ``passive_rotation_rate`` (N, 6) rad/s = lam_p - lam_c
+        of the variant; ``condition`` (N,) of J_p; joint reactions (N, 6, 3) in B (see
+        :mod:`nsrt_sim.results`); ``extras``: ``platform_wrench`` (N, 6) composite platform
+        (with yokes) about its CoM, ``cylinder_wrench``/``piston_wrench``/``yoke_wrench``
+        (N, 6, 6) about each body's CoM (force then moment, gravity included, B),
+        ``lam_c``/``lam_p`` (N, 6) rad/s.
+
+    Raises
+    ------
+    VariantError
+        Unknown variant.
+    UJointSingularityError, SingularJacobianError
+        At a singular pose, naming the time.
+    """
+    check_variant(variant)
+    if not isinstance(motion, Motion):
+        raise TypeError(f"motion must be a nsrt_sim.trajectory.Motion, got {type(motion)}")
+    if int(chunk) < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk}")
+    base_spin, top_spin, _ = VARIANT_SPINS[variant]
+    geom = LegGeometry.of(params)
+    mm = MassModel.of(params)
+    n_all = len(motion)
+    elev = isinstance(params.mount, ElevationMount)
+    moving = motion.moving_base
+    P, V, W = (to_first(x) for x in (motion.position, motion.velocity, motion.angular_velocity))
+    VD, WD = to_first(motion.acceleration), to_first(motion.angular_acceleration)
+    if elev:
+        e = motion.elevation
+        G = to_first(params.mount.gravity_in_base(e))
+        if moving:
+            from .base_motion import angular_acceleration_in_base, angular_velocity_in_base
+            OM = to_first(angular_velocity_in_base(e, motion.elevation_rate,
+                                                   motion.azimuth_rate))
+            OMD = to_first(angular_acceleration_in_base(e, motion.elevation_rate,
+                                                        motion.elevation_acc,
+                                                        motion.azimuth_rate,
+                                                        motion.azimuth_acc))
+    else:
+        G = np.broadcast_to(np.asarray(params.mount.gravity)[:, None], (3, n_all))
+
+    tau = np.empty((n_all, 6))
+    cond = np.empty(n_all)
+    drive = np.zeros((n_all, 2))
+    leg_len, leg_rate, prr = np.empty((n_all, 6)), np.empty((n_all, 6)), np.empty((n_all, 6))
+    rx = {k: np.empty((n_all, 6, 3)) for k in ("tf", "tm", "bf", "bm")} if reactions else {}
+    ex = {}
+    if extras:
+        ex = {"platform_wrench": np.empty((n_all, 6)), "cylinder_wrench": np.empty((n_all, 6, 6)),
+              "piston_wrench": np.empty((n_all, 6, 6)), "yoke_wrench": np.empty((n_all, 6, 6)),
+              "lam_c": np.empty((n_all, 6)), "lam_p": np.empty((n_all, 6))}
+    eye = np.eye(6)
+    for k0 in range(0, n_all, int(chunk)):
+        sl = slice(k0, min(n_all, k0 + int(chunk)))
+        n = sl.stop - sl.start
+        p, v, w = P[:, sl, None], V[:, sl, None], W[:, sl, None]
+        vd, wd = VD[:, sl, None], WD[:, sl, None]
+        rot = motion.rotation[sl]
+        bc = BaseChunk(om=OM[:, sl, None] if moving else None,
+                       omd=OMD[:, sl, None] if moving else None, g=G[:, sl, None])
+        st = leg_state(geom, p, rot, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
+                       min_sin=min_sin, t=motion.t[sl])
+        bw = body_wrenches(mm, st, variant, p, rot, v, w, vd, wd, bc, geom.b)
+        q = _generalised_force(st, bw, variant, mm, geom.h1)
+        jt = jacobian_transpose(st)
+        rhs = np.empty((n, 6, 7))
+        rhs[:, :, 0] = -q
+        rhs[:, :, 1:] = eye
+        x = solve6(jt, rhs)
+        c = condition_number(jt, x[:, :, 1:]) if condition_norm == "fro" else \
+            condition_number(jt, norm=condition_norm)
+        bad = ~(c < MAX_CONDITION)
+        if np.any(bad):
+            kb = int(np.argmax(bad))
+            raise SingularJacobianError(
+                f"actuator Jacobian J_p is singular at t = {motion.t[sl][kb]:.6g} s "
+                f"(condition number {c[kb]:.3g} >= {MAX_CONDITION:g})")
+        tau[sl] = x[:, :, 0]
+        cond[sl] = c
+        leg_len[sl], leg_rate[sl] = st.length, st.rate
+        prr[sl] = bw.lam_p - bw.lam_c
+        if elev:
+            mo = (cross(bw.x1, bw.f1) + cross(bw.x2, bw.f2) + bw.n1 + bw.n2).sum(-1) \
+                + (cross(bw.xp, bw.fp) + bw.np_)[..., 0]
+            ce, se = np.cos(motion.elevation[sl]), np.sin(motion.elevation[sl])
+            drive[sl, 0] = -mo[0]
+            drive[sl, 1] = -(ce * mo[1] - se * mo[2])
+        if reactions:
+            lr = leg_reactions(variant, st, bw, x[:, :, 0], mm.e1, mm.e2, geom.h1)
+            for key, val in (("tf", lr.top_force), ("tm", lr.top_moment),
+                             ("bf", lr.base_force), ("bm", lr.base_moment)):
+                rx[key][sl] = np.moveaxis(val, 0, -1)
+        if extras:
+            ex["platform_wrench"][sl] = np.concatenate([bw.fp, bw.np_], 0)[..., 0].T
+            ex["cylinder_wrench"][sl] = np.moveaxis(np.concatenate([bw.f1, bw.n1], 0), 0, -1)
+            ex["piston_wrench"][sl] = np.moveaxis(np.concatenate([bw.f2, bw.n2], 0), 0, -1)
+            ex["yoke_wrench"][sl] = np.moveaxis(
+                np.concatenate(_yoke_wrench(mm, st, bc, p, rot, bw), 0), 0, -1)
+            ex["lam_c"][sl], ex["lam_p"][sl] = bw.lam_c, bw.lam_p
+    from nsrt_sim import __version__ as nsrt_version
+
+    meta = {"engine": "analytic", "variant": variant, "params": params.name,
+            "params_sha256": params.sha256, "params_source": params.source,
+            "condition_norm": condition_norm, "numpy": np.__version__,
+            "nsrt_sim": nsrt_version, "motion": motion.name}
+    return Result(
+        t=np.array(motion.t), actuator_force=tau, leg_length=leg_len, leg_rate=leg_rate,
+        drive_torque=drive,
+        top_joint_force=rx.get("tf"), top_joint_moment=rx.get("tm"),
+        base_joint_force=rx.get("bf"), base_joint_moment=rx.get("bm"),
+        passive_rotation_rate=prr, condition=cond, extras=ex, meta=meta)
+
+
+def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray, rot: np.ndarray,
+                 bw) -> tuple[np.ndarray, np.ndarray]:
+    """Inertia wrench (3, n, 6) x2 of each yoke (part of the composite platform) about a_i."""
+    x = p + st.r - mm.axis_point[:, None, None]
+    a = st.aa
+    if bc.om is not None:
+        a = a + cross(bc.omd, x) + cross(bc.om, cross(bc.om, x) + 2.0 * st.va)
+    f = mm.yoke_mass * (bc.g - a)
+    m = np.broadcast_to(rigid_moment(rot, mm.yoke_inertia, bw.wp, bw.wdp), f.shape)
+    return f, np.array(m)

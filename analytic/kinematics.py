@@ -1,0 +1,425 @@
+"""Inverse and forward kinematics of the 6-UPU legs, relative to the base (pure numpy).
+
+Equations: physics-notes sections 2 and 3. Everything here is relative to the base frame B
+(the mount's motion enters only the dynamics). Poses are ``position`` (N, 3) m of the
+platform origin in B and ``rotation`` (N, 3, 3) platform2base; the platform twist is
+``[v; w]`` (velocity of the platform origin and angular velocity, both in B).
+
+U-joint angles
+--------------
+Base joint of leg i: the cross turns by ``theta1`` about h1 (fixed in B), the cylinder by
+``theta2`` about the cross axis ``h2 = cos(theta1) u0 + sin(theta1) n0`` (fixed in the
+cylinder, perpendicular to h1 and s), where ``n0`` is the unit projection of the home leg
+direction on the plane normal to h1 and ``u0 = n0 x h1``. Then ``theta1 = atan2(-p.u0, p.n0)``
+with ``p = s - (h1.s) h1``, and ``theta2 = atan2(h1.s, |p|) - atan2(h1.s0, |p0|)``: both are
+zero at home, and the cylinder's angular velocity is ``theta1' h1 + theta2' h2``.
+Top joint: the same construction in platform coordinates with h4 (fixed in P), the leg
+direction ``R^T s`` and the second axis g fixed in the piston; the piston's angular velocity
+relative to the platform is ``theta4' h4 + theta5' g``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from nsrt_sim.params import PlatformParams
+from nsrt_sim.rotations import rotvec_to_matrix
+from nsrt_sim.trajectory import Motion
+
+from .vec3 import cross, dot, to_first, to_last
+
+#: Smallest allowed sine of the angle between a U-joint first axis and its leg.
+DEFAULT_MIN_SIN = 1e-3
+
+
+class KinematicsError(ValueError):
+    """A pose the kinematics cannot handle (base class)."""
+
+
+class UJointSingularityError(KinematicsError):
+    """A leg is (nearly) parallel to a U-joint axis: |h.s| -> 1, the spin rate is undefined."""
+
+
+class ForwardKinematicsError(KinematicsError):
+    """Newton's method on the leg lengths did not converge."""
+
+
+class SingularJacobianError(KinematicsError):
+    """The actuator Jacobian J_p is singular or too ill-conditioned to solve."""
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """Constant per-leg geometry in component-first layout (see :mod:`analytic.vec3`).
+
+    Attributes
+    ----------
+    b : (3, 1, 6) m, base joint centres in B
+    a : (6, 3) m, platform joint centres in P
+    h1 : (3, 1, 6) unit, base U-joint first axes in B
+    h4 : (6, 3) unit, top U-joint first axes in P
+    """
+
+    b: np.ndarray
+    a: np.ndarray
+    h1: np.ndarray
+    h4: np.ndarray
+
+    @staticmethod
+    def of(params: PlatformParams) -> LegGeometry:
+        """Geometry of a parameter set."""
+        return LegGeometry(b=to_first(params.base_joints)[:, None, :],
+                           a=np.array(params.platform_joints), h1=to_first(params.base_axes)[:,
+                                                                                           None, :],
+                           h4=np.array(params.platform_axes))
+
+
+def rotate_points(rotation: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """``R @ x_j`` for rotations (n, 3, 3) and points (6, 3) -> (3, n, 6) component-first."""
+    out = np.empty((3, rotation.shape[0], pts.shape[0]))
+    for k in range(3):
+        # Three rank-1 products per component: cheaper than a batched matmul for 3x3.
+        out[k] = (rotation[:, k, 0:1] * pts[:, 0] + rotation[:, k, 1:2] * pts[:, 1]
+                  + rotation[:, k, 2:3] * pts[:, 2])
+    return out
+
+
+@dataclass
+class LegState:
+    """Leg kinematics of one chunk of n samples, component-first (internal to ``analytic``).
+
+    Vectors are (3, n, 6), scalars (n, 6). Spin fields are None when not requested.
+    """
+
+    r: np.ndarray          # R a_i, m
+    s: np.ndarray          # unit leg vectors
+    length: np.ndarray     # m
+    rate: np.ndarray       # m/s
+    acc: np.ndarray        # m/s^2
+    w_perp: np.ndarray     # rad/s
+    wdot_perp: np.ndarray  # rad/s^2
+    sdot: np.ndarray       # w_perp x s, 1/s
+    sddot: np.ndarray      # wdot_perp x s + w_perp x sdot, 1/s^2
+    va: np.ndarray         # velocity of a_i relative to B, m/s
+    aa: np.ndarray         # acceleration of a_i relative to B, m/s^2
+    c1: np.ndarray | None = None     # h1 . s
+    lam_c: np.ndarray | None = None  # exact base U-joint spin rate, rad/s
+    lamdot_c: np.ndarray | None = None
+    h4: np.ndarray | None = None     # R h4_i, (3, n, 6)
+    c4: np.ndarray | None = None     # h4 . s
+    lam_p: np.ndarray | None = None  # exact top U-joint spin rate, rad/s
+    lamdot_p: np.ndarray | None = None
+
+
+def _check_singular(c: np.ndarray, min_sin: float, which: str, t: np.ndarray | None) -> None:
+    d = 1.0 - c * c
+    if np.any(d < min_sin * min_sin):
+        k, i = np.unravel_index(np.argmin(d), d.shape)
+        when = f" at t = {t[k]:.6g} s" if t is not None else f" at sample {k}"
+        raise UJointSingularityError(
+            f"{which} U-joint of leg {i + 1} is singular{when}: the leg is within "
+            f"{np.degrees(np.arccos(min(1.0, abs(c[k, i])))):.3g} deg of the joint axis "
+            f"(|h.s| = {abs(c[k, i]):.9f}, limit sin = {min_sin:g})")
+
+
+def leg_state(geom: LegGeometry, p: np.ndarray, rot: np.ndarray, v: np.ndarray, w: np.ndarray,
+              vd: np.ndarray, wd: np.ndarray, *, base_spin: bool, top_spin: bool,
+              min_sin: float = DEFAULT_MIN_SIN, t: np.ndarray | None = None) -> LegState:
+    """Leg kinematics for n samples (physics-notes sections 2, 3).
+
+    Parameters
+    ----------
+    geom : LegGeometry
+    p, v, vd : (3, n, 1) m, m/s, m/s^2, platform origin position/velocity/acceleration in B
+    rot : (n, 3, 3) platform2base
+    w, wd : (3, n, 1) rad/s, rad/s^2, platform angular velocity/acceleration in B
+    base_spin, top_spin : compute the exact base/top U-joint spin rates and derivatives
+    min_sin : smallest allowed sin(angle(h, s)) before :class:`UJointSingularityError`
+    t : (n,) s, only used to name the time in errors
+
+    Returns
+    -------
+    LegState
+    """
+    r = rotate_points(rot, geom.a)
+    d = p + r - geom.b
+    length = np.sqrt(dot(d, d))
+    inv_l = 1.0 / length
+    s = d * inv_l
+    wr = cross(w, r)
+    va = v + wr
+    rate = dot(s, va)
+    w_perp = cross(s, va) * inv_l
+    aa = vd + cross(wd, r) + cross(w, wr)
+    acc = dot(s, aa) + length * dot(w_perp, w_perp)
+    wdot_perp = (cross(s, aa) - 2.0 * rate * w_perp) * inv_l
+    sdot = cross(w_perp, s)
+    sddot = cross(wdot_perp, s) + cross(w_perp, sdot)
+    st = LegState(r=r, s=s, length=length, rate=rate, acc=acc, w_perp=w_perp,
+                  wdot_perp=wdot_perp, sdot=sdot, sddot=sddot, va=va, aa=aa)
+    if base_spin:
+        h1 = geom.h1
+        c1 = dot(h1, s)
+        _check_singular(c1, min_sin, "base", t)
+        inv_d1 = 1.0 / (1.0 - c1 * c1)
+        q1 = dot(h1, w_perp)
+        lam = c1 * q1 * inv_d1
+        c1d = dot(h1, sdot)
+        # d/dt [c q / (1 - c^2)] = (c' q + c q' + 2 c c' lam) / (1 - c^2)
+        st.lamdot_c = (c1d * q1 + c1 * dot(h1, wdot_perp) + 2.0 * c1 * c1d * lam) * inv_d1
+        st.c1, st.lam_c = c1, lam
+    if top_spin:
+        h4 = rotate_points(rot, geom.h4)
+        h4d = cross(w, h4)
+        c4 = dot(h4, s)
+        _check_singular(c4, min_sin, "top", t)
+        inv_d4 = 1.0 / (1.0 - c4 * c4)
+        u = w_perp - w
+        h4u = dot(h4, u)
+        lam = (c4 * h4u + dot(w, s)) * inv_d4
+        c4d = dot(h4d, s) + dot(h4, sdot)
+        num_d = (c4d * h4u + c4 * (dot(h4d, u) + dot(h4, wdot_perp - wd)) + dot(wd, s)
+                 + dot(w, sdot))
+        st.lamdot_p = (num_d + 2.0 * c4 * c4d * lam) * inv_d4
+        st.h4, st.c4, st.lam_p = h4, c4, lam
+    return st
+
+
+def jacobian_transpose(st: LegState) -> np.ndarray:
+    """J_p^T (n, 6, 6): column i is ``[s_i; r_i x s_i]`` (ldot = J_p [v; w])."""
+    n = st.s.shape[1]
+    jt = np.empty((n, 6, 6))
+    jt[:, 0:3, :] = np.moveaxis(st.s, 0, 1)
+    jt[:, 3:6, :] = np.moveaxis(cross(st.r, st.s), 0, 1)
+    return jt
+
+
+def solve6(a: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve ``a x = rhs`` for a batch of 6x6 systems by Gaussian elimination.
+
+    Partial pivoting, vectorised over the batch (much faster than LAPACK's per-matrix call
+    for 6x6 systems). ``a`` (n, 6, 6), ``rhs`` (n, 6, k) -> (n, 6, k). Singular systems
+    produce inf/nan; callers check the condition number.
+    """
+    n, m = a.shape[0], a.shape[1]
+    aug = np.concatenate([a, rhs], axis=2)
+    idx = np.arange(n)
+    for k in range(m):
+        piv = np.argmax(np.abs(aug[:, k:, k]), axis=1) + k
+        swap = piv != k
+        if np.any(swap):
+            rows = aug[idx, piv].copy()
+            aug[idx, piv] = aug[:, k]
+            aug[:, k] = rows
+        f = aug[:, k + 1:, k] / aug[:, k, k][:, None]
+        aug[:, k + 1:, k:] -= f[:, :, None] * aug[:, k, None, k:]
+    x = np.empty_like(rhs, dtype=float)
+    for k in range(m - 1, -1, -1):
+        acc = aug[:, k, m:].copy()
+        if k < m - 1:
+            acc -= np.einsum("nj,njk->nk", aug[:, k, k + 1:m], x[:, k + 1:])
+        x[:, k] = acc / aug[:, k, k][:, None]
+    return x
+
+
+def condition_number(jt: np.ndarray, jt_inv: np.ndarray | None = None,
+                     norm: str = "fro") -> np.ndarray:
+    """Condition number of J_p (n,): ``"fro"`` = ||J||_F ||J^-1||_F (needs ``jt_inv``,
+    cheap; between cond_2 and 6 cond_2), ``"2"`` = ratio of extreme singular values (SVD)."""
+    if norm == "2":
+        sv = np.linalg.svd(jt, compute_uv=False)
+        return sv[:, 0] / sv[:, -1]
+    if norm != "fro":
+        raise ValueError(f"condition norm must be 'fro' or '2', got {norm!r}")
+    if jt_inv is None:
+        jt_inv = solve6(jt, np.broadcast_to(np.eye(6), jt.shape).copy())
+    return np.sqrt(np.sum(jt * jt, axis=(1, 2)) * np.sum(jt_inv * jt_inv, axis=(1, 2)))
+
+
+# --------------------------------------------------------------------------- public API
+
+@dataclass(frozen=True)
+class LegKinematics:
+    """Inverse kinematics of N samples (relative to the base), (..., 3) layout.
+
+    Attributes
+    ----------
+    leg_vector : (N, 6, 3) m, d_i = p + R a_i - b_i in B
+    unit : (N, 6, 3), s_i
+    length, rate, acc : (N, 6) m, m/s, m/s^2
+    w_perp, wdot_perp : (N, 6, 3) rad/s, rad/s^2, leg angular velocity normal to the leg in B
+    jacobian : (N, 6, 6) J_p, ``ldot = J_p [v; w]``
+    condition : (N,) condition number of J_p (``condition_norm``)
+    lam_c, lam_p : (N, 6) rad/s, exact base/top U-joint spin rates about s
+    lamdot_c, lamdot_p : (N, 6) rad/s^2
+    base_angles, top_angles : (N, 6, 2) rad, (theta1, theta2) and (theta4, theta5), see the
+        module docstring
+    """
+
+    leg_vector: np.ndarray
+    unit: np.ndarray
+    length: np.ndarray
+    rate: np.ndarray
+    acc: np.ndarray
+    w_perp: np.ndarray
+    wdot_perp: np.ndarray
+    jacobian: np.ndarray
+    condition: np.ndarray
+    lam_c: np.ndarray
+    lam_p: np.ndarray
+    lamdot_c: np.ndarray
+    lamdot_p: np.ndarray
+    base_angles: np.ndarray
+    top_angles: np.ndarray
+
+    @property
+    def passive_rotation_rate(self) -> np.ndarray:
+        """(N, 6) rad/s, piston spin relative to the cylinder, lam_p - lam_c (exact 6-UPU)."""
+        return self.lam_p - self.lam_c
+
+
+def _motion_arrays(motion: Motion) -> tuple[np.ndarray, ...]:
+    return (to_first(motion.position)[:, :, None], to_first(motion.velocity)[:, :, None],
+            to_first(motion.angular_velocity)[:, :, None],
+            to_first(motion.acceleration)[:, :, None],
+            to_first(motion.angular_acceleration)[:, :, None])
+
+
+def _angles(h: np.ndarray, s: np.ndarray, s0: np.ndarray) -> np.ndarray:
+    """U-joint angles (..., 6, 2) for axes h (6, 3), leg directions s (..., 6, 3), home s0."""
+    c0 = np.sum(h * s0, -1)
+    p0 = s0 - c0[:, None] * h
+    p0n = np.linalg.norm(p0, axis=-1)
+    n0 = p0 / p0n[:, None]
+    u0 = np.cross(n0, h)
+    c = np.sum(h * s, -1)
+    p = s - c[..., None] * h
+    th1 = np.arctan2(-np.sum(p * u0, -1), np.sum(p * n0, -1))
+    th2 = np.arctan2(c, np.linalg.norm(p, axis=-1)) - np.arctan2(c0, p0n)
+    return np.stack([th1, th2], -1)
+
+
+def ujoint_angles(params: PlatformParams, position: np.ndarray,
+                  rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """U-joint angles for poses (N, 3) m, (N, 3, 3) platform2base.
+
+    Returns
+    -------
+    base_angles, top_angles : (N, 6, 2) rad, (theta1, theta2) and (theta4, theta5); see the
+        module docstring for the definitions. Zero at home.
+    """
+    d = (position[:, None, :] + np.einsum("nij,kj->nki", rotation, params.platform_joints)
+         - params.base_joints)
+    s = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    d0 = params.home_leg_vectors
+    s0 = d0 / np.linalg.norm(d0, axis=-1, keepdims=True)
+    base = _angles(np.asarray(params.base_axes), s, s0)
+    s_p = np.einsum("nji,nkj->nki", rotation, s)  # R^T s: leg directions in P
+    top = _angles(np.asarray(params.platform_axes), s_p, s0 @ params.home_rotation)
+    return base, top
+
+
+def inverse_kinematics(params: PlatformParams, motion: Motion, *,
+                       min_sin: float = DEFAULT_MIN_SIN,
+                       condition_norm: str = "fro") -> LegKinematics:
+    """Leg kinematics of a motion relative to the base (physics-notes sections 2, 3).
+
+    Parameters
+    ----------
+    params : PlatformParams
+    motion : Motion
+    min_sin : smallest allowed sine between a U-joint first axis and its leg
+    condition_norm : "fro" (cheap) or "2" (singular values), see :func:`condition_number`
+
+    Returns
+    -------
+    LegKinematics
+
+    Raises
+    ------
+    UJointSingularityError
+        If a leg comes within ``asin(min_sin)`` of a U-joint first axis.
+    """
+    geom = LegGeometry.of(params)
+    p, v, w, vd, wd = _motion_arrays(motion)
+    st = leg_state(geom, p, np.asarray(motion.rotation), v, w, vd, wd, base_spin=True,
+                   top_spin=True, min_sin=min_sin, t=motion.t)
+    jt = jacobian_transpose(st)
+    base, top = ujoint_angles(params, motion.position, motion.rotation)
+    d = st.s * st.length
+    return LegKinematics(
+        leg_vector=to_last(d), unit=to_last(st.s), length=st.length, rate=st.rate,
+        acc=st.acc, w_perp=to_last(st.w_perp), wdot_perp=to_last(st.wdot_perp),
+        jacobian=np.ascontiguousarray(np.swapaxes(jt, 1, 2)),
+        condition=condition_number(jt, norm=condition_norm),
+        lam_c=st.lam_c, lam_p=st.lam_p, lamdot_c=st.lamdot_c, lamdot_p=st.lamdot_p,
+        base_angles=base, top_angles=top)
+
+
+def leg_lengths_and_jacobian(params: PlatformParams, position: np.ndarray,
+                             rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Leg lengths (N, 6) m and J_p (N, 6, 6) for poses (N, 3), (N, 3, 3)."""
+    r = np.einsum("nij,kj->nki", rotation, params.platform_joints)
+    d = position[:, None, :] + r - params.base_joints
+    length = np.linalg.norm(d, axis=-1)
+    s = d / length[..., None]
+    return length, np.concatenate([s, np.cross(r, s)], axis=-1)
+
+
+def forward_kinematics(params: PlatformParams, leg_length: np.ndarray,
+                       guess: tuple[np.ndarray, np.ndarray] | None = None, *,
+                       tol: float = 1e-12, max_iter: int = 50) -> tuple[np.ndarray, np.ndarray]:
+    """Pose from leg lengths by Newton's method (vectorised over samples).
+
+    Parameters
+    ----------
+    params : PlatformParams
+    leg_length : (N, 6) or (6,) m
+    guess : (position (N, 3) m, rotation (N, 3, 3)) start; default the home pose. The
+        platform has several assembly modes: the one nearest the guess is found.
+    tol : float, m, largest leg-length residual accepted
+    max_iter : int
+
+    Returns
+    -------
+    position : (N, 3) m, rotation : (N, 3, 3) platform2base
+
+    Raises
+    ------
+    ForwardKinematicsError
+        Naming the first sample that did not converge (or hit a singular Jacobian).
+    """
+    target = np.atleast_2d(np.asarray(leg_length, dtype=float))
+    if target.shape[-1] != 6 or target.ndim != 2 or not np.all(np.isfinite(target)):
+        raise ForwardKinematicsError(f"leg_length must be finite with shape (N, 6), got "
+                                     f"{np.shape(leg_length)}")
+    n = target.shape[0]
+    if guess is None:
+        pos = np.tile(params.home_position, (n, 1))
+        rot = np.tile(params.home_rotation, (n, 1, 1))
+    else:
+        pos = np.array(np.broadcast_to(guess[0], (n, 3)), dtype=float)
+        rot = np.array(np.broadcast_to(guess[1], (n, 3, 3)), dtype=float)
+    res = np.full((n, 6), np.inf)
+    for _ in range(max_iter):
+        length, jac = leg_lengths_and_jacobian(params, pos, rot)
+        res = length - target
+        err = np.max(np.abs(res), axis=1)
+        todo = err > tol
+        if not np.any(todo):
+            return pos, rot
+        with np.errstate(all="ignore"):
+            step = -np.linalg.solve(jac[todo], res[todo][..., None])[..., 0]
+        if not np.all(np.isfinite(step)):
+            k = int(np.flatnonzero(todo)[np.flatnonzero(~np.all(np.isfinite(step), 1))[0]])
+            raise ForwardKinematicsError(f"forward kinematics: singular Jacobian at sample {k}")
+        pos[todo] += step[:, :3]
+        # The twist's angular part is in B: left-multiply the increment.
+        rot[todo] = rotvec_to_matrix(step[:, 3:]) @ rot[todo]
+    k = int(np.argmax(np.max(np.abs(res), axis=1)))
+    raise ForwardKinematicsError(
+        f"forward kinematics did not converge in {max_iter} iterations: sample {k} has a "
+        f"leg-length residual of {np.max(np.abs(res[k])):.3g} m (tol {tol:g} m); "
+        "give a better guess or check that the lengths are reachable")
