@@ -337,7 +337,8 @@ def _axes(r: _Reader, key: str, home_legs_local: np.ndarray) -> np.ndarray:
     c = np.abs(np.sum(ax * s, axis=1))
     if np.any(c > MAX_AXIS_LEG_COS):
         i = int(np.argmax(c))
-        raise r.err(key, f"axis of leg {i + 1} is within {math.degrees(math.acos(c[i])):.1f} deg "
+        ang = math.degrees(math.acos(min(float(c[i]), 1.0)))  # |cos| may round above 1
+        raise r.err(key, f"axis of leg {i + 1} is within {ang:.1f} deg "
                          "of the home leg direction (U-joint singularity)")
     return ax
 

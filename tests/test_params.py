@@ -1,0 +1,227 @@
+"""Parameter loader: the shipped sets, derived geometry, and one bad-input test per rule.
+
+Reference values come from the TOML text itself (parsed independently with tomllib), the
+published Tsai (2000) numbers, and the frame definitions of shared/physics-notes.md.
+"""
+
+import hashlib
+import json
+import re
+import tomllib
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from nsrt_sim.params import (
+    DEFAULT_PARAMS,
+    MODELS_DIR,
+    ElevationMount,
+    FixedMount,
+    ParameterError,
+    load_params,
+)
+
+NSRT_TOML = MODELS_DIR / "nsrt.toml"
+TSAI_TOML = MODELS_DIR / "tsai2000.toml"
+
+
+# --------------------------------------------------------------------------- shipped sets
+
+def test_both_shipped_sets_load():
+    for path, mount in ((NSRT_TOML, ElevationMount), (TSAI_TOML, FixedMount)):
+        p = load_params(path)
+        assert isinstance(p.mount, mount)
+        assert p.sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
+        json.dumps(p.to_dict())  # plain data, JSON-able
+        assert not p.base_joints.flags.writeable
+    assert load_params("nsrt").sha256 == load_params(NSRT_TOML).sha256
+    assert load_params().source == str(DEFAULT_PARAMS)
+
+
+def test_nsrt_joints_are_the_toml_circles():
+    doc = tomllib.loads(NSRT_TOML.read_text())["geometry"]
+    p = load_params(NSRT_TOML)
+    for pts, r, ang in ((p.base_joints, doc["base_radius"], doc["base_angles_deg"]),
+                        (p.platform_joints, doc["platform_radius"],
+                         doc["platform_angles_deg"])):
+        assert_allclose(np.hypot(pts[:, 0], pts[:, 1]), r, rtol=1e-15)
+        assert_allclose(pts[:, 2], 0.0, atol=0)
+        # Angle about z from x, compared on the unit circle (no +-180 deg wrap issue).
+        a = np.deg2rad(ang)
+        assert_allclose(pts[:, :2] / r, np.stack([np.cos(a), np.sin(a)], -1), atol=1e-15)
+
+
+def test_tsai_set_is_the_published_one():
+    # Tsai (2000), as quoted in issue 2.
+    p = load_params(TSAI_TOML)
+    assert_allclose(p.base_joints, [[-2.12, 1.374, 0], [-2.38, 1.224, 0], [-2.38, -1.224, 0],
+                                    [-2.12, -1.374, 0], [0, -0.15, 0], [0, 0.15, 0]], atol=0)
+    assert_allclose(p.platform_joints, [[0.17, 0.595, -0.4], [-0.6, 0.15, -0.4],
+                                        [-0.6, -0.15, -0.4], [0.17, -0.595, -0.4],
+                                        [0.43, -0.445, -0.4], [0.43, 0.445, -0.4]], atol=0)
+    assert p.platform.mass == 1.5 and p.cylinder.mass == 0.1 and p.piston.mass == 0.1
+    assert_allclose(p.platform.inertia, 0.08 * np.eye(3), atol=0)
+    assert p.cylinder.inertia_normal == p.cylinder.inertia_axial == 1 / 160
+    assert p.cylinder.com_offset == p.piston.com_offset == 0.5
+    assert p.yoke.mass == 0
+    assert_allclose(p.gravity_in_base(), [[0, 0, -9.80665]], atol=0)
+    assert_allclose(p.home_position, [-1.5, 0, 1], atol=0)
+    assert_allclose(p.home_rotation, np.eye(3), atol=0)
+
+
+@pytest.mark.parametrize("path", [NSRT_TOML, TSAI_TOML])
+def test_auto_axes_unit_horizontal_perpendicular_to_home_legs(path):
+    p = load_params(path)
+    legs_b = p.home_leg_vectors  # in B
+    legs_p = legs_b @ p.home_rotation  # the same legs in P
+    for ax, legs in ((p.base_axes, legs_b), (p.platform_axes, legs_p)):
+        assert_allclose(np.linalg.norm(ax, axis=1), 1.0, atol=1e-15)
+        assert_allclose(ax[:, 2], 0.0, atol=1e-15)  # horizontal: normal to z
+        assert_allclose(np.sum(ax * legs, axis=1), 0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("path", [NSRT_TOML, TSAI_TOML])
+def test_stroke_is_home_plus_minus_half_range(path):
+    p = load_params(path)
+    hr = tomllib.loads(path.read_text())["stroke"]["half_range"]
+    l0 = np.linalg.norm(p.home_position + p.platform_joints @ p.home_rotation.T
+                        - p.base_joints, axis=1)
+    assert_allclose(p.home_leg_lengths, l0, atol=1e-15)
+    assert_allclose(p.leg_length_min, l0 - hr, atol=1e-15)
+    assert_allclose(p.leg_length_max, l0 + hr, atol=1e-15)
+
+
+def test_nsrt_mount_in_si_units_and_gravity_in_base():
+    doc = tomllib.loads(NSRT_TOML.read_text())["mount"]
+    m = load_params(NSRT_TOML).mount
+    assert_allclose([m.elevation_min, m.elevation_max, m.elevation_rate_max,
+                     m.elevation_acc_max],
+                    np.deg2rad([doc["elevation_min_deg"], doc["elevation_max_deg"],
+                                doc["elevation_rate_max_deg"], doc["elevation_acc_max_deg"]]),
+                    rtol=1e-15)
+    # g_B = components of world gravity (0, 0, -g) on the base axes at azimuth 0
+    # (physics-notes section 1: x_B = (1,0,0), y_B = (0,-sin E, cos E), z_B = -(0,cos E,sin E)).
+    E = np.linspace(0.1, 1.5, 7)
+    g = np.array([0.0, 0.0, -m.gravity])
+    axes = np.stack([np.broadcast_to([1.0, 0, 0], (7, 3)),
+                     np.stack([0 * E, -np.sin(E), np.cos(E)], -1),
+                     -np.stack([0 * E, np.cos(E), np.sin(E)], -1)], 1)  # (N, 3 axes, 3)
+    assert_allclose(np.cross(axes[:, 2], axes[:, 0]), axes[:, 1], atol=1e-15)  # right-handed
+    assert_allclose(load_params(NSRT_TOML).gravity_in_base(E), axes @ g, atol=1e-14)
+
+
+# --------------------------------------------------------------------------- bad input
+
+def _write(tmp_path, src, old, new, count=1):
+    text = src.read_text()
+    assert text.count(old) >= 1, f"test setup: {old!r} not in {src.name}"
+    path = tmp_path / f"bad_{src.stem}.toml"
+    path.write_text(text.replace(old, new, count))
+    return path
+
+
+AXES_2 = "[" + ", ".join(["[0.0, 2.0, 0.0]"] * 6) + "]"
+# The NSRT home legs in P (R = I at home): an axis along its leg is a U-joint singularity.
+_LEGS = load_params(NSRT_TOML).home_leg_vectors
+_LEGS = _LEGS / np.linalg.norm(_LEGS, axis=1, keepdims=True)
+AXES_LEG = "[" + ", ".join(f"[{x!r}, {y!r}, {z!r}]" for x, y, z in _LEGS.tolist()) + "]"
+
+BAD = [
+    # (id, source file, old text, new text, key named, problem)
+    ("missing key", NSRT_TOML, "mass = 550.0", "", "platform.mass", "is missing"),
+    ("missing table", NSRT_TOML, "[yoke]", "[yolk]", "yoke", "is missing"),
+    ("unknown key", NSRT_TOML, "mass = 550.0", "mass = 550.0\ncolour = 1", "platform.colour",
+     "unknown key"),
+    ("unknown top key", TSAI_TOML, "[meta]", "version = 2\n[meta]", "version", "unknown key"),
+    ("wrong shape", NSRT_TOML, "com = [0.0, 0.0, 0.25]", "com = [0.0, 0.25]", "platform.com",
+     "must have shape (3,), got shape (2,)"),
+    ("wrong shape 6x3", TSAI_TOML, "[0.0, 0.15, 0.0],\n]", "]", "geometry.base_joints",
+     "must have shape (6, 3)"),
+    ("non-numeric", NSRT_TOML, "mass = 550.0", 'mass = "heavy"', "platform.mass",
+     "must be a number"),
+    ("non-numeric array", NSRT_TOML, "com = [0.0, 0.0, 0.25]", 'com = [0.0, "a", 0.25]',
+     "platform.com", "must be a numeric array"),
+    ("non-finite", NSRT_TOML, "mass = 550.0", "mass = nan", "platform.mass",
+     "must be finite"),
+    ("non-positive mass", NSRT_TOML, "mass = 16.0", "mass = 0.0", "cylinder.mass",
+     "must be > 0"),
+    ("negative yoke mass", NSRT_TOML, "mass = 1.0 ", "mass = -1.0 ", "yoke.mass",
+     "must be >= 0"),
+    ("massless yoke with inertia", NSRT_TOML, "mass = 1.0 ", "mass = 0.0 ", "yoke.mass",
+     "massless yoke must have zero inertia"),
+    ("non-symmetric inertia", NSRT_TOML, "[[230.0, 0.0, 0.0], [0.0, 230.0",
+     "[[230.0, 5.0, 0.0], [0.0, 230.0", "platform.inertia", "must be symmetric"),
+    ("non-positive-definite inertia", NSRT_TOML, "[0.0, 230.0, 0.0]", "[0.0, -230.0, 0.0]",
+     "platform.inertia", "must be positive definite"),
+    ("triangle inequality", NSRT_TOML, "[[230.0, 0.0, 0.0], [0.0, 230.0, 0.0], "
+     "[0.0, 0.0, 420.0]]", "[[100.0, 0.0, 0.0], [0.0, 100.0, 0.0], [0.0, 0.0, 420.0]]",
+     "platform.inertia", "violate the triangle inequality"),
+    ("leg-body triangle inequality", NSRT_TOML, "inertia_axial = 0.004",
+     "inertia_axial = 0.7", "piston.inertia_axial", "violates the triangle inequality"),
+    ("non-positive leg inertia", NSRT_TOML, "inertia_normal = 0.55", "inertia_normal = 0.0",
+     "cylinder.inertia_normal", "must be > 0"),
+    ("coincident joints (circle)", NSRT_TOML, "[-10.0, 10.0, 110.0", "[-10.0, -10.0, 110.0",
+     "geometry.base_angles_deg", "joints 1 and 2 coincide"),
+    ("coincident joints (list)", TSAI_TOML, "[0.0, -0.15, 0.0], [0.0, 0.15, 0.0]",
+     "[0.0, 0.15, 0.0], [0.0, 0.15, 0.0]", "geometry.base_joints", "joints 5 and 6 coincide"),
+    ("home pose outside stroke", NSRT_TOML, "half_range = 0.10",
+     "min_length = [1.3, 1.3, 1.3, 1.3, 1.3, 1.3]\nmax_length = [1.5, 1.5, 1.5, 1.5, 1.5, 1.5]",
+     "home.position", "home pose is outside the stroke: leg 1"),
+    ("non-positive stroke", NSRT_TOML, "half_range = 0.10", "half_range = 2.0",
+     "stroke.half_range", "leg length limits must be > 0"),
+    ("bad mount type", NSRT_TOML, 'type = "elevation"', 'type = "alt-az"', "mount.type",
+     'must be "fixed" or "elevation"'),
+    ("elevation limits", NSRT_TOML, "elevation_min_deg = 5.0", "elevation_min_deg = 95.0",
+     "mount.elevation_max_deg", "need -90 <= elevation_min_deg < elevation_max_deg <= 90"),
+    ("elevation rate", NSRT_TOML, "elevation_rate_max_deg = 0.5",
+     "elevation_rate_max_deg = 0.0", "mount.elevation_rate_max_deg", "must be > 0"),
+    ("default elevation outside limits", NSRT_TOML, "elevation_deg = 45.0",
+     "elevation_deg = 2.0", "default_motion.elevation_deg", "outside the mount's elevation"),
+    ("elevation on a fixed mount", TSAI_TOML, "sample_rate = 200.0",
+     "sample_rate = 200.0\nelevation_deg = 45.0", "default_motion.elevation_deg",
+     "a fixed mount has no elevation"),
+    ("negative frequency", TSAI_TOML, "frequency = [0.477464829275686,",
+     "frequency = [-1.0,", "default_motion.frequency", "frequencies must be >= 0"),
+    ("non-unit axes", NSRT_TOML, 'base_joint_axes = "auto"', f"base_joint_axes = {AXES_2}",
+     "geometry.base_joint_axes", "axes must be unit vectors"),
+    ("axis along the leg", NSRT_TOML, 'platform_joint_axes = "auto"',
+     f"platform_joint_axes = {AXES_LEG}", "geometry.platform_joint_axes",
+     "U-joint singularity"),
+    ("bad axes keyword", NSRT_TOML, 'base_joint_axes = "auto"', 'base_joint_axes = "automatic"',
+     "geometry.base_joint_axes", 'must be "auto" or a 6x3 list'),
+    ("not a table", NSRT_TOML, "[meta]\n", "meta = 5\n[meta_old]\n", "meta",
+     "must be a table"),
+    ("bad boolean", NSRT_TOML, "estimate = true", "estimate = 1", "meta.estimate",
+     "must be true or false"),
+]
+
+
+@pytest.mark.parametrize("src, old, new, key, problem", [b[1:] for b in BAD],
+                         ids=[b[0] for b in BAD])
+def test_bad_input_names_file_key_and_problem(tmp_path, src, old, new, key, problem):
+    path = _write(tmp_path, src, old, new)
+    with pytest.raises(ParameterError) as exc:
+        load_params(path)
+    msg = str(exc.value)
+    assert msg.startswith(f"{path}: "), msg
+    assert f"[{key}]" in msg, msg
+    assert problem in msg, msg
+
+
+def test_bad_toml_syntax(tmp_path):
+    path = _write(tmp_path, NSRT_TOML, "mass = 550.0", "mass = = 550.0")
+    with pytest.raises(ParameterError, match=re.escape(f"{path}: not valid TOML") + ".*line"):
+        load_params(path)
+
+
+def test_missing_file(tmp_path):
+    path = tmp_path / "nowhere.toml"
+    with pytest.raises(ParameterError, match=re.escape(f"{path}: parameter file not found")):
+        load_params(path)
+    with pytest.raises(ParameterError, match="no_such_set: parameter file not found"):
+        load_params("no_such_set")
+
+
+def test_parameter_error_is_a_value_error():
+    assert issubclass(ParameterError, ValueError)
