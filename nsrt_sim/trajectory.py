@@ -98,6 +98,8 @@ class Motion:
 _ARRAY_FIELDS = ("t", "position", "rotation", "velocity", "angular_velocity", "acceleration",
                  "angular_acceleration", "elevation", "elevation_rate", "elevation_acc",
                  "azimuth", "azimuth_rate", "azimuth_acc")
+#: Names of the array fields of :class:`Motion`, in constructor order (public alias).
+ARRAY_FIELDS = _ARRAY_FIELDS
 
 
 # --------------------------------------------------------------------------- checks
@@ -388,7 +390,8 @@ def min_jerk(params: PlatformParams, t: np.ndarray, start: np.ndarray, end: np.n
     ----------
     params : PlatformParams
     t : (N,) s, sample times
-    start, end : (6,) poses x, y, z (m), roll, pitch, yaw (rad, ``R = Rz Ry Rx``)
+    start, end : (6,) poses x, y, z (m), roll, pitch, yaw (rad, ``R = Rz Ry Rx``), or
+        ``(p, R)`` pairs: position (3,) m and rotation matrix (3, 3) platform2base
     t0, t1 : float, s; start and end of the move (defaults ``t[0]``, ``t[-1]``), t1 > t0
     elevation, azimuth : as for :func:`sinusoid`
 
@@ -399,7 +402,8 @@ def min_jerk(params: PlatformParams, t: np.ndarray, start: np.ndarray, end: np.n
     from .rotations import matrix_to_rotvec, rotvec_to_matrix
 
     t = _as_times(t)
-    q0, q1 = _vec6(start, "start"), _vec6(end, "end")
+    p0, R0 = _pose_pR(start, "start")
+    p1, R1 = _pose_pR(end, "end")
     t0 = float(t[0]) if t0 is None else float(t0)
     t1 = float(t[-1]) if t1 is None else float(t1)
     if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
@@ -407,13 +411,12 @@ def min_jerk(params: PlatformParams, t: np.ndarray, start: np.ndarray, end: np.n
     T = t1 - t0
     s, ds, dds = min_jerk_profile((t - t0) / T)
     sd, sdd = ds / T, dds / T**2
-    dp = q1[:3] - q0[:3]
-    R0, R1 = rpy_to_matrix(q0[3:]), rpy_to_matrix(q1[3:])
+    dp = p1 - p0
     phi = matrix_to_rotvec(R0.T @ R1)
     axis_b = R0 @ phi  # the fixed rotation axis (times angle) in base coordinates
     m = Motion(
         t=t,
-        position=q0[:3] + np.outer(s, dp),
+        position=p0 + np.outer(s, dp),
         rotation=R0 @ rotvec_to_matrix(np.outer(s, phi)),
         velocity=np.outer(sd, dp),
         angular_velocity=np.outer(sd, axis_b),
@@ -423,6 +426,24 @@ def min_jerk(params: PlatformParams, t: np.ndarray, start: np.ndarray, end: np.n
         name="min_jerk",
     )
     return check_motion(params, m)
+
+
+def _pose_pR(x: object, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """A pose as (position (3,) m, rotation (3, 3)) from a 6-vector or a (p, R) pair."""
+    if isinstance(x, tuple | list) and len(x) == 2:
+        try:
+            p, R = np.asarray(x[0], dtype=float), np.asarray(x[1], dtype=float)
+        except (TypeError, ValueError):
+            p = R = np.empty(0)
+        if p.shape != (3,) or R.shape != (3, 3) or not (np.all(np.isfinite(p))
+                                                       and np.all(np.isfinite(R))):
+            raise MotionError(f"{name} as (p, R) needs a finite (3,) position and (3, 3) "
+                              f"rotation, got shapes {p.shape}, {R.shape}")
+        if np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+            raise MotionError(f"{name}: R is not a rotation matrix")
+        return p, R
+    q = _vec6(x, name)
+    return q[:3], rpy_to_matrix(q[3:])
 
 
 def _base_fields(params: PlatformParams, t: np.ndarray, elevation: AngleSpec,

@@ -9,6 +9,8 @@ import re
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from nsrt_sim import trajectory as tr
@@ -496,3 +498,53 @@ def test_motion_select_keeps_fields():
     s = m.select(slice(10, 20))
     assert len(s) == 10 and s.name == m.name
     assert_allclose(s.acceleration, m.acceleration[10:20], atol=0)
+
+
+# --------------------------------------------------------------------------- properties
+
+def test_min_jerk_accepts_p_R_pairs():
+    start = home6(NSRT) + [0.02, -0.01, -0.03, 0.01, -0.02, 0.03]
+    end = home6(NSRT) + [-0.03, 0.02, 0.04, -0.02, 0.015, -0.04]
+    t = np.linspace(0, 2, 21)
+    a = tr.min_jerk(NSRT, t, start, end, elevation=0.4)
+    b = tr.min_jerk(NSRT, t, (start[:3], rpy_to_matrix(start[3:])),
+                    (end[:3], rpy_to_matrix(end[3:])), elevation=0.4)
+    for k in tr.ARRAY_FIELDS:
+        assert_allclose(getattr(b, k), getattr(a, k), atol=1e-15, err_msg=k)
+    with pytest.raises(MotionError, match=r"end as \(p, R\) needs"):
+        tr.min_jerk(NSRT, t, start, (end[:3], np.eye(2)), elevation=0.4)
+    with pytest.raises(MotionError, match="start: R is not a rotation matrix"):
+        tr.min_jerk(NSRT, t, (start[:3], 2 * np.eye(3)), end, elevation=0.4)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-1.5, 1.5), st.floats(-1.5, 1.5), st.floats(0.01, 1.0),
+       st.floats(0.01, 1.0))
+def test_trapezoid_profile_properties(x0, x1, rate, acc):
+    _, _, _, T = tr.trapezoid_profile(np.zeros(1), x0, x1, rate, acc)
+    d = abs(x1 - x0)
+    ref_T, vpk = _trapezoid_reference(d, rate, acc)
+    assert T == pytest.approx(ref_T, rel=1e-12, abs=1e-15)
+    t = np.linspace(-0.1 * T - 1e-3, 1.1 * T + 1e-3, 2001)
+    x, xd, xdd, _ = tr.trapezoid_profile(t, x0, x1, rate, acc)
+    assert np.all(np.abs(xd) <= vpk * (1 + 1e-12))
+    assert np.all(np.abs(xdd) <= acc)
+    assert_allclose(x[t <= 0], x0, atol=0)
+    assert_allclose(x[t >= T], x1, atol=0)
+    # x is the integral of xd: trapezoid rule, exact up to O(dt^2 acc) at the 3 kinks.
+    dt = t[1] - t[0]
+    integral = x0 + np.concatenate([[0], np.cumsum(0.5 * (xd[1:] + xd[:-1]) * dt)])
+    assert_allclose(x, integral, atol=3 * acc * dt**2 + 1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_min_jerk_random_endpoints(seed):
+    rng = np.random.default_rng(seed)
+    start = home6(TSAI) + rng.uniform(-0.05, 0.05, 6)
+    end = home6(TSAI) + rng.uniform(-0.05, 0.05, 6)
+    t = np.linspace(0.0, 1.0, 11)
+    m = tr.min_jerk(TSAI, t, start, end)
+    assert_allclose(m.position[[0, -1]], [start[:3], end[:3]], atol=1e-15)
+    assert_allclose(m.rotation[-1], rpy_to_matrix(end[3:]), atol=1e-14)
+    assert_allclose(np.r_[m.velocity[[0, -1]], m.acceleration[[0, -1]]], 0, atol=1e-15)
