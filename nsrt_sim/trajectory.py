@@ -6,8 +6,22 @@ rotation R, velocity v (m/s), angular velocity w (rad/s), accelerations (m/s^2, 
 all in base coordinates. The base motion is the elevation E and azimuth A of the mount
 (rad) with their rates and accelerations.
 
-Constructors check the motion against the parameter set (leg stroke, mount limits) and
-raise :class:`MotionError` naming the time and the leg.
+Constructors (all return a checked :class:`Motion`):
+
+- :func:`static` — rest at a pose (default home), constant or sinusoidal base angles;
+- :func:`sinusoid` — ``pose(t) = home + amplitude sin(2 pi f t + phase)`` per axis;
+- :func:`default_motion` — the parameter file's ``[default_motion]`` sinusoid;
+- :func:`min_jerk` — point-to-point, quintic blend, rotation about one fixed axis;
+- :func:`slew` — trapezoidal elevation slew, platform on the focus-correction curve;
+- :func:`from_csv` / :func:`to_csv` — poses from/to CSV, derivatives by a quintic spline.
+
+Poses given as 6-vectors are x, y, z (m) and roll, pitch, yaw (rad) with
+``R = Rz(yaw) Ry(pitch) Rx(roll)`` (rotations about the fixed base axes x, then y, then z).
+Base angles (``elevation=``, ``azimuth=``) are a constant (rad) or a triple (mean rad,
+amplitude rad, frequency Hz) for ``mean + amplitude sin(2 pi f t)``; azimuth None means 0.
+
+Constructors check the motion against the parameter set (leg stroke, mount limits) with
+:func:`check_motion` and raise :class:`MotionError` naming the time and the leg.
 """
 
 from __future__ import annotations
