@@ -1,0 +1,268 @@
+"""The ``nsrt-sim`` command line: parse arguments, call :mod:`validation`, print.
+
+Angles are in degrees on the command line and radians inside. User mistakes (bad arguments,
+bad parameter files, motions outside the stroke or the mount limits, unknown variants) end
+with a one-line ``nsrt-sim: error: ...`` and exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from .params import DEFAULT_PARAMS
+
+EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+
+_EPILOG = {
+    "validate": """examples:
+  nsrt-sim validate                       # full suite, files in out/validate
+  nsrt-sim validate --quick --out /tmp/v  # quick subset (< 30 s)
+  nsrt-sim validate --params models/nsrt.toml --no-plots
+exit code: 0 if every check passes, 1 if any fails or errors, 2 for bad arguments.""",
+    "sweep": """examples:
+  nsrt-sim sweep                                   # 5..90 deg step 5, default motion, analytic
+  nsrt-sim sweep --elevations 10,20,30 --engine both --jobs 2
+  nsrt-sim sweep --elevations 5:90:5 --motion static --rating 5000 --out out/static
+  nsrt-sim sweep --resume --out out/sweep          # continue an interrupted sweep""",
+    "inspect": """examples:
+  nsrt-sim inspect                                 # default motion at its elevation
+  nsrt-sim inspect --elevation 30 --duration 2 --out out/inspect30
+  nsrt-sim inspect --variant exact_ups --no-forward""",
+    "simulate": """examples:
+  nsrt-sim simulate --engine analytic --variant complete --elevation 60
+  nsrt-sim simulate --engine mujoco-inverse --variant upu --motion slew -o slew.csv
+  nsrt-sim simulate --engine mujoco-forward --duration 2 --params models/tsai2000.toml""",
+    "model": """examples:
+  nsrt-sim model --variant upu -o models/nsrt_upu.xml
+  nsrt-sim model --params models/tsai2000.toml --variant ups -o tsai_ups.xml""",
+}
+
+
+class CLIError(ValueError):
+    """A bad command-line argument found after parsing."""
+
+
+def _add_params(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--params", default=str(DEFAULT_PARAMS), metavar="FILE",
+                   help="parameter file (TOML) or shipped set name (default: models/nsrt.toml)")
+
+
+def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
+                choices: tuple[str, ...] = ("default", "static", "slew")) -> None:
+    p.add_argument("--motion", default="default", choices=choices,
+                   help="default: the parameter file's sinusoid; static: at rest at home; "
+                        "slew: elevation slew over the mount range (default: %(default)s)")
+    if elevation:
+        p.add_argument("--elevation", type=float, default=None, metavar="DEG",
+                       help="elevation in degrees (slew: start); default the file's")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="duration in s (default the file's default-motion duration)")
+    p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
+                   help="sample rate in Hz (default the file's)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``nsrt-sim``."""
+    ap = argparse.ArgumentParser(
+        prog="nsrt-sim",
+        description="Inverse dynamics of the NSRT 6-UPU subreflector hexapod: analytic "
+                    "virtual-work model vs MuJoCo, validation, sweeps and inspection.",
+        epilog="run 'nsrt-sim COMMAND --help' for the options and examples of a command",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def cmd(name: str, help_: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=help_, description=help_, epilog=_EPILOG[name],
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+
+    p = cmd("validate", "cross-validate the analytic model against MuJoCo (pass/fail table)")
+    _add_params(p)
+    p.add_argument("--out", default="out/validate", metavar="DIR",
+                   help="output folder (default: %(default)s)")
+    p.add_argument("--quick", action="store_true", help="quick subset (< 30 s)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+
+    p = cmd("sweep", "sweep elevations: actuator loads, worst case, static sin/cos fit")
+    _add_params(p)
+    p.add_argument("--out", default="out/sweep", metavar="DIR",
+                   help="output folder (default: %(default)s)")
+    p.add_argument("--elevations", default=None, metavar="LIST",
+                   help="degrees: a list 10,20,30 or a range start:stop:step (stop included); "
+                        "default 5:90:5 within the mount limits")
+    _add_motion(p, elevation=False, choices=("default", "static"))
+    p.add_argument("--engine", default="analytic", choices=("analytic", "mujoco", "both"),
+                   help="engine(s) (default: %(default)s)")
+    p.add_argument("--analytic-variant", default="exact", metavar="VARIANT",
+                   help="simplified, complete, exact or exact_ups (default: %(default)s)")
+    p.add_argument("--mujoco-variant", default="upu", metavar="VARIANT",
+                   help="upu or ups (default: %(default)s)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="worker processes (default: %(default)s)")
+    p.add_argument("--rating", type=float, default=None, metavar="N",
+                   help="actuator force rating in N: report the margin")
+    p.add_argument("--resume", action="store_true",
+                   help="skip the elevations already completed in --out")
+    p.add_argument("--plot-elevations", default=None, metavar="LIST",
+                   help="elevations (deg) for the force-vs-time plot (default: 5 spread out)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    p = cmd("inspect", "joint-by-joint reactions: analytic vs MuJoCo closure forces")
+    _add_params(p)
+    p.add_argument("--out", default="out/inspect", metavar="DIR",
+                   help="output folder (default: %(default)s)")
+    _add_motion(p)
+    p.add_argument("--variant", default="exact", choices=("exact", "exact_ups"),
+                   help="analytic variant; compared with MuJoCo upu / ups (default: %(default)s)")
+    p.add_argument("--no-forward", action="store_true", help="skip the forward simulation")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+
+    p = cmd("simulate", "run one motion through one engine; write the time series as CSV")
+    _add_params(p)
+    p.add_argument("--engine", default="analytic",
+                   choices=("analytic", "mujoco-inverse", "mujoco-forward"),
+                   help="engine (default: %(default)s)")
+    p.add_argument("--variant", default=None,
+                   help="analytic: simplified, complete, exact, exact_ups; MuJoCo: upu, ups "
+                        "(default: exact / upu)")
+    _add_motion(p)
+    p.add_argument("--out", default="out/simulate", metavar="DIR",
+                   help="output folder for ENGINE-VARIANT.csv (default: %(default)s)")
+    p.add_argument("-o", "--output", default=None, metavar="FILE",
+                   help="CSV file to write instead of a file in --out")
+
+    p = cmd("model", "write the MuJoCo model (MJCF) of a parameter set")
+    _add_params(p)
+    p.add_argument("--variant", default="upu", choices=("upu", "ups"),
+                   help="upu: U-joints at both ends + piston spin; ups: ball top joint "
+                        "(default: %(default)s)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="MJCF file to write")
+    return ap
+
+
+# --------------------------------------------------------------------------- commands
+
+def _rad(deg: float | None) -> float | None:
+    if deg is None:
+        return None
+    if not math.isfinite(deg):
+        raise CLIError(f"--elevation must be finite, got {deg}")
+    return math.radians(deg)
+
+
+def _motion(params, args):
+    from validation.motions import make_motion
+
+    return make_motion(params, args.motion, _rad(getattr(args, "elevation", None)),
+                       duration=args.duration, sample_rate=args.sample_rate)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from validation.suite import print_report, run_validation
+
+    rep = run_validation(args.params, args.out, quick=args.quick, plot=not args.no_plots,
+                         log=lambda s: print(s, file=sys.stderr))
+    print_report(rep)
+    return EXIT_OK if rep.ok else EXIT_FAIL
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from nsrt_sim.params import load_params
+    from validation import sweep
+
+    params = load_params(args.params)
+    elev = sweep.parse_elevations(args.elevations, params)
+    plot_el = None
+    if args.plot_elevations is not None:
+        plot_el = sweep.parse_elevations(args.plot_elevations, params)
+    cfg = sweep.SweepConfig(params.source, params.sha256, args.motion, args.duration,
+                            args.sample_rate, args.engine, args.analytic_variant,
+                            args.mujoco_variant)
+    # Fail on a bad motion (e.g. outside the stroke) before starting any work.
+    from validation.motions import make_motion
+
+    make_motion(params, args.motion, math.radians(float(elev[0])), duration=args.duration,
+                sample_rate=args.sample_rate)
+    outcome = sweep.run_sweep(cfg, elev, args.out, jobs=args.jobs, resume=args.resume,
+                              rating=args.rating, plot=not args.no_plots,
+                              plot_elevations=plot_el, progress=not args.no_progress)
+    print(sweep.format_summary(outcome.summary))
+    print(f"files in {outcome.out}: sweep.json, sweep.csv, static_fit.csv, elevations/, plots/")
+    return EXIT_OK
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    from nsrt_sim.params import load_params
+    from validation.inspection import inspect_case
+
+    params = load_params(args.params)
+    motion = _motion(params, args)
+    ins = inspect_case(params, motion, args.out, analytic_variant=args.variant,
+                       forward=not args.no_forward, plot=not args.no_plots)
+    print(ins.text)
+    print(f"files in {args.out}: " + ", ".join(ins.files[:4]) + (", ..." if len(ins.files) > 4
+                                                                 else ""))
+    return EXIT_OK
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from nsrt_sim import result_io
+    from nsrt_sim.params import load_params
+    from validation import engines
+
+    variant = engines.check_variant(args.engine, args.variant)
+    params = load_params(args.params)
+    motion = _motion(params, args)
+    res = engines.run(args.engine, variant, params, motion)
+    path = Path(args.output) if args.output else Path(args.out) / f"{args.engine}-{variant}.csv"
+    same = len(res.t) == len(motion) and bool(abs(res.t - motion.t).max() < 1e-9)
+    result_io.write_csv(path, res, motion if same else None)
+    f = res.actuator_force
+    print(f"{args.engine} {variant}: {len(res.t)} samples of {motion.name} in "
+          f"{res.meta['wall_time_s']:.3g} s; actuator force {f.min():.4g} .. {f.max():.4g} N")
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
+def cmd_model(args: argparse.Namespace) -> int:
+    from nsrt_sim.params import load_params
+    from validation import engines
+
+    params = load_params(args.params)
+    path = engines.write_mjcf(params, args.variant, args.output)
+    print(f"wrote {path} ({params.name}, variant {args.variant})")
+    return EXIT_OK
+
+
+_COMMANDS = {"validate": cmd_validate, "sweep": cmd_sweep, "inspect": cmd_inspect,
+             "simulate": cmd_simulate, "model": cmd_model}
+#: Modules whose ValueError subclasses are user mistakes (reported in one line).
+_USER_ERROR_MODULES = ("nsrt_sim", "analytic", "validation")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``nsrt-sim`` console script; returns the exit code."""
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except ValueError as e:
+        # Our own ValueError subclasses (ParameterError, MotionError, the engines' errors)
+        # are user mistakes; anything else (a bare numpy ValueError) is a bug: re-raise.
+        if type(e) is ValueError or not type(e).__module__.startswith(_USER_ERROR_MODULES):
+            raise
+        print(f"nsrt-sim: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as e:
+        print(f"nsrt-sim: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("nsrt-sim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
