@@ -427,6 +427,10 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     if np.any(lmin <= 0):
         raise st.err("half_range" if st.has("half_range") else "min_length",
                      "leg length limits must be > 0")
+    if np.any(lmin >= lmax):
+        i = int(np.argmax(lmin >= lmax))
+        raise st.err("max_length", f"leg {i + 1}: max_length {lmax[i]:.6g} m must exceed "
+                     f"min_length {lmin[i]:.6g} m")
     bad = np.flatnonzero((l0 < lmin) | (l0 > lmax))
     if bad.size:
         i = bad[0]
