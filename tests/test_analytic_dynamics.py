@@ -1,0 +1,321 @@
+"""Analytic inverse dynamics: power balance, statics, limits, variants, Tsai set, reactions.
+
+Every expected value comes from an independent computation written here in (..., 3) layout
+with np.cross (not the component-first code of ``analytic``): energies of every body in the
+inertial frame, gravity wrenches, rigid-body Newton-Euler.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from analytic import VARIANTS, VariantError, inverse_dynamics, inverse_kinematics
+from analytic.base_motion import base_motion
+from nsrt_sim.params import load_params
+from nsrt_sim.trajectory import default_motion, sinusoid, static
+
+# 8th-order central difference weights for d/dt (offsets -4..4).
+FD8 = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
+AMP = np.array([0.03, 0.03, 0.04, 0.02, 0.02, 0.03])
+FREQ = np.array([0.50, 0.40, 0.30, 0.35, 0.45, 0.25])
+PHASE = np.array([0.0, 1.0, 2.0, 0.5, 1.5, 2.5])
+# Base motion far beyond the real drive limits so that the Coriolis/Euler terms are large.
+ELEV = (np.radians(45.0), np.radians(30.0), 0.3)  # mean, amplitude, Hz
+AZIM = (0.3, 0.8, 0.2)
+
+
+@pytest.fixture(scope="module")
+def nsrt():
+    return load_params("nsrt")
+
+
+@pytest.fixture(scope="module")
+def nsrt_fast(nsrt):
+    """NSRT set whose mount accepts fast slews (the test motions exceed the real limits)."""
+    return replace(nsrt, mount=replace(nsrt.mount, elevation_rate_max=10.0,
+                                       elevation_acc_max=10.0))
+
+
+@pytest.fixture(scope="module")
+def tsai():
+    return load_params("tsai2000")
+
+
+def moving_motion(params, t, elevation=ELEV, azimuth=AZIM):
+    return sinusoid(params, t, AMP, FREQ, PHASE, elevation=elevation, azimuth=azimuth)
+
+
+def mechanical_energy(params, motion, variant):
+    """T + V (N,) J of every moving body, inertial frame, written independently.
+
+    Spin rates come from inverse_kinematics (lam_c, lam_p are checked against finite
+    differences of the U-joint angles in test_analytic_kinematics).
+    """
+    bm = base_motion(params, motion)
+    om, g, r_eb = bm.omega, bm.gravity, bm.axis_point
+    p, R, v, w = motion.position, motion.rotation, motion.velocity, motion.angular_velocity
+    ik = inverse_kinematics(params, motion)
+    a = params.platform_joints
+    r = np.einsum("nij,kj->nki", R, a)
+    s, ln = ik.unit, ik.length[..., None]
+    va = v[:, None] + np.cross(w[:, None], r)
+    ld = np.sum(s * va, -1)[..., None]
+    sdot = (va - ld * s) / ln
+    w_perp = np.cross(s, sdot)
+    zero = np.zeros_like(ik.lam_c)
+    lam_c = {"simplified": zero, "complete": zero}.get(variant, ik.lam_c)
+    lam_p = {"simplified": zero, "exact_ups": ik.lam_c}.get(variant, ik.lam_p)
+
+    def point(x, v_rel, m):
+        X = x - r_eb
+        vabs = v_rel + np.cross(om[:, None] if X.ndim == 3 else om, X)
+        return 0.5 * m * np.sum(vabs**2, -1) - m * np.sum(
+            (g[:, None] if X.ndim == 3 else g) * X, -1)
+
+    def axisym(wrel, i_n, i_a):
+        wabs = wrel + om[:, None]
+        ws = np.sum(wabs * s, -1)
+        return 0.5 * (i_n * (np.sum(wabs**2, -1) - ws**2) + i_a * ws**2)
+
+    cy, pi = params.cylinder, params.piston
+    b = params.base_joints
+    e = point(b + cy.com_offset * s, cy.com_offset * sdot, cy.mass).sum(1)
+    e += point(b + (ln - pi.com_offset) * s, (ln - pi.com_offset) * sdot + ld * s,
+               pi.mass).sum(1)
+    e += axisym(w_perp + lam_c[..., None] * s, cy.inertia_normal, cy.inertia_axial).sum(1)
+    e += axisym(w_perp + lam_p[..., None] * s, pi.inertia_normal, pi.inertia_axial).sum(1)
+    # Platform body and the six yokes, each separately (not the model's composite).
+    wabs = om + w
+    c = np.einsum("nij,j->ni", R, params.platform.com)
+    e += point(p + c, v + np.cross(w, c), params.platform.mass)
+    for body_i, mass, rr in [(params.platform.inertia, 0, None)] + [
+            (params.yoke.inertia, params.yoke.mass, r[:, k]) for k in range(6)]:
+        ib = np.einsum("nij,jk,nlk->nil", R, body_i, R)
+        e += 0.5 * np.einsum("ni,nij,nj->n", wabs, ib, wabs)
+        if rr is not None:
+            e += point(p + rr, v + np.cross(w, rr), mass)
+    return e
+
+
+def power_residual(params, t, variant, h=1e-3, base=None):
+    """(input power, dE/dt) along the moving-base motion at times t."""
+    base = base or {}
+    m = moving_motion(params, t, **base)
+    res = inverse_dynamics(params, m, variant)
+    p_in = (np.sum(res.actuator_force * res.leg_rate, 1)
+            + res.drive_torque[:, 0] * m.elevation_rate + res.drive_torque[:, 1] * m.azimuth_rate)
+    de = sum(wk * mechanical_energy(params, moving_motion(params, t + (k - 4) * h, **base), variant)
+             for k, wk in enumerate(FD8) if wk) / h
+    return p_in, de
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_power_balance_moving_base(nsrt_fast, variant):
+    t = np.linspace(0.05, 6.0, 40)
+    p_in, de = power_residual(nsrt_fast, t, variant)
+    scale = np.max(np.abs(p_in))
+    assert scale > 1e3  # the motion does real work (gravity, base slew), W
+    # 8th-order FD with h = 1 ms of ~1 Hz signals: truncation ~1e-17, rounding
+    # ~eps * E / h with E ~ 1e5 J -> ~1e-8 W, i.e. ~1e-12 of the power scale.
+    assert_allclose(p_in, de, rtol=0, atol=1e-9 * scale)
+
+
+def test_power_balance_tsai_fixed_mount(tsai):
+    t = np.linspace(0.05, 2.0, 30)
+    m = default_motion(tsai)
+    spec = tsai.default_motion
+    mk = lambda tt: sinusoid(tsai, tt, spec.amplitude, spec.frequency, spec.phase)  # noqa: E731
+    for variant in VARIANTS:
+        res = inverse_dynamics(tsai, mk(t), variant)
+        p_in = np.sum(res.actuator_force * res.leg_rate, 1)
+        h = 1e-3
+        de = sum(wk * mechanical_energy(tsai, mk(t + (k - 4) * h), variant)
+                 for k, wk in enumerate(FD8) if wk) / h
+        assert_allclose(p_in, de, rtol=0, atol=1e-9 * np.max(np.abs(p_in)))
+        assert not np.any(res.drive_torque)  # fixed mount: zero drive columns
+    assert len(m) == 401
+
+
+def gravity_wrench(params, motion):
+    """(N, 6) gravity force and moment about the platform origin of every body (independent).
+
+    Leg bodies' weights act at their CoMs; for statics only the force/moment about the
+    platform origin of the platform+yokes and the legs' virtual-work share matter, so this
+    is used with massless legs (see test_statics_*)."""
+    g = base_motion(params, motion).gravity
+    R = motion.rotation
+    mp, my = params.platform.mass, params.yoke.mass
+    c = np.einsum("nij,j->ni", R, params.platform.com)
+    ra = np.einsum("nij,kj->nki", R, params.platform_joints)
+    f = (mp + 6 * my) * g
+    mom = mp * np.cross(c, g) + my * np.cross(ra, g[:, None]).sum(1)
+    return np.concatenate([f, mom], 1)
+
+
+def massless_legs(params):
+    tiny = dict(mass=0.0, inertia_normal=0.0, inertia_axial=0.0)
+    return replace(params, cylinder=replace(params.cylinder, **tiny),
+                   piston=replace(params.piston, **tiny))
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_statics_massless_legs(nsrt, variant):
+    rng = np.random.default_rng(7)
+    pl = massless_legs(nsrt)
+    for _ in range(3):
+        pose = np.concatenate([nsrt.home_position, nsrt.home_rpy]) + rng.uniform(-1, 1, 6) * AMP
+        m = static(pl, np.zeros(1), elevation=rng.uniform(0.1, 1.5), pose=pose)
+        res = inverse_dynamics(pl, m, variant)
+        ik = inverse_kinematics(pl, m)
+        lhs = np.einsum("nji,nj->ni", ik.jacobian, res.actuator_force)
+        gw = gravity_wrench(pl, m)
+        # J_p^T tau = -gravity wrench; forces ~ 1e3 N, lever arms ~ 1 m: rounding ~1e-12.
+        assert_allclose(lhs, -gw, rtol=0, atol=1e-10 * np.abs(gw).max())
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_statics_linear_in_sin_cos_elevation(nsrt, variant):
+    """At rest f(E) = a sin E + b cos E exactly (gravity rotates in B), legs with mass."""
+    pose = np.concatenate([nsrt.home_position, nsrt.home_rpy]) + 0.7 * AMP
+    els = np.radians([5.0, 30.0, 60.0, 90.0])
+    f = np.array([inverse_dynamics(nsrt, static(nsrt, np.zeros(1), elevation=e, pose=pose),
+                                   variant).actuator_force[0] for e in els])
+    A = np.stack([np.sin(els[:2]), np.cos(els[:2])], 1)
+    ab = np.linalg.solve(A, f[:2])
+    pred = np.stack([np.sin(els), np.cos(els)], 1) @ ab
+    assert_allclose(f, pred, rtol=0, atol=1e-10 * np.abs(f).max())
+    # At the zenith the legs hold the platform up against -z_B gravity... in tension:
+    # g_B = +g z_B there, so the legs pull (negative force) on average.
+    assert f[-1].sum() < 0
+
+
+def test_massless_legs_equal_rigid_platform_newton_euler(nsrt_fast):
+    """Massless legs: J_p^T tau = -(inertia+gravity wrench of the rigid platform+yokes)."""
+    pl = massless_legs(nsrt_fast)
+    t = np.linspace(0.0, 5.0, 25)
+    m = moving_motion(pl, t)
+    bm = base_motion(pl, m)
+    om, omd, g, r_eb = bm.omega, bm.omega_dot, bm.gravity, bm.axis_point
+    R, p, v, w = m.rotation, m.position, m.velocity, m.angular_velocity
+    vd, wd = m.acceleration, m.angular_acceleration
+    wabs = om + w
+    wdabs = omd + np.cross(om, w) + wd
+    F = np.zeros((len(t), 3))
+    M = np.zeros((len(t), 3))
+    bodies = [(pl.platform.mass, pl.platform.com, pl.platform.inertia)] + [
+        (pl.yoke.mass, a, pl.yoke.inertia) for a in pl.platform_joints]
+    for mass, com_p, inertia_p in bodies:
+        c = R @ com_p
+        X = p + c - r_eb
+        vrel = v + np.cross(w, c)
+        arel = vd + np.cross(wd, c) + np.cross(w, np.cross(w, c))
+        aabs = np.cross(omd, X) + np.cross(om, np.cross(om, X)) + 2 * np.cross(om, vrel) + arel
+        ib = np.einsum("nij,jk,nlk->nil", R, inertia_p, R)
+        f = mass * (g - aabs)
+        n = -(np.einsum("nij,nj->ni", ib, wdabs)
+              + np.cross(wabs, np.einsum("nij,nj->ni", ib, wabs)))
+        F += f
+        M += n + np.cross(c, f)
+    for variant in VARIANTS:
+        res = inverse_dynamics(pl, m, variant)
+        ik = inverse_kinematics(pl, m)
+        lhs = np.einsum("nji,nj->ni", ik.jacobian, res.actuator_force)
+        scale = np.abs(np.concatenate([F, M], 1)).max()
+        assert_allclose(lhs, -np.concatenate([F, M], 1), rtol=0, atol=1e-10 * scale)
+
+
+def test_complete_equals_simplified_without_axial_inertia(nsrt_fast):
+    t = np.linspace(0.0, 5.0, 30)
+    pl = replace(nsrt_fast, cylinder=replace(nsrt_fast.cylinder, inertia_axial=0.0),
+                 piston=replace(nsrt_fast.piston, inertia_axial=0.0),
+                 yoke=replace(nsrt_fast.yoke, mass=0.0, inertia=np.zeros((3, 3))))
+    m = moving_motion(pl, t)
+    fs = inverse_dynamics(pl, m, "simplified").actuator_force
+    fc = inverse_dynamics(pl, m, "complete").actuator_force
+    assert_allclose(fc, fs, rtol=0, atol=1e-11 * np.abs(fs).max())
+    # ... and the spin terms are not trivially zero with the real axial inertias.
+    m2 = moving_motion(nsrt_fast, t)
+    d = (inverse_dynamics(nsrt_fast, m2, "complete").actuator_force
+         - inverse_dynamics(nsrt_fast, m2, "simplified").actuator_force)
+    assert np.abs(d).max() > 1e-6
+
+
+def test_tsai_fixed_mount_runs_and_statics(tsai):
+    m = default_motion(tsai)
+    for variant in VARIANTS:
+        res = inverse_dynamics(tsai, m, variant)
+        assert res.actuator_force.shape == (len(m), 6)
+        assert np.all(np.isfinite(res.actuator_force))
+        assert res.meta["engine"] == "analytic" and res.meta["variant"] == variant
+    # Statics with the legs' weight included: J_p^T tau = -(gravity wrench incl. legs'
+    # virtual-work share). With massless legs the platform alone: check that.
+    pl = massless_legs(tsai)
+    ms = static(pl, np.zeros(1))
+    res = inverse_dynamics(pl, ms, "simplified")
+    ik = inverse_kinematics(pl, ms)
+    g = np.array(tsai.mount.gravity)
+    wrench = np.concatenate([tsai.platform.mass * g, np.zeros(3)])  # CoM at the origin
+    assert_allclose(np.einsum("nji,nj->ni", ik.jacobian, res.actuator_force)[0], -wrench,
+                    rtol=0, atol=1e-12 * tsai.platform.mass * 9.80665)
+
+
+def test_unknown_variant_lists_valid_names(nsrt):
+    m = static(nsrt, np.zeros(1), elevation=0.5)
+    with pytest.raises(VariantError, match="exact_ups"):
+        inverse_dynamics(nsrt, m, "upu")
+    assert issubclass(VariantError, ValueError)
+
+
+def test_chunking_does_not_change_results(nsrt_fast):
+    m = moving_motion(nsrt_fast, np.linspace(0, 3, 37))
+    a = inverse_dynamics(nsrt_fast, m, "exact", chunk=5)
+    b = inverse_dynamics(nsrt_fast, m, "exact", chunk=4096)
+    assert_allclose(a.actuator_force, b.actuator_force, rtol=0, atol=1e-12 * 1e4)
+    assert_allclose(a.top_joint_force, b.top_joint_force, rtol=0, atol=1e-12 * 1e4)
+
+
+def tilted_axes(params, tilt=0.8):
+    """U-joint first axes tilted toward the home legs (|h.s| ~ 0.6): large spin rates."""
+    d0 = params.home_leg_vectors
+    s0 = d0 / np.linalg.norm(d0, axis=1, keepdims=True)
+    h1 = params.base_axes + tilt * s0
+    s0p = s0 @ params.home_rotation
+    h4 = params.platform_axes - tilt * s0p
+    return replace(params, base_axes=h1 / np.linalg.norm(h1, axis=1, keepdims=True),
+                   platform_axes=h4 / np.linalg.norm(h4, axis=1, keepdims=True))
+
+
+def spin_dominated(params):
+    """No gravity, light bodies with large leg inertias, tilted U-joint axes, short lever
+    to the elevation axis: leg spin carries a large share of the power."""
+    cy, pi = params.cylinder, params.piston
+    return replace(
+        tilted_axes(params), mount=replace(params.mount, gravity=0.0, axis_offset=1.5),
+        platform=replace(params.platform, mass=1.0, inertia=np.diag([0.1, 0.1, 0.15])),
+        yoke=replace(params.yoke, mass=0.01),
+        cylinder=replace(cy, mass=0.2, inertia_axial=1.9 * cy.inertia_normal),
+        piston=replace(pi, mass=0.2, inertia_axial=1.9 * pi.inertia_normal))
+
+
+SLOW_BASE = dict(elevation=(np.radians(45.0), np.radians(3.0), 0.3), azimuth=(0.3, 0.05, 0.2))
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_power_balance_spin_dominated(nsrt_fast, variant):
+    """Same balance where leg spin carries a large share of the power, so an error in a
+    spin term (lam, its derivative, its Jacobian) cannot hide under gravity."""
+    pl = spin_dominated(nsrt_fast)
+    t = np.linspace(0.05, 6.0, 40)
+    p_in, de = power_residual(pl, t, variant, base=SLOW_BASE)
+    scale = np.max(np.abs(p_in))
+    assert_allclose(p_in, de, rtol=0, atol=1e-9 * scale)
+    if variant != "simplified":
+        m = moving_motion(pl, t, **SLOW_BASE)
+        f = inverse_dynamics(pl, m, variant).actuator_force
+        d = f - inverse_dynamics(pl, m, "simplified").actuator_force
+        # the spin terms are a material part of the forces here (> 5 %)
+        assert np.abs(d).max() > 5e-2 * np.abs(f).max()
