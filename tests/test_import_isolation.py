@@ -1,0 +1,44 @@
+"""Rule 1 of shared/architecture.md: the two engines are independent.
+
+`analytic` must not load mujoco or nsrt_sim's MuJoCo modules; those must not load `analytic`.
+Checked in fresh interpreters, so that nothing imported by other tests can hide a violation.
+"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+MUJOCO_SIDE = ["nsrt_sim.mjcf", "nsrt_sim.driver", "nsrt_sim.simulate"]
+
+
+def _loaded_after(stmt: str) -> set[str]:
+    code = f"import sys, json\n{stmt}\nprint(json.dumps(sorted(sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    return set(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+def test_analytic_does_not_load_mujoco():
+    mods = _loaded_after("import analytic, analytic.dynamics, analytic.kinematics, "
+                         "analytic.reactions, analytic.base_motion")
+    assert "analytic" in mods  # the import itself happened
+    forbidden = {"mujoco"} | set(MUJOCO_SIDE)
+    assert not (mods & forbidden), sorted(mods & forbidden)
+
+
+@pytest.mark.parametrize("module", MUJOCO_SIDE)
+def test_mujoco_side_does_not_load_analytic(module):
+    mods = _loaded_after(f"import {module}")
+    assert module in mods
+    leaked = sorted(m for m in mods if m == "analytic" or m.startswith("analytic."))
+    assert not leaked, leaked
+
+
+def test_shared_modules_are_pure_numpy():
+    mods = _loaded_after("import nsrt_sim.params, nsrt_sim.trajectory, nsrt_sim.results, "
+                         "nsrt_sim.rotations")
+    leaked = sorted(m for m in mods if m.split(".")[0] in {"mujoco", "analytic"}
+                    or m in MUJOCO_SIDE)
+    assert not leaked, leaked
