@@ -36,7 +36,8 @@ def environment() -> dict:
 def print_table(checks: Sequence[Check], echo: Callable[[str], None] = print,
                 width: int = 64) -> None:
     """Fixed-width table: check, metric, value, tolerance, status."""
-    head = f"{'check':<{width}} {'metric':<15} {'value':>10} {'tolerance':>10} {'status':>6}"
+    head = (f"{'check':<{width}} {'metric':<15} {'value':>22} {'tolerance':>10} "
+            f"{'status':>6}")
     echo(head)
     echo("-" * len(head))
     for c in checks:
@@ -46,8 +47,8 @@ def print_table(checks: Sequence[Check], echo: Callable[[str], None] = print,
         unit = "" if c.unit in ("1", "") else f" {c.unit}"
         val = format_value(c.value) + (unit if c.value is not None else "")
         if c.status == "info" and c.detail and "percent_of_peak" in c.detail:
-            val += f" ({c.detail['percent_of_peak']:.3g} %)"
+            val += f" = {c.detail['percent_of_peak']:.2g} %"
         tol = format_value(c.tolerance)
-        echo(f"{name:<{width}} {c.metric:<15} {val:>10} {tol:>10} {c.status:>6}")
+        echo(f"{name:<{width}} {c.metric:<15} {val:>22} {tol:>10} {c.status:>6}")
         if c.status in ("n/a", "error"):
             echo(f"{'':<4}-> {c.reason}")

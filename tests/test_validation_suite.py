@@ -1,0 +1,99 @@
+"""The validation runner on synthetic engines registered in validation.engines.
+
+The fake engines return a smooth force history; the fake "MuJoCo" engine adds a known
+relative perturbation, so the expected check values are known in closed form.
+"""
+
+import json
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from nsrt_sim.params import DEFAULT_PARAMS
+from nsrt_sim.results import Result
+from nsrt_sim.trajectory import leg_lengths
+from validation import engines
+from validation.cases import Case, MotionSpec, Run, catalog
+from validation.suite import run_validation
+
+
+def _fake(rel_error=0.0, fail=False, top=True):
+    def fn(params, motion, variant="x", **kw):
+        if fail:
+            raise RuntimeError("engine exploded")
+        n = len(motion)
+        g = params.gravity_in_base(motion.elevation)
+        f = 100.0 * (g[:, 1:2] + 2.0 * g[:, 2:3]) * np.arange(1, 7) + 50.0 * motion.t[:, None]
+        f = f * (1.0 + rel_error)
+        return Result(t=motion.t, actuator_force=f,
+                      leg_length=leg_lengths(params, motion.position, motion.rotation),
+                      leg_rate=np.zeros((n, 6)), drive_torque=np.stack([f.sum(1), 0 * f[:, 0]], 1),
+                      top_joint_force=np.repeat(f[:, :, None], 3, 2) if top else None)
+    return fn
+
+
+@pytest.fixture
+def fakes():
+    yield
+    for e in engines.VARIANTS:
+        engines.register(e, None)
+
+
+def _case(name, kind="agreement", test_engine="mujoco-inverse", fields=None):
+    spec = MotionSpec("default", 45.0, duration=1.0, sample_rate=20.0)
+    fields = fields or (("actuator_force", 1e-8), ("elevation_torque", 1e-8),
+                        ("top_joint_force", 1e-8))
+    return Case(name, str(DEFAULT_PARAMS), spec, kind, Run("analytic", "exact"),
+                Run(test_engine, "upu"), fields, reason="test")
+
+
+def test_pass_fail_na_error(tmp_path, fakes):
+    engines.register("analytic", _fake())
+    engines.register("mujoco-inverse", _fake(rel_error=3e-9, top=False))
+    engines.register("mujoco-forward", _fake(fail=True))
+    cases = [_case("a/pass"), _case("b/fail", fields=(("actuator_force", 1e-9),)),
+             _case("c/error", kind="forward", test_engine="mujoco-forward")]
+    rep = run_validation(DEFAULT_PARAMS, tmp_path, cases=cases, log=None)
+    st = {(c.case, c.check): c for c in rep.checks}
+    # relative error of f (1 + 3e-9) against f is exactly 3e-9 up to round-off (~1e-16).
+    assert st[("a/pass", "actuator_force")].status == "pass"
+    assert_allclose(st[("a/pass", "actuator_force")].value, 3e-9, rtol=1e-6)
+    assert st[("a/pass", "top_joint_force")].status == "n/a"  # absent, not compared to zero
+    assert st[("b/fail", "actuator_force")].status == "fail"
+    err = [c for c in rep.checks if c.case == "c/error"]
+    assert len(err) == 1 and err[0].status == "error" and "engine exploded" in err[0].reason
+    assert not rep.ok
+
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["ok"] is False
+    assert summary["counts"]["fail"] == 1 and summary["counts"]["error"] == 1
+    for k in ("python", "numpy", "scipy", "mujoco"):
+        assert k in summary["environment"]["versions"]
+    assert len(summary["params"]["sha256"]) == 64
+    assert (tmp_path / "params_nsrt.json").is_file()
+    assert (tmp_path / "cases" / "a__pass" / "mujoco-inverse-upu.csv").is_file()
+    assert (tmp_path / "plots" / "a__pass__forces.png").stat().st_size > 10_000
+
+
+def test_all_pass_gives_ok(tmp_path, fakes):
+    engines.register("analytic", _fake())
+    engines.register("mujoco-inverse", _fake(rel_error=1e-12))
+    rep = run_validation(DEFAULT_PARAMS, None, cases=[_case("a/ok")], log=None)
+    assert rep.ok and all(c.status == "pass" for c in rep.checks)
+
+
+def test_catalog_covers_the_issue():
+    full = catalog(DEFAULT_PARAMS)
+    quick = catalog(DEFAULT_PARAMS, quick=True)
+    names = [c.name for c in full]
+    assert set(c.name for c in quick) < set(names)
+    for needle in ("nsrt/inverse-upu/default", "nsrt/inverse-ups/default",
+                   "nsrt/inverse-upu/static-E5to90", "nsrt/inverse-upu/slew-E5to90",
+                   "nsrt/forward-upu/default", "tsai2000/inverse-upu/default",
+                   "effect-passive-rotation", "effect-cylinder-spin", "effect-moving-base"):
+        assert any(needle in n for n in names), needle
+    # The Tsai set has a fixed mount: no elevation-torque comparison there.
+    tsai = [c for c in full if c.name.startswith("tsai2000/")]
+    assert tsai and all("elevation_torque" not in dict(c.fields) for c in tsai)
+    assert all(c.reference.engine == "analytic" for c in full)
