@@ -1,0 +1,506 @@
+"""Exact closed-chain inverse dynamics of the MuJoCo model along a prescribed motion.
+
+:func:`inverse` never uses soft constraints: it assembles the closed chains, derives joint
+velocities and accelerations from the closure Jacobian, computes the tree forces with
+constraints disabled (``mj_inverse``), and solves the square system
+``[G  J_eq^T] [tau; lam] = F`` for the actuator forces ``tau`` and the closure multipliers
+``lam`` (physics-notes section 7). It never imports ``analytic``.
+
+Method (per sample; MuJoCo calls in three lean passes, linear algebra batched over samples)
+-----------------------------------------------------------------------------------------
+1. Assembly. The mount hinges and the platform joints are set from the motion. The leg
+   joints start from a closed-form solution of each leg's joint chain (U-joint angles from
+   the leg direction and from h4; an exact start, better than the previous sample), then
+   Newton on the equality residuals ``efc_pos`` with the per-leg 6x6 (``ups``: 3x3) blocks
+   of ``efc_J``, with the platform and the base fixed, until every residual is below
+   :data:`ASSEMBLY_TOL`; no convergence in :data:`ASSEMBLY_MAX_ITER` steps is a
+   :class:`DriverError`.
+2. Velocities and accelerations in MuJoCo's own spatial (com-based) coordinates: the yoke
+   (``upu``) moves rigidly with the platform, so with ``cdof`` the columns of the joint motion
+   subspaces, ``sum_leg cdof qdot = sum_platform cdof qdot`` per leg, and, with the exact
+   acceleration recursion of MuJoCo (``cacc = sum cdof qacc + cdof_dot qvel``, no finite
+   difference), ``sum_leg cdof qacc = sum_platform (cdof qacc + cdof_dot qvel)
+   - sum_leg cdof_dot qvel``. ``ups``: the same for the velocity and the classical
+   acceleration of the coincident top joint points.
+3. ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` -> F (all dofs), then ``mj_rnePostConstraint`` for
+   the body interaction wrenches without closure forces.
+4. Solve per sample, exploiting the block structure: each leg's rows give
+   ``lam_i = u_i - tau_i w_i``; the platform rows then give a 6x6 system for ``tau``; the
+   mount rows give the drive torques directly (the closures do not touch the mount dofs).
+   The generalized actuator map ``G`` is read from ``actuator_moment`` (sparse fields) and
+   checked to be the unit selection of the slide and mount dofs.
+5. Reactions: the closure wrench on the yoke is an external wrench of the leg's subtree,
+   so ``wrench(parent -> body) = cfrc_int (without closures) - closure wrench`` for the
+   yoke (top joint: piston on yoke) and the cylinder (base joint: base on cylinder).
+
+All closure quantities are computed about the top joint centre x_i, so ``lam_i`` is the
+wrench (moment about x_i, force) of the platform on the yoke (``ups``: force on the piston).
+
+``condition`` is the largest 1-norm condition number among the per-leg closure blocks
+(motion subspaces about x_i, SI units) and the 6x6 actuator system; above
+:data:`MAX_CONDITION` the forces would lose more than 8 of 16 digits and :func:`inverse`
+raises :class:`DriverError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from . import mjcf
+from .params import FixedMount, PlatformParams
+from .results import Result
+from .rotations import matrix_to_quat_wxyz, rotvec_to_matrix
+from .trajectory import Motion
+
+#: Largest equality residual (m for positions, rad-like for weld rotations) after assembly.
+ASSEMBLY_TOL = 1e-12
+#: Newton steps allowed in the assembly.
+ASSEMBLY_MAX_ITER = 8
+#: Largest accepted condition number of the solved systems (see the module docstring).
+MAX_CONDITION = 1e8
+#: Tolerance (m) on the stroke limits.
+STROKE_TOL = 1e-9
+
+
+class DriverError(ValueError):
+    """The driver cannot produce exact forces for a sample (the message names its time)."""
+
+
+@dataclass(frozen=True)
+class _Index:
+    """Addresses in one compiled model."""
+
+    nv: int
+    nq: int
+    k: int  # dofs per leg
+    mount_dofs: np.ndarray  # (2,) elevation, azimuth (empty for a fixed mount)
+    mount_qpos: np.ndarray
+    plat_qpos: np.ndarray  # (7,) slides x y z, ball quaternion
+    plat_dofs: np.ndarray  # (6,)
+    leg_qpos: np.ndarray  # (6, k)
+    leg_dofs: np.ndarray  # (6, k)
+    slide: int  # column of the slide in a leg's dofs
+    spin: int  # column of the spin hinge (-1: none)
+    root: int
+    base: int
+    cylinders: np.ndarray
+    pistons: np.ndarray
+    yokes: np.ndarray
+    neq_rows: int  # equality rows per leg
+
+
+def _index(m: mujoco.MjModel, variant: str, fixed: bool) -> _Index:
+    def jq(name: str) -> int:
+        return int(m.joint(name).qposadr[0])
+
+    def jd(name: str) -> int:
+        return int(m.joint(name).dofadr[0])
+
+    legs = (["base_u{}_a", "base_u{}_b", "slide{}", "spin{}", "top_u{}_a", "top_u{}_b"]
+            if variant == "upu" else ["base_u{}_a", "base_u{}_b", "slide{}"])
+    names = [[f.format(i) for f in legs] for i in range(1, 7)]
+    mount = [] if fixed else ["elevation", "azimuth"]
+    pq = [jq("platform_x"), jq("platform_y"), jq("platform_z")]
+    pq += list(range(jq("platform_rot"), jq("platform_rot") + 4))
+    pd = [jd("platform_x"), jd("platform_y"), jd("platform_z")]
+    pd += list(range(jd("platform_rot"), jd("platform_rot") + 3))
+    base = m.body("base").id
+    return _Index(
+        nv=m.nv, nq=m.nq, k=len(legs),
+        mount_dofs=np.array([jd(n) for n in mount], dtype=int),
+        mount_qpos=np.array([jq(n) for n in mount], dtype=int),
+        plat_qpos=np.array(pq), plat_dofs=np.array(pd),
+        leg_qpos=np.array([[jq(n) for n in row] for row in names]),
+        leg_dofs=np.array([[jd(n) for n in row] for row in names]),
+        slide=2, spin=3 if variant == "upu" else -1,
+        root=int(m.body_rootid[base]), base=base,
+        cylinders=np.array([m.body(f"cylinder{i}").id for i in range(1, 7)]),
+        pistons=np.array([m.body(f"piston{i}").id for i in range(1, 7)]),
+        yokes=np.array([m.body(f"yoke{i}").id for i in range(1, 7)]),
+        neq_rows=6 if variant == "upu" else 3,
+    )
+
+
+def _actuator_map(m: mujoco.MjModel, d: mujoco.MjData, ix: _Index) -> None:
+    """Check that G (from the sparse actuator_moment) selects the slide and mount dofs."""
+    mujoco.mj_fwdPosition(m, d)
+    want = list(ix.leg_dofs[:, ix.slide]) + list(ix.mount_dofs)
+    for a in range(m.nu):
+        adr, nnz = d.moment_rowadr[a], d.moment_rownnz[a]
+        cols = d.moment_colind[adr:adr + nnz]
+        vals = d.actuator_moment[adr:adr + nnz]
+        if list(cols) != [want[a]] or not np.allclose(vals, 1.0, rtol=0, atol=1e-15):
+            raise RuntimeError(f"actuator {a} does not map to dof {want[a]} with gear 1")
+
+
+def _u_angles(e1: np.ndarray, e2: np.ndarray, v0: np.ndarray,
+              v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Angles (ta, tb) with Rot(e1, ta) Rot(e2, tb) v0 = v for unit e1, e2 = v0 x e1 / |.|.
+
+    Shapes: e1, e2, v0 (..., 3) broadcast against v (..., 3); returns (...) rad.
+    """
+    e3 = np.cross(e1, e2)
+    phi0 = np.arctan2(np.sum(v0 * e1, -1), np.sum(v0 * e3, -1))
+    tb = np.arcsin(np.clip(np.sum(v * e1, -1), -1.0, 1.0)) - phi0
+    ta = np.arctan2(-np.sum(v * e2, -1), np.sum(v * e3, -1))
+    return ta, tb
+
+
+def _rot(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    return rotvec_to_matrix(axis * angle[..., None])
+
+
+def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
+                    rotation: np.ndarray) -> np.ndarray:
+    """Closed-form leg joint positions for platform poses (the assembly's starting point).
+
+    Parameters
+    ----------
+    position : (N, 3) m, platform origin in B; rotation : (N, 3, 3) platform2base
+
+    Returns
+    -------
+    (N, 6, k) joint positions per leg in the order base_u_a, base_u_b, slide (m), spin,
+    top_u_a, top_u_b (rad; ``ups``: the first three).
+    """
+    g = mjcf.leg_frames(params)
+    Rc0 = g["R_c0"]  # (6, 3, 3)
+    loc = np.swapaxes(Rc0, -1, -2)
+    h1 = np.einsum("kij,kj->ki", loc, g["h1"])
+    g2 = np.einsum("kij,kj->ki", loc, g["g2"])
+    z = np.array([0.0, 0.0, 1.0])
+    d = (position[:, None, :] + np.einsum("nij,kj->nki", rotation, params.platform_joints)
+         - params.base_joints[None])
+    length = np.linalg.norm(d, axis=-1)
+    s_loc = np.einsum("kij,nkj->nki", loc, d / length[..., None])
+    ta, tb = _u_angles(h1, g2, z, s_loc)
+    cols = [ta, tb, length]
+    if variant == "upu":
+        # Cylinder orientation relative to its home frame, in home-local coordinates.
+        Rrel = _rot(np.broadcast_to(h1, ta.shape + (3,)), ta) @ _rot(
+            np.broadcast_to(g2, tb.shape + (3,)), tb)
+        Rc = Rc0[None] @ Rrel  # cylinder2base
+        h4l = np.einsum("kij,kj->ki", loc, g["h4"])
+        k3l = np.einsum("kij,kj->ki", loc, g["k3"])
+        h4_now = np.einsum("nij,kj->nki", rotation @ params.home_rotation.T, g["h4"])
+        h = np.einsum("nkji,nkj->nki", Rc, h4_now)  # in the cylinder frame
+        phi, t3 = _u_angles(z, k3l, h4l, h)
+        Rpy = (_rot(np.broadcast_to(z, phi.shape + (3,)), phi)
+               @ _rot(np.broadcast_to(k3l, t3.shape + (3,)), t3))
+        target = np.swapaxes(Rc, -1, -2) @ (rotation @ params.home_rotation.T)[:, None] @ Rc0
+        Q = np.swapaxes(Rpy, -1, -2) @ target  # rotation about h4l by t4
+        u = np.broadcast_to(k3l, phi.shape + (3,))
+        Qu = np.einsum("nkij,nkj->nki", Q, u)
+        t4 = np.arctan2(np.sum(np.cross(u, Qu) * h4l, -1), np.sum(u * Qu, -1))
+        cols += [phi, t3, t4]
+    return np.stack(cols, -1)
+
+
+class InverseDriver:
+    """Reusable exact inverse solver for one parameter set and variant.
+
+    Builds two compiled copies of the model: one with constraints (assembly, Jacobians) and
+    one with ``mjDSBL_CONSTRAINT`` (tree forces). Call :meth:`run` for each motion.
+    """
+
+    def __init__(self, params: PlatformParams, variant: str = "upu"):
+        if variant not in mjcf.VARIANTS:
+            raise DriverError(f"unknown MuJoCo variant {variant!r} (known: {mjcf.VARIANTS})")
+        self.params, self.variant = params, variant
+        self.fixed = isinstance(params.mount, FixedMount)
+        self.model = mjcf.compile_model(params, variant)
+        self.data = mujoco.MjData(self.model)
+        self.model_free = mjcf.compile_model(params, variant)
+        self.model_free.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        self.data_free = mujoco.MjData(self.model_free)
+        self.ix = _index(self.model, variant, self.fixed)
+        _actuator_map(self.model, self.data, self.ix)
+        mujoco.mj_fwdPosition(self.model, self.data)
+        if self.data.nefc != 6 * self.ix.neq_rows or np.any(
+                self.data.efc_type != mujoco.mjtConstraint.mjCNSTR_EQUALITY):
+            raise RuntimeError("expected only the closure equality rows in the model")
+
+    # ------------------------------------------------------------------ passes
+
+    def _qpos_independent(self, motion: Motion) -> np.ndarray:
+        ix, n = self.ix, len(motion)
+        q = np.zeros((n, ix.nq))
+        q[:] = self.model.qpos0
+        if not self.fixed:
+            q[:, ix.mount_qpos[0]] = motion.elevation
+            q[:, ix.mount_qpos[1]] = motion.azimuth
+        q[:, ix.plat_qpos[:3]] = motion.position
+        rel = np.swapaxes(self.params.home_rotation, 0, 1)[None] @ motion.rotation
+        q[:, ix.plat_qpos[3:]] = matrix_to_quat_wxyz(rel)
+        return q
+
+    def _position_pass(self, qpos: np.ndarray, rows: np.ndarray, out: dict[str, np.ndarray],
+                       jac: np.ndarray | None) -> None:
+        """mj_fwdPosition at qpos[rows]; store residuals, cdof and the frames needed."""
+        m, d, ix = self.model, self.data, self.ix
+        ne = 6 * ix.neq_rows
+        res, cdof, xpos = out["res"], out["cdof"], out["xpos"]
+        com, xmat = out["com"], out["xmat"]
+        root, base = ix.root, ix.base
+        fwd = mujoco.mj_fwdPosition
+        for k in rows:
+            d.qpos[:] = qpos[k]
+            fwd(m, d)
+            res[k] = d.efc_pos[:ne]
+            cdof[k] = d.cdof
+            xpos[k] = d.xpos
+            com[k] = d.subtree_com[root]
+            xmat[k] = d.xmat[base]
+            if jac is not None:
+                jac[k] = d.efc_J[:ne * ix.nv].reshape(ne, ix.nv)
+
+    def _assemble(self, motion: Motion) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        ix, n = self.ix, len(motion)
+        qpos = self._qpos_independent(motion)
+        start = leg_joint_start(self.params, self.variant, motion.position, motion.rotation)
+        if not np.all(np.isfinite(start)):
+            k = int(np.argmax(~np.all(np.isfinite(start), axis=(1, 2))))
+            raise DriverError(f"assembly failed at t = {motion.t[k]:.6g} s (leg direction at "
+                              "a U-joint singularity)")
+        qpos[:, ix.leg_qpos] = start
+        nb = self.model.nbody
+        out = {"res": np.zeros((n, 6 * ix.neq_rows)), "cdof": np.zeros((n, ix.nv, 6)),
+               "xpos": np.zeros((n, nb, 3)), "com": np.zeros((n, 3)),
+               "xmat": np.zeros((n, 9))}
+        rows = np.arange(n)
+        self._position_pass(qpos, rows, out, None)
+        for _ in range(ASSEMBLY_MAX_ITER):
+            bad = np.flatnonzero(np.abs(out["res"]).max(axis=1) > ASSEMBLY_TOL)
+            if bad.size == 0:
+                break
+            jac = np.zeros((n, 6 * ix.neq_rows, ix.nv))
+            self._position_pass(qpos, bad, out, jac)
+            r = out["res"][bad].reshape(-1, 6, ix.neq_rows)
+            # Per-leg Newton block: rows of closure i, columns of leg i's dofs.
+            J = jac[bad].reshape(-1, 6, ix.neq_rows, ix.nv)
+            blk = np.take_along_axis(J, ix.leg_dofs[None, :, None, :], axis=3)
+            try:
+                dq = -np.linalg.solve(blk, r[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                raise DriverError(f"assembly failed at t = {motion.t[bad[0]]:.6g} s: singular "
+                                  "closure Jacobian") from None
+            qpos[bad[:, None, None], ix.leg_qpos[None]] += dq
+            self._position_pass(qpos, bad, out, None)
+        else:
+            resid = np.abs(out["res"]).max(axis=1)
+            k = int(np.argmax(resid > ASSEMBLY_TOL))
+            raise DriverError(f"assembly did not converge at t = {motion.t[k]:.6g} s "
+                              f"(closure residual {resid[k]:.3g} after {ASSEMBLY_MAX_ITER} "
+                              "Newton steps)")
+        return qpos, out
+
+    def _velocity_pass(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m, d, ix = self.model, self.data, self.ix
+        n = qpos.shape[0]
+        cdd = np.zeros((n, ix.nv, 6))
+        cvel = np.zeros((n, m.nbody, 6))
+        kin, cpos, cv = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel
+        for k in range(n):
+            d.qpos[:] = qpos[k]
+            d.qvel[:] = qvel[k]
+            kin(m, d)
+            cpos(m, d)
+            cv(m, d)
+            cdd[k] = d.cdof_dot
+            cvel[k] = d.cvel
+        return cdd, cvel
+
+    def _inverse_pass(self, qpos: np.ndarray, qvel: np.ndarray,
+                      qacc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m, d = self.model_free, self.data_free
+        n = qpos.shape[0]
+        F = np.zeros((n, m.nv))
+        cfrc = np.zeros((n, m.nbody, 6))
+        inv, post = mujoco.mj_inverse, mujoco.mj_rnePostConstraint
+        for k in range(n):
+            d.qpos[:] = qpos[k]
+            d.qvel[:] = qvel[k]
+            d.qacc[:] = qacc[k]
+            inv(m, d)
+            F[k] = d.qfrc_inverse
+            post(m, d)
+            cfrc[k] = d.cfrc_int
+        return F, cfrc
+
+    # ------------------------------------------------------------------ main
+
+    def run(self, motion: Motion) -> Result:
+        """Exact inverse dynamics along ``motion`` (see :func:`inverse`)."""
+        p, ix, t = self.params, self.ix, motion.t
+        n, nr = len(motion), ix.neq_rows
+        if self.fixed and (motion.moving_base or np.any(motion.elevation)
+                           or np.any(motion.azimuth)):
+            raise DriverError(f"{p.name} has a fixed mount: the motion must not move the base")
+        # Stroke check before any MuJoCo work (names the first violating sample).
+        dleg = (motion.position[:, None, :]
+                + np.einsum("nij,kj->nki", motion.rotation, p.platform_joints) - p.base_joints)
+        length = np.linalg.norm(dleg, axis=-1)
+        bad = (length < p.leg_length_min - STROKE_TOL) | (length > p.leg_length_max + STROKE_TOL)
+        if np.any(bad):
+            k, i = np.argwhere(bad)[0]
+            raise DriverError(f"pose outside the stroke at t = {t[k]:.6g} s: leg {i + 1} length "
+                              f"{length[k, i]:.6g} m not in [{p.leg_length_min[i]:.6g}, "
+                              f"{p.leg_length_max[i]:.6g}] m")
+
+        qpos, pos = self._assemble(motion)
+        cdof, xpos, c = pos["cdof"], pos["xpos"], pos["com"]
+        x = xpos[:, ix.pistons]  # (n, 6, 3) top joint centres (world)
+
+        # Spatial transform of motion vectors from the com point c to x_i:
+        # [w; v_c] -> [w; v_c + w x (x_i - c)].
+        r = x - c[:, None, :]
+
+        def shift(mv: np.ndarray) -> np.ndarray:
+            """(n, 6, ..., 6) motion vectors about c -> about x_i (leg axis 1)."""
+            extra = mv.ndim - 3
+            rr = r.reshape(r.shape[:2] + (1,) * extra + (3,))
+            w = mv[..., :3]
+            return np.concatenate([w, mv[..., 3:] + np.cross(w, rr)], -1)
+
+        leg_cdof = shift(cdof[:, ix.leg_dofs])  # (n, 6 legs, k dofs, 6)
+        plat_cdof = shift(np.broadcast_to(cdof[:, None, ix.plat_dofs],
+                                          (n, 6, 6, 6)))  # (n, 6 legs, 6 plat dofs, 6)
+        rows = slice(0, 6) if nr == 6 else slice(3, 6)  # ups: point velocity rows only
+        C = np.swapaxes(leg_cdof[..., rows], -1, -2)  # (n, 6, nr, k)
+        Pm = np.swapaxes(plat_cdof[..., rows], -1, -2)  # (n, 6, nr, 6)
+        Cinv = np.linalg.inv(C)
+
+        # Independent velocities and accelerations.
+        qvel = np.zeros((n, ix.nv))
+        qacc = np.zeros((n, ix.nv))
+        if not self.fixed:
+            qvel[:, ix.mount_dofs] = np.stack([motion.elevation_rate, motion.azimuth_rate], -1)
+            qacc[:, ix.mount_dofs] = np.stack([motion.elevation_acc, motion.azimuth_acc], -1)
+        Rrel = np.swapaxes(self.params.home_rotation, 0, 1)[None] @ motion.rotation
+        # Ball qvel/qacc are in the platform body frame: R_body^T w (base coordinates in).
+        Rb = self.params.home_rotation[None] @ Rrel  # platform2base
+        qvel[:, ix.plat_dofs[:3]] = motion.velocity
+        qvel[:, ix.plat_dofs[3:]] = np.einsum("nji,nj->ni", Rb, motion.angular_velocity)
+        qacc[:, ix.plat_dofs[:3]] = motion.acceleration
+        qacc[:, ix.plat_dofs[3:]] = np.einsum("nji,nj->ni", Rb, motion.angular_acceleration)
+
+        # Velocity closure: C qdot_leg = P qdot_plat (per leg).
+        vp = np.einsum("nlrj,nj->nlr", Pm, qvel[:, ix.plat_dofs])
+        qd_leg = np.einsum("nlkr,nlr->nlk", Cinv, vp)
+        qvel[:, ix.leg_dofs] = qd_leg
+
+        cdd, cvel = self._velocity_pass(qpos, qvel)
+        leg_cdd = shift(cdd[:, ix.leg_dofs])
+        plat_cdd = shift(np.broadcast_to(cdd[:, None, ix.plat_dofs], (n, 6, 6, 6)))
+        # Spatial acceleration of the platform (relative to the mount's contribution)
+        # minus the velocity-product part of the leg chain.
+        ap = (np.einsum("nljs,nj->nls", plat_cdof, qacc[:, ix.plat_dofs])
+              + np.einsum("nljs,nj->nls", plat_cdd, qvel[:, ix.plat_dofs])
+              - np.einsum("nljs,nlj->nls", leg_cdd, qd_leg))
+        if nr == 6:
+            rhs = ap
+        else:
+            # Classical acceleration of coincident points: add (w_leg - w_plat) x v_x.
+            wl = np.einsum("nljs,nlj->nls", leg_cdof[..., :3], qd_leg)
+            wp = np.einsum("nljs,nj->nls", plat_cdof[..., :3], qvel[:, ix.plat_dofs])
+            vplat = cvel[:, self.model.body("platform").id]  # about c
+            v_x = vplat[:, None, 3:] + np.cross(vplat[:, None, :3], r)
+            rhs = ap[..., 3:] - np.cross(wl - wp, v_x)
+        qacc[:, ix.leg_dofs] = np.einsum("nlkr,nlr->nlk", Cinv, rhs)
+
+        F, cfrc = self._inverse_pass(qpos, qvel, qacc)
+
+        # Solve [G J^T][tau; lam] = F by blocks. Leg rows: C^T lam + e_slide tau = F_leg.
+        CinvT = np.swapaxes(Cinv, -1, -2)  # (C^T)^-1, (n, 6, nr, k)
+        u = np.einsum("nlrk,nlk->nlr", CinvT, F[:, ix.leg_dofs])
+        w = CinvT[..., ix.slide]  # (n, 6, nr)
+        # Platform rows: F_plat = -sum_i P_i^T lam_i.
+        S = np.einsum("nlrj,nlr->njl", Pm, w)  # (n, 6 plat dofs, 6 legs)
+        b = F[:, ix.plat_dofs] + np.einsum("nlrj,nlr->nj", Pm, u)
+        Sinv = np.linalg.inv(S)
+        tau = np.einsum("nlj,nj->nl", Sinv, b)
+        lam = u - tau[..., None] * w  # closure wrench about x_i on the yoke (ups: piston)
+
+        cond_leg = (np.abs(C).sum(-2).max(-1) * np.abs(Cinv).sum(-2).max(-1)).max(-1)
+        cond_s = np.abs(S).sum(-2).max(-1) * np.abs(Sinv).sum(-2).max(-1)
+        cond = np.maximum(cond_leg, cond_s)
+        if np.any(~np.isfinite(cond) | (cond > MAX_CONDITION)):
+            k = int(np.argmax(~np.isfinite(cond) | (cond > MAX_CONDITION)))
+            raise DriverError(f"near-singular pose at t = {t[k]:.6g} s (condition number "
+                              f"{cond[k]:.3g} > {MAX_CONDITION:.0e})")
+
+        # Reactions from the interaction wrenches (about c: [moment; force]).
+        Rbase = pos["xmat"].reshape(n, 3, 3)
+
+        def to_base(v: np.ndarray) -> np.ndarray:
+            return np.einsum("nji,nlj->nli", Rbase, v)
+
+        if nr == 6:
+            ext_m_c = lam[..., :3] + np.cross(r, lam[..., 3:])  # closure moment about c
+            ext_f = lam[..., 3:]
+            top = cfrc[:, ix.yokes]
+            top_f = top[..., 3:] - ext_f
+            top_m_c = top[..., :3] - ext_m_c
+            top_m = top_m_c + np.cross(c[:, None] - x, top_f)
+        else:
+            ext_f = lam
+            ext_m_c = np.cross(r, lam)
+            top_f = -lam
+            top_m = np.zeros_like(lam)
+        cyl = cfrc[:, ix.cylinders]
+        bx = xpos[:, ix.cylinders]
+        base_f = cyl[..., 3:] - ext_f
+        base_m = cyl[..., :3] - ext_m_c + np.cross(c[:, None] - bx, base_f)
+
+        drive = np.zeros((n, 2))
+        if not self.fixed:
+            drive[:] = F[:, ix.mount_dofs]
+        resid_pos = np.abs(pos["res"].reshape(n, 6, nr)[..., :3]).max(axis=(1, 2))
+        extras = {"closure_multiplier": lam}
+        if nr == 6:
+            extras["closure_rotation_residual"] = np.abs(
+                pos["res"].reshape(n, 6, nr)[..., 3:]).max(axis=(1, 2))
+        spin = (qvel[:, ix.leg_dofs[:, ix.spin]] if ix.spin >= 0 else np.zeros((n, 6)))
+        return Result(
+            t=np.array(t), actuator_force=tau,
+            leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
+            leg_rate=qvel[:, ix.leg_dofs[:, ix.slide]], drive_torque=drive,
+            top_joint_force=to_base(top_f), top_joint_moment=to_base(top_m),
+            base_joint_force=to_base(base_f), base_joint_moment=to_base(base_m),
+            passive_rotation_rate=spin, closure_residual=resid_pos, condition=cond,
+            extras={**extras, "qpos": qpos, "qvel": qvel, "qacc": qacc},
+            meta={"engine": "mujoco", "variant": self.variant, "mujoco": mujoco.__version__,
+                  "params": p.name, "params_sha256": p.sha256, "motion": motion.name},
+        )
+
+
+def inverse(params: PlatformParams, motion: Motion, variant: str = "upu") -> Result:
+    """Exact closed-chain inverse dynamics of the MuJoCo model along ``motion``.
+
+    Parameters
+    ----------
+    params : PlatformParams
+    motion : Motion (platform pose relative to the base, base elevation/azimuth)
+    variant : "upu" (U-C-U legs, yoke + weld) or "ups" (U-P-S legs, ball closure)
+
+    Returns
+    -------
+    Result with actuator_force (N, 6) N (positive pushes the platform away from the base),
+    drive_torque (N, 2) N m (elevation about +x_B, azimuth about world +Z; zeros for a fixed
+    mount), top_joint_force/moment (N, 6, 3) (piston on yoke at the top joint centre; ``ups``:
+    piston on platform, zero moment through the ball), base_joint_force/moment (N, 6, 3)
+    (base on cylinder at b_i), all in base coordinates; leg_length, leg_rate (N, 6);
+    passive_rotation_rate (N, 6) rad/s (spin hinge rate; zero for ``ups``, which has none);
+    closure_residual (N,) m; condition (N,). ``extras`` holds the closure multipliers
+    (N, 6, 6|3) and the joint states qpos, qvel, qacc.
+
+    Raises
+    ------
+    DriverError
+        Naming the sample time: pose outside the stroke, assembly not converging,
+        near-singular system (condition above :data:`MAX_CONDITION`).
+    """
+    return InverseDriver(params, variant).run(motion)

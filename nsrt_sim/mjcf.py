@@ -1,0 +1,303 @@
+"""MuJoCo model of the 6-UPU (or 6-UPS) platform on its mount, generated with ``mujoco.MjSpec``.
+
+The spec (or the compiled ``MjModel``) is the numeric source of truth; the XML written by
+:func:`write_xml` is for people (``MjSpec.to_xml`` rounds to ~6 significant digits).
+
+Tree (frames of shared/physics-notes.md section 1)
+--------------------------------------------------
+``world -> azimuth (hinge "azimuth" about world Z at the origin) -> elevation (hinge
+"elevation" about x at the origin) -> base`` (frame B). The base is placed so that at joint
+angles (A, E) ``base2world = Rz(A) Rx(E + pi/2)`` and the base origin is at
+``base2world @ (0, 0, -d_el)``: the hinge qpos are the azimuth and elevation angles (rad).
+A ``fixed`` mount has no mount bodies: base frame = world frame and
+``opt.gravity = params.mount.gravity`` (given in base coordinates).
+
+Under the base:
+
+- ``platform``: three slides ``platform_x/y/z`` along the base axes, qpos = platform origin in
+  B (m), and a ball ``platform_rot`` whose quaternion (w, x, y, z) is ``R_home^T R``
+  (the rotation relative to the home orientation; equal to platform2base when the home
+  orientation is the identity, as in both shipped parameter sets). Mass, CoM and inertia of
+  the platform with subreflector (yokes excluded).
+- per leg i (1..6): ``cylinder{i}`` at b_i with the base U-joint hinges ``base_u{i}_a`` (axis
+  h1_i, fixed in the base) and ``base_u{i}_b`` (fixed in the cylinder, along
+  ``normalize(s0 x h1)``, perpendicular to h1 and the home leg s0); CoM at ``e1`` along the
+  leg, inertia ``(I_n, I_n, I_a)`` about the leg axis. ``piston{i}``: actuated slide
+  ``slide{i}`` along the leg (qpos = leg length between joint centres, m; the piston frame
+  origin is the top joint centre) and, for ``upu``, the free spin hinge ``spin{i}`` about
+  the leg axis; CoM at ``a_i - e2 s``.
+- ``upu``: ``yoke{i}`` (child of the piston) with the top U-joint hinges ``top_u{i}_a``
+  (fixed in the piston, along ``normalize(h4 x s0)``) and ``top_u{i}_b`` (axis
+  ``h4 = R_home h4_P``, fixed in the yoke), the yoke's mass and inertia (about the joint
+  centre), welded to the platform by ``closure{i}`` with the anchor set explicitly at the
+  joint centre.
+- ``ups``: no spin hinge; ``connect`` closure ``closure{i}`` between the piston's frame origin
+  and a_i; ``yoke{i}`` is a jointless child of the platform (rigidly part of it).
+
+The reference configuration ``qpos0`` is the assembled home pose at A = E = 0, so MuJoCo's
+own defaults (weld relative pose, connect anchors, ``mj_resetData``) are consistent.
+
+Actuators: motors (gear 1, no force or control limit) ``leg1``..``leg6`` on the slides
+(positive force pushes the platform away from the base), ``elevation_drive`` and
+``azimuth_drive`` on the mount hinges (none for a fixed mount).
+
+Massless bodies: MuJoCo rejects moving bodies with zero mass. The mount bodies (no mass in
+the parameter file) and a zero-mass yoke (Tsai's set) get :data:`MASSLESS_MASS` kg and an
+isotropic :data:`MASSLESS_INERTIA` kg m^2; tests/test_driver_inverse.py shows that their
+effect on the forces is far below 1e-8 of the peak force.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .params import FixedMount, PlatformParams
+from .rotations import matrix_to_quat_wxyz, rot_x
+
+#: Model variants of the MuJoCo side.
+VARIANTS = ("upu", "ups")
+#: Mass (kg) given to bodies that are massless in the parameter file.
+MASSLESS_MASS = 1e-9
+#: Isotropic inertia (kg m^2) given to bodies that are massless in the parameter file.
+MASSLESS_INERTIA = 1e-9
+#: Simulation time step (s); the closure solref time constant is twice this.
+TIMESTEP = 1e-3
+#: Stiff closures (physics-notes section 7).
+CLOSURE_SOLREF = (2 * TIMESTEP, 1.0)
+CLOSURE_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+
+_RGBA = {
+    "base": (0.45, 0.45, 0.5, 1.0),
+    "platform": (0.2, 0.4, 0.8, 1.0),
+    "cylinder": (0.15, 0.15, 0.15, 1.0),
+    "piston": (0.8, 0.8, 0.85, 1.0),
+    "yoke": (0.9, 0.5, 0.1, 1.0),
+    "mount": (0.3, 0.6, 0.3, 0.4),
+}
+
+
+class ModelError(ValueError):
+    """Bad arguments to the model generator (e.g. an unknown variant)."""
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def leg_frames(params: PlatformParams) -> dict[str, np.ndarray]:
+    """Home leg geometry used to build the model, all in base coordinates.
+
+    Returns
+    -------
+    dict with (6, 3) arrays ``s0`` (home leg unit vectors), ``h1`` (base U first axis),
+    ``g2`` (base U second axis at home), ``h4`` (top U platform-side axis at home), ``k3``
+    (top U piston-side axis), ``a0`` (home top joint centres), (6, 3, 3) ``R_c0``
+    (cylinder2base at home: z along the leg) and (6,) ``l0`` (home leg lengths, m).
+    """
+    d = params.home_leg_vectors
+    l0 = np.linalg.norm(d, axis=1)
+    s0 = d / l0[:, None]
+    h1 = np.asarray(params.base_axes, dtype=float)
+    h4 = np.asarray(params.platform_axes, dtype=float) @ params.home_rotation.T
+    g2 = np.array([_unit(np.cross(s, h)) for s, h in zip(s0, h1, strict=True)])
+    k3 = np.array([_unit(np.cross(h, s)) for s, h in zip(s0, h4, strict=True)])
+    x = np.array([_unit(h - (h @ s) * s) for s, h in zip(s0, h1, strict=True)])
+    y = np.cross(s0, x)
+    R_c0 = np.stack([x, y, s0], axis=-1)
+    return {"s0": s0, "h1": h1, "g2": g2, "h4": h4, "k3": k3, "R_c0": R_c0, "l0": l0,
+            "a0": params.base_joints + d}
+
+
+def _quat(R: np.ndarray) -> list[float]:
+    return [float(v) for v in matrix_to_quat_wxyz(np.asarray(R, dtype=float))]
+
+
+def _set_inertial(body: mujoco.MjsBody, mass: float, com: np.ndarray,
+                  inertia: np.ndarray) -> None:
+    """Explicit mass (kg), CoM (m, body frame) and full inertia (kg m^2, about the CoM)."""
+    body.explicitinertial = True
+    body.mass = float(mass)
+    body.ipos = [float(v) for v in com]
+    inert = np.asarray(inertia, dtype=float)
+    body.fullinertia = [inert[0, 0], inert[1, 1], inert[2, 2], inert[0, 1], inert[0, 2],
+                        inert[1, 2]]
+
+
+def _set_massless(body: mujoco.MjsBody) -> None:
+    _set_inertial(body, MASSLESS_MASS, np.zeros(3), MASSLESS_INERTIA * np.eye(3))
+
+
+def _visual(body: mujoco.MjsBody, kind: str, **kw: object) -> None:
+    g = body.add_geom(**kw)
+    g.contype = 0
+    g.conaffinity = 0
+    g.rgba = list(_RGBA[kind])
+    g.mass = 0.0
+
+
+def build(params: PlatformParams, variant: str = "upu") -> mujoco.MjSpec:
+    """Build the editable MuJoCo spec of the platform (see the module docstring).
+
+    Parameters
+    ----------
+    params : PlatformParams
+    variant : "upu" (U-C-U legs, yoke + weld closure) or "ups" (U-P-S legs, connect closure)
+
+    Returns
+    -------
+    mujoco.MjSpec
+    """
+    if variant not in VARIANTS:
+        raise ModelError(f"unknown MuJoCo model variant {variant!r} (known: {VARIANTS})")
+    geo = leg_frames(params)
+    fixed = isinstance(params.mount, FixedMount)
+    spec = mujoco.MjSpec()
+    spec.modelname = f"{params.name}_{variant}"
+    spec.compiler.degree = False
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.option.timestep = TIMESTEP
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.gravity = ([float(v) for v in params.mount.gravity] if fixed
+                           else [0.0, 0.0, -float(params.mount.gravity)])
+
+    hinge, slide, ball = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE,
+                          mujoco.mjtJoint.mjJNT_BALL)
+    scale = float(np.max(np.linalg.norm(params.base_joints, axis=1)))
+    r_leg = 0.03 * scale
+
+    if fixed:
+        base = spec.worldbody.add_body(name="base")
+    else:
+        az = spec.worldbody.add_body(name="azimuth")
+        _set_massless(az)
+        az.add_joint(name="azimuth", type=hinge, axis=[0, 0, 1])
+        el = az.add_body(name="elevation")
+        _set_massless(el)
+        el.add_joint(name="elevation", type=hinge, axis=[1, 0, 0])
+        _visual(el, "mount", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.5 * r_leg, 0, 0],
+                fromto=[-scale, 0, 0, scale, 0, 0])
+        d_el = float(params.mount.axis_offset)
+        # base2elevation = Rx(pi/2): then base2world = Rz(A) Rx(E) Rx(pi/2).
+        base = el.add_body(name="base", pos=[0.0, d_el, 0.0], quat=_quat(rot_x(np.pi / 2)))
+    _visual(base, "base", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[1.1 * scale, 0.02 * scale, 0])
+
+    # Platform: slides along the base axes (qpos = position in B), ball relative to home.
+    R0, p0 = params.home_rotation, params.home_position
+    plat = base.add_body(name="platform", pos=[float(v) for v in p0], quat=_quat(R0))
+    for k, ax in enumerate("xyz"):
+        plat.add_joint(name=f"platform_{ax}", type=slide, axis=[float(v) for v in R0[k]],
+                       ref=float(p0[k]))
+    plat.add_joint(name="platform_rot", type=ball)
+    pb = params.platform
+    _set_inertial(plat, pb.mass, pb.com, pb.inertia)
+    r_plat = float(np.max(np.linalg.norm(params.platform_joints, axis=1)))
+    _visual(plat, "platform", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[1.1 * r_plat, 0.02 * scale, 0])
+
+    cyl, pis, yk = params.cylinder, params.piston, params.yoke
+    for i in range(6):
+        n = i + 1
+        Rc = geo["R_c0"][i]
+        loc = Rc.T  # base -> cylinder-local coordinates
+        l0 = float(geo["l0"][i])
+        c = base.add_body(name=f"cylinder{n}", pos=[float(v) for v in params.base_joints[i]],
+                          quat=_quat(Rc))
+        c.add_joint(name=f"base_u{n}_a", type=hinge, axis=[float(v) for v in loc @ geo["h1"][i]])
+        c.add_joint(name=f"base_u{n}_b", type=hinge, axis=[float(v) for v in loc @ geo["g2"][i]])
+        _set_inertial(c, cyl.mass, [0, 0, cyl.com_offset],
+                      np.diag([cyl.inertia_normal, cyl.inertia_normal, cyl.inertia_axial]))
+        _visual(c, "cylinder", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[r_leg, 0, 0],
+                fromto=[0, 0, 0, 0, 0, 0.55 * l0])
+
+        p = c.add_body(name=f"piston{n}", pos=[0.0, 0.0, l0])
+        p.add_joint(name=f"slide{n}", type=slide, axis=[0, 0, 1], ref=l0)
+        if variant == "upu":
+            p.add_joint(name=f"spin{n}", type=hinge, axis=[0, 0, 1])
+        _set_inertial(p, pis.mass, [0, 0, -pis.com_offset],
+                      np.diag([pis.inertia_normal, pis.inertia_normal, pis.inertia_axial]))
+        _visual(p, "piston", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.6 * r_leg, 0, 0],
+                fromto=[0, 0, -0.6 * l0, 0, 0, 0])
+
+        if variant == "upu":
+            y = p.add_body(name=f"yoke{n}")
+            y.add_joint(name=f"top_u{n}_a", type=hinge, axis=[float(v) for v in loc @ geo["k3"][i]])
+            y.add_joint(name=f"top_u{n}_b", type=hinge, axis=[float(v) for v in loc @ geo["h4"][i]])
+            # Yoke inertia is given in P axes; yoke-local = R_c0, P = R0 at home.
+            Q = R0.T @ Rc
+            if yk.mass > 0:
+                _set_inertial(y, yk.mass, np.zeros(3), Q.T @ yk.inertia @ Q)
+            else:
+                _set_massless(y)
+            _visual(y, "yoke", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.3 * r_leg, 0, 0])
+            eq = spec.add_equality(name=f"closure{n}", type=mujoco.mjtEq.mjEQ_WELD,
+                                   objtype=mujoco.mjtObj.mjOBJ_BODY,
+                                   name1=f"yoke{n}", name2="platform")
+            # anchor in platform coords, anchor in yoke coords, platform rel. yoke, torquescale
+            data = np.zeros(12)
+            data[0:3] = params.platform_joints[i]
+            data[6:10] = _quat(Rc.T @ R0)
+            data[10] = 1.0
+            eq.data = data.tolist()
+        else:
+            y = plat.add_body(name=f"yoke{n}",
+                              pos=[float(v) for v in params.platform_joints[i]])
+            if yk.mass > 0:
+                _set_inertial(y, yk.mass, np.zeros(3), yk.inertia)
+            _visual(y, "yoke", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.3 * r_leg, 0, 0])
+            eq = spec.add_equality(name=f"closure{n}", type=mujoco.mjtEq.mjEQ_CONNECT,
+                                   objtype=mujoco.mjtObj.mjOBJ_BODY,
+                                   name1=f"piston{n}", name2="platform")
+            data = np.zeros(12)
+            data[3:6] = params.platform_joints[i]  # piston origin (0,0,0) <-> a_i on platform
+            data[10] = 1.0
+            eq.data = data.tolist()
+        eq.solref = list(CLOSURE_SOLREF)
+        eq.solimp = list(CLOSURE_SOLIMP)
+
+    for n in range(1, 7):
+        _motor(spec, f"leg{n}", f"slide{n}")
+    if not fixed:
+        _motor(spec, "elevation_drive", "elevation")
+        _motor(spec, "azimuth_drive", "azimuth")
+    return spec
+
+
+def _motor(spec: mujoco.MjSpec, name: str, joint: str) -> None:
+    a = spec.add_actuator(name=name, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    a.gear = [1.0, 0, 0, 0, 0, 0]
+    a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    a.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    a.gainprm = [1.0] + [0.0] * 9
+    a.biastype = mujoco.mjtBias.mjBIAS_NONE
+    a.dyntype = mujoco.mjtDyn.mjDYN_NONE
+
+
+def compile_model(params: PlatformParams, variant: str = "upu") -> mujoco.MjModel:
+    """Compile :func:`build` into an ``MjModel``."""
+    return build(params, variant).compile()
+
+
+def to_xml(params: PlatformParams, variant: str = "upu") -> str:
+    """The model as MJCF text (for people: numbers rounded by ``MjSpec.to_xml``)."""
+    spec = build(params, variant)
+    spec.compile()
+    return spec.to_xml()
+
+
+def write_xml(params: PlatformParams, variant: str, path: str | Path) -> Path:
+    """Write the MJCF of ``params``/``variant`` to ``path``; returns the path."""
+    path = Path(path)
+    path.write_text(to_xml(params, variant))
+    return path
+
+
+#: Committed model files: file name -> (parameter set name, variant).
+COMMITTED_MODELS = {
+    "nsrt_upu.xml": ("nsrt", "upu"),
+    "nsrt_ups.xml": ("nsrt", "ups"),
+    "tsai2000_upu.xml": ("tsai2000", "upu"),
+    "tsai2000_ups.xml": ("tsai2000", "ups"),
+}
