@@ -1,0 +1,138 @@
+<mujoco model="nsrt_ups">
+  <compiler angle="radian" inertiafromgeom="false"/>
+
+  <option timestep="0.001" gravity="0 0 -9.80665" integrator="implicitfast"/>
+
+  <worldbody>
+    <body name="azimuth">
+      <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+      <joint name="azimuth"/>
+      <body name="elevation">
+        <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+        <joint name="elevation" axis="1 0 0"/>
+        <geom size="0.0165 1.1" quat="0.707107 0 -0.707107 0" type="capsule" contype="0" conaffinity="0" rgba="0.3 0.6 0.3 0.4" mass="0"/>
+        <body name="base" pos="0 11 0" quat="0.707107 0.707107 0 0">
+          <geom size="1.21 0.022" type="cylinder" contype="0" conaffinity="0" rgba="0.45 0.45 0.5 1" mass="0"/>
+          <body name="platform" pos="0 0 1">
+            <inertial pos="0 0 0.25" quat="0.5 0.5 -0.5 0.5" mass="550" diaginertia="420 230 230"/>
+            <joint name="platform_x" type="slide" axis="1 0 0"/>
+            <joint name="platform_y" type="slide" axis="0 1 0"/>
+            <joint name="platform_z" type="slide" ref="1"/>
+            <joint name="platform_rot" type="ball"/>
+            <geom size="0.825 0.022" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.4 0.8 1" mass="0"/>
+            <body name="yoke1" pos="0.482091 -0.574533 0">
+              <inertial pos="0 0 0" mass="1" diaginertia="0.001 0.001 0.001"/>
+              <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
+            </body>
+            <body name="yoke2" pos="0.482091 0.574533 0">
+              <inertial pos="0 0 0" mass="1" diaginertia="0.001 0.001 0.001"/>
+              <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
+            </body>
+            <body name="yoke3" pos="0.256515 0.704769 0">
+              <inertial pos="0 0 0" mass="1" diaginertia="0.001 0.001 0.001"/>
+              <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
+            </body>
+            <body name="yoke4" pos="-0.738606 0.130236 0">
+              <inertial pos="0 0 0" mass="1" diaginertia="0.001 0.001 0.001"/>
+              <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
+            </body>
+            <body name="yoke5" pos="-0.738606 -0.130236 0">
+              <inertial pos="0 0 0" mass="1" diaginertia="0.001 0.001 0.001"/>
+              <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
+            </body>
+            <body name="yoke6" pos="0.256515 -0.704769 0">
+              <inertial pos="0 0 0" mass="1" diaginertia="0.001 0.001 0.001"/>
+              <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
+            </body>
+          </body>
+          <body name="cylinder1" pos="1.08329 -0.191013 0" quat="0.835147 0.267277 -0.146527 -0.457846">
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <joint name="base_u1_a" axis="1 0 0"/>
+            <joint name="base_u1_b" axis="0 1 0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <body name="piston1" pos="0 0 1.22822">
+              <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
+              <joint name="slide1" type="slide" ref="1.22822"/>
+              <geom size="0.0198 0.368466" pos="0 0 -0.368466" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
+            </body>
+          </body>
+          <body name="cylinder2" pos="1.08329 0.191013 0" quat="-0.457846 -0.146527 0.267277 0.835147">
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <joint name="base_u2_a" axis="1 0 0"/>
+            <joint name="base_u2_b" axis="0 1 0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <body name="piston2" pos="0 0 1.22822">
+              <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
+              <joint name="slide2" type="slide" ref="1.22822"/>
+              <geom size="0.0198 0.368466" pos="0 0 -0.368466" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
+            </body>
+          </body>
+          <body name="cylinder3" pos="-0.376222 1.03366 0" quat="0.81408 0.260535 0.158205 0.494335">
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <joint name="base_u3_a" axis="1 0 0"/>
+            <joint name="base_u3_b" axis="0 1 0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <body name="piston3" pos="0 0 1.22822">
+              <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
+              <joint name="slide3" type="slide" ref="1.22822"/>
+              <geom size="0.0198 0.368466" pos="0 0 -0.368466" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
+            </body>
+          </body>
+          <body name="cylinder4" pos="-0.707066 0.842649 0" quat="0.952181 0.304732 -0.00674214 -0.0210668">
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <joint name="base_u4_a" axis="1 0 0"/>
+            <joint name="base_u4_b" axis="0 1 0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <body name="piston4" pos="0 0 1.22822">
+              <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
+              <joint name="slide4" type="slide" ref="1.22822"/>
+              <geom size="0.0198 0.368466" pos="0 0 -0.368466" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
+            </body>
+          </body>
+          <body name="cylinder5" pos="-0.707066 -0.842649 0" quat="-0.0210668 -0.00674214 0.304732 0.952181">
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <joint name="base_u5_a" axis="1 0 0"/>
+            <joint name="base_u5_b" axis="0 1 0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <body name="piston5" pos="0 0 1.22822">
+              <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
+              <joint name="slide5" type="slide" ref="1.22822"/>
+              <geom size="0.0198 0.368466" pos="0 0 -0.368466" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
+            </body>
+          </body>
+          <body name="cylinder6" pos="-0.376222 -1.03366 0" quat="0.494335 0.158205 0.260535 0.81408">
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <joint name="base_u6_a" axis="1 0 0"/>
+            <joint name="base_u6_b" axis="0 1 0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <body name="piston6" pos="0 0 1.22822">
+              <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
+              <joint name="slide6" type="slide" ref="1.22822"/>
+              <geom size="0.0198 0.368466" pos="0 0 -0.368466" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <equality>
+    <connect name="closure1" body1="piston1" body2="platform" anchor="0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <connect name="closure2" body1="piston2" body2="platform" anchor="0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <connect name="closure3" body1="piston3" body2="platform" anchor="0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <connect name="closure4" body1="piston4" body2="platform" anchor="0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <connect name="closure5" body1="piston5" body2="platform" anchor="0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <connect name="closure6" body1="piston6" body2="platform" anchor="0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+  </equality>
+
+  <actuator>
+    <general name="leg1" joint="slide1" ctrllimited="false" forcelimited="false"/>
+    <general name="leg2" joint="slide2" ctrllimited="false" forcelimited="false"/>
+    <general name="leg3" joint="slide3" ctrllimited="false" forcelimited="false"/>
+    <general name="leg4" joint="slide4" ctrllimited="false" forcelimited="false"/>
+    <general name="leg5" joint="slide5" ctrllimited="false" forcelimited="false"/>
+    <general name="leg6" joint="slide6" ctrllimited="false" forcelimited="false"/>
+    <general name="elevation_drive" joint="elevation" ctrllimited="false" forcelimited="false"/>
+    <general name="azimuth_drive" joint="azimuth" ctrllimited="false" forcelimited="false"/>
+  </actuator>
+</mujoco>
