@@ -110,3 +110,14 @@ def test_json_helpers(tmp_path):
     p = result_io.write_json(tmp_path / "x.json",
                              {"a": np.arange(3), "b": np.float64(np.nan), "c": (1, 2.5)})
     assert json.loads(p.read_text()) == {"a": [0, 1, 2], "b": None, "c": [1, 2.5]}
+
+
+def test_moment_zero_by_physics_is_judged_against_force_times_lever():
+    ref = _result(top_joint_moment=np.zeros((N, 6, 3)))  # e.g. a U-joint at rest
+    test = _result(top_joint_moment=np.full((N, 6, 3), 1e-12))  # round-off of another engine
+    c = ck.compare_checks("c", ref, test, {"top_joint_moment": 1e-8}, "why", "A", "B")[0]
+    scale = np.abs(ref.top_joint_force).max() * ref.leg_length.mean()
+    assert c.metric == "max|diff|/(F*L)" and c.status == ck.PASS
+    assert_allclose(c.value, 1e-12 / scale, rtol=1e-9)
+    # Against its own (zero) peak it would be infinite.
+    assert compare_field(ref, test, "top_joint_moment").relative == float("inf")

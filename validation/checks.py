@@ -18,7 +18,7 @@ import numpy as np
 
 from nsrt_sim.results import Result
 
-from .compare import FieldDiff, compare_field, max_of
+from .compare import FieldDiff, compare_field, max_of, moment_scale
 
 PASS, FAIL, INFO, NA, ERROR = "pass", "fail", "info", "n/a", "error"
 FAILING = (FAIL, ERROR)
@@ -57,13 +57,14 @@ def judge(value: float, tolerance: float) -> str:
     return PASS if bool(value <= tolerance) else FAIL
 
 
-def relative_check(case: str, diff: FieldDiff, tolerance: float, reason: str) -> Check:
+def relative_check(case: str, diff: FieldDiff, tolerance: float, reason: str,
+                   metric: str = "max|diff|/peak") -> Check:
     """A check ``max|test - ref| / peak|ref| <= tolerance`` from a :class:`FieldDiff`."""
     if not diff.available:
-        return Check(case, diff.field, "max|diff|/peak", None, tolerance, "1", NA, diff.reason)
+        return Check(case, diff.field, metric, None, tolerance, "1", NA, diff.reason)
     detail = {"max_abs": diff.max_abs, "peak": diff.peak, "unit": diff.unit,
               "worst_index": list(diff.worst), "worst_time_s": diff.worst_time}
-    return Check(case, diff.field, "max|diff|/peak", diff.relative, tolerance, "1",
+    return Check(case, diff.field, metric, diff.relative, tolerance, "1",
                  judge(diff.relative, tolerance), reason, detail)
 
 
@@ -72,8 +73,11 @@ def compare_checks(case: str, reference: Result, test: Result, fields: dict[str,
     """Relative checks for each field name -> tolerance."""
     out = []
     for name, tol in fields.items():
-        d = compare_field(reference, test, name, ref_label=ref_label, test_label=test_label)
-        out.append(relative_check(case, d, tol, reason))
+        scale = moment_scale(reference, name)
+        d = compare_field(reference, test, name, ref_label=ref_label, test_label=test_label,
+                          scale=scale)
+        metric = "max|diff|/peak" if scale is None else "max|diff|/(F*L)"
+        out.append(relative_check(case, d, tol, reason, metric))
     return out
 
 

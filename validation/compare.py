@@ -74,9 +74,28 @@ def same_samples(a: Result, b: Result) -> bool:
     return a.t.shape == b.t.shape and bool(np.allclose(a.t, b.t, rtol=0, atol=1e-9))
 
 
+def moment_scale(reference: Result, name: str) -> float | None:
+    """Scale (N m) for a joint-moment field: peak |joint force| x mean leg length.
+
+    A joint moment can be zero by physics (a U-joint at rest) while the engines return
+    round-off, so "relative to its own peak" would divide by ~0; a moment error is judged
+    against the forces the same joints carry times the leg's lever arm instead.
+    """
+    if not name.endswith("_joint_moment"):
+        return None
+    force = getattr(reference, name.replace("_moment", "_force"))
+    if force is None:
+        return None
+    return float(np.max(np.abs(force)) * np.mean(reference.leg_length))
+
+
 def compare_field(reference: Result, test: Result, name: str, *,
-                  ref_label: str = "reference", test_label: str = "test") -> FieldDiff:
+                  ref_label: str = "reference", test_label: str = "test",
+                  scale: float | None = None) -> FieldDiff:
     """Compare field ``name`` of ``test`` against ``reference`` sample by sample.
+
+    ``relative`` is max |diff| / max(peak |reference|, ``scale``); ``scale`` (field unit)
+    is a floor for fields whose peak may be zero by physics (see :func:`moment_scale`).
 
     Raises
     ------
@@ -96,8 +115,9 @@ def compare_field(reference: Result, test: Result, name: str, *,
     d = np.abs(x - r)
     k = np.unravel_index(int(np.argmax(d)), d.shape)
     max_abs, peak = float(d[k]), float(np.max(np.abs(r)))
-    if peak > 0:
-        rel = max_abs / peak
+    denom = max(peak, scale or 0.0)
+    if denom > 0:
+        rel = max_abs / denom
     else:
         rel = 0.0 if max_abs == 0 else float("inf")
     per_leg = per_peak = None

@@ -49,11 +49,12 @@ class EngineUnavailable(EngineError):
     """The engine's module cannot be imported (not installed or not written yet)."""
 
 
-# engine -> (module, function name, keyword of the variant)
+# engine -> candidate (module, function name), first found wins. The forward simulation is
+# public as nsrt_sim.driver.simulate (issue 3) and implemented in nsrt_sim.simulate.
 _TARGETS = {
-    "analytic": ("analytic", "inverse_dynamics"),
-    "mujoco-inverse": ("nsrt_sim.driver", "inverse"),
-    "mujoco-forward": ("nsrt_sim.driver", "simulate"),
+    "analytic": (("analytic", "inverse_dynamics"),),
+    "mujoco-inverse": (("nsrt_sim.driver", "inverse"),),
+    "mujoco-forward": (("nsrt_sim.driver", "simulate"), ("nsrt_sim.simulate", "simulate")),
 }
 _OVERRIDES: dict[str, EngineFn] = {}
 
@@ -88,15 +89,18 @@ def engine_function(engine: str) -> EngineFn:
     check_variant(engine, None)
     if engine in _OVERRIDES:
         return _OVERRIDES[engine]
-    module, name = _TARGETS[engine]
-    try:
-        mod = importlib.import_module(module)
-    except ImportError as e:
-        raise EngineUnavailable(f"engine {engine}: cannot import {module} ({e})") from None
-    fn = getattr(mod, name, None)
-    if fn is None:
-        raise EngineUnavailable(f"engine {engine}: {module} has no function {name}()")
-    return fn
+    why = []
+    for module, name in _TARGETS[engine]:
+        try:
+            mod = importlib.import_module(module)
+        except ImportError as e:
+            why.append(f"cannot import {module} ({e})")
+            continue
+        fn = getattr(mod, name, None)
+        if fn is not None:
+            return fn
+        why.append(f"{module} has no function {name}()")
+    raise EngineUnavailable(f"engine {engine}: " + "; ".join(why))
 
 
 def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion,

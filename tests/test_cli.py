@@ -1,0 +1,199 @@
+"""`nsrt-sim` end to end in subprocesses: exit codes, files written and parseable, errors.
+
+User mistakes must end with exit code 2 and a one-line message, never a traceback.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nsrt_sim import result_io
+from nsrt_sim.params import DEFAULT_PARAMS
+
+TIMEOUT = 120  # s, generous: 2 shared cores
+
+
+def nsrt_sim(*args, cwd, timeout=TIMEOUT):
+    return subprocess.run([sys.executable, "-m", "nsrt_sim.cli", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _has(module):
+    try:
+        __import__(module)
+        return True
+    except ImportError:
+        return False
+
+
+needs_driver = pytest.mark.skipif(not _has("nsrt_sim.driver"),
+                                  reason="nsrt_sim.driver (MuJoCo engine) not available yet")
+
+
+@pytest.mark.parametrize("cmd", ["validate", "sweep", "inspect", "simulate", "model"])
+def test_help_has_examples(cmd, tmp_path):
+    r = nsrt_sim(cmd, "--help", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "examples:" in r.stdout and "--params" in r.stdout
+
+
+def _bad_params(tmp_path):
+    """A copy of the NSRT set whose default sinusoid leaves the 0.1 m stroke (z amp 0.3 m)."""
+    text = DEFAULT_PARAMS.read_text().replace(
+        "amplitude = [0.03, 0.03, 0.04, 0.02, 0.02, 0.03]",
+        "amplitude = [0.03, 0.03, 0.30, 0.02, 0.02, 0.03]")
+    assert "0.30, 0.02" in text  # the replacement happened
+    p = tmp_path / "too_far.toml"
+    p.write_text(text)
+    return p
+
+
+BAD = {
+    "unknown variant": (["simulate", "--engine", "analytic", "--variant", "upu"],
+                        "unknown variant 'upu' for engine analytic"),
+    "elevation too high": (["simulate", "--elevation", "100"], "outside the mount limits"),
+    "elevation too low (sweep)": (["sweep", "--elevations", "0:90:5"],
+                                  "outside the mount limits"),
+    "bad elevation list": (["sweep", "--elevations", "ten"], "give a list"),
+    "elevation on a fixed mount": (["simulate", "--params", "tsai2000", "--elevation", "30"],
+                                   "fixed mount"),
+    "missing parameter file": (["simulate", "--params", "nope.toml"],
+                               "parameter file not found"),
+    "jobs < 1": (["sweep", "--jobs", "0"], "--jobs must be >= 1"),
+    "negative rating": (["sweep", "--rating", "-5", "--elevations", "45"],
+                        "--rating must be > 0"),
+    "negative duration": (["simulate", "--duration", "-1"], "duration must be > 0"),
+    "unknown engine (argparse)": (["simulate", "--engine", "bullet"], "invalid choice"),
+    "unknown model variant (argparse)": (["model", "--variant", "xyz", "-o", "m.xml"],
+                                         "invalid choice"),
+    "no command": ([], "required"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD))
+def test_bad_arguments_exit_2_without_traceback(name, tmp_path):
+    args, msg = BAD[name]
+    r = nsrt_sim(*args, cwd=tmp_path)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr
+    assert msg in r.stderr, r.stderr
+    assert "error:" in r.stderr
+
+
+def test_bad_parameter_file_and_motion_outside_stroke(tmp_path):
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[meta\nname = 1\n")
+    r = nsrt_sim("simulate", "--params", str(broken), cwd=tmp_path)
+    assert r.returncode == 2 and "not valid TOML" in r.stderr and "Traceback" not in r.stderr
+    r = nsrt_sim("simulate", "--params", str(_bad_params(tmp_path)), cwd=tmp_path)
+    assert r.returncode == 2 and "leaves the stroke" in r.stderr, r.stderr
+    assert r.stderr.strip().count("\n") == 0  # one line
+    r = nsrt_sim("sweep", "--params", str(_bad_params(tmp_path)), "--elevations", "45",
+                 cwd=tmp_path)
+    assert r.returncode == 2 and "leaves the stroke" in r.stderr, r.stderr
+
+
+def test_simulate_analytic_csv(tmp_path):
+    r = nsrt_sim("simulate", "--engine", "analytic", "--variant", "complete", "--elevation",
+                 "60", "--duration", "1", "-o", "f.csv", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    tab = result_io.read_csv_table(tmp_path / "f.csv")
+    assert tab["t_s"].shape == (101,)  # 1 s at the file's 100 Hz, both ends
+    np.testing.assert_allclose(tab["elevation_rad"], np.radians(60.0), rtol=0, atol=1e-15)
+    for h in ("actuator_force_6_N", "leg_length_1_m", "leg_rate_1_m_per_s",
+              "drive_torque_elevation_N_m", "top_joint_force_1_x_N", "position_z_m",
+              "roll_rad"):
+        assert h in tab, h
+
+
+def test_sweep_end_to_end(tmp_path):
+    r = nsrt_sim("sweep", "--elevations", "10,50,90", "--duration", "2", "--rating", "5000",
+                 "--jobs", "2", "--no-progress", "--out", "sw", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "worst |force|" in r.stdout and "margin" in r.stdout
+    s = json.loads((tmp_path / "sw" / "sweep.json").read_text())
+    assert s["elevations_deg"] == [10.0, 50.0, 90.0]
+    assert len(s["engines"]["analytic"]["max_N"]) == 3
+    for f in ("sweep.csv", "static_fit.csv", "plots/envelope_analytic.png",
+              "plots/forces_vs_time_analytic.png"):
+        assert (tmp_path / "sw" / f).stat().st_size > 0, f
+
+
+def test_sweep_resume_after_kill(tmp_path):
+    out = tmp_path / "sw"
+    # 60 s at 100 Hz per elevation keeps each elevation long enough to kill the sweep mid-way.
+    args = [sys.executable, "-m", "nsrt_sim.cli", "sweep", "--duration", "60", "--jobs", "1",
+            "--no-progress", "--no-plots", "--out", str(out)]
+    p = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL, start_new_session=True)
+    first = out / "elevations" / "E005.00.json"
+    t0 = time.monotonic()
+    while not first.exists():
+        assert p.poll() is None, "sweep ended before writing its first elevation"
+        assert time.monotonic() - t0 < TIMEOUT
+        time.sleep(0.002)
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    done = sorted(x.name for x in (out / "elevations").glob("E*.json"))
+    assert 1 <= len(done) < 18, done  # killed mid-sweep
+    assert not list((out / "elevations").glob("*.tmp*")) or True  # partial temp files allowed
+    stamp = first.stat().st_mtime_ns
+    r = subprocess.run(args + ["--resume"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=TIMEOUT)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "sweep.json").read_text())
+    assert len(s["elevations_deg"]) == 18
+    assert len(s["skipped_deg"]) == len(done) and 5.0 in s["skipped_deg"]
+    assert 5.0 not in s["computed_deg"]
+    assert first.stat().st_mtime_ns == stamp  # the first elevation was not recomputed
+    assert f"{len(done)} resumed from disk" in r.stdout
+
+
+def test_model_writes_compilable_mjcf(tmp_path):
+    mujoco = pytest.importorskip("mujoco")
+    for variant in ("upu", "ups"):
+        r = nsrt_sim("model", "--variant", variant, "-o", f"m_{variant}.xml", cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        m = mujoco.MjModel.from_xml_path(str(tmp_path / f"m_{variant}.xml"))
+        assert m.nu >= 6  # six leg actuators at least
+
+
+@needs_driver
+@pytest.mark.parametrize("engine", ["mujoco-inverse", "mujoco-forward"])
+def test_simulate_mujoco(engine, tmp_path):
+    r = nsrt_sim("simulate", "--engine", engine, "--duration", "0.5", "-o", "m.csv",
+                 cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    res = result_io.read_csv(tmp_path / "m.csv")
+    assert res.actuator_force.shape[1] == 6 and np.all(np.isfinite(res.actuator_force))
+
+
+@needs_driver
+def test_validate_quick(tmp_path):
+    t0 = time.monotonic()
+    r = nsrt_sim("validate", "--quick", "--out", "v", cwd=tmp_path)
+    elapsed = time.monotonic() - t0
+    assert "check" in r.stdout and "status" in r.stdout  # the table
+    s = json.loads((tmp_path / "v" / "summary.json").read_text())
+    assert r.returncode == (0 if s["ok"] else 1)
+    assert r.returncode == 0, r.stdout[-3000:]
+    assert s["counts"]["pass"] > 0 and s["counts"]["fail"] == 0
+    assert Path(tmp_path / "v" / "model_nsrt_upu.xml").is_file()
+    assert elapsed < 60  # issue 4: < 30 s; slack for a loaded 2-core machine
+
+
+@needs_driver
+def test_inspect(tmp_path):
+    r = nsrt_sim("inspect", "--duration", "1", "--out", "ins", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "largest discrepancy" in r.stdout
+    s = json.loads((tmp_path / "ins" / "inspect.json").read_text())
+    assert s["worst"]["joint"] in range(1, 7)
+    assert (tmp_path / "ins" / "joint_max_discrepancy.csv").is_file()
