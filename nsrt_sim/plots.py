@@ -148,7 +148,7 @@ def joint_discrepancy(path: str | Path, t: np.ndarray,
     fig, axes = _six_panels(title, "time t (s)", ylabel)
     for label, y in series:
         y = np.asarray(y)
-        floor = max(float(np.max(y)) * 1e-8, np.finfo(float).tiny)
+        floor = max(float(np.max(y)) * 1e-4, np.finfo(float).tiny)  # hide round-off dips
         for i, ax in enumerate(axes):
             ax.semilogy(t, np.maximum(y[:, i], floor), lw=1.0, label=label)
             ax.set_title(f"joint {i + 1}", fontsize=10)

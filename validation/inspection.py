@@ -20,7 +20,7 @@ from nsrt_sim.results import FIELD_UNITS, Result
 from nsrt_sim.trajectory import Motion
 
 from . import engines
-from .compare import same_samples
+from .compare import moment_scale, same_samples
 
 JOINT_FIELDS = ("top_joint_force", "top_joint_moment", "base_joint_force", "base_joint_moment")
 _COMP = "xyz"
@@ -62,6 +62,8 @@ def joint_discrepancy(reference: Result, test: Result, field: str) -> dict[str, 
     a = np.abs(d)
     k, j, c = np.unravel_index(int(np.argmax(a)), a.shape)
     peak = float(np.max(np.abs(r)))
+    # Moments may be ~0 by physics: judge them against joint force x leg length.
+    denom = max(peak, moment_scale(reference, field) or 0.0)
     return {
         "unit": FIELD_UNITS[field][0],
         "max_abs": a.max(0),                     # (6, 3)
@@ -69,7 +71,8 @@ def joint_discrepancy(reference: Result, test: Result, field: str) -> dict[str, 
         "peak": peak,
         "worst": {"joint": int(j) + 1, "component": _COMP[c], "time_s": float(reference.t[k]),
                   "value": float(a[k, j, c]),
-                  "relative": float(a[k, j, c] / peak) if peak > 0 else float("nan")},
+                  "relative": float(a[k, j, c] / denom) if denom > 0 else float("nan"),
+                  "relative_to": "peak" if denom == peak else "peak joint force x leg length"},
         "norm_series": np.linalg.norm(d, axis=-1),  # (N, 6)
     }
 
@@ -216,7 +219,8 @@ def format_inspection(comparisons: dict, worst: dict | None, residuals: dict, co
     if worst is not None:
         lines.append(f"largest discrepancy: {worst['field']} joint {worst['joint']} "
                      f"component {worst['component']} at t = {worst['time_s']:.4g} s: "
-                     f"{worst['value']:.3g} {worst['unit']} ({worst['relative']:.2g} of peak), "
+                     f"{worst['value']:.3g} {worst['unit']} ({worst['relative']:.2g} of "
+                     f"{worst['relative_to']}), "
                      f"{worst['comparison']}")
     for eng in comparisons:
         r, c = residuals.get(eng), condition.get(eng)
