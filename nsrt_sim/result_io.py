@@ -94,6 +94,13 @@ def result_columns(result: Result, motion: Motion | None = None) -> tuple[list[s
     return headers, np.concatenate(cols, axis=1)
 
 
+def decimate(result: Result, step: int) -> Result:
+    """Every ``step``-th sample of a result (array fields only; extras dropped)."""
+    kw = {name: None if getattr(result, name) is None else getattr(result, name)[::step]
+          for name in RESULT_FIELDS}
+    return Result(t=result.t[::step], **kw, meta=dict(result.meta, decimated_by=step))
+
+
 def write_csv(path: str | Path, result: Result, motion: Motion | None = None) -> Path:
     """Write a result as CSV (units in every header). Returns the path written."""
     headers, table = result_columns(result, motion)

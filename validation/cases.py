@@ -194,8 +194,11 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
                                 _inverse_fields(m_var, True), reason=REASON_INVERSE,
                                 quick=quick and m_var == "upu"))
     fwd_quick = MotionSpec("default", e_def, duration=2.0)
+    fwd_specs = [(fwd_quick, True), (default, False)]
+    if params.default_motion.duration <= 2.0:  # the default motion is already short
+        fwd_specs = [(default, True)]
     for a_var, m_var in _PAIRS:
-        for spec, quick in ((fwd_quick, True), (default, False)):
+        for spec, quick in fwd_specs:
             out.append(Case(f"{tag}/forward-{m_var}/{spec.label}", path, spec, "forward",
                             Run("analytic", a_var), Run("mujoco-forward", m_var),
                             _forward_fields(el), _BOUNDS, REASON_FORWARD,

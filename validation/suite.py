@@ -102,12 +102,20 @@ def _abscissa(case: Case, motion: Motion) -> tuple[np.ndarray, str]:
     return motion.t, "time t (s)"
 
 
+#: Longer results are written to CSV every k-th sample (the checks use every sample).
+MAX_CSV_ROWS = 4000
+
+
 def _write_case_files(case: Case, motion: Motion, reference: Result, test: Result,
                       out: Path, plot: bool) -> list[str]:
     files = []
     cdir = out / "cases" / case.slug
     for run, res in ((case.reference, reference), (case.test, test)):
         mo = motion if same_samples(res, reference) and len(motion) == len(res.t) else None
+        k = -(-len(res.t) // MAX_CSV_ROWS)  # ceil
+        if k > 1:
+            res = result_io.decimate(res, k)
+            mo = None if mo is None else mo.select(slice(None, None, k))
         files.append(str(result_io.write_csv(cdir / f"{run.slug}.csv", res, mo)
                          .relative_to(out)))
     if plot and same_samples(reference, test):
