@@ -353,25 +353,19 @@ class InverseDriver:
         qpos, pos = self._assemble(motion)
         cdof, xpos, c = pos["cdof"], pos["xpos"], pos["com"]
         x = xpos[:, ix.pistons]  # (n, 6, 3) top joint centres (world)
-
-        # Spatial transform of motion vectors from the com point c to x_i:
-        # [w; v_c] -> [w; v_c + w x (x_i - c)].
-        r = x - c[:, None, :]
+        r = x - c[:, None, :]  # lever from the com point c (MuJoCo's reference) to x_i
 
         def shift(mv: np.ndarray) -> np.ndarray:
-            """(n, 6, ..., 6) motion vectors about c -> about x_i (leg axis 1)."""
-            extra = mv.ndim - 3
-            rr = r.reshape(r.shape[:2] + (1,) * extra + (3,))
+            """Motion vectors [w; v_c] about c -> [w; v_c + w x r_i] about x_i (axis 1 = leg)."""
+            rr = r.reshape(r.shape[:2] + (1,) * (mv.ndim - 3) + (3,))
             w = mv[..., :3]
             return np.concatenate([w, mv[..., 3:] + np.cross(w, rr)], -1)
 
-        leg_cdof = shift(cdof[:, ix.leg_dofs])  # (n, 6 legs, k dofs, 6)
-        plat_cdof = shift(np.broadcast_to(cdof[:, None, ix.plat_dofs],
-                                          (n, 6, 6, 6)))  # (n, 6 legs, 6 plat dofs, 6)
         rows = slice(0, 6) if nr == 6 else slice(3, 6)  # ups: point velocity rows only
+        leg_cdof = shift(cdof[:, ix.leg_dofs])  # (n, 6 legs, k dofs, 6)
         C = np.swapaxes(leg_cdof[..., rows], -1, -2)  # (n, 6, nr, k)
-        Pm = np.swapaxes(plat_cdof[..., rows], -1, -2)  # (n, 6, nr, 6)
         Cinv = np.linalg.inv(C)
+        plat_cdof = cdof[:, ix.plat_dofs]  # (n, 6 dofs, 6) about c
 
         # Independent velocities and accelerations.
         qvel = np.zeros((n, ix.nv))
@@ -379,49 +373,55 @@ class InverseDriver:
         if not self.fixed:
             qvel[:, ix.mount_dofs] = np.stack([motion.elevation_rate, motion.azimuth_rate], -1)
             qacc[:, ix.mount_dofs] = np.stack([motion.elevation_acc, motion.azimuth_acc], -1)
-        Rrel = np.swapaxes(self.params.home_rotation, 0, 1)[None] @ motion.rotation
-        # Ball qvel/qacc are in the platform body frame: R_body^T w (base coordinates in).
-        Rb = self.params.home_rotation[None] @ Rrel  # platform2base
+        # Ball qvel/qacc are in the platform body frame P: R^T w (R = platform2base).
+        Rt = np.swapaxes(motion.rotation, 1, 2)
         qvel[:, ix.plat_dofs[:3]] = motion.velocity
-        qvel[:, ix.plat_dofs[3:]] = np.einsum("nji,nj->ni", Rb, motion.angular_velocity)
+        qvel[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_velocity[..., None])[..., 0]
         qacc[:, ix.plat_dofs[:3]] = motion.acceleration
-        qacc[:, ix.plat_dofs[3:]] = np.einsum("nji,nj->ni", Rb, motion.angular_acceleration)
+        qacc[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_acceleration[..., None])[..., 0]
+        qv_plat, qa_plat = qvel[:, ix.plat_dofs], qacc[:, ix.plat_dofs]
 
-        # Velocity closure: C qdot_leg = P qdot_plat (per leg).
-        vp = np.einsum("nlrj,nj->nlr", Pm, qvel[:, ix.plat_dofs])
-        qd_leg = np.einsum("nlkr,nlr->nlk", Cinv, vp)
+        # Velocity closure: the yoke (ups: the top joint point) moves with the platform.
+        vplat = (qv_plat[:, None, :] @ plat_cdof)[:, 0]  # (n, 6) platform twist part, about c
+        vp = shift(np.broadcast_to(vplat[:, None], (n, 6, 6)))[..., rows]
+        qd_leg = (Cinv @ vp[..., None])[..., 0]  # (n, 6, k)
         qvel[:, ix.leg_dofs] = qd_leg
 
         cdd, cvel = self._velocity_pass(qpos, qvel)
-        leg_cdd = shift(cdd[:, ix.leg_dofs])
-        plat_cdd = shift(np.broadcast_to(cdd[:, None, ix.plat_dofs], (n, 6, 6, 6)))
-        # Spatial acceleration of the platform (relative to the mount's contribution)
-        # minus the velocity-product part of the leg chain.
-        ap = (np.einsum("nljs,nj->nls", plat_cdof, qacc[:, ix.plat_dofs])
-              + np.einsum("nljs,nj->nls", plat_cdd, qvel[:, ix.plat_dofs])
-              - np.einsum("nljs,nlj->nls", leg_cdd, qd_leg))
-        if nr == 6:
-            rhs = ap
-        else:
-            # Classical acceleration of coincident points: add (w_leg - w_plat) x v_x.
-            wl = np.einsum("nljs,nlj->nls", leg_cdof[..., :3], qd_leg)
-            wp = np.einsum("nljs,nj->nls", plat_cdof[..., :3], qvel[:, ix.plat_dofs])
-            vplat = cvel[:, self.model.body("platform").id]  # about c
-            v_x = vplat[:, None, 3:] + np.cross(vplat[:, None, :3], r)
-            rhs = ap[..., 3:] - np.cross(wl - wp, v_x)
-        qacc[:, ix.leg_dofs] = np.einsum("nlkr,nlr->nlk", Cinv, rhs)
+        leg_cdd = cdd[:, ix.leg_dofs]  # (n, 6, k, 6)
+        # Platform spatial acceleration (without the common mount part) minus the leg
+        # chain's velocity-product terms, about c, then about x_i.
+        aplat = ((qa_plat[:, None, :] @ plat_cdof)[:, 0]
+                 + (qv_plat[:, None, :] @ cdd[:, ix.plat_dofs])[:, 0])
+        a_rel = aplat[:, None] - (qd_leg[..., None, :] @ leg_cdd)[..., 0, :]  # (n, 6, 6)
+        rhs = shift(a_rel)[..., rows]
+        if nr == 3:
+            # Classical acceleration of coincident points: subtract (w_leg - w_plat) x v_x.
+            wl = (qd_leg[..., None, :] @ leg_cdof[..., :3])[..., 0, :]
+            vb = cvel[:, self.model.body("platform").id]  # platform twist (with mount), c
+            v_x = vb[:, None, 3:] + np.cross(vb[:, None, :3], r)
+            rhs = rhs - np.cross(wl - vplat[:, None, :3], v_x)
+        qacc[:, ix.leg_dofs] = (Cinv @ rhs[..., None])[..., 0]
 
         F, cfrc = self._inverse_pass(qpos, qvel, qacc)
 
-        # Solve [G J^T][tau; lam] = F by blocks. Leg rows: C^T lam + e_slide tau = F_leg.
-        CinvT = np.swapaxes(Cinv, -1, -2)  # (C^T)^-1, (n, 6, nr, k)
-        u = np.einsum("nlrk,nlk->nlr", CinvT, F[:, ix.leg_dofs])
+        # Solve [G J^T][tau; lam] = F by blocks. Leg rows: C^T lam + e_slide tau = F_leg,
+        # so lam_i = u_i - tau_i w_i (about x_i).
+        CinvT = np.swapaxes(Cinv, -1, -2)
+        u = (CinvT @ F[:, ix.leg_dofs][..., None])[..., 0]  # (n, 6, nr)
         w = CinvT[..., ix.slide]  # (n, 6, nr)
-        # Platform rows: F_plat = -sum_i P_i^T lam_i.
-        S = np.einsum("nlrj,nlr->njl", Pm, w)  # (n, 6 plat dofs, 6 legs)
-        b = F[:, ix.plat_dofs] + np.einsum("nlrj,nlr->nj", Pm, u)
+
+        def about_c(wr: np.ndarray) -> np.ndarray:
+            """Wrenches about x_i ([m; f], ups: f) -> about c ([m + r x f; f])."""
+            if nr == 3:
+                return np.concatenate([np.cross(r, wr), wr], -1)
+            return np.concatenate([wr[..., :3] + np.cross(r, wr[..., 3:]), wr[..., 3:]], -1)
+
+        # Platform rows: F_plat = -sum_i P^T lam_i (about c).
+        S = plat_cdof @ np.swapaxes(about_c(w), 1, 2)  # (n, 6 dofs, 6 legs)
+        b = F[:, ix.plat_dofs] + (plat_cdof @ about_c(u).sum(1)[..., None])[..., 0]
         Sinv = np.linalg.inv(S)
-        tau = np.einsum("nlj,nj->nl", Sinv, b)
+        tau = (Sinv @ b[..., None])[..., 0]
         lam = u - tau[..., None] * w  # closure wrench about x_i on the yoke (ups: piston)
 
         cond_leg = (np.abs(C).sum(-2).max(-1) * np.abs(Cinv).sum(-2).max(-1)).max(-1)
@@ -436,25 +436,19 @@ class InverseDriver:
         Rbase = pos["xmat"].reshape(n, 3, 3)
 
         def to_base(v: np.ndarray) -> np.ndarray:
-            return np.einsum("nji,nlj->nli", Rbase, v)
+            return v @ Rbase  # row vectors: (R^T v)^T = v^T R
 
+        ext = about_c(lam)  # closure wrench on the leg subtree, about c
         if nr == 6:
-            ext_m_c = lam[..., :3] + np.cross(r, lam[..., 3:])  # closure moment about c
-            ext_f = lam[..., 3:]
-            top = cfrc[:, ix.yokes]
-            top_f = top[..., 3:] - ext_f
-            top_m_c = top[..., :3] - ext_m_c
-            top_m = top_m_c + np.cross(c[:, None] - x, top_f)
+            top = cfrc[:, ix.yokes] - ext
+            top_f = top[..., 3:]
+            top_m = top[..., :3] - np.cross(r, top_f)
         else:
-            ext_f = lam
-            ext_m_c = np.cross(r, lam)
             top_f = -lam
             top_m = np.zeros_like(lam)
-        cyl = cfrc[:, ix.cylinders]
-        bx = xpos[:, ix.cylinders]
-        base_f = cyl[..., 3:] - ext_f
-        base_m = cyl[..., :3] - ext_m_c + np.cross(c[:, None] - bx, base_f)
-
+        cyl = cfrc[:, ix.cylinders] - ext
+        base_f = cyl[..., 3:]
+        base_m = cyl[..., :3] + np.cross(c[:, None] - xpos[:, ix.cylinders], base_f)
         drive = np.zeros((n, 2))
         if not self.fixed:
             drive[:] = F[:, ix.mount_dofs]
