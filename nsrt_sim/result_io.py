@@ -101,14 +101,18 @@ def decimate(result: Result, step: int) -> Result:
     return Result(t=result.t[::step], **kw, meta=dict(result.meta, decimated_by=step))
 
 
-def write_csv(path: str | Path, result: Result, motion: Motion | None = None) -> Path:
-    """Write a result as CSV (units in every header). Returns the path written."""
+def write_csv(path: str | Path, result: Result, motion: Motion | None = None,
+              digits: int = 17) -> Path:
+    """Write a result as CSV (units in every header). Returns the path written.
+
+    ``digits`` significant digits (17: float64 round-trips exactly).
+    """
     headers, table = result_columns(result, motion)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    # 17 significant digits: the file round-trips float64 exactly.
-    np.savetxt(tmp, table, delimiter=",", header=",".join(headers), comments="", fmt="%.17g")
+    np.savetxt(tmp, table, delimiter=",", header=",".join(headers), comments="",
+               fmt=f"%.{int(digits)}g")
     os.replace(tmp, path)
     return path
 

@@ -103,7 +103,9 @@ def _abscissa(case: Case, motion: Motion) -> tuple[np.ndarray, str]:
 
 
 #: Longer results are written to CSV every k-th sample (the checks use every sample).
-MAX_CSV_ROWS = 4000
+MAX_CSV_ROWS = 2000
+#: Significant digits in per-case CSVs (for people and plots; checks use the arrays).
+CSV_DIGITS = 10
 
 
 def _write_case_files(case: Case, motion: Motion, reference: Result, test: Result,
@@ -116,7 +118,7 @@ def _write_case_files(case: Case, motion: Motion, reference: Result, test: Resul
         if k > 1:
             res = result_io.decimate(res, k)
             mo = None if mo is None else mo.select(slice(None, None, k))
-        files.append(str(result_io.write_csv(cdir / f"{run.slug}.csv", res, mo)
+        files.append(str(result_io.write_csv(cdir / f"{run.slug}.csv", res, mo, CSV_DIGITS)
                          .relative_to(out)))
     if plot and same_samples(reference, test):
         x, xl = _abscissa(case, motion)
