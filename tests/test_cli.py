@@ -143,7 +143,6 @@ def test_sweep_resume_after_kill(tmp_path):
     p.wait()
     done = sorted(x.name for x in (out / "elevations").glob("E*.json"))
     assert 1 <= len(done) < 18, done  # killed mid-sweep
-    assert not list((out / "elevations").glob("*.tmp*")) or True  # partial temp files allowed
     stamp = first.stat().st_mtime_ns
     r = subprocess.run(args + ["--resume"], cwd=tmp_path, capture_output=True, text=True,
                        timeout=TIMEOUT)
@@ -197,3 +196,28 @@ def test_inspect(tmp_path):
     s = json.loads((tmp_path / "ins" / "inspect.json").read_text())
     assert s["worst"]["joint"] in range(1, 7)
     assert (tmp_path / "ins" / "joint_max_discrepancy.csv").is_file()
+
+
+@needs_driver
+def test_inspect_inverse_only(tmp_path):
+    r = nsrt_sim("inspect", "--duration", "0.5", "--no-forward", "--no-plots", "--out", "ins",
+                 cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "ins" / "inspect.json").read_text())
+    assert set(s["comparisons"]) == {"mujoco-inverse"}
+    # Two exact inverse dynamics of one mechanism: top-joint forces agree to round-off
+    # (issue 4's 1e-8 of peak).
+    assert s["worst"]["relative"] < 1e-8
+    tab = result_io.read_csv_table(tmp_path / "ins" / "joint_discrepancy.csv")
+    assert "mujoco-inverse_top_joint_force_6_discrepancy_N" in tab
+
+
+@needs_driver
+def test_sweep_both_engines(tmp_path):
+    r = nsrt_sim("sweep", "--elevations", "30,60", "--duration", "0.5", "--engine", "both",
+                 "--no-progress", "--no-plots", "--out", "sw", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "sw" / "sweep.json").read_text())
+    assert set(s["engines"]) == {"analytic", "mujoco"}
+    peak = np.max(np.abs(s["engines"]["analytic"]["max_N"]))
+    assert np.max(s["max_abs_difference_N"]) < 1e-8 * peak  # same mechanism, exact inverse
