@@ -78,7 +78,8 @@ def actuator_differences(path: str | Path, x: np.ndarray, diff: np.ndarray, titl
     """
     fig, ax = plt.subplots(figsize=(10, 5), constrained_layout=True)
     d = np.abs(np.asarray(diff))
-    floor = max(float(d.max()) * 1e-6, np.finfo(float).tiny) if d.size else 1.0
+    # Exact zeros are drawn at 1e-3 of the largest difference so the log scale stays readable.
+    floor = max(float(d.max()) * 1e-3, np.finfo(float).tiny) if d.size else 1.0
     for i in range(d.shape[1]):
         ax.semilogy(x, np.maximum(d[:, i], floor), lw=1.0, label=f"actuator {i + 1}",
                     marker="." if len(x) < 40 else None)
