@@ -93,7 +93,7 @@ class MassModel:
 
 @dataclass
 class BaseChunk:
-    """Mount motion of n samples, component-first: (3, n, 1) arrays; ``om`` None if at rest."""
+    """Mount motion of n samples, component-first: (3, 1, n) arrays; ``om`` None if at rest."""
 
     om: np.ndarray | None
     omd: np.ndarray | None
@@ -104,8 +104,8 @@ class BaseChunk:
 class BodyWrenches:
     """Inertia wrenches (gravity included) of one chunk, component-first, in B.
 
-    Leg bodies: (3, n, 6) forces and moments about their CoMs; platform: (3, n, 1), about
-    the composite CoM. ``lam_c``/``lam_p`` (n, 6) are the spins used (rad/s).
+    Leg bodies: (3, 6, n) forces and moments about their CoMs; platform: (3, 1, n), about
+    the composite CoM. ``lam_c``/``lam_p`` (6, n) are the spins used (rad/s).
     """
 
     f1: np.ndarray
@@ -114,13 +114,13 @@ class BodyWrenches:
     n2: np.ndarray
     fp: np.ndarray
     np_: np.ndarray
-    c: np.ndarray          # R c_P, composite CoM relative to the platform origin, (3, n, 1)
-    x1: np.ndarray         # cylinder CoMs relative to the world origin, (3, n, 6)
+    c: np.ndarray          # R c_P, composite CoM relative to the platform origin, (3, 1, n)
+    x1: np.ndarray         # cylinder CoMs relative to the world origin, (3, 6, n)
     x2: np.ndarray         # piston CoMs relative to the world origin
-    xp: np.ndarray         # composite CoM relative to the world origin, (3, n, 1)
+    xp: np.ndarray         # composite CoM relative to the world origin, (3, 1, n)
     lam_c: np.ndarray
     lam_p: np.ndarray
-    wp: np.ndarray         # platform absolute angular velocity, (3, n, 1)
+    wp: np.ndarray         # platform absolute angular velocity, (3, 1, n)
     wdp: np.ndarray        # platform absolute angular acceleration
 
 
@@ -137,27 +137,25 @@ def _leg_moment(s: np.ndarray, w: np.ndarray, wd: np.ndarray, i_n: float,
     return -(i_n * wd + di * (dot(s, wd) * s + dot(s, w) * cross(w, s)))
 
 
-def mat_vec(rot: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``R x`` for (n, 3, 3) and (3, n, 1) -> (3, n, 1)."""
-    return np.stack([rot[:, k, 0:1] * x[0] + rot[:, k, 1:2] * x[1] + rot[:, k, 2:3] * x[2]
-                     for k in range(3)])
+def mat_vec(rc: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``R x`` for rc (3, 3, n) component-first and x (3, 1, n) -> (3, 1, n)."""
+    return np.stack([rc[k, 0] * x[0] + rc[k, 1] * x[1] + rc[k, 2] * x[2] for k in range(3)])
 
 
-def mat_t_vec(rot: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``R^T x`` for (n, 3, 3) and (3, n, 1) -> (3, n, 1)."""
-    return np.stack([rot[:, 0, k:k + 1] * x[0] + rot[:, 1, k:k + 1] * x[1]
-                     + rot[:, 2, k:k + 1] * x[2] for k in range(3)])
+def mat_t_vec(rc: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``R^T x`` for rc (3, 3, n) component-first and x (3, 1, n) -> (3, 1, n)."""
+    return np.stack([rc[0, k] * x[0] + rc[1, k] * x[1] + rc[2, k] * x[2] for k in range(3)])
 
 
-def rigid_moment(rot: np.ndarray, inertia_p: np.ndarray, w: np.ndarray,
+def rigid_moment(rc: np.ndarray, inertia_p: np.ndarray, w: np.ndarray,
                  wd: np.ndarray) -> np.ndarray:
-    """-(I wdot + w x I w) with ``I = R I_P R^T``; rot (n, 3, 3), w, wd (3, n, 1)."""
-    iw = mat_vec(rot, np.einsum("ij,jnk->ink", inertia_p, mat_t_vec(rot, w)))
-    iwd = mat_vec(rot, np.einsum("ij,jnk->ink", inertia_p, mat_t_vec(rot, wd)))
+    """-(I wdot + w x I w) with ``I = R I_P R^T``; rc (3, 3, n), w, wd (3, 1, n)."""
+    iw = mat_vec(rc, np.tensordot(inertia_p, mat_t_vec(rc, w), 1))
+    iwd = mat_vec(rc, np.tensordot(inertia_p, mat_t_vec(rc, wd), 1))
     return -(iwd + cross(w, iw))
 
 
-def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rot: np.ndarray,
+def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: np.ndarray,
                   v: np.ndarray, w: np.ndarray, vd: np.ndarray, wd: np.ndarray,
                   bc: BaseChunk, b: np.ndarray) -> BodyWrenches:
     """Inertia wrenches of all bodies for one chunk (see the module docstring).
@@ -167,10 +165,10 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rot:
     mm : MassModel
     st : LegState with the spins the variant needs
     variant : one of :data:`VARIANT_SPINS`
-    p, v, vd, w, wd : (3, n, 1) platform pose/twist/acceleration relative to B
-    rot : (n, 3, 3) platform2base
+    p, v, vd, w, wd : (3, 1, n) platform pose/twist/acceleration relative to B
+    rc : (3, 3, n) platform2base, component-first
     bc : BaseChunk
-    b : (3, 1, 6) base joint centres
+    b : (3, 6, 1) base joint centres
     """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
     s, sd, sdd, length, rate = st.s, st.sdot, st.sddot, st.length, st.rate
@@ -206,7 +204,7 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rot:
     n1 = _leg_moment(s, wc, wdc, mm.in1, mm.ia1)
     n2 = _leg_moment(s, wpi, wdpi, mm.in2, mm.ia2)
     # Composite platform.
-    c = rotate_points(rot, mm.platform_com[None, :])
+    c = rotate_points(rc, mm.platform_com[None, :])
     xp = p + c - ax
     wc_ = cross(w, c)
     vp = v + wc_
@@ -217,6 +215,6 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rot:
         wp = w + bc.om
     else:
         wdp, wp = wd, w
-    npl = rigid_moment(rot, mm.platform_inertia, wp, wdp)
+    npl = rigid_moment(rc, mm.platform_inertia, wp, wdp)
     return BodyWrenches(f1=f1, n1=n1, f2=f2, n2=n2, fp=fp, np_=npl, c=c, x1=x1, x2=x2, xp=xp,
                         lam_c=lam_c, lam_p=lam_p, wp=wp, wdp=wdp)

@@ -44,7 +44,7 @@ from .kinematics import (
     solve6,
 )
 from .reactions import leg_reactions
-from .vec3 import cross, dot, to_first
+from .vec3 import cross, dot
 
 #: The model variants (physics-notes section 3).
 VARIANTS: tuple[str, ...] = tuple(VARIANT_SPINS)
@@ -65,35 +65,37 @@ def check_variant(variant: str) -> str:
 
 
 def _generalised_force(st, bw, variant: str, mm: MassModel, h1: np.ndarray) -> np.ndarray:
-    """Q (n, 6) = F^_pl + sum of the legs' J^T wrench terms (module docstring)."""
+    """Q (6, n) = F^_pl + sum of the legs' J^T wrench terms (module docstring)."""
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
     s, inv_l = st.s, 1.0 / st.length
     f1, f2, n1, n2 = bw.f1, bw.f2, bw.n1, bw.n2
-    sf1, sf2 = dot(s, f1), dot(s, f2)
     coef1, coef2 = mm.e1 * inv_l, (st.length - mm.e2) * inv_l
     n_sum = n1 + n2
     m_extra = None
     if base_spin:
-        ns = dot(s, n1 + n2) if with_cyl else dot(s, n1)
-        n_sum = n_sum + (st.c1 * ns / (1.0 - st.c1 * st.c1)) * h1
+        ns = dot(s, n_sum) if with_cyl else dot(s, n1)
+        n_sum += (st.c1 * ns / (1.0 - st.c1 * st.c1)) * h1
     if top_spin:
         kp = dot(s, n2) / (1.0 - st.c4 * st.c4)
-        n_sum = n_sum + (kp * st.c4) * st.h4
+        n_sum += (kp * st.c4) * st.h4
         m_extra = kp * (s - st.c4 * st.h4)
-    y = (coef1 * f1 + coef2 * f2 + (mm.e2 * inv_l * sf2 - coef1 * sf1) * s
-         + cross(n_sum, s) * inv_l)
+    y = coef1 * f1
+    y += coef2 * f2
+    y += (mm.e2 * inv_l * dot(s, f2) - coef1 * dot(s, f1)) * s
+    y += cross(n_sum, s) * inv_l
     mom = cross(st.r, y)
     if m_extra is not None:
         mom += m_extra
-    q = np.empty((s.shape[1], 6))
-    q[:, 0:3] = (y.sum(-1) + bw.fp[..., 0]).T
-    q[:, 3:6] = (mom.sum(-1) + (cross(bw.c, bw.fp) + bw.np_)[..., 0]).T
+    q = np.empty((6, s.shape[2]))
+    q[0:3] = y.sum(1) + bw.fp[:, 0]
+    q[3:6] = mom.sum(1) + (cross(bw.c, bw.fp) + bw.np_)[:, 0]
     return q
 
 
 def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exact", *,
-                     reactions: bool = True, extras: bool = True, condition_norm: str = "fro",
-                     min_sin: float = DEFAULT_MIN_SIN, chunk: int = 2048) -> Result:
+                     reactions: bool = True, extras: bool = True,
+                     condition_norm: str | None = "fro", min_sin: float = DEFAULT_MIN_SIN,
+                     chunk: int = 2048) -> Result:
     """Actuator forces, drive torques and joint reactions along a motion.
 
     Parameters
@@ -103,7 +105,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     variant : "simplified", "complete", "exact" (the real 6-UPU) or "exact_ups"
     reactions : compute the joint reactions (:mod:`analytic.reactions`)
     extras : store per-body inertia wrenches and spins in ``Result.extras``
-    condition_norm : "fro" (cheap, default) or "2" for ``Result.condition``
+    condition_norm : "fro" (default: ||J||_F ||J^-1||_F, from the inverse), "2" (singular
+        values, slow) or None (``Result.condition`` is None; fastest)
     min_sin : U-joint singularity margin, see :func:`analytic.kinematics.leg_state`
     chunk : samples per block (keeps the working set in cache)
 
@@ -137,101 +140,111 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     n_all = len(motion)
     elev = isinstance(params.mount, ElevationMount)
     moving = motion.moving_base
-    P, V, W = (to_first(x) for x in (motion.position, motion.velocity, motion.angular_velocity))
-    VD, WD = to_first(motion.acceleration), to_first(motion.angular_acceleration)
+    P, V, W, VD, WD = (np.ascontiguousarray(np.asarray(x).T) for x in (
+        motion.position, motion.velocity, motion.angular_velocity, motion.acceleration,
+        motion.angular_acceleration))
     if elev:
         e = motion.elevation
-        G = to_first(params.mount.gravity_in_base(e))
+        G = params.mount.gravity_in_base(e).T.copy()
         if moving:
             from .base_motion import angular_acceleration_in_base, angular_velocity_in_base
-            OM = to_first(angular_velocity_in_base(e, motion.elevation_rate,
-                                                   motion.azimuth_rate))
-            OMD = to_first(angular_acceleration_in_base(e, motion.elevation_rate,
-                                                        motion.elevation_acc,
-                                                        motion.azimuth_rate,
-                                                        motion.azimuth_acc))
+            OM = angular_velocity_in_base(e, motion.elevation_rate, motion.azimuth_rate).T.copy()
+            OMD = angular_acceleration_in_base(e, motion.elevation_rate, motion.elevation_acc,
+                                               motion.azimuth_rate, motion.azimuth_acc).T.copy()
     else:
         G = np.broadcast_to(np.asarray(params.mount.gravity)[:, None], (3, n_all))
 
-    tau = np.empty((n_all, 6))
+    # Outputs are filled in the internal (component, leg, sample) layout and returned as
+    # transposed views with the public (N, 6[, 3]) shapes: no strided copy per chunk.
+    tau = np.empty((6, n_all))
     cond = np.empty(n_all)
     drive = np.zeros((n_all, 2))
-    leg_len, leg_rate, prr = np.empty((n_all, 6)), np.empty((n_all, 6)), np.empty((n_all, 6))
-    rx = {k: np.empty((n_all, 6, 3)) for k in ("tf", "tm", "bf", "bm")} if reactions else {}
+    leg_len, leg_rate, prr = np.empty((6, n_all)), np.empty((6, n_all)), np.empty((6, n_all))
+    rx = {k: np.empty((3, 6, n_all)) for k in ("tf", "tm", "bf", "bm")} if reactions else {}
     ex = {}
     if extras:
-        ex = {"platform_wrench": np.empty((n_all, 6)), "cylinder_wrench": np.empty((n_all, 6, 6)),
-              "piston_wrench": np.empty((n_all, 6, 6)), "yoke_wrench": np.empty((n_all, 6, 6)),
-              "lam_c": np.empty((n_all, 6)), "lam_p": np.empty((n_all, 6))}
-    eye = np.eye(6)
-    for k0 in range(0, n_all, int(chunk)):
-        sl = slice(k0, min(n_all, k0 + int(chunk)))
+        ex = {"platform_wrench": np.empty((6, n_all)),
+              "cylinder_wrench": np.empty((6, 6, n_all)),
+              "piston_wrench": np.empty((6, 6, n_all)), "yoke_wrench": np.empty((6, 6, n_all)),
+              "lam_c": np.empty((6, n_all)), "lam_p": np.empty((6, n_all))}
+    eye = np.eye(6)[:, :, None]
+    step = int(chunk)
+    for k0 in range(0, n_all, step):
+        sl = slice(k0, min(n_all, k0 + step))
         n = sl.stop - sl.start
-        p, v, w = P[:, sl, None], V[:, sl, None], W[:, sl, None]
-        vd, wd = VD[:, sl, None], WD[:, sl, None]
-        rot = motion.rotation[sl]
-        bc = BaseChunk(om=OM[:, sl, None] if moving else None,
-                       omd=OMD[:, sl, None] if moving else None, g=G[:, sl, None])
-        st = leg_state(geom, p, rot, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
+        p, v, w = P[:, None, sl], V[:, None, sl], W[:, None, sl]
+        vd, wd = VD[:, None, sl], WD[:, None, sl]
+        rc = np.ascontiguousarray(motion.rotation[sl].transpose(1, 2, 0))
+        bc = BaseChunk(om=OM[:, None, sl] if moving else None,
+                       omd=OMD[:, None, sl] if moving else None, g=G[:, None, sl])
+        st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
                        min_sin=min_sin, t=motion.t[sl])
-        bw = body_wrenches(mm, st, variant, p, rot, v, w, vd, wd, bc, geom.b)
+        bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b)
         q = _generalised_force(st, bw, variant, mm, geom.h1)
         jt = jacobian_transpose(st)
-        rhs = np.empty((n, 6, 7))
-        rhs[:, :, 0] = -q
-        rhs[:, :, 1:] = eye
-        x = solve6(jt, rhs)
-        c = condition_number(jt, x[:, :, 1:]) if condition_norm == "fro" else \
-            condition_number(jt, norm=condition_norm)
+        if condition_norm == "fro":
+            # Invert J_p^T once: the inverse gives tau and the condition number.
+            jinv = solve6(jt, np.broadcast_to(eye, (6, 6, n)))
+            tau_c = -np.einsum("ijn,jn->in", jinv, q)
+            c = condition_number(jt, jinv)
+        else:
+            tau_c = solve6(jt, -q[:, None, :])[:, 0]
+            c = (condition_number(jt, norm=condition_norm) if condition_norm is not None
+                 else np.where(np.all(np.isfinite(tau_c), 0), 1.0, np.inf))
         bad = ~(c < MAX_CONDITION)
         if np.any(bad):
             kb = int(np.argmax(bad))
             raise SingularJacobianError(
                 f"actuator Jacobian J_p is singular at t = {motion.t[sl][kb]:.6g} s "
                 f"(condition number {c[kb]:.3g} >= {MAX_CONDITION:g})")
-        tau[sl] = x[:, :, 0]
+        tau[:, sl] = tau_c
         cond[sl] = c
-        leg_len[sl], leg_rate[sl] = st.length, st.rate
-        prr[sl] = bw.lam_p - bw.lam_c
+        leg_len[:, sl], leg_rate[:, sl] = st.length, st.rate
+        prr[:, sl] = bw.lam_p - bw.lam_c
         if elev:
-            mo = (cross(bw.x1, bw.f1) + cross(bw.x2, bw.f2) + bw.n1 + bw.n2).sum(-1) \
-                + (cross(bw.xp, bw.fp) + bw.np_)[..., 0]
+            # sum of X x F over the legs with X = (b - r_EB) + offset * s
+            mo = (cross(geom.b - mm.axis_point[:, None, None], bw.f1 + bw.f2)
+                  + cross(st.s, mm.e1 * bw.f1 + (st.length - mm.e2) * bw.f2)
+                  + bw.n1 + bw.n2).sum(1) + (cross(bw.xp, bw.fp) + bw.np_)[:, 0]
             ce, se = np.cos(motion.elevation[sl]), np.sin(motion.elevation[sl])
             drive[sl, 0] = -mo[0]
             drive[sl, 1] = -(ce * mo[1] - se * mo[2])
         if reactions:
-            lr = leg_reactions(variant, st, bw, x[:, :, 0], mm.e1, mm.e2, geom.h1)
+            lr = leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1)
             for key, val in (("tf", lr.top_force), ("tm", lr.top_moment),
                              ("bf", lr.base_force), ("bm", lr.base_moment)):
-                rx[key][sl] = np.moveaxis(val, 0, -1)
+                rx[key][..., sl] = val
         if extras:
-            ex["platform_wrench"][sl] = np.concatenate([bw.fp, bw.np_], 0)[..., 0].T
-            ex["cylinder_wrench"][sl] = np.moveaxis(np.concatenate([bw.f1, bw.n1], 0), 0, -1)
-            ex["piston_wrench"][sl] = np.moveaxis(np.concatenate([bw.f2, bw.n2], 0), 0, -1)
-            ex["yoke_wrench"][sl] = np.moveaxis(
-                np.concatenate(_yoke_wrench(mm, st, bc, p, rot, bw), 0), 0, -1)
-            ex["lam_c"][sl], ex["lam_p"][sl] = bw.lam_c, bw.lam_p
+            ex["platform_wrench"][0:3, sl], ex["platform_wrench"][3:6, sl] = \
+                bw.fp[:, 0], bw.np_[:, 0]
+            for key, f, m in (("cylinder_wrench", bw.f1, bw.n1), ("piston_wrench", bw.f2, bw.n2),
+                              ("yoke_wrench", *_yoke_wrench(mm, st, bc, p, rc, bw))):
+                ex[key][0:3, :, sl], ex[key][3:6, :, sl] = f, m
+            ex["lam_c"][:, sl], ex["lam_p"][:, sl] = bw.lam_c, bw.lam_p
     from nsrt_sim import __version__ as nsrt_version
 
     meta = {"engine": "analytic", "variant": variant, "params": params.name,
             "params_sha256": params.sha256, "params_source": params.source,
             "condition_norm": condition_norm, "numpy": np.__version__,
             "nsrt_sim": nsrt_version, "motion": motion.name}
+    rx = {k: v.transpose(2, 1, 0) for k, v in rx.items()}
+    ex = {k: v.T for k, v in ex.items()}
     return Result(
-        t=np.array(motion.t), actuator_force=tau, leg_length=leg_len, leg_rate=leg_rate,
+        t=np.array(motion.t), actuator_force=tau.T, leg_length=leg_len.T, leg_rate=leg_rate.T,
         drive_torque=drive,
         top_joint_force=rx.get("tf"), top_joint_moment=rx.get("tm"),
         base_joint_force=rx.get("bf"), base_joint_moment=rx.get("bm"),
-        passive_rotation_rate=prr, condition=cond, extras=ex, meta=meta)
+        passive_rotation_rate=prr.T, condition=cond if condition_norm is not None else None,
+        extras=ex, meta=meta)
 
 
-def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray, rot: np.ndarray,
+def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray, rc: np.ndarray,
                  bw) -> tuple[np.ndarray, np.ndarray]:
-    """Inertia wrench (3, n, 6) x2 of each yoke (part of the composite platform) about a_i."""
+    """Inertia wrench (3, 6, n) x2 of each yoke (part of the composite platform) about a_i."""
     x = p + st.r - mm.axis_point[:, None, None]
     a = st.aa
     if bc.om is not None:
         a = a + cross(bc.omd, x) + cross(bc.om, cross(bc.om, x) + 2.0 * st.va)
     f = mm.yoke_mass * (bc.g - a)
-    m = np.broadcast_to(rigid_moment(rot, mm.yoke_inertia, bw.wp, bw.wdp), f.shape)
+    m = np.broadcast_to(rigid_moment(rc, mm.yoke_inertia, bw.wp, bw.wdp), f.shape)
     return f, np.array(m)

@@ -28,7 +28,7 @@ from nsrt_sim.params import PlatformParams
 from nsrt_sim.rotations import rotvec_to_matrix
 from nsrt_sim.trajectory import Motion
 
-from .vec3 import cross, dot, to_first, to_last
+from .vec3 import cross, dot, legs_last
 
 #: Smallest allowed sine of the angle between a U-joint first axis and its leg.
 DEFAULT_MIN_SIN = 1e-3
@@ -56,9 +56,9 @@ class LegGeometry:
 
     Attributes
     ----------
-    b : (3, 1, 6) m, base joint centres in B
+    b : (3, 6, 1) m, base joint centres in B
     a : (6, 3) m, platform joint centres in P
-    h1 : (3, 1, 6) unit, base U-joint first axes in B
+    h1 : (3, 6, 1) unit, base U-joint first axes in B
     h4 : (6, 3) unit, top U-joint first axes in P
     """
 
@@ -70,19 +70,18 @@ class LegGeometry:
     @staticmethod
     def of(params: PlatformParams) -> LegGeometry:
         """Geometry of a parameter set."""
-        return LegGeometry(b=to_first(params.base_joints)[:, None, :],
-                           a=np.array(params.platform_joints), h1=to_first(params.base_axes)[:,
-                                                                                           None, :],
+        return LegGeometry(b=np.array(params.base_joints).T[:, :, None],
+                           a=np.array(params.platform_joints),
+                           h1=np.array(params.base_axes).T[:, :, None],
                            h4=np.array(params.platform_axes))
 
 
-def rotate_points(rotation: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """``R @ x_j`` for rotations (n, 3, 3) and points (6, 3) -> (3, n, 6) component-first."""
-    out = np.empty((3, rotation.shape[0], pts.shape[0]))
+def rotate_points(rc: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """``R @ x_j`` for rotations rc (3, 3, n) (component-first) and points (m, 3) -> (3, m, n)."""
+    out = np.empty((3, pts.shape[0], rc.shape[2]))
     for k in range(3):
-        # Three rank-1 products per component: cheaper than a batched matmul for 3x3.
-        out[k] = (rotation[:, k, 0:1] * pts[:, 0] + rotation[:, k, 1:2] * pts[:, 1]
-                  + rotation[:, k, 2:3] * pts[:, 2])
+        # Three scaled rows per component: cheaper than a batched 3x3 matmul.
+        out[k] = (rc[k, 0] * pts[:, 0:1] + rc[k, 1] * pts[:, 1:2] + rc[k, 2] * pts[:, 2:3])
     return out
 
 
@@ -90,7 +89,8 @@ def rotate_points(rotation: np.ndarray, pts: np.ndarray) -> np.ndarray:
 class LegState:
     """Leg kinematics of one chunk of n samples, component-first (internal to ``analytic``).
 
-    Vectors are (3, n, 6), scalars (n, 6). Spin fields are None when not requested.
+    Vectors are (3, 6, n) (component, leg, sample), scalars (6, n). Spin fields are None
+    when not requested.
     """
 
     r: np.ndarray          # R a_i, m
@@ -107,7 +107,7 @@ class LegState:
     c1: np.ndarray | None = None     # h1 . s
     lam_c: np.ndarray | None = None  # exact base U-joint spin rate, rad/s
     lamdot_c: np.ndarray | None = None
-    h4: np.ndarray | None = None     # R h4_i, (3, n, 6)
+    h4: np.ndarray | None = None     # R h4_i, (3, 6, n)
     c4: np.ndarray | None = None     # h4 . s
     lam_p: np.ndarray | None = None  # exact top U-joint spin rate, rad/s
     lamdot_p: np.ndarray | None = None
@@ -116,15 +116,15 @@ class LegState:
 def _check_singular(c: np.ndarray, min_sin: float, which: str, t: np.ndarray | None) -> None:
     d = 1.0 - c * c
     if np.any(d < min_sin * min_sin):
-        k, i = np.unravel_index(np.argmin(d), d.shape)
+        i, k = np.unravel_index(np.argmin(d), d.shape)
         when = f" at t = {t[k]:.6g} s" if t is not None else f" at sample {k}"
         raise UJointSingularityError(
             f"{which} U-joint of leg {i + 1} is singular{when}: the leg is within "
-            f"{np.degrees(np.arccos(min(1.0, abs(c[k, i])))):.3g} deg of the joint axis "
-            f"(|h.s| = {abs(c[k, i]):.9f}, limit sin = {min_sin:g})")
+            f"{np.degrees(np.arccos(min(1.0, abs(c[i, k])))):.3g} deg of the joint axis "
+            f"(|h.s| = {abs(c[i, k]):.9f}, limit sin = {min_sin:g})")
 
 
-def leg_state(geom: LegGeometry, p: np.ndarray, rot: np.ndarray, v: np.ndarray, w: np.ndarray,
+def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w: np.ndarray,
               vd: np.ndarray, wd: np.ndarray, *, base_spin: bool, top_spin: bool,
               min_sin: float = DEFAULT_MIN_SIN, t: np.ndarray | None = None) -> LegState:
     """Leg kinematics for n samples (physics-notes sections 2, 3).
@@ -132,9 +132,9 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rot: np.ndarray, v: np.ndarray, 
     Parameters
     ----------
     geom : LegGeometry
-    p, v, vd : (3, n, 1) m, m/s, m/s^2, platform origin position/velocity/acceleration in B
-    rot : (n, 3, 3) platform2base
-    w, wd : (3, n, 1) rad/s, rad/s^2, platform angular velocity/acceleration in B
+    p, v, vd : (3, 1, n) m, m/s, m/s^2, platform origin position/velocity/acceleration in B
+    rc : (3, 3, n) platform2base rotations, component-first (``R.transpose(1, 2, 0)``)
+    w, wd : (3, 1, n) rad/s, rad/s^2, platform angular velocity/acceleration in B
     base_spin, top_spin : compute the exact base/top U-joint spin rates and derivatives
     min_sin : smallest allowed sin(angle(h, s)) before :class:`UJointSingularityError`
     t : (n,) s, only used to name the time in errors
@@ -143,7 +143,7 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rot: np.ndarray, v: np.ndarray, 
     -------
     LegState
     """
-    r = rotate_points(rot, geom.a)
+    r = rotate_points(rc, geom.a)
     d = p + r - geom.b
     length = np.sqrt(dot(d, d))
     inv_l = 1.0 / length
@@ -171,7 +171,7 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rot: np.ndarray, v: np.ndarray, 
         st.lamdot_c = (c1d * q1 + c1 * dot(h1, wdot_perp) + 2.0 * c1 * c1d * lam) * inv_d1
         st.c1, st.lam_c = c1, lam
     if top_spin:
-        h4 = rotate_points(rot, geom.h4)
+        h4 = rotate_points(rc, geom.h4)
         h4d = cross(w, h4)
         c4 = dot(h4, s)
         _check_singular(c4, min_sin, "top", t)
@@ -188,54 +188,84 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rot: np.ndarray, v: np.ndarray, 
 
 
 def jacobian_transpose(st: LegState) -> np.ndarray:
-    """J_p^T (n, 6, 6): column i is ``[s_i; r_i x s_i]`` (ldot = J_p [v; w])."""
-    n = st.s.shape[1]
-    jt = np.empty((n, 6, 6))
-    jt[:, 0:3, :] = np.moveaxis(st.s, 0, 1)
-    jt[:, 3:6, :] = np.moveaxis(cross(st.r, st.s), 0, 1)
-    return jt
+    """J_p^T (6, 6, n) (row, column, sample): column i is ``[s_i; r_i x s_i]``,
+    ``ldot = J_p [v; w]``."""
+    return np.concatenate([st.s, cross(st.r, st.s)], axis=0)
+
+
+#: Threshold pivoting: a fixed pivot is kept while it is at least this fraction of the
+#: column's largest candidate (growth factor <= (1 + 1/PIVOT_THRESHOLD)^5 for 6x6).
+PIVOT_THRESHOLD = 0.5
+
+
+def _eliminate(aug: np.ndarray, m: int, pivoting: bool) -> bool:
+    """In-place forward elimination; without pivoting returns False if a pivot is too small."""
+    n, cols = aug.shape[2], aug.shape[1]
+    for k in range(m):
+        if pivoting:
+            piv = np.argmax(np.abs(aug[k:, k]), axis=0)
+            if np.any(piv):
+                idx = np.broadcast_to((piv + k)[None, None, :], (1, cols, n))
+                row_k = aug[k].copy()
+                aug[k] = np.take_along_axis(aug, idx, axis=0)[0]
+                np.put_along_axis(aug, idx, row_k[None], axis=0)
+        elif np.any(np.abs(aug[k, k]) < PIVOT_THRESHOLD * np.max(np.abs(aug[k:, k]), axis=0)):
+            return False
+        if k + 1 < m:
+            f = aug[k + 1:, k] / aug[k, k]
+            aug[k + 1:, k + 1:] -= f[:, None] * aug[k, None, k + 1:]
+    return True
 
 
 def solve6(a: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Solve ``a x = rhs`` for a batch of 6x6 systems by Gaussian elimination.
+    """Solve ``a x = rhs`` for a batch of small systems by Gaussian elimination.
 
-    Partial pivoting, vectorised over the batch (much faster than LAPACK's per-matrix call
-    for 6x6 systems). ``a`` (n, 6, 6), ``rhs`` (n, 6, k) -> (n, 6, k). Singular systems
-    produce inf/nan; callers check the condition number.
+    Vectorised over the batch, samples on the last (contiguous) axis: far faster than
+    LAPACK's per-matrix call for 6x6 systems. The row order is fixed by partial pivoting of
+    the first sample and kept for the batch as long as every pivot stays within
+    :data:`PIVOT_THRESHOLD` of its column's largest candidate (threshold pivoting, stable);
+    otherwise the batch is redone with per-sample partial pivoting.
+    ``a`` (m, m, n), ``rhs`` (m, k, n) -> (m, k, n). Singular systems give inf/nan.
     """
-    n, m = a.shape[0], a.shape[1]
-    aug = np.concatenate([a, rhs], axis=2)
-    idx = np.arange(n)
-    for k in range(m):
-        piv = np.argmax(np.abs(aug[:, k:, k]), axis=1) + k
-        swap = piv != k
-        if np.any(swap):
-            rows = aug[idx, piv].copy()
-            aug[idx, piv] = aug[:, k]
-            aug[:, k] = rows
-        f = aug[:, k + 1:, k] / aug[:, k, k][:, None]
-        aug[:, k + 1:, k:] -= f[:, :, None] * aug[:, k, None, k:]
-    x = np.empty_like(rhs, dtype=float)
+    m = a.shape[0]
+    first = np.concatenate([a[:, :, :1], np.eye(m)[:, :, None]], axis=1)
+    order = np.arange(m)
+    for k in range(m):  # pivot order of sample 0
+        p = k + int(np.argmax(np.abs(first[k:, k, 0])))
+        first[[k, p]] = first[[p, k]]
+        order[[k, p]] = order[[p, k]]
+        if first[k, k, 0] != 0.0:
+            first[k + 1:, k:] -= (first[k + 1:, k, 0] / first[k, k, 0])[:, None, None] \
+                * first[k, None, k:]
+    aug = np.concatenate([a, rhs], axis=1)[order]
+    if not _eliminate(aug, m, pivoting=False):
+        aug = np.concatenate([a, rhs], axis=1)
+        _eliminate(aug, m, pivoting=True)
+    x = np.empty((m, aug.shape[1] - m, a.shape[2]))
     for k in range(m - 1, -1, -1):
-        acc = aug[:, k, m:].copy()
-        if k < m - 1:
-            acc -= np.einsum("nj,njk->nk", aug[:, k, k + 1:m], x[:, k + 1:])
-        x[:, k] = acc / aug[:, k, k][:, None]
+        acc = aug[k, m:].copy()
+        for j in range(k + 1, m):
+            acc -= aug[k, j] * x[j]
+        x[k] = acc / aug[k, k]
     return x
 
 
 def condition_number(jt: np.ndarray, jt_inv: np.ndarray | None = None,
                      norm: str = "fro") -> np.ndarray:
-    """Condition number of J_p (n,): ``"fro"`` = ||J||_F ||J^-1||_F (needs ``jt_inv``,
-    cheap; between cond_2 and 6 cond_2), ``"2"`` = ratio of extreme singular values (SVD)."""
+    """Condition number of J_p (n,) from J_p^T (6, 6, n).
+
+    ``"fro"``: ||J||_F ||J^-1||_F (cheap given the inverse; cond_2 <= it <= 6 cond_2).
+    ``"2"``: ratio of the extreme singular values (SVD, slow).
+    """
     if norm == "2":
-        sv = np.linalg.svd(jt, compute_uv=False)
+        sv = np.linalg.svd(np.moveaxis(jt, 2, 0), compute_uv=False)
         return sv[:, 0] / sv[:, -1]
     if norm != "fro":
         raise ValueError(f"condition norm must be 'fro' or '2', got {norm!r}")
     if jt_inv is None:
-        jt_inv = solve6(jt, np.broadcast_to(np.eye(6), jt.shape).copy())
-    return np.sqrt(np.sum(jt * jt, axis=(1, 2)) * np.sum(jt_inv * jt_inv, axis=(1, 2)))
+        eye = np.broadcast_to(np.eye(6)[:, :, None], jt.shape).copy()
+        jt_inv = solve6(jt, eye)
+    return np.sqrt(np.sum(jt * jt, axis=(0, 1)) * np.sum(jt_inv * jt_inv, axis=(0, 1)))
 
 
 # --------------------------------------------------------------------------- public API
@@ -281,10 +311,10 @@ class LegKinematics:
 
 
 def _motion_arrays(motion: Motion) -> tuple[np.ndarray, ...]:
-    return (to_first(motion.position)[:, :, None], to_first(motion.velocity)[:, :, None],
-            to_first(motion.angular_velocity)[:, :, None],
-            to_first(motion.acceleration)[:, :, None],
-            to_first(motion.angular_acceleration)[:, :, None])
+    """Position, velocity, angular velocity, accelerations as (3, 1, N)."""
+    return tuple(np.ascontiguousarray(np.asarray(x).T)[:, None, :] for x in (
+        motion.position, motion.velocity, motion.angular_velocity, motion.acceleration,
+        motion.angular_acceleration))
 
 
 def _angles(h: np.ndarray, s: np.ndarray, s0: np.ndarray) -> np.ndarray:
@@ -344,17 +374,17 @@ def inverse_kinematics(params: PlatformParams, motion: Motion, *,
     """
     geom = LegGeometry.of(params)
     p, v, w, vd, wd = _motion_arrays(motion)
-    st = leg_state(geom, p, np.asarray(motion.rotation), v, w, vd, wd, base_spin=True,
-                   top_spin=True, min_sin=min_sin, t=motion.t)
+    rc = np.ascontiguousarray(np.asarray(motion.rotation).transpose(1, 2, 0))
+    st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=True, top_spin=True, min_sin=min_sin,
+                   t=motion.t)
     jt = jacobian_transpose(st)
     base, top = ujoint_angles(params, motion.position, motion.rotation)
     d = st.s * st.length
     return LegKinematics(
-        leg_vector=to_last(d), unit=to_last(st.s), length=st.length, rate=st.rate,
-        acc=st.acc, w_perp=to_last(st.w_perp), wdot_perp=to_last(st.wdot_perp),
-        jacobian=np.ascontiguousarray(np.swapaxes(jt, 1, 2)),
-        condition=condition_number(jt, norm=condition_norm),
-        lam_c=st.lam_c, lam_p=st.lam_p, lamdot_c=st.lamdot_c, lamdot_p=st.lamdot_p,
+        leg_vector=legs_last(d), unit=legs_last(st.s), length=st.length.T, rate=st.rate.T,
+        acc=st.acc.T, w_perp=legs_last(st.w_perp), wdot_perp=legs_last(st.wdot_perp),
+        jacobian=legs_last(jt), condition=condition_number(jt, norm=condition_norm),
+        lam_c=st.lam_c.T, lam_p=st.lam_p.T, lamdot_c=st.lamdot_c.T, lamdot_p=st.lamdot_p.T,
         base_angles=base, top_angles=top)
 
 

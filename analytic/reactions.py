@@ -43,7 +43,7 @@ from .vec3 import cross, dot
 
 @dataclass
 class LegReactions:
-    """Joint reactions of one chunk, component-first (3, n, 6), base coordinates."""
+    """Joint reactions of one chunk, component-first (3, 6, n), base coordinates."""
 
     top_force: np.ndarray
     top_moment: np.ndarray
@@ -60,7 +60,7 @@ def leg_reactions(variant: str, st: LegState, bw: BodyWrenches, tau: np.ndarray,
     variant : str
     st : LegState (with c1 for the exact base U-joint, h4/c4 for the exact top U-joint)
     bw : BodyWrenches of the same chunk
-    tau : (n, 6) N, actuator forces
+    tau : (6, n) N, actuator forces
     e1, e2 : m, cylinder and piston CoM offsets
     h1 : (3, 1, 6) base U-joint first axes in B
     """

@@ -1,8 +1,9 @@
 """Component-first 3-vector arithmetic for the vectorised model (pure numpy).
 
-Inside ``analytic`` a vector field over samples and legs is an array of shape (3, ...)
-whose first axis holds x, y, z: each component is then a contiguous block, and cross and
-dot products are a handful of elementwise operations with no (..., 3) strided gathers.
+Inside ``analytic`` a vector field over legs and samples is an array of shape (3, 6, n)
+(component, leg, sample; per-sample vectors (3, 1, n), per-leg constants (3, 6, 1)): each
+component is a contiguous block with the samples innermost, so cross and dot products are
+a handful of long elementwise loops with no strided gathers.
 """
 
 from __future__ import annotations
@@ -25,11 +26,6 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def to_last(a: np.ndarray) -> np.ndarray:
-    """(3, ...) component-first -> (..., 3) contiguous."""
-    return np.ascontiguousarray(np.moveaxis(a, 0, -1))
-
-
-def to_first(a: np.ndarray) -> np.ndarray:
-    """(..., 3) -> (3, ...) component-first, contiguous."""
-    return np.ascontiguousarray(np.moveaxis(np.asarray(a, dtype=float), -1, 0))
+def legs_last(a: np.ndarray) -> np.ndarray:
+    """(c, 6, n) component, leg, sample -> (n, 6, c) contiguous (the public layout)."""
+    return np.ascontiguousarray(a.transpose(2, 1, 0))

@@ -200,4 +200,6 @@ def test_solve6_matches_lapack_with_pivoting():
     a = rng.normal(size=(50, 6, 6))
     a[:, 0, 0] = 0.0  # forces a row swap at the first column
     b = rng.normal(size=(50, 6, 3))
-    assert_allclose(solve6(a, b), np.linalg.solve(a, b), rtol=0, atol=1e-10)
+    # solve6 takes the batch on the last axis
+    x = solve6(a.transpose(1, 2, 0), b.transpose(1, 2, 0)).transpose(2, 0, 1)
+    assert_allclose(x, np.linalg.solve(a, b), rtol=0, atol=1e-10)
