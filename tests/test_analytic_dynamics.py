@@ -319,3 +319,28 @@ def test_power_balance_spin_dominated(nsrt_fast, variant):
         d = f - inverse_dynamics(pl, m, "simplified").actuator_force
         # the spin terms are a material part of the forces here (> 5 %)
         assert np.abs(d).max() > 5e-2 * np.abs(f).max()
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_static_drive_torques_balance_gravity_moment(nsrt, variant):
+    """At rest the drives hold the gravity moment of every body about their axes:
+    tau = -axis . sum_b X_b x (m_b g_B), X_b the CoM relative to the world origin."""
+    pose = np.concatenate([nsrt.home_position, nsrt.home_rpy]) + 0.5 * AMP
+    e = np.radians(33.0)
+    m = static(nsrt, np.zeros(1), elevation=e, pose=pose)
+    res = inverse_dynamics(nsrt, m, variant)
+    bm = base_motion(nsrt, m)
+    g, r_eb = bm.gravity[0], bm.axis_point
+    R, p = m.rotation[0], m.position[0]
+    d = p + nsrt.platform_joints @ R.T - nsrt.base_joints
+    s = d / np.linalg.norm(d, axis=1, keepdims=True)
+    ln = np.linalg.norm(d, axis=1, keepdims=True)
+    coms = [(nsrt.platform.mass, p + R @ nsrt.platform.com)]
+    coms += [(nsrt.yoke.mass, x) for x in p + nsrt.platform_joints @ R.T]
+    coms += [(nsrt.cylinder.mass, x) for x in nsrt.base_joints + nsrt.cylinder.com_offset * s]
+    coms += [(nsrt.piston.mass, x)
+             for x in nsrt.base_joints + (ln - nsrt.piston.com_offset) * s]
+    mo = sum(np.cross(x - r_eb, mass * g) for mass, x in coms)
+    expect = [-mo[0], -(np.array([0.0, np.cos(e), -np.sin(e)]) @ mo)]
+    # ~5e4 N m of gravity moment at 11 m; rounding ~1e-16 relative per term
+    assert_allclose(res.drive_torque[0], expect, rtol=0, atol=1e-10 * np.abs(expect).max())
