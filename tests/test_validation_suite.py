@@ -97,3 +97,24 @@ def test_catalog_covers_the_issue():
     tsai = [c for c in full if c.name.startswith("tsai2000/")]
     assert tsai and all("elevation_torque" not in dict(c.fields) for c in tsai)
     assert all(c.reference.engine == "analytic" for c in full)
+
+
+def test_motion_helpers():
+    from nsrt_sim.params import load_params
+    from nsrt_sim.trajectory import MotionError
+    from validation import motions
+
+    p = load_params("nsrt")
+    sl = motions.make_motion(p, "slew", np.radians(40.0), duration=4.0)
+    assert sl.moving_base
+    held = motions.hold_base(sl)
+    assert not held.moving_base
+    assert_allclose(held.elevation, sl.elevation, rtol=0, atol=0)
+    assert_allclose(held.acceleration, sl.acceleration, rtol=0, atol=0)
+    st = motions.static_elevations(p, np.radians([5.0, 45.0, 90.0]))
+    assert_allclose(np.degrees(st.elevation), [5.0, 45.0, 90.0], rtol=1e-14)
+    assert not st.moving_base
+    with pytest.raises(MotionError, match="outside the mount limits"):
+        motions.static_elevations(p, np.radians([4.0]))
+    with pytest.raises(MotionError, match="unknown motion"):
+        motions.make_motion(p, "zigzag")
