@@ -498,3 +498,6 @@ def inverse(params: PlatformParams, motion: Motion, variant: str = "upu") -> Res
         near-singular system (condition above :data:`MAX_CONDITION`).
     """
     return InverseDriver(params, variant).run(motion)
+
+
+from .simulate import SimulationError, simulate  # noqa: E402,F401  (re-export: forward sim)
