@@ -6,8 +6,8 @@ constraints disabled (``mj_inverse``), and solves the square system
 ``[G  J_eq^T] [tau; lam] = F`` for the actuator forces ``tau`` and the closure multipliers
 ``lam`` (physics-notes section 7). It never imports ``analytic``.
 
-Method (per sample; MuJoCo calls in three lean passes, linear algebra batched over samples)
------------------------------------------------------------------------------------------
+Method (per sample; MuJoCo calls in two lean passes, linear algebra batched over samples)
+---------------------------------------------------------------------------------------
 1. Assembly. The mount hinges and the platform joints are set from the motion. The leg
    joints start from a closed-form solution of each leg's joint chain (U-joint angles from
    the leg direction and from h4; an exact start, better than the previous sample), then
@@ -19,9 +19,10 @@ Method (per sample; MuJoCo calls in three lean passes, linear algebra batched ov
    (``upu``) moves rigidly with the platform, so with ``cdof`` the columns of the joint motion
    subspaces, ``sum_leg cdof qdot = sum_platform cdof qdot`` per leg, and, with the exact
    acceleration recursion of MuJoCo (``cacc = sum cdof qacc + cdof_dot qvel``, no finite
-   difference), ``sum_leg cdof qacc = sum_platform (cdof qacc + cdof_dot qvel)
-   - sum_leg cdof_dot qvel``. ``ups``: the same for the velocity and the classical
-   acceleration of the coincident top joint points.
+   difference; ``cdof_dot`` by the recursion of ``mj_comVel``, batched),
+   ``sum_leg cdof qacc = sum_platform (cdof qacc + cdof_dot qvel) - sum_leg cdof_dot qvel``.
+   ``ups``: the same for the velocity and the classical acceleration of the coincident
+   top joint points.
 3. ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` -> F (all dofs), then ``mj_rnePostConstraint`` for
    the body interaction wrenches without closure forces.
 4. Solve per sample, exploiting the block structure: each leg's rows give
@@ -36,7 +37,7 @@ Method (per sample; MuJoCo calls in three lean passes, linear algebra batched ov
 All closure quantities are computed about the top joint centre x_i, so ``lam_i`` is the
 wrench (moment about x_i, force) of the platform on the yoke (``ups``: force on the piston).
 
-``condition`` is the largest 1-norm condition number among the per-leg closure blocks
+``condition`` is the largest infinity-norm condition number among the per-leg closure blocks
 (motion subspaces about x_i, SI units) and the 6x6 actuator system; above
 :data:`MAX_CONDITION` the forces would lose more than 8 of 16 digits and :func:`inverse`
 raises :class:`DriverError`.
@@ -52,7 +53,7 @@ import numpy as np
 from . import mjcf
 from .params import FixedMount, PlatformParams
 from .results import Result
-from .rotations import matrix_to_quat_wxyz, rotvec_to_matrix
+from .rotations import matrix_to_quat_wxyz
 from .trajectory import Motion
 
 #: Largest equality residual (m for positions, rad-like for weld rotations) after assembly.
@@ -149,8 +150,10 @@ def _u_angles(e1: np.ndarray, e2: np.ndarray, v0: np.ndarray,
     return ta, tb
 
 
-def _rot(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    return rotvec_to_matrix(axis * angle[..., None])
+def _rotate(axis: np.ndarray, angle: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rodrigues: rotate vectors v (..., 3) about unit axes (..., 3) by angle (...) rad."""
+    c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
+    return v * c + np.cross(axis, v) * s + axis * (np.sum(axis * v, -1)[..., None] * (1 - c))
 
 
 def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
@@ -167,36 +170,40 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
     top_u_a, top_u_b (rad; ``ups``: the first three).
     """
     g = mjcf.leg_frames(params)
-    Rc0 = g["R_c0"]  # (6, 3, 3)
-    loc = np.swapaxes(Rc0, -1, -2)
-    h1 = np.einsum("kij,kj->ki", loc, g["h1"])
-    g2 = np.einsum("kij,kj->ki", loc, g["g2"])
+    Rc0 = g["R_c0"]  # (6, 3, 3) cylinder2base at home
+
+    def loc(v: np.ndarray) -> np.ndarray:  # base -> home cylinder coordinates
+        return (v[..., None, :] @ Rc0)[..., 0, :]
+
+    h1, g2 = loc(g["h1"]), loc(g["g2"])
     z = np.array([0.0, 0.0, 1.0])
-    d = (position[:, None, :] + np.einsum("nij,kj->nki", rotation, params.platform_joints)
-         - params.base_joints[None])
+    d = (position[:, None, :] + np.swapaxes(rotation @ params.platform_joints.T, 1, 2)
+         - params.base_joints)
     length = np.linalg.norm(d, axis=-1)
-    s_loc = np.einsum("kij,nkj->nki", loc, d / length[..., None])
-    ta, tb = _u_angles(h1, g2, z, s_loc)
+    ta, tb = _u_angles(h1, g2, z, loc(d / length[..., None]))
     cols = [ta, tb, length]
     if variant == "upu":
-        # Cylinder orientation relative to its home frame, in home-local coordinates.
-        Rrel = _rot(np.broadcast_to(h1, ta.shape + (3,)), ta) @ _rot(
-            np.broadcast_to(g2, tb.shape + (3,)), tb)
-        Rc = Rc0[None] @ Rrel  # cylinder2base
-        h4l = np.einsum("kij,kj->ki", loc, g["h4"])
-        k3l = np.einsum("kij,kj->ki", loc, g["k3"])
-        h4_now = np.einsum("nij,kj->nki", rotation @ params.home_rotation.T, g["h4"])
-        h = np.einsum("nkji,nkj->nki", Rc, h4_now)  # in the cylinder frame
-        phi, t3 = _u_angles(z, k3l, h4l, h)
-        Rpy = (_rot(np.broadcast_to(z, phi.shape + (3,)), phi)
-               @ _rot(np.broadcast_to(k3l, t3.shape + (3,)), t3))
-        target = np.swapaxes(Rc, -1, -2) @ (rotation @ params.home_rotation.T)[:, None] @ Rc0
-        Q = np.swapaxes(Rpy, -1, -2) @ target  # rotation about h4l by t4
-        u = np.broadcast_to(k3l, phi.shape + (3,))
-        Qu = np.einsum("nkij,nkj->nki", Q, u)
-        t4 = np.arctan2(np.sum(np.cross(u, Qu) * h4l, -1), np.sum(u * Qu, -1))
+        def to_cyl(v: np.ndarray) -> np.ndarray:
+            # R_c^T v with R_c = R_c0 Rot(h1, ta) Rot(g2, tb) (cylinder2base now)
+            return _rotate(g2, -tb, _rotate(h1, -ta, loc(v)))
+
+        h4l, k3l = loc(g["h4"]), loc(g["k3"])
+        R0t = params.home_rotation.T
+        h4_now = np.swapaxes(rotation @ (R0t @ g["h4"].T), 1, 2)  # (n, 6, 3) in B
+        k3_now = np.swapaxes(rotation @ (R0t @ g["k3"].T), 1, 2)  # k3 carried by the yoke
+        phi, t3 = _u_angles(z, k3l, h4l, to_cyl(h4_now))
+        # The yoke's k3 after spin and top_u_a, in yoke-home coordinates: a turn about h4.
+        u = _rotate(k3l, -t3, _rotate(z, -phi, to_cyl(k3_now)))
+        t4 = np.arctan2(np.sum(np.cross(k3l, u) * h4l, -1), np.sum(k3l * u, -1))
         cols += [phi, t3, t4]
     return np.stack(cols, -1)
+
+
+def _cross_motion(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Spatial motion cross product [w; v] x [w'; v'] = [w x w'; w x v' + v x w'] (..., 6)."""
+    wa, wb = a[..., :3], b[..., :3]
+    return np.concatenate([np.cross(wa, wb), np.cross(wa, b[..., 3:]) + np.cross(a[..., 3:], wb)],
+                          -1)
 
 
 class InverseDriver:
@@ -297,22 +304,6 @@ class InverseDriver:
                               "Newton steps)")
         return qpos, out
 
-    def _velocity_pass(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        m, d, ix = self.model, self.data, self.ix
-        n = qpos.shape[0]
-        cdd = np.zeros((n, ix.nv, 6))
-        cvel = np.zeros((n, m.nbody, 6))
-        kin, cpos, cv = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel
-        for k in range(n):
-            d.qpos[:] = qpos[k]
-            d.qvel[:] = qvel[k]
-            kin(m, d)
-            cpos(m, d)
-            cv(m, d)
-            cdd[k] = d.cdof_dot
-            cvel[k] = d.cvel
-        return cdd, cvel
-
     def _inverse_pass(self, qpos: np.ndarray, qvel: np.ndarray,
                       qacc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         m, d = self.model_free, self.data_free
@@ -387,18 +378,28 @@ class InverseDriver:
         qd_leg = (Cinv @ vp[..., None])[..., 0]  # (n, 6, k)
         qvel[:, ix.leg_dofs] = qd_leg
 
-        cdd, cvel = self._velocity_pass(qpos, qvel)
-        leg_cdd = cdd[:, ix.leg_dofs]  # (n, 6, k, 6)
+        # Velocity-product terms sum_j cdof_dot_j qvel_j, with MuJoCo's own recursion
+        # (mj_comVel): cdof_dot_j = V_before_j x cdof_j (spatial motion cross product),
+        # V_before_j the body velocity before dof j; a ball's three dofs all use the
+        # velocity before the ball. Computed here about c, batched.
+        vbase = np.zeros((n, 6))
+        if not self.fixed:
+            vbase = (qvel[:, ix.mount_dofs][:, None, :] @ cdof[:, ix.mount_dofs])[:, 0]
+        u_leg = cdof[:, ix.leg_dofs] * qd_leg[..., None]  # (n, 6, k, 6)
+        vb_leg = vbase[:, None, None, :] + np.cumsum(u_leg, axis=2) - u_leg
+        vp_leg = _cross_motion(vb_leg, u_leg).sum(2)  # (n, 6, 6)
+        u_pl = plat_cdof * qv_plat[..., None]  # (n, 6 dofs, 6)
+        vb_pl = vbase[:, None, :] + np.cumsum(u_pl, axis=1) - u_pl
+        vb_pl[:, 4:] = vb_pl[:, 3:4]  # ball dofs: velocity before the ball
+        vp_pl = _cross_motion(vb_pl, u_pl).sum(1)  # (n, 6)
         # Platform spatial acceleration (without the common mount part) minus the leg
         # chain's velocity-product terms, about c, then about x_i.
-        aplat = ((qa_plat[:, None, :] @ plat_cdof)[:, 0]
-                 + (qv_plat[:, None, :] @ cdd[:, ix.plat_dofs])[:, 0])
-        a_rel = aplat[:, None] - (qd_leg[..., None, :] @ leg_cdd)[..., 0, :]  # (n, 6, 6)
-        rhs = shift(a_rel)[..., rows]
+        aplat = (qa_plat[:, None, :] @ plat_cdof)[:, 0] + vp_pl
+        rhs = shift(aplat[:, None] - vp_leg)[..., rows]
         if nr == 3:
             # Classical acceleration of coincident points: subtract (w_leg - w_plat) x v_x.
             wl = (qd_leg[..., None, :] @ leg_cdof[..., :3])[..., 0, :]
-            vb = cvel[:, self.model.body("platform").id]  # platform twist (with mount), c
+            vb = vbase + vplat  # platform twist about c, mount included
             v_x = vb[:, None, 3:] + np.cross(vb[:, None, :3], r)
             rhs = rhs - np.cross(wl - vplat[:, None, :3], v_x)
         qacc[:, ix.leg_dofs] = (Cinv @ rhs[..., None])[..., 0]
@@ -424,8 +425,9 @@ class InverseDriver:
         tau = (Sinv @ b[..., None])[..., 0]
         lam = u - tau[..., None] * w  # closure wrench about x_i on the yoke (ups: piston)
 
-        cond_leg = (np.abs(C).sum(-2).max(-1) * np.abs(Cinv).sum(-2).max(-1)).max(-1)
-        cond_s = np.abs(S).sum(-2).max(-1) * np.abs(Sinv).sum(-2).max(-1)
+        # infinity-norm condition numbers (row sums: contiguous, cheap)
+        cond_leg = (np.abs(C).sum(-1).max(-1) * np.abs(Cinv).sum(-1).max(-1)).max(-1)
+        cond_s = np.abs(S).sum(-1).max(-1) * np.abs(Sinv).sum(-1).max(-1)
         cond = np.maximum(cond_leg, cond_s)
         if np.any(~np.isfinite(cond) | (cond > MAX_CONDITION)):
             k = int(np.argmax(~np.isfinite(cond) | (cond > MAX_CONDITION)))
