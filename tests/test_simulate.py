@@ -1,0 +1,217 @@
+"""Forward simulation under feed-forward + PD (nsrt_sim/simulate.py), issue 3 section 3.
+
+Reference values come from the exact closed-chain inverse (driver.inverse, an independent
+computation without soft constraints), from Newton's law for the platform at rest, and from
+closed-form polynomials for the interpolants. Tolerances: the issue's targets (1e-5 m,
+1e-5 rad, 0.1 % of the peak force) unless a comment says otherwise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from nsrt_sim import driver, trajectory
+from nsrt_sim.params import load_params
+from nsrt_sim.simulate import (
+    SimulationError,
+    SimulationOptionError,
+    hermite,
+    simulate,
+    spline,
+    step_grid,
+)
+
+#: Issue 3 targets.
+POS_TOL = 1e-5  # m
+ORI_TOL = 1e-5  # rad
+FORCE_REL_TOL = 1e-3  # of the peak exact actuator force
+
+
+@pytest.fixture(scope="module")
+def nsrt():
+    return load_params("nsrt")
+
+
+@pytest.fixture(scope="module")
+def tsai():
+    return load_params("tsai2000")
+
+
+@pytest.fixture(scope="module")
+def nsrt_run(nsrt):
+    """The default NSRT sinusoid at 45 deg (the whole 10 s: ~0.5 s of CPU)."""
+    motion = trajectory.default_motion(nsrt)
+    inv = driver.inverse(nsrt, motion, "upu")
+    return motion, inv, simulate(nsrt, motion, "upu", feedforward=inv)
+
+
+def _check_targets(motion, inv, res):
+    peak = np.abs(inv.actuator_force).max()
+    assert res.position_error.max() < POS_TOL
+    assert res.orientation_error.max() < ORI_TOL
+    assert_allclose(res.actuator_force, inv.actuator_force, rtol=0, atol=FORCE_REL_TOL * peak)
+    assert res.t.shape == motion.t.shape
+
+
+def test_default_sinusoid_meets_targets(nsrt_run):
+    motion, inv, res = nsrt_run
+    assert abs(np.degrees(motion.elevation[0]) - 45.0) < 1e-12
+    _check_targets(motion, inv, res)
+    # The elevation drive servo tracks E(t) and applies the exact drive torque.
+    assert_allclose(res.drive_torque, inv.drive_torque, rtol=0,
+                    atol=FORCE_REL_TOL * np.abs(inv.drive_torque).max())
+    assert np.abs(res.extras["mount_error"]).max() < ORI_TOL
+
+
+def test_joint_forces_match_the_exact_inverse(nsrt_run):
+    """Top and base joint forces: same convention and sign as driver.inverse."""
+    _, inv, res = nsrt_run
+    peak = np.abs(inv.top_joint_force).max()
+    assert_allclose(res.top_joint_force, inv.top_joint_force, rtol=0, atol=FORCE_REL_TOL * peak)
+    assert_allclose(res.base_joint_force, inv.base_joint_force, rtol=0,
+                    atol=FORCE_REL_TOL * np.abs(inv.base_joint_force).max())
+    # The U-joint moments are tiny (~5e-4 N m, from leg inertia alone); they must agree to
+    # the same absolute level as the forces relative to the leg force (0.1 % of 1 N m).
+    assert_allclose(res.top_joint_moment, inv.top_joint_moment, rtol=0, atol=1e-3)
+    # Spin of the pistons (the passive rotation): same as the exact kinematics.
+    assert_allclose(res.passive_rotation_rate, inv.passive_rotation_rate, rtol=0,
+                    atol=1e-2 * np.abs(inv.passive_rotation_rate).max())
+
+
+def test_leg_lengths_track_the_reference(nsrt_run):
+    _, inv, res = nsrt_run
+    # The legs are what the servo measures: they track far better than the pose, whose
+    # error comes from the closures' soft-constraint deflection (closure_residual).
+    assert np.abs(res.leg_length_error).max() < 0.1 * POS_TOL
+    assert_allclose(res.leg_length, inv.leg_length, rtol=0, atol=0.1 * POS_TOL)
+    assert res.closure_residual.max() < POS_TOL
+
+
+def test_static_platform_newton(nsrt):
+    """At rest the top-joint forces on the platform side carry its weight (Newton)."""
+    e = np.radians(60.0)
+    motion = trajectory.static(nsrt, np.linspace(0.0, 0.2, 21), elevation=e)
+    res = simulate(nsrt, motion)
+    m_side = nsrt.platform.mass + 6 * nsrt.yoke.mass  # yokes ride with the platform
+    weight = m_side * nsrt.gravity_in_base(e)[0]
+    total = res.top_joint_force.sum(axis=1)  # (N, 3) force of the legs on the platform side
+    # Residual platform acceleration is ~ pose error / (servo time)^2 < 1e-5 m * (2 pi 20)^2
+    # ~ 0.2 m/s^2 at most; in practice the platform is still: 1e-4 of its weight.
+    assert_allclose(total + weight, 0.0, atol=1e-4 * np.linalg.norm(weight))
+
+
+def test_tsai_fixed_mount(tsai):
+    """Tsai's set (fixed mount, 0.1 kg legs, massless yokes) at a 0.5 ms step.
+
+    Its closure deflection is ~10x NSRT's at 1 ms (2e-6 m); the soft-constraint error scales
+    with timestep^2 (solref time constant = 2 timestep), so half the step meets the pose
+    targets. The 0.1 % force target is NSRT's: with legs this light the forward model's
+    force mismatch is ~1e-3 of the 7 N peak (a 6 mN soft-closure effect, independent of the
+    step and the gains), so 1 % here checks the fixed-mount path, signs and convention.
+    """
+    motion = trajectory.default_motion(tsai, duration=1.0)
+    inv = driver.inverse(tsai, motion, "upu")
+    res = simulate(tsai, motion, "upu", timestep=5e-4, feedforward=inv)
+    peak = np.abs(inv.actuator_force).max()
+    assert res.position_error.max() < POS_TOL
+    assert res.orientation_error.max() < ORI_TOL
+    assert_allclose(res.actuator_force, inv.actuator_force, rtol=0, atol=1e-2 * peak)
+    assert np.all(res.drive_torque == 0.0)  # fixed mount: no drives
+
+
+def test_ups_variant(nsrt):
+    motion = trajectory.default_motion(nsrt, duration=1.0)
+    inv = driver.inverse(nsrt, motion, "ups")
+    res = simulate(nsrt, motion, "ups", feedforward=inv)
+    _check_targets(motion, inv, res)
+    assert np.all(res.top_joint_moment == 0.0)  # a ball transmits no moment
+    peak = np.abs(inv.top_joint_force).max()
+    assert_allclose(res.top_joint_force, inv.top_joint_force, rtol=0, atol=FORCE_REL_TOL * peak)
+
+
+def test_driver_reexport():
+    assert driver.simulate is simulate
+
+
+@pytest.mark.parametrize("kw", [
+    # Explicit position feedback: w h = sqrt(1e13 / 370 kg) * 1 ms ~ 160 >> 2 (unstable).
+    {"integrator": "implicitfast", "kp": 1e13, "kv": 0.0},
+    # Explicit servo damping on 7 kg pistons: kv h / m ~ 13 >> 2 (unstable).
+    {"integrator": "euler"},
+])
+def test_instability_raises_with_time(nsrt, kw):
+    motion = trajectory.default_motion(nsrt, duration=0.5)
+    with pytest.raises(SimulationError, match=r"unstable.*|t = [0-9.]+ s") as e:
+        simulate(nsrt, motion, **kw)
+    assert "t = " in str(e.value)
+    assert motion.t[0] < e.value.time <= motion.t[-1]
+
+
+def test_discrete_integrator_is_stable_with_stiff_gains(nsrt):
+    """The default integrator treats the servo implicitly (position and velocity): gains
+    ~1000x the defaults stay stable and on track (forces are not compared: kv = 1e8 N s/m
+    turns the O(h^2) velocity error of the start into newtons)."""
+    motion = trajectory.default_motion(nsrt, duration=0.3)
+    res = simulate(nsrt, motion, kp=1e10, kv=1e8)
+    assert res.position_error.max() < POS_TOL
+    assert res.orientation_error.max() < ORI_TOL
+
+
+def test_low_gains_diverge_and_raise(nsrt):
+    """Feed-forward alone drifts (physics-notes 7); a tight limit catches it by its time."""
+    motion = trajectory.default_motion(nsrt, duration=1.0)
+    with pytest.raises(SimulationError, match="tracking diverged at t ="):
+        simulate(nsrt, motion, kp=0.0, kv=0.0, max_position_error=1e-7)
+
+
+@pytest.mark.parametrize("kw, what", [
+    ({"timestep": 0.003}, "does not divide"),
+    ({"integrator": "verlet"}, "unknown integrator"),
+    ({"servo_frequency": -1.0}, "servo_frequency"),
+    ({"closure_timeconst": 1e-4}, "twice the timestep"),
+    ({"kp": [1.0, 2.0]}, "kp must be"),
+    ({"closure_solimp": (0.9, 0.9)}, "closure_solimp"),
+])
+def test_bad_options(nsrt, kw, what):
+    motion = trajectory.default_motion(nsrt, duration=0.1)
+    with pytest.raises(SimulationOptionError, match=what):
+        simulate(nsrt, motion, **kw)
+
+
+def test_unknown_variant(nsrt):
+    with pytest.raises(ValueError, match="unknown MuJoCo variant"):
+        simulate(nsrt, trajectory.default_motion(nsrt, duration=0.1), "upx")
+
+
+def test_step_grid():
+    t = np.array([0.0, 0.01, 0.03, 0.035])
+    assert step_grid(t, 0.005).tolist() == [2, 4, 1]
+    with pytest.raises(SimulationOptionError, match=r"\[0.03, 0.035\]"):
+        step_grid(t, 0.002)
+
+
+def test_hermite_is_exact_for_cubics():
+    rng = np.random.default_rng(3)
+    c = rng.normal(size=(4, 2))  # two cubic polynomials
+
+    def f(x):
+        return sum(c[k] * x[:, None] ** k for k in range(4))
+
+    def df(x):
+        return sum(k * c[k] * x[:, None] ** (k - 1) for k in range(1, 4))
+
+    t = np.sort(rng.uniform(0, 2, 7))
+    tau = np.linspace(t[0] - 0.01, t[-1] + 0.01, 101)  # includes half-step extrapolation
+    val, der = hermite(t, f(t), df(t), tau)
+    assert_allclose(val, f(tau), rtol=0, atol=1e-12)
+    assert_allclose(der, df(tau), rtol=0, atol=1e-11)
+
+
+def test_spline_is_exact_for_cubics():
+    t = np.linspace(0.0, 1.0, 9)
+    y = (1 - 2 * t + 3 * t**3)[:, None]
+    tau = np.linspace(0.0, 1.0, 57)
+    # Not-a-knot splines reproduce cubics exactly.
+    assert_allclose(spline(t, y, tau)[:, 0], 1 - 2 * tau + 3 * tau**3, rtol=0, atol=1e-13)
