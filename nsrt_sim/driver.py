@@ -23,8 +23,9 @@ Method (per sample; MuJoCo calls in two lean passes, linear algebra batched over
    ``sum_leg cdof qacc = sum_platform (cdof qacc + cdof_dot qvel) - sum_leg cdof_dot qvel``.
    ``ups``: the same for the velocity and the classical acceleration of the coincident
    top joint points.
-3. ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` -> F (all dofs), then ``mj_rnePostConstraint`` for
-   the body interaction wrenches without closure forces.
+3. Tree forces with constraints disabled, F = M qacc + c (all dofs): the RNE part of
+   ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` (identical here, tested), then
+   ``mj_rnePostConstraint`` for the body interaction wrenches without closure forces.
 4. Solve per sample, exploiting the block structure: each leg's rows give
    ``lam_i = u_i - tau_i w_i``; the platform rows then give a 6x6 system for ``tau``; the
    mount rows give the drive torques directly (the closures do not touch the mount dofs).
@@ -143,17 +144,24 @@ def _u_angles(e1: np.ndarray, e2: np.ndarray, v0: np.ndarray,
 
     Shapes: e1, e2, v0 (..., 3) broadcast against v (..., 3); returns (...) rad.
     """
-    e3 = np.cross(e1, e2)
+    e3 = _cross(e1, e2)
     phi0 = np.arctan2(np.sum(v0 * e1, -1), np.sum(v0 * e3, -1))
     tb = np.arcsin(np.clip(np.sum(v * e1, -1), -1.0, 1.0)) - phi0
     ta = np.arctan2(-np.sum(v * e2, -1), np.sum(v * e3, -1))
     return ta, tb
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of (..., 3) arrays (broadcasting), cheaper than np.cross here."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+
+
 def _rotate(axis: np.ndarray, angle: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rodrigues: rotate vectors v (..., 3) about unit axes (..., 3) by angle (...) rad."""
     c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
-    return v * c + np.cross(axis, v) * s + axis * (np.sum(axis * v, -1)[..., None] * (1 - c))
+    return v * c + _cross(axis, v) * s + axis * (np.sum(axis * v, -1)[..., None] * (1 - c))
 
 
 def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
@@ -194,16 +202,19 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
         phi, t3 = _u_angles(z, k3l, h4l, to_cyl(h4_now))
         # The yoke's k3 after spin and top_u_a, in yoke-home coordinates: a turn about h4.
         u = _rotate(k3l, -t3, _rotate(z, -phi, to_cyl(k3_now)))
-        t4 = np.arctan2(np.sum(np.cross(k3l, u) * h4l, -1), np.sum(k3l * u, -1))
+        t4 = np.arctan2(np.sum(_cross(k3l, u) * h4l, -1), np.sum(k3l * u, -1))
         cols += [phi, t3, t4]
     return np.stack(cols, -1)
 
 
 def _cross_motion(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Spatial motion cross product [w; v] x [w'; v'] = [w x w'; w x v' + v x w'] (..., 6)."""
-    wa, wb = a[..., :3], b[..., :3]
-    return np.concatenate([np.cross(wa, wb), np.cross(wa, b[..., 3:]) + np.cross(a[..., 3:], wb)],
-                          -1)
+    w0, w1, w2, v0, v1, v2 = (a[..., j] for j in range(6))
+    x0, x1, x2, y0, y1, y2 = (b[..., j] for j in range(6))
+    return np.stack([w1 * x2 - w2 * x1, w2 * x0 - w0 * x2, w0 * x1 - w1 * x0,
+                     w1 * y2 - w2 * y1 + v1 * x2 - v2 * x1,
+                     w2 * y0 - w0 * y2 + v2 * x0 - v0 * x2,
+                     w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0], -1)
 
 
 class InverseDriver:
@@ -224,6 +235,11 @@ class InverseDriver:
         self.model_free.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
         self.data_free = mujoco.MjData(self.model_free)
         self.ix = _index(self.model, variant, self.fixed)
+        m = self.model
+        if (np.any(m.dof_armature) or np.any(m.dof_damping) or np.any(m.jnt_stiffness)
+                or np.any(m.dof_frictionloss) or np.any(m.body_gravcomp)):
+            raise RuntimeError("the exact inverse assumes no armature, damping, stiffness, "
+                               "friction loss or gravity compensation in the model")
         _actuator_map(self.model, self.data, self.ix)
         mujoco.mj_fwdPosition(self.model, self.data)
         if self.data.nefc != 6 * self.ix.neq_rows or np.any(
@@ -252,17 +268,25 @@ class InverseDriver:
         res, cdof, xpos = out["res"], out["cdof"], out["xpos"]
         com, xmat = out["com"], out["xmat"]
         root, base = ix.root, ix.base
-        fwd = mujoco.mj_fwdPosition
+        # The subset of mj_fwdPosition that efc_pos, efc_J and cdof need (no mass matrix,
+        # no collision: the mechanism has no contacts).
+        kin, cpos, mkc = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_makeConstraint
+        # Views into MjData, bound once (attribute access costs more than the copy).
+        q_v, pos_v, cdof_v, xpos_v = d.qpos, d.efc_pos[:ne], d.cdof, d.xpos
+        com_v, xmat_v = d.subtree_com[root], d.xmat[base]
+        jac_v = d.efc_J[:ne * ix.nv].reshape(ne, ix.nv)
         for k in rows:
-            d.qpos[:] = qpos[k]
-            fwd(m, d)
-            res[k] = d.efc_pos[:ne]
-            cdof[k] = d.cdof
-            xpos[k] = d.xpos
-            com[k] = d.subtree_com[root]
-            xmat[k] = d.xmat[base]
+            q_v[:] = qpos[k]
+            kin(m, d)
+            cpos(m, d)
+            mkc(m, d)
+            res[k] = pos_v
+            cdof[k] = cdof_v
+            xpos[k] = xpos_v
+            com[k] = com_v
+            xmat[k] = xmat_v
             if jac is not None:
-                jac[k] = d.efc_J[:ne * ix.nv].reshape(ne, ix.nv)
+                jac[k] = jac_v
 
     def _assemble(self, motion: Motion) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         ix, n = self.ix, len(motion)
@@ -306,20 +330,44 @@ class InverseDriver:
 
     def _inverse_pass(self, qpos: np.ndarray, qvel: np.ndarray,
                       qacc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tree forces F = M qacc + c (constraints disabled) and interaction wrenches.
+
+        Uses the pieces of ``mj_inverse`` that F needs (kinematics, com, velocities, RNE with
+        accelerations): identical to ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` for this model,
+        which has no passive forces and no armature (checked at construction, and
+        compared with :meth:`tree_forces_mj_inverse` in the tests), at half the cost.
+        """
         m, d = self.model_free, self.data_free
         n = qpos.shape[0]
         F = np.zeros((n, m.nv))
         cfrc = np.zeros((n, m.nbody, 6))
-        inv, post = mujoco.mj_inverse, mujoco.mj_rnePostConstraint
+        kin, cpos, cv = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel
+        rne, post = mujoco.mj_rne, mujoco.mj_rnePostConstraint
+        buf = np.zeros(m.nv)
+        q_v, v_v, a_v, c_v = d.qpos, d.qvel, d.qacc, d.cfrc_int
         for k in range(n):
-            d.qpos[:] = qpos[k]
-            d.qvel[:] = qvel[k]
-            d.qacc[:] = qacc[k]
-            inv(m, d)
-            F[k] = d.qfrc_inverse
+            q_v[:] = qpos[k]
+            v_v[:] = qvel[k]
+            a_v[:] = qacc[k]
+            kin(m, d)
+            cpos(m, d)
+            cv(m, d)
+            rne(m, d, 1, buf)
+            F[k] = buf
             post(m, d)
-            cfrc[k] = d.cfrc_int
+            cfrc[k] = c_v
         return F, cfrc
+
+    def tree_forces_mj_inverse(self, qpos: np.ndarray, qvel: np.ndarray,
+                               qacc: np.ndarray) -> np.ndarray:
+        """Reference F: ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` -> qfrc_inverse (N, nv)."""
+        m, d = self.model_free, self.data_free
+        F = np.zeros((qpos.shape[0], m.nv))
+        for k in range(qpos.shape[0]):
+            d.qpos[:], d.qvel[:], d.qacc[:] = qpos[k], qvel[k], qacc[k]
+            mujoco.mj_inverse(m, d)
+            F[k] = d.qfrc_inverse
+        return F
 
     # ------------------------------------------------------------------ main
 
@@ -350,7 +398,7 @@ class InverseDriver:
             """Motion vectors [w; v_c] about c -> [w; v_c + w x r_i] about x_i (axis 1 = leg)."""
             rr = r.reshape(r.shape[:2] + (1,) * (mv.ndim - 3) + (3,))
             w = mv[..., :3]
-            return np.concatenate([w, mv[..., 3:] + np.cross(w, rr)], -1)
+            return np.concatenate([w, mv[..., 3:] + _cross(w, rr)], -1)
 
         rows = slice(0, 6) if nr == 6 else slice(3, 6)  # ups: point velocity rows only
         leg_cdof = shift(cdof[:, ix.leg_dofs])  # (n, 6 legs, k dofs, 6)
@@ -400,8 +448,8 @@ class InverseDriver:
             # Classical acceleration of coincident points: subtract (w_leg - w_plat) x v_x.
             wl = (qd_leg[..., None, :] @ leg_cdof[..., :3])[..., 0, :]
             vb = vbase + vplat  # platform twist about c, mount included
-            v_x = vb[:, None, 3:] + np.cross(vb[:, None, :3], r)
-            rhs = rhs - np.cross(wl - vplat[:, None, :3], v_x)
+            v_x = vb[:, None, 3:] + _cross(vb[:, None, :3], r)
+            rhs = rhs - _cross(wl - vplat[:, None, :3], v_x)
         qacc[:, ix.leg_dofs] = (Cinv @ rhs[..., None])[..., 0]
 
         F, cfrc = self._inverse_pass(qpos, qvel, qacc)
@@ -415,8 +463,8 @@ class InverseDriver:
         def about_c(wr: np.ndarray) -> np.ndarray:
             """Wrenches about x_i ([m; f], ups: f) -> about c ([m + r x f; f])."""
             if nr == 3:
-                return np.concatenate([np.cross(r, wr), wr], -1)
-            return np.concatenate([wr[..., :3] + np.cross(r, wr[..., 3:]), wr[..., 3:]], -1)
+                return np.concatenate([_cross(r, wr), wr], -1)
+            return np.concatenate([wr[..., :3] + _cross(r, wr[..., 3:]), wr[..., 3:]], -1)
 
         # Platform rows: F_plat = -sum_i P^T lam_i (about c).
         S = plat_cdof @ np.swapaxes(about_c(w), 1, 2)  # (n, 6 dofs, 6 legs)
@@ -444,13 +492,13 @@ class InverseDriver:
         if nr == 6:
             top = cfrc[:, ix.yokes] - ext
             top_f = top[..., 3:]
-            top_m = top[..., :3] - np.cross(r, top_f)
+            top_m = top[..., :3] - _cross(r, top_f)
         else:
             top_f = -lam
             top_m = np.zeros_like(lam)
         cyl = cfrc[:, ix.cylinders] - ext
         base_f = cyl[..., 3:]
-        base_m = cyl[..., :3] + np.cross(c[:, None] - xpos[:, ix.cylinders], base_f)
+        base_m = cyl[..., :3] + _cross(c[:, None] - xpos[:, ix.cylinders], base_f)
         drive = np.zeros((n, 2))
         if not self.fixed:
             drive[:] = F[:, ix.mount_dofs]
