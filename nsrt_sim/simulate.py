@@ -15,29 +15,49 @@ reads the recorded states.
 Time grid
 ---------
 The motion's samples are the record times. The integration timestep must divide every
-sample interval (to 1e-9 relative); between samples the references are cubic Hermite
-interpolants of the sampled lengths and rates (exact rates from the inverse), the
-feed-forward a cubic spline of the sampled forces. With ``integrator="rk4"`` (which holds
-ctrl constant over its four stages) the controls are evaluated at mid-step; otherwise at
-the start of the step, where MuJoCo evaluates the forces.
+sample interval (to 1e-9 relative); between samples the setpoints are cubic Hermite
+interpolants of the sampled leg lengths and rates (exact, from the inverse) and of E, A and
+their rates, the feed-forward a not-a-knot cubic spline of the sampled forces. Each
+integrator gets its setpoints where it evaluates the servo terms (``_TIMING``): the
+single-step integrators are semi-implicit Euler, i.e. leapfrog, whose velocity state is
+that of mid-step, so the run starts from ``qvel(t0) - h/2 qacc(t0)`` (exact from the
+inverse) and positions stay second-order accurate; "discrete" evaluates the position and
+velocity feedback at the end of the step (setpoints at ``t + h`` and ``t + h/2``), RK4 holds
+ctrl constant over its stages (all inputs at mid-step). A first-order alignment instead
+costs ~1e-4 m of tracking error and ~15 % of force at 1 ms.
 
 Recording
 ---------
-At every sample time the recorded state is re-evaluated with ``mj_forward`` (plus
-``mj_rnePostConstraint``) and the controls of that instant, so the recorded actuator forces
-are exactly the forces the controller applies during the step that starts there.
+At every sample the recorded state is re-evaluated in continuous time (``mj_forward`` and
+``mj_rnePostConstraint`` on a copy of the model with "implicitfast"; see
+:class:`_Recorder`) with the setpoints of that state's own times, so the recorded actuator
+forces are feed-forward plus the PD response to the actual tracking errors. Recorded
+``leg_rate`` is the integrator's velocity state (for the single-step integrators that of
+half a step earlier, ~h/2 lddot).
 
 Defaults (they meet the targets of tests/test_simulate.py)
 ----------------------------------------------------------
-- ``timestep`` 1 ms, ``integrator`` "implicitfast" (implicit in the servo damping);
+- ``timestep`` 1 ms, ``integrator`` "discrete": MuJoCo's velocity-stepping integrator,
+  whose constraint solve uses the metric ``M + hD + h^2 K`` that also performs the update.
+  With "implicitfast", "implicit" or "euler" the stiff leg servo acts on the light pistons
+  (7 kg against 370 kg of effective leg inertia) through soft closures that the constraint
+  solver computes without the servo's implicit terms: the default gains go unstable
+  (``kv h / m_piston`` ~ 13). They remain available for soft gains;
 - gains from a servo bandwidth: ``kp = m_eff w^2``, ``kv = 2 zeta m_eff w`` with
   ``w = 2 pi servo_frequency`` (``servo_frequency`` 20 Hz, ``damping_ratio`` 1) and ``m_eff``
   each actuator's effective inertia of the closed chain at the first sample (diagonal of
   ``(G M_c^-1 G^T)^-1``, ``M_c^-1`` the constraint-projected inverse mass matrix); explicit
-  ``kp``/``kv`` override;
+  ``kp``/``kv`` override. NSRT: legs ~370 kg -> kp ~5.8e6 N/m, kv ~9.3e4 N s/m; elevation
+  drive ~6.8e4 kg m^2 -> kp ~1.1e9 N m/rad;
 - closures ``solref = (2 timestep, 1)``, ``solimp = (0.9999, 0.9999, 0.001, 0.5, 2)``
-  (physics-notes section 7: the soft-constraint error scales with ``1 - solimp[0]``);
+  (physics-notes section 7: the soft-constraint error scales with ``1 - solimp[0]``, and
+  MuJoCo caps the impedance at 0.9999; the closure deflection scales with timestep^2);
 - Newton solver, tolerance 1e-12.
+
+Measured (default NSRT sinusoid at 45 deg, 10 s, 1 ms): platform position error 2.7e-7 m,
+orientation error 1.9e-7 rad, leg length error 3.5e-8 m, closure residual 1.9e-7 m,
+actuator forces within 1.5e-4 of the peak exact force (max 0.5 N during the first 10 ms
+while the closures settle to their soft-constraint deflection, then ~1e-3 N).
 
 Failures
 --------
@@ -466,7 +486,8 @@ def simulate(
         (assembled exactly by :func:`nsrt_sim.driver.inverse`)
     variant : "upu" or "ups" (see :mod:`nsrt_sim.mjcf`)
     timestep : s, integration step; must divide every sample interval (default 1 ms)
-    integrator : "implicitfast" (default), "implicit", "euler" or "rk4"
+    integrator : "discrete" (default), "implicitfast", "implicit", "euler" or "rk4" (see the
+        module docstring: only "discrete" is stable with the default gains)
     servo_frequency : Hz, PD bandwidth when kp/kv are not given (default 20 Hz)
     damping_ratio : PD damping ratio when kv is not given (default 1)
     kp, kv : scalar or (na,) gains in actuator order leg1..leg6[, elevation_drive,
@@ -556,7 +577,7 @@ def simulate(
     state = np.zeros(mujoco.mj_stateSize(m, _FULLPHYSICS))
     mujoco.mj_getState(m, d, state, _FULLPHYSICS)
     rec.record(0, state, ctrl_sample[0])
-    _check_tracking(rec, motion, inv, 0, 1, max_position_error, max_orientation_error)
+    _check_tracking(rec, motion, 0, 1, max_position_error, max_orientation_error)
 
     b = mjbatch.Batch(m, nsim=1, nthread=1)
     mujoco.mj_getState(m, d, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -570,7 +591,7 @@ def simulate(
         j_end = int(np.searchsorted(first, c1, side="right"))
         for j in range(j_done, j_end):
             rec.record(j, st[first[j] - c0 - 1], ctrl_sample[j])
-        _check_tracking(rec, motion, inv, j_done, j_end, max_position_error,
+        _check_tracking(rec, motion, j_done, j_end, max_position_error,
                         max_orientation_error)
         j_done = j_end
 
@@ -627,7 +648,7 @@ def _check_rollout(m: mujoco.MjModel, b: mjbatch.Batch, nwarn: np.ndarray, st: n
                               float(times[k]))
 
 
-def _check_tracking(rec: _Recorder, motion: Motion, inv: Result, j0: int, j1: int,
+def _check_tracking(rec: _Recorder, motion: Motion, j0: int, j1: int,
                     max_pos: float, max_ori: float) -> None:
     """Raise SimulationError at the first sample in [j0, j1) whose pose error is too large."""
     if j1 <= j0:
