@@ -51,10 +51,46 @@ def bench_mujoco_calls(calls: int = 20_000) -> dict:
     return {"benchmark": "mujoco_calls", "fwdPosition_s": t_pos, "inverse_s": t_inv}
 
 
+def bench_forward(duration: float = 10.0, variant: str = "upu", repeat: int = 3) -> dict:
+    """Forward simulation of the default NSRT sinusoid (45 deg) under feed-forward + PD.
+
+    Reports the C stepping loop alone (``mujoco.batch`` rollout with the pid actuators in the
+    loop, 1 ms step) and :func:`nsrt_sim.simulate.simulate` end to end (exact feed-forward,
+    setup, stepping and recording), each as steps/s and real-time factor (best of
+    ``repeat``).
+    """
+    from nsrt_sim.simulate import simulate
+
+    params = load_params("nsrt")
+    motion = tr.default_motion(params, duration=duration)
+    simulate(params, motion.select(slice(0, 11)), variant)  # warm-up
+    best = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        res = simulate(params, motion, variant)
+        wall = time.perf_counter() - t0
+        if best is None or wall < best[0]:
+            best = (wall, res.meta)
+    wall, meta = best
+    steps, roll = meta["steps"], meta["timing_s"]["rollout"]
+    sim_time = float(motion.t[-1] - motion.t[0])
+    out = {"benchmark": f"forward_{variant}", "steps": steps, "timestep_s": meta["timestep"],
+           "rollout_s": roll, "steps_per_s": steps / roll, "rollout_rtf": sim_time / roll,
+           "end_to_end_s": wall, "end_to_end_rtf": sim_time / wall,
+           "timing_s": meta["timing_s"]}
+    print(f"forward ({variant}): stepping {steps} steps of {meta['timestep'] * 1e3:g} ms in "
+          f"{roll:.3f} s = {steps / roll:,.0f} steps/s ({sim_time / roll:.1f}x real time); "
+          f"simulate end to end {wall:.3f} s ({sim_time / wall:.1f}x real time; "
+          + ", ".join(f"{k} {v:.3f} s" for k, v in meta["timing_s"].items()) + ")")
+    return out
+
+
 BENCHMARKS = {
     "calls": lambda a: bench_mujoco_calls(),
     "inverse_upu": lambda a: bench_inverse(a.samples, "upu"),
     "inverse_ups": lambda a: bench_inverse(a.samples, "ups"),
+    "forward_upu": lambda a: bench_forward(variant="upu"),
+    "forward_ups": lambda a: bench_forward(variant="ups"),
 }
 
 

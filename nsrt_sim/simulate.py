@@ -71,6 +71,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time
 from dataclasses import dataclass
 
 import mujoco
@@ -541,7 +542,10 @@ def simulate(
     # module level would be circular.
     from .driver import inverse
 
+    clock = time.perf_counter
+    t_start = clock()
     inv = inverse(params, motion, variant) if feedforward is None else feedforward
+    t_ff = clock()
     if inv.t.shape != t.shape or not np.allclose(inv.t, t, rtol=0, atol=1e-12):
         raise SimulationOptionError("simulate: feedforward was computed for other sample times")
     fixed = isinstance(params.mount, FixedMount)
@@ -580,12 +584,16 @@ def simulate(
     _check_tracking(rec, motion, 0, 1, max_position_error, max_orientation_error)
 
     b = mjbatch.Batch(m, nsim=1, nthread=1)
+    t_setup = clock()
+    t_roll = 0.0
     mujoco.mj_getState(m, d, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
     nwarn = b.warning[0, :, 1].copy()
     j_done = 1
     for c0 in range(0, nstep, _CHUNK_STEPS):
         c1 = min(c0 + _CHUNK_STEPS, nstep)
+        t0 = clock()
         out = b.rollout(c1 - c0, ctrl[None, c0:c1], record=[_FULLPHYSICS])
+        t_roll += clock() - t0
         st = out[_FULLPHYSICS][0]
         _check_rollout(m, b, nwarn, st, t[0] + np.cumsum(np.r_[0, h])[c0 + 1:c1 + 1])
         j_end = int(np.searchsorted(first, c1, side="right"))
@@ -613,6 +621,9 @@ def simulate(
         "closure_solref": [2 * timestep if closure_timeconst is None else closure_timeconst,
                            closure_dampratio],
         "closure_solimp": list(closure_solimp), "steps": nstep,
+        # wall times: feed-forward (inverse), model/controls setup, C stepping, recording
+        "timing_s": {"feedforward": t_ff - t_start, "setup": t_setup - t_ff,
+                     "rollout": t_roll, "record": clock() - t_setup - t_roll},
     }
     return Result(
         t=np.array(t), actuator_force=o["actuator"][:, :na], leg_length=o["leg_length"],
