@@ -142,7 +142,7 @@ class Case:
 def _inverse_fields(variant: str, elevation: bool) -> tuple[tuple[str, float], ...]:
     f = [("actuator_force", TOL_INVERSE)]
     if elevation:
-        f.append(("elevation_torque", TOL_INVERSE))
+        f += [("elevation_torque", TOL_INVERSE), ("azimuth_torque", TOL_INVERSE)]
     f.append(("top_joint_force", TOL_INVERSE))
     if variant == "upu":  # a ball joint (ups) transmits no moment
         f.append(("top_joint_moment", TOL_INVERSE))
@@ -153,7 +153,7 @@ def _inverse_fields(variant: str, elevation: bool) -> tuple[tuple[str, float], .
 def _forward_fields(elevation: bool) -> tuple[tuple[str, float], ...]:
     f = [("actuator_force", TOL_FORWARD)]
     if elevation:
-        f.append(("elevation_torque", TOL_FORWARD))
+        f += [("elevation_torque", TOL_FORWARD), ("azimuth_torque", TOL_FORWARD)]
     f.append(("top_joint_force", TOL_FORWARD))
     return tuple(f)
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from nsrt_sim.results import Result
 
-from .compare import FieldDiff, compare_field, max_of, moment_scale
+from .compare import FieldDiff, compare_field, max_of, reference_scale
 
 PASS, FAIL, INFO, NA, ERROR = "pass", "fail", "info", "n/a", "error"
 FAILING = (FAIL, ERROR)
@@ -73,10 +73,11 @@ def compare_checks(case: str, reference: Result, test: Result, fields: dict[str,
     """Relative checks for each field name -> tolerance."""
     out = []
     for name, tol in fields.items():
-        scale = moment_scale(reference, name)
+        scale = reference_scale(reference, name)
         d = compare_field(reference, test, name, ref_label=ref_label, test_label=test_label,
                           scale=scale)
-        metric = "max|diff|/peak" if scale is None else "max|diff|/(F*L)"
+        metric = ("max|diff|/peak" if scale is None else
+                  "max|diff|/(F*L)" if name.endswith("_moment") else "max|diff|/T_peak")
         out.append(relative_check(case, d, tol, reason, metric))
     return out
 
@@ -108,6 +109,29 @@ def effect_checks(case: str, reference: Result, test: Result, effect: str,
                          f"{effect}: {test_label} minus {ref_label}",
                          {"percent_of_peak": pct, "peak_N": pk}))
     return out
+
+
+def away_from_steps_check(case: str, reference: Result, test: Result, step_times: np.ndarray,
+                          window: float, ref_label: str, test_label: str) -> Check | None:
+    """Info: actuator-force error relative to peak, leaving out +-window s around steps.
+
+    Tells a controller's lag at an ideal acceleration step (which a forward simulation
+    cannot follow instantly) apart from an error along the whole motion. None without steps.
+    """
+    if step_times.size == 0 or reference.t.shape != test.t.shape:
+        return None
+    near = np.any(np.abs(reference.t[:, None] - step_times[None, :]) <= window + 1e-12, axis=1)
+    keep = ~near
+    if not np.any(keep):
+        return None
+    d = np.abs(test.actuator_force - reference.actuator_force)[keep]
+    peak = float(np.max(np.abs(reference.actuator_force)))
+    val = float(d.max() / peak) if peak > 0 else 0.0
+    return Check(case, f"actuator_force, +-{window:g} s around {step_times.size} "
+                 "acceleration steps left out", "max|diff|/peak", val, None, "1", INFO,
+                 f"{test_label} vs {ref_label} away from the elevation-acceleration steps "
+                 f"at t = {', '.join(f'{x:.4g}' for x in step_times[:6])} s",
+                 {"step_times_s": step_times, "window_s": window})
 
 
 def error_check(case: str, what: str, exc: BaseException) -> Check:

@@ -89,6 +89,19 @@ def moment_scale(reference: Result, name: str) -> float | None:
     return float(np.max(np.abs(force)) * np.mean(reference.leg_length))
 
 
+def reference_scale(reference: Result, name: str) -> float | None:
+    """Floor (field unit) of the relative error's denominator, for fields that can be ~0.
+
+    Joint moments: :func:`moment_scale`. Drive torques: the peak of either drive torque (the
+    azimuth torque is zero by physics at rest, gravity being parallel to the azimuth axis).
+    """
+    if name.endswith("_joint_moment"):
+        return moment_scale(reference, name)
+    if name in SUBFIELDS and SUBFIELDS[name][0] == "drive_torque":
+        return float(np.max(np.abs(reference.drive_torque)))
+    return None
+
+
 def compare_field(reference: Result, test: Result, name: str, *,
                   ref_label: str = "reference", test_label: str = "test",
                   scale: float | None = None) -> FieldDiff:

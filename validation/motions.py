@@ -114,6 +114,21 @@ def static_elevations(params: PlatformParams, elevations: np.ndarray) -> Motion:
     return trajectory.check_motion(params, m)
 
 
+def acceleration_steps(motion: Motion, fraction: float = 0.25) -> np.ndarray:
+    """Times (s) where the elevation acceleration jumps (e.g. the corners of a trapezoid).
+
+    A jump is a change between consecutive samples larger than ``fraction`` of the peak
+    |Eddot|; a smooth profile sampled at a few samples per period never changes that much.
+    The time returned is the later sample of each jump.
+    """
+    acc = motion.elevation_acc
+    peak = float(np.max(np.abs(acc))) if acc.size else 0.0
+    if peak == 0.0 or acc.size < 2:
+        return np.zeros(0)
+    jump = np.abs(np.diff(acc)) > fraction * peak
+    return motion.t[1:][jump]
+
+
 def hold_base(motion: Motion) -> Motion:
     """The same platform motion with the base held at each sample's angles (zero rates).
 

@@ -83,8 +83,13 @@ class _Runner:
         return r
 
 
-def evaluate(case: Case, reference: Result, test: Result) -> list[ck.Check]:
-    """The checks of one case, from its two results."""
+#: Window (s) left out around elevation-acceleration steps in the forward info line.
+STEP_WINDOW = 0.05
+
+
+def evaluate(case: Case, reference: Result, test: Result,
+             motion: Motion | None = None) -> list[ck.Check]:
+    """The checks of one case, from its two results (and its motion, for forward cases)."""
     rl, tl = case.reference.label, case.test.label
     if case.kind == "effect":
         return ck.effect_checks(case.name, reference, test, case.effect, rl, tl)
@@ -93,6 +98,11 @@ def evaluate(case: Case, reference: Result, test: Result) -> list[ck.Check]:
         out.append(ck.bound_check(case.name, test, name, tol, unit, case.reason
                                   if case.kind != "forward" else "tracking target (issue 3)",
                                   tl))
+    if case.kind == "forward" and motion is not None:
+        info = ck.away_from_steps_check(case.name, reference, test,
+                                        motions.acceleration_steps(motion), STEP_WINDOW, rl, tl)
+        if info is not None:
+            out.append(info)
     return out
 
 
@@ -168,7 +178,7 @@ def run_validation(params_path: str | Path, out: str | Path | None = None, quick
         try:
             ref = runner.result(case, case.reference)
             test = runner.result(case, case.test)
-            found = evaluate(case, ref, test)
+            found = evaluate(case, ref, test, runner.motion(case))
             if outdir is not None:
                 files = _write_case_files(case, runner.motion(case), ref, test, outdir, plot)
         except (ValueError, RuntimeError, TypeError, ImportError, CompareError) as e:
