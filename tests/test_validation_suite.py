@@ -118,3 +118,27 @@ def test_motion_helpers():
         motions.static_elevations(p, np.radians([4.0]))
     with pytest.raises(MotionError, match="unknown motion"):
         motions.make_motion(p, "zigzag")
+
+
+def test_acceleration_steps_of_a_trapezoid_slew():
+    from nsrt_sim.params import load_params
+    from validation import checks as ck
+    from validation import motions
+
+    p = load_params("nsrt")
+    # 40 -> 45 deg at 0.5 deg/s and 0.5 deg/s^2: 1 s ramps, 9 s cruise (closed form).
+    sl = motions.slew(p, np.radians(40.0), np.radians(45.0))
+    steps = motions.acceleration_steps(sl)
+    assert_allclose(steps, [1.0, 10.0, 11.0], rtol=0, atol=0.0100001)  # within one sample
+    assert motions.acceleration_steps(motions.make_motion(p, "default")).size == 0
+    # A force error confined to the first step is left out by the info line.
+    n = len(sl)
+    f = np.ones((n, 6)) * 100.0
+    g = f.copy()
+    g[np.argmin(np.abs(sl.t - 1.0))] += 5.0
+    g[n // 2] += 0.01
+    ref = Result(t=sl.t, actuator_force=f, leg_length=f, leg_rate=f, drive_torque=f[:, :2])
+    test = Result(t=sl.t, actuator_force=g, leg_length=f, leg_rate=f, drive_torque=f[:, :2])
+    c = ck.away_from_steps_check("c", ref, test, steps, 0.05, "a", "b")
+    assert c.status == "info"
+    assert_allclose(c.value, 0.01 / 100.0, rtol=1e-9)
