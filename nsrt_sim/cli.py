@@ -21,6 +21,8 @@ _EPILOG = {
   nsrt-sim validate                       # full suite, files in out/validate
   nsrt-sim validate --quick --out /tmp/v  # quick subset (< 30 s)
   nsrt-sim validate --params models/nsrt.toml --no-plots
+  nsrt-sim validate --list                # the case catalog
+  nsrt-sim validate --case forward --case tsai2000   # cases whose name contains a text
 exit code: 0 if every check passes, 1 if any fails or errors, 2 for bad arguments.""",
     "sweep": """examples:
   nsrt-sim sweep                                   # 5..90 deg step 5, default motion, analytic
@@ -84,6 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output folder (default: %(default)s)")
     p.add_argument("--quick", action="store_true", help="quick subset (< 30 s)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--case", action="append", default=None, metavar="TEXT",
+                   help="only the cases whose name contains TEXT (repeatable)")
+    p.add_argument("--list", action="store_true", help="list the cases and exit")
 
     p = cmd("sweep", "sweep elevations: actuator loads, worst case, static sin/cos fit")
     _add_params(p)
@@ -161,10 +166,20 @@ def _motion(params, args):
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    from validation.cases import catalog
     from validation.suite import print_report, run_validation
 
+    cases = catalog(args.params, quick=args.quick)
+    if args.case:
+        cases = [c for c in cases if any(x in c.name for x in args.case)]
+        if not cases:
+            raise CLIError(f"--case {' '.join(args.case)}: no case matches (see --list)")
+    if args.list:
+        for c in cases:
+            print(f"{c.name:<48} {c.kind:<10} {c.reference.label} vs {c.test.label}")
+        return EXIT_OK
     rep = run_validation(args.params, args.out, quick=args.quick, plot=not args.no_plots,
-                         log=lambda s: print(s, file=sys.stderr))
+                         log=lambda s: print(s, file=sys.stderr), cases=cases)
     print_report(rep)
     return EXIT_OK if rep.ok else EXIT_FAIL
 

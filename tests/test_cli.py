@@ -74,7 +74,16 @@ BAD = {
     "unknown model variant (argparse)": (["model", "--variant", "xyz", "-o", "m.xml"],
                                          "invalid choice"),
     "no command": ([], "required"),
+    "validate: no case matches": (["validate", "--case", "no-such-case"], "no case matches"),
 }
+
+
+def test_validate_list(tmp_path):
+    r = nsrt_sim("validate", "--list", "--case", "tsai2000", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert lines and all(x.startswith("tsai2000/") for x in lines)
+    assert any("inverse-upu" in x for x in lines)
 
 
 @pytest.mark.parametrize("name", sorted(BAD))
