@@ -8,13 +8,19 @@ list them in ``BENCHMARKS``.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
-import mujoco
+# One-core figures: the batched numpy linear algebra must not spawn BLAS threads that
+# compete with the MuJoCo loop on a shared 2-core machine. Set before numpy is imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from nsrt_sim import driver
-from nsrt_sim import trajectory as tr
-from nsrt_sim.params import load_params
+import mujoco  # noqa: E402
+
+from nsrt_sim import driver  # noqa: E402
+from nsrt_sim import trajectory as tr  # noqa: E402
+from nsrt_sim.params import load_params  # noqa: E402
 
 
 def _best_of(fn, repeat: int) -> float:

@@ -158,6 +158,32 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
 
 
+def _inv3(M: np.ndarray) -> np.ndarray:
+    """Inverse of (..., 3, 3) matrices: rows (m1 x m2, m2 x m0, m0 x m1) / det (columns m_j)."""
+    m0, m1, m2 = M[..., :, 0], M[..., :, 1], M[..., :, 2]
+    adj = np.stack([_cross(m1, m2), _cross(m2, m0), _cross(m0, m1)], -2)
+    det = np.sum(m0 * adj[..., 0, :], -1)
+    return adj / det[..., None, None]
+
+
+def _inv_leg(C: np.ndarray) -> np.ndarray:
+    """Inverse of the (..., 6, 6) U-C-U leg blocks by 3x3 blocks (exact block formula).
+
+    Rows are (angular; linear about x_i), columns (base_u_a, base_u_b, slide | spin, top_u_a,
+    top_u_b): C = [[P, Q], [R, S]] with Q (angular part of the hinges through x_i) and the
+    Schur complement T = R - S Q^-1 P invertible away from singularities (S ~ 0 here).
+    """
+    P, Q = C[..., :3, :3], C[..., :3, 3:]
+    R, S = C[..., 3:, :3], C[..., 3:, 3:]
+    Qi = _inv3(Q)
+    SQi = S @ Qi
+    Ti = _inv3(R - SQi @ P)
+    QiP = Qi @ P
+    top = np.concatenate([-Ti @ SQi, Ti], -1)
+    bottom = np.concatenate([Qi + QiP @ Ti @ SQi, -QiP @ Ti], -1)
+    return np.concatenate([top, bottom], -2)
+
+
 def _rotate(axis: np.ndarray, angle: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rodrigues: rotate vectors v (..., 3) about unit axes (..., 3) by angle (...) rad."""
     c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
@@ -403,7 +429,8 @@ class InverseDriver:
         rows = slice(0, 6) if nr == 6 else slice(3, 6)  # ups: point velocity rows only
         leg_cdof = shift(cdof[:, ix.leg_dofs])  # (n, 6 legs, k dofs, 6)
         C = np.swapaxes(leg_cdof[..., rows], -1, -2)  # (n, 6, nr, k)
-        Cinv = np.linalg.inv(C)
+        # 3x3 closed-form blocks: far cheaper than a batched LAPACK inverse of 6x6 blocks.
+        Cinv = _inv_leg(C) if nr == 6 else _inv3(C)
         plat_cdof = cdof[:, ix.plat_dofs]  # (n, 6 dofs, 6) about c
 
         # Independent velocities and accelerations.
