@@ -288,3 +288,45 @@ def test_other_errors_and_meta(nsrt, tsai):
     assert r.meta["engine"] == "mujoco" and r.meta["variant"] == "upu"
     assert r.meta["params_sha256"] == tsai.sha256 and r.meta["mujoco"] == mujoco.__version__
     assert np.all(r.condition >= 1) and np.all(r.condition < driver.MAX_CONDITION)
+
+
+# ------------------------------------------------------------------------- method details
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_tree_forces_equal_constraint_free_mj_inverse(nsrt, variant):
+    """The driver's RNE pass gives exactly mjDSBL_CONSTRAINT + mj_inverse's qfrc_inverse."""
+    motion = _random_motion(nsrt, 8, seed=21)
+    drv = driver.InverseDriver(nsrt, variant)
+    r = drv.run(motion)
+    q, v, a = (r.extras[k] for k in ("qpos", "qvel", "qacc"))
+    F, _ = drv._inverse_pass(q, v, a)
+    ref = drv.tree_forces_mj_inverse(q, v, a)
+    assert_allclose(F, ref, rtol=0, atol=1e-12 * np.abs(ref).max())  # same sums, round-off
+
+
+def test_newton_assembly_converges_from_a_perturbed_start(nsrt, monkeypatch):
+    """Newton on efc_pos alone reaches < 1e-10 m from a start 0.02 rad/m away."""
+    motion = _random_motion(nsrt, 20, seed=4)
+    exact = driver.inverse(nsrt, motion, "upu")
+    start = driver.leg_joint_start
+    rng = np.random.default_rng(9)
+
+    def perturbed(*args):
+        q = start(*args)
+        return q + rng.uniform(-0.02, 0.02, q.shape)
+
+    monkeypatch.setattr(driver, "leg_joint_start", perturbed)
+    r = driver.inverse(nsrt, motion, "upu")
+    assert r.closure_residual.max() < 1e-10
+    assert_allclose(r.actuator_force, exact.actuator_force, rtol=0,
+                    atol=1e-9 * np.abs(exact.actuator_force).max())
+    monkeypatch.setattr(driver, "ASSEMBLY_MAX_ITER", 1)
+    with pytest.raises(driver.DriverError, match=r"assembly did not converge at t = [\d.]+ s"):
+        driver.inverse(nsrt, motion, "upu")
+
+
+def test_near_singular_system_is_a_clear_error(tsai, monkeypatch):
+    # Conditions here are ~10-100 (see test_other_errors_and_meta): a threshold of 2 trips.
+    monkeypatch.setattr(driver, "MAX_CONDITION", 2.0)
+    with pytest.raises(driver.DriverError, match=r"near-singular pose at t = 0 s"):
+        driver.inverse(tsai, tr.static(tsai, np.array([0.0, 0.1])))
