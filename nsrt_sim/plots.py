@@ -77,17 +77,21 @@ def actuator_differences(path: str | Path, x: np.ndarray, diff: np.ndarray, titl
     label : what is subtracted, e.g. ``"mujoco-inverse upu - analytic exact"``
     """
     fig, ax = plt.subplots(figsize=(10, 5), constrained_layout=True)
-    d = np.abs(np.asarray(diff))
-    # Exact zeros are drawn at 1e-3 of the largest difference so the log scale stays readable.
-    floor = max(float(d.max()) * 1e-3, np.finfo(float).tiny) if d.size else 1.0
-    for i in range(d.shape[1]):
-        ax.semilogy(x, np.maximum(d[:, i], floor), lw=1.0, label=f"actuator {i + 1}",
-                    marker="." if len(x) < 40 else None)
+    d = np.abs(np.asarray(diff, dtype=float))
+    # Exact zeros have no place on a log scale: leave gaps instead of a fake floor.
+    d = np.where(d > 0, d, np.nan)
+    if np.all(np.isnan(d)):
+        ax.text(0.5, 0.5, "identical: every difference is exactly 0", ha="center",
+                transform=ax.transAxes)
+    else:
+        for i in range(d.shape[1]):
+            ax.semilogy(x, d[:, i], lw=1.0, label=f"actuator {i + 1}",
+                        marker="." if len(x) < 40 else None)
+        ax.legend(fontsize=8, ncol=3)
     ax.set_title(f"{title}\n|{label}|", fontsize=11)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(f"|force difference| ({unit})")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, ncol=3)
     return _save(fig, path)
 
 
