@@ -267,7 +267,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as e:
         # Our own ValueError subclasses (ParameterError, MotionError, the engines' errors)
         # are user mistakes; anything else (a bare numpy ValueError) is a bug: re-raise.
-        if type(e) is ValueError or not type(e).__module__.startswith(_USER_ERROR_MODULES):
+        ours = isinstance(e, CLIError) or type(e).__module__.startswith(_USER_ERROR_MODULES)
+        if type(e) is ValueError or not ours:
             raise
         print(f"nsrt-sim: error: {e}", file=sys.stderr)
         return EXIT_USAGE
