@@ -51,7 +51,8 @@ Defaults (they meet the targets of tests/test_simulate.py)
   drive ~6.8e4 kg m^2 -> kp ~1.1e9 N m/rad;
 - closures ``solref = (2 timestep, 1)``, ``solimp = (0.9999, 0.9999, 0.001, 0.5, 2)``
   (physics-notes section 7: the soft-constraint error scales with ``1 - solimp[0]``, and
-  MuJoCo caps the impedance at 0.9999; the closure deflection scales with timestep^2);
+  MuJoCo caps the impedance at ``mjMAXIMP`` = 0.9999 at run time, so larger solimp values
+  change nothing; the closure deflection scales with timestep^2 through the solref);
 - Newton solver, tolerance 1e-12.
 
 Measured (default NSRT sinusoid at 45 deg, 10 s, 1 ms): platform position error 2.7e-7 m,
