@@ -40,10 +40,13 @@ def bench_inverse(samples: int = 10_000, variant: str = "upu", repeat: int = 3) 
     drv = driver.InverseDriver(params, variant)
     drv.run(motion.select(slice(0, 50)))  # warm-up
     dt = _best_of(lambda: drv.run(motion), repeat)
+    c0 = time.process_time()
+    drv.run(motion)
+    cpu = time.process_time() - c0  # CPU time: less sensitive to other load on the machine
     out = {"benchmark": f"inverse_{variant}", "samples": len(motion), "seconds": dt,
-           "samples_per_s": len(motion) / dt}
+           "samples_per_s": len(motion) / dt, "cpu_samples_per_s": len(motion) / cpu}
     print(f"exact inverse ({variant}): {len(motion)} samples in {dt:.3f} s = "
-          f"{len(motion) / dt:,.0f} samples/s")
+          f"{len(motion) / dt:,.0f} samples/s wall, {len(motion) / cpu:,.0f} samples/s CPU")
     return out
 
 

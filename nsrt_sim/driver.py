@@ -427,7 +427,8 @@ class InverseDriver:
             return np.concatenate([w, mv[..., 3:] + _cross(w, rr)], -1)
 
         rows = slice(0, 6) if nr == 6 else slice(3, 6)  # ups: point velocity rows only
-        leg_cdof = shift(cdof[:, ix.leg_dofs])  # (n, 6 legs, k dofs, 6)
+        leg_cdof_c = cdof[:, ix.leg_dofs]  # (n, 6 legs, k dofs, 6) about c
+        leg_cdof = shift(leg_cdof_c)  # about x_i
         C = np.swapaxes(leg_cdof[..., rows], -1, -2)  # (n, 6, nr, k)
         # 3x3 closed-form blocks: far cheaper than a batched LAPACK inverse of 6x6 blocks.
         Cinv = _inv_leg(C) if nr == 6 else _inv3(C)
@@ -460,7 +461,7 @@ class InverseDriver:
         vbase = np.zeros((n, 6))
         if not self.fixed:
             vbase = (qvel[:, ix.mount_dofs][:, None, :] @ cdof[:, ix.mount_dofs])[:, 0]
-        u_leg = cdof[:, ix.leg_dofs] * qd_leg[..., None]  # (n, 6, k, 6)
+        u_leg = leg_cdof_c * qd_leg[..., None]  # (n, 6, k, 6)
         vb_leg = vbase[:, None, None, :] + np.cumsum(u_leg, axis=2) - u_leg
         vp_leg = _cross_motion(vb_leg, u_leg).sum(2)  # (n, 6, 6)
         u_pl = plat_cdof * qv_plat[..., None]  # (n, 6 dofs, 6)
