@@ -60,29 +60,29 @@ class LegGeometry:
     a : (6, 3) m, platform joint centres in P
     h1 : (3, 6, 1) unit, base U-joint first axes in B
     h4 : (6, 3) unit, top U-joint first axes in P
+    a_aug : (6, 4), ``[a | 1]``: one matmul with ``[R | p]`` gives ``R a_i + p``
     """
 
     b: np.ndarray
     a: np.ndarray
     h1: np.ndarray
     h4: np.ndarray
+    a_aug: np.ndarray
 
     @staticmethod
     def of(params: PlatformParams) -> LegGeometry:
         """Geometry of a parameter set."""
-        return LegGeometry(b=np.array(params.base_joints).T[:, :, None],
-                           a=np.array(params.platform_joints),
+        a = np.array(params.platform_joints, dtype=float)
+        return LegGeometry(b=np.array(params.base_joints).T[:, :, None], a=a,
                            h1=np.array(params.base_axes).T[:, :, None],
-                           h4=np.array(params.platform_axes))
+                           h4=np.array(params.platform_axes),
+                           a_aug=np.concatenate([a, np.ones((6, 1))], axis=1))
 
 
 def rotate_points(rc: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """``R @ x_j`` for rotations rc (3, 3, n) (component-first) and points (m, 3) -> (3, m, n)."""
-    out = np.empty((3, pts.shape[0], rc.shape[2]))
-    for k in range(3):
-        # Three scaled rows per component: cheaper than a batched 3x3 matmul.
-        out[k] = (rc[k, 0] * pts[:, 0:1] + rc[k, 1] * pts[:, 1:2] + rc[k, 2] * pts[:, 2:3])
-    return out
+    # One BLAS call per component row block: (m, 3) @ (3, n).
+    return np.matmul(pts, rc)
 
 
 @dataclass
@@ -104,17 +104,21 @@ class LegState:
     sddot: np.ndarray      # wdot_perp x s + w_perp x sdot, 1/s^2
     va: np.ndarray         # velocity of a_i relative to B, m/s
     aa: np.ndarray         # acceleration of a_i relative to B, m/s^2
+    inv_l: np.ndarray | None = None  # 1 / length, 1/m
     c1: np.ndarray | None = None     # h1 . s
+    inv_d1: np.ndarray | None = None  # 1 / (1 - c1^2)
     lam_c: np.ndarray | None = None  # exact base U-joint spin rate, rad/s
     lamdot_c: np.ndarray | None = None
     h4: np.ndarray | None = None     # R h4_i, (3, 6, n)
     c4: np.ndarray | None = None     # h4 . s
+    inv_d4: np.ndarray | None = None  # 1 / (1 - c4^2)
     lam_p: np.ndarray | None = None  # exact top U-joint spin rate, rad/s
     lamdot_p: np.ndarray | None = None
 
 
-def _check_singular(c: np.ndarray, min_sin: float, which: str, t: np.ndarray | None) -> None:
-    d = 1.0 - c * c
+def _check_singular(c: np.ndarray, d: np.ndarray, min_sin: float, which: str,
+                    t: np.ndarray | None) -> None:
+    """Raise if ``d = 1 - c^2`` falls below ``min_sin^2`` anywhere."""
     if np.any(d < min_sin * min_sin):
         i, k = np.unravel_index(np.argmin(d), d.shape)
         when = f" at t = {t[k]:.6g} s" if t is not None else f" at sample {k}"
@@ -122,6 +126,17 @@ def _check_singular(c: np.ndarray, min_sin: float, which: str, t: np.ndarray | N
             f"{which} U-joint of leg {i + 1} is singular{when}: the leg is within "
             f"{np.degrees(np.arccos(min(1.0, abs(c[i, k])))):.3g} deg of the joint axis "
             f"(|h.s| = {abs(c[i, k]):.9f}, limit sin = {min_sin:g})")
+
+
+def _cross_cols(w: np.ndarray, m: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``[w]x M`` column by column: w (3, n), m (3, 3, n) (row, column, sample) -> out."""
+    np.multiply(w[1], m[2], out=out[0])
+    out[0] -= w[2] * m[1]
+    np.multiply(w[2], m[0], out=out[1])
+    out[1] -= w[0] * m[2]
+    np.multiply(w[0], m[1], out=out[2])
+    out[2] -= w[1] * m[0]
+    return out
 
 
 def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w: np.ndarray,
@@ -142,49 +157,105 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w
     Returns
     -------
     LegState
+
+    Notes
+    -----
+    ``R a_i + p``, the velocity ``v + w x R a_i`` and the acceleration
+    ``vd + (wd x + w x w x) R a_i`` of the platform joints are affine in a_i with per-sample
+    matrices ``[R | p]``, ``[[w]x R | v]``, ``[([wd]x + [w]x [w]x) R | vd]``: one batched
+    matmul with ``[a_i | 1]`` gives all three. The leg direction's derivatives then follow
+    from ``d = l s``: ``sdot = (va - ldot s)/l``, ``sddot = (aa - lddot s - 2 ldot sdot)/l``,
+    ``w_perp = s x sdot``, ``wdot_perp = s x sddot`` (equal to the physics-notes forms).
     """
-    r = rotate_points(rc, geom.a)
-    d = p + r - geom.b
+    n = rc.shape[2]
+    w0, wd0 = w[:, 0], wd[:, 0]
+    mats = np.empty((3, 3, 4, n))  # (matrix, row, column, sample)
+    mats[0, :, :3] = rc
+    mats[0, :, 3] = p[:, 0]
+    wr = _cross_cols(w0, rc, mats[1, :, :3])
+    mats[1, :, 3] = v[:, 0]
+    ar = _cross_cols(wd0, rc, mats[2, :, :3])
+    ar += _cross_cols(w0, wr, np.empty((3, 3, n)))
+    mats[2, :, 3] = vd[:, 0]
+    pts = np.matmul(geom.a_aug, mats)      # (3, 3, 6, n): R a + p, va, aa
+    rp, va, aa = pts[0], pts[1], pts[2]
+    d = rp - geom.b
+    r = rp - p
     length = np.sqrt(dot(d, d))
     inv_l = 1.0 / length
-    s = d * inv_l
-    wr = cross(w, r)
-    va = v + wr
+    s = d
+    s *= inv_l
     rate = dot(s, va)
-    w_perp = cross(s, va) * inv_l
-    aa = vd + cross(wd, r) + cross(w, wr)
-    acc = dot(s, aa) + length * dot(w_perp, w_perp)
-    wdot_perp = (cross(s, aa) - 2.0 * rate * w_perp) * inv_l
-    sdot = cross(w_perp, s)
-    sddot = cross(wdot_perp, s) + cross(w_perp, sdot)
+    sdot = va - rate * s
+    sdot *= inv_l
+    w_perp = cross(s, sdot)
+    acc = dot(s, aa)
+    acc += length * dot(sdot, sdot)
+    sddot = aa - acc * s
+    sddot -= (2.0 * rate) * sdot
+    sddot *= inv_l
+    wdot_perp = cross(s, sddot)
     st = LegState(r=r, s=s, length=length, rate=rate, acc=acc, w_perp=w_perp,
-                  wdot_perp=wdot_perp, sdot=sdot, sddot=sddot, va=va, aa=aa)
+                  wdot_perp=wdot_perp, sdot=sdot, sddot=sddot, va=va, aa=aa, inv_l=inv_l)
     if base_spin:
         h1 = geom.h1
         c1 = dot(h1, s)
-        _check_singular(c1, min_sin, "base", t)
-        inv_d1 = 1.0 / (1.0 - c1 * c1)
+        d1 = 1.0 - c1 * c1
+        _check_singular(c1, d1, min_sin, "base", t)
+        inv_d1 = np.divide(1.0, d1, out=d1)
         q1 = dot(h1, w_perp)
-        lam = c1 * q1 * inv_d1
+        lam = c1 * q1
+        lam *= inv_d1
         c1d = dot(h1, sdot)
         # d/dt [c q / (1 - c^2)] = (c' q + c q' + 2 c c' lam) / (1 - c^2)
-        st.lamdot_c = (c1d * q1 + c1 * dot(h1, wdot_perp) + 2.0 * c1 * c1d * lam) * inv_d1
-        st.c1, st.lam_c = c1, lam
+        num = dot(h1, wdot_perp)
+        num += 2.0 * c1d * lam
+        num *= c1
+        num += c1d * q1
+        num *= inv_d1
+        st.lamdot_c = num
+        st.c1, st.inv_d1, st.lam_c = c1, inv_d1, lam
     if top_spin:
-        h4 = rotate_points(rc, geom.h4)
-        h4d = cross(w, h4)
+        # h4 = R h4_P and its rate w x h4 = ([w]x R) h4_P: one matmul.
+        h4s = np.matmul(geom.h4, mats[:2, :, :3])
+        h4, h4d = h4s[0], h4s[1]
         c4 = dot(h4, s)
-        _check_singular(c4, min_sin, "top", t)
-        inv_d4 = 1.0 / (1.0 - c4 * c4)
-        u = w_perp - w
-        h4u = dot(h4, u)
-        lam = (c4 * h4u + dot(w, s)) * inv_d4
-        c4d = dot(h4d, s) + dot(h4, sdot)
-        num_d = (c4d * h4u + c4 * (dot(h4d, u) + dot(h4, wdot_perp - wd)) + dot(wd, s)
-                 + dot(w, sdot))
-        st.lamdot_p = (num_d + 2.0 * c4 * c4d * lam) * inv_d4
-        st.h4, st.c4, st.lam_p = h4, c4, lam
+        d4 = 1.0 - c4 * c4
+        _check_singular(c4, d4, min_sin, "top", t)
+        inv_d4 = np.divide(1.0, d4, out=d4)
+        # h4.w and h4.wd are h4_P . (R^T w), h4_P . (R^T wd); and (w x h4) . w = 0.
+        rtw = np.matmul(geom.h4, _rt_vecs(rc, w0, wd0))  # (6, 2n)
+        h4w, h4wd = rtw[:, :n], rtw[:, n:]
+        h4u = dot(h4, w_perp)
+        h4u -= h4w
+        ws = dot(w, s)
+        lam = c4 * h4u
+        lam += ws
+        lam *= inv_d4
+        c4d = dot(h4d, s)
+        c4d += dot(h4, sdot)
+        num = dot(h4d, w_perp)
+        num += dot(h4, wdot_perp)
+        num -= h4wd
+        num *= c4
+        num += c4d * h4u
+        num += dot(wd, s)
+        num += dot(w, sdot)
+        num += 2.0 * c4 * c4d * lam
+        num *= inv_d4
+        st.lamdot_p = num
+        st.h4, st.c4, st.inv_d4, st.lam_p = h4, c4, inv_d4, lam
     return st
+
+
+def _rt_vecs(rc: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``[R^T x, R^T y]`` (3, 2n) for rc (3, 3, n) and x, y (3, n)."""
+    n = rc.shape[2]
+    out = np.empty((3, 2 * n))
+    for k in range(3):
+        out[k, :n] = rc[0, k] * x[0] + rc[1, k] * x[1] + rc[2, k] * x[2]
+        out[k, n:] = rc[0, k] * y[0] + rc[1, k] * y[1] + rc[2, k] * y[2]
+    return out
 
 
 def jacobian_transpose(st: LegState) -> np.ndarray:
