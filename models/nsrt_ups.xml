@@ -5,10 +5,10 @@
 
   <worldbody>
     <body name="azimuth">
-      <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+      <inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>
       <joint name="azimuth"/>
       <body name="elevation">
-        <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+        <inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>
         <joint name="elevation" axis="1 0 0"/>
         <geom size="0.0165 1.1" quat="0.707107 0 -0.707107 0" type="capsule" contype="0" conaffinity="0" rgba="0.3 0.6 0.3 0.4" mass="0"/>
         <body name="base" pos="0 11 0" quat="0.707107 0.707107 0 0">

@@ -25,7 +25,7 @@
           <joint name="spin1"/>
           <geom size="0.0481734 0.378398" pos="0 0 -0.378398" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
           <body name="yoke1">
-            <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+            <inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>
             <joint name="top_u1_a" axis="0 -1 0"/>
             <joint name="top_u1_b" axis="1 0 0"/>
             <geom size="0.104376" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
@@ -43,7 +43,7 @@
           <joint name="spin2"/>
           <geom size="0.0481734 0.378509" pos="0 0 -0.378509" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
           <body name="yoke2">
-            <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+            <inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>
             <joint name="top_u2_a" axis="0 -1 0"/>
             <joint name="top_u2_b" axis="1 0 0"/>
             <geom size="0.104376" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
@@ -61,7 +61,7 @@
           <joint name="spin3"/>
           <geom size="0.0481734 0.378509" pos="0 0 -0.378509" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
           <body name="yoke3">
-            <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+            <inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>
             <joint name="top_u3_a" axis="0 -1 0"/>
             <joint name="top_u3_b" axis="1 0 0"/>
             <geom size="0.104376" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
@@ -79,7 +79,7 @@
           <joint name="spin4"/>
           <geom size="0.0481734 0.378398" pos="0 0 -0.378398" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
           <body name="yoke4">
-            <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+            <inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>
             <joint name="top_u4_a" axis="0 -1 0"/>
             <joint name="top_u4_b" axis="1 0 0"/>
             <geom size="0.104376" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
@@ -97,7 +97,7 @@
           <joint name="spin5"/>
           <geom size="0.0481734 0.378515" pos="0 0 -0.378515" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
           <body name="yoke5">
-            <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+            <inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>
             <joint name="top_u5_a" axis="0 -1 0"/>
             <joint name="top_u5_b" axis="1 0 0"/>
             <geom size="0.104376" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
@@ -115,7 +115,7 @@
           <joint name="spin6"/>
           <geom size="0.0481734 0.378515" pos="0 0 -0.378515" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1" mass="0"/>
           <body name="yoke6">
-            <inertial pos="0 0 0" mass="1e-09" diaginertia="1e-09 1e-09 1e-09"/>
+            <inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>
             <joint name="top_u6_a" axis="0 -1 0"/>
             <joint name="top_u6_b" axis="1 0 0"/>
             <geom size="0.104376" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>

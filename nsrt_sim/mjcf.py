@@ -44,7 +44,8 @@ Actuators: motors (gear 1, no force or control limit) ``leg1``..``leg6`` on the 
 Massless bodies: MuJoCo rejects moving bodies with zero mass. The mount bodies (no mass in
 the parameter file) and a zero-mass yoke (Tsai's set) get :data:`MASSLESS_MASS` kg and an
 isotropic :data:`MASSLESS_INERTIA` kg m^2; tests/test_driver_inverse.py shows that their
-effect on the forces is far below 1e-8 of the peak force.
+effect on the forces is far below 1e-8 of the peak force (~3e-10 of the peak on Tsai's
+set, whose forces are only ~10 N).
 """
 
 from __future__ import annotations
@@ -60,9 +61,9 @@ from .rotations import matrix_to_quat_wxyz, rot_x
 #: Model variants of the MuJoCo side.
 VARIANTS = ("upu", "ups")
 #: Mass (kg) given to bodies that are massless in the parameter file.
-MASSLESS_MASS = 1e-9
+MASSLESS_MASS = 1e-10
 #: Isotropic inertia (kg m^2) given to bodies that are massless in the parameter file.
-MASSLESS_INERTIA = 1e-9
+MASSLESS_INERTIA = 1e-10
 #: Simulation time step (s); the closure solref time constant is twice this.
 TIMESTEP = 1e-3
 #: Stiff closures (physics-notes section 7).

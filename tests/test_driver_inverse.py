@@ -141,11 +141,12 @@ def test_tsai_statics_match_virtual_work(tsai, variant):
     res = driver.inverse(tsai, motion, variant)
     pose = np.concatenate([motion.position, matrix_to_rpy(motion.rotation)], 1)
     ref = np.array([_static_forces_from_geometry(tsai, q) for q in pose])
-    # The largest deviation is the 1e-9 kg stand-in yoke mass (~1e-8 N on ~10 N forces).
-    assert_allclose(res.actuator_force, ref, rtol=0, atol=1e-8 * np.abs(ref).max())
+    # The largest deviation is the stand-in yoke mass (mjcf.MASSLESS_MASS = 1e-10 kg: ~1e-9 N
+    # on ~10 N forces).
+    assert_allclose(res.actuator_force, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
     # The base joints carry the whole weight of the moving bodies (statics).
     g = tsai.mount.gravity
-    # Tsai's yokes are massless in the file; the upu model carries 1e-9 kg stand-ins (moving
+    # Tsai's yokes are massless in the file; the upu model carries tiny stand-ins (moving
     # bodies), the ups model none (its yokes are jointless parts of the platform).
     stand_in = mjcf.MASSLESS_MASS if variant == "upu" else 0.0
     total = tsai.platform.mass + 6 * (tsai.cylinder.mass + tsai.piston.mass + stand_in)
@@ -212,7 +213,7 @@ def test_platform_newton_euler_from_top_joint_wrenches(tsai):
     r = driver.inverse(tsai, m, "upu")
     g = tsai.mount.gravity
     mass = tsai.platform.mass  # Tsai: CoM at the platform origin
-    # Tsai's yokes are massless in the file; the model's 1e-9 kg / 1e-9 kg m^2 stand-ins
+    # Tsai's yokes are massless in the file; the model's tiny stand-ins
     # at the joint centres are part of the platform side: include them exactly.
     my, Iy = mjcf.MASSLESS_MASS, mjcf.MASSLESS_INERTIA
     rr = np.einsum("nij,kj->nki", m.rotation, tsai.platform_joints)
@@ -249,7 +250,7 @@ def test_u_joints_transmit_no_moment_about_their_axes(nsrt, variant):
 
 
 def test_tiny_massless_stand_ins_are_negligible(tsai, nsrt, monkeypatch):
-    """Doubling the 1e-9 kg stand-in masses changes forces by < 1e-8 of the peak."""
+    """Doubling the stand-in masses (mjcf.MASSLESS_*) changes forces by < 1e-8 of the peak."""
     mt = tr.default_motion(tsai, duration=0.5)
     t = np.linspace(0, 5, 51)
     spec = nsrt.default_motion
