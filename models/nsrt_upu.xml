@@ -4,6 +4,8 @@
   <option timestep="0.001" gravity="0 0 -9.80665" integrator="implicitfast"/>
 
   <worldbody>
+    <light name="sun" castshadow="false" pos="0 0 30" type="directional"/>
+    <light name="fill" castshadow="false" pos="20 -20 5" dir="-0.696311 0.696311 -0.174078" diffuse="0.4 0.4 0.4" type="directional"/>
     <body name="azimuth">
       <inertial pos="0 0 0" mass="1e-10" diaginertia="1e-10 1e-10 1e-10"/>
       <joint name="azimuth"/>
@@ -12,7 +14,7 @@
         <joint name="elevation" axis="1 0 0"/>
         <geom size="0.0165 1.1" quat="0.707107 0 -0.707107 0" type="capsule" contype="0" conaffinity="0" rgba="0.3 0.6 0.3 0.4" mass="0"/>
         <body name="base" pos="0 11 0" quat="0.707107 0.707107 0 0">
-          <geom size="1.21 0.022" type="cylinder" contype="0" conaffinity="0" rgba="0.45 0.45 0.5 1" mass="0"/>
+          <geom size="1.21 0.022" type="cylinder" contype="0" conaffinity="0" rgba="0.6 0.6 0.65 0.6" mass="0"/>
           <body name="platform" pos="0 0 1">
             <inertial pos="0 0 0.25" quat="0.5 0.5 -0.5 0.5" mass="550" diaginertia="420 230 230"/>
             <joint name="platform_x" type="slide" axis="1 0 0"/>
@@ -25,7 +27,7 @@
             <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
             <joint name="base_u1_a" axis="1 0 0"/>
             <joint name="base_u1_b" axis="0 1 0"/>
-            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
             <body name="piston1" pos="0 0 1.22822">
               <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
               <joint name="slide1" type="slide" ref="1.22822"/>
@@ -43,7 +45,7 @@
             <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
             <joint name="base_u2_a" axis="1 0 0"/>
             <joint name="base_u2_b" axis="0 1 0"/>
-            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
             <body name="piston2" pos="0 0 1.22822">
               <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
               <joint name="slide2" type="slide" ref="1.22822"/>
@@ -61,7 +63,7 @@
             <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
             <joint name="base_u3_a" axis="1 0 0"/>
             <joint name="base_u3_b" axis="0 1 0"/>
-            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
             <body name="piston3" pos="0 0 1.22822">
               <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
               <joint name="slide3" type="slide" ref="1.22822"/>
@@ -79,7 +81,7 @@
             <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
             <joint name="base_u4_a" axis="1 0 0"/>
             <joint name="base_u4_b" axis="0 1 0"/>
-            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
             <body name="piston4" pos="0 0 1.22822">
               <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
               <joint name="slide4" type="slide" ref="1.22822"/>
@@ -97,7 +99,7 @@
             <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
             <joint name="base_u5_a" axis="1 0 0"/>
             <joint name="base_u5_b" axis="0 1 0"/>
-            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
             <body name="piston5" pos="0 0 1.22822">
               <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
               <joint name="slide5" type="slide" ref="1.22822"/>
@@ -115,7 +117,7 @@
             <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
             <joint name="base_u6_a" axis="1 0 0"/>
             <joint name="base_u6_b" axis="0 1 0"/>
-            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+            <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
             <body name="piston6" pos="0 0 1.22822">
               <inertial pos="0 0 -0.4" mass="6" diaginertia="0.3 0.3 0.004"/>
               <joint name="slide6" type="slide" ref="1.22822"/>

@@ -4,8 +4,10 @@
   <option timestep="0.001" gravity="0 0 -9.80665" integrator="implicitfast"/>
 
   <worldbody>
+    <light name="sun" castshadow="false" pos="0 0 30" type="directional"/>
+    <light name="fill" castshadow="false" pos="20 -20 5" dir="-0.696311 0.696311 -0.174078" diffuse="0.4 0.4 0.4" type="directional"/>
     <body name="base">
-      <geom size="2.94393 0.053526" type="cylinder" contype="0" conaffinity="0" rgba="0.45 0.45 0.5 1" mass="0"/>
+      <geom size="2.94393 0.053526" type="cylinder" contype="0" conaffinity="0" rgba="0.6 0.6 0.65 0.6" mass="0"/>
       <body name="platform" pos="-1.5 0 1">
         <inertial pos="0 0 0" mass="1.5" diaginertia="0.08 0.08 0.08"/>
         <joint name="platform_x" type="slide" ref="-1.5" axis="1 0 0"/>
@@ -18,7 +20,7 @@
         <inertial pos="0 0 0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
         <joint name="base_u1_a" axis="1 0 0"/>
         <joint name="base_u1_b" axis="0 1 0"/>
-        <geom size="0.080289 0.346864" pos="0 0 0.346864" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+        <geom size="0.080289 0.346864" pos="0 0 0.346864" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
         <body name="piston1" pos="0 0 1.26133">
           <inertial pos="0 0 -0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
           <joint name="slide1" type="slide" ref="1.26133"/>
@@ -36,7 +38,7 @@
         <inertial pos="0 0 0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
         <joint name="base_u2_a" axis="1 0 0"/>
         <joint name="base_u2_b" axis="0 1 0"/>
-        <geom size="0.080289 0.346966" pos="0 0 0.346966" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+        <geom size="0.080289 0.346966" pos="0 0 0.346966" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
         <body name="piston2" pos="0 0 1.2617">
           <inertial pos="0 0 -0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
           <joint name="slide2" type="slide" ref="1.2617"/>
@@ -54,7 +56,7 @@
         <inertial pos="0 0 0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
         <joint name="base_u3_a" axis="1 0 0"/>
         <joint name="base_u3_b" axis="0 1 0"/>
-        <geom size="0.080289 0.346966" pos="0 0 0.346966" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+        <geom size="0.080289 0.346966" pos="0 0 0.346966" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
         <body name="piston3" pos="0 0 1.2617">
           <inertial pos="0 0 -0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
           <joint name="slide3" type="slide" ref="1.2617"/>
@@ -72,7 +74,7 @@
         <inertial pos="0 0 0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
         <joint name="base_u4_a" axis="1 0 0"/>
         <joint name="base_u4_b" axis="0 1 0"/>
-        <geom size="0.080289 0.346864" pos="0 0 0.346864" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+        <geom size="0.080289 0.346864" pos="0 0 0.346864" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
         <body name="piston4" pos="0 0 1.26133">
           <inertial pos="0 0 -0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
           <joint name="slide4" type="slide" ref="1.26133"/>
@@ -90,7 +92,7 @@
         <inertial pos="0 0 0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
         <joint name="base_u5_a" axis="1 0 0"/>
         <joint name="base_u5_b" axis="0 1 0"/>
-        <geom size="0.080289 0.346972" pos="0 0 0.346972" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+        <geom size="0.080289 0.346972" pos="0 0 0.346972" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
         <body name="piston5" pos="0 0 1.26172">
           <inertial pos="0 0 -0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
           <joint name="slide5" type="slide" ref="1.26172"/>
@@ -108,7 +110,7 @@
         <inertial pos="0 0 0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
         <joint name="base_u6_a" axis="1 0 0"/>
         <joint name="base_u6_b" axis="0 1 0"/>
-        <geom size="0.080289 0.346972" pos="0 0 0.346972" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1" mass="0"/>
+        <geom size="0.080289 0.346972" pos="0 0 0.346972" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
         <body name="piston6" pos="0 0 1.26172">
           <inertial pos="0 0 -0.5" mass="0.1" diaginertia="0.00625 0.00625 0.00625"/>
           <joint name="slide6" type="slide" ref="1.26172"/>

@@ -71,9 +71,9 @@ CLOSURE_SOLREF = (2 * TIMESTEP, 1.0)
 CLOSURE_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 
 _RGBA = {
-    "base": (0.45, 0.45, 0.5, 1.0),
+    "base": (0.6, 0.6, 0.65, 0.6),
     "platform": (0.2, 0.4, 0.8, 1.0),
-    "cylinder": (0.15, 0.15, 0.15, 1.0),
+    "cylinder": (0.25, 0.25, 0.28, 1.0),
     "piston": (0.8, 0.8, 0.85, 1.0),
     "yoke": (0.9, 0.5, 0.1, 1.0),
     "mount": (0.3, 0.6, 0.3, 0.4),
@@ -163,6 +163,14 @@ def build(params: PlatformParams, variant: str = "upu") -> mujoco.MjSpec:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.gravity = ([float(v) for v in params.mount.gravity] if fixed
                            else [0.0, 0.0, -float(params.mount.gravity)])
+
+    # Lights for the viewer: a sun from above and a fill light from the side.
+    for name, pos, direction, level in (("sun", [0, 0, 30], [0, 0, -1], 0.7),
+                                        ("fill", [20, -20, 5], [-1, 1, -0.25], 0.4)):
+        light = spec.worldbody.add_light(name=name, pos=pos, dir=direction)
+        light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+        light.diffuse = [level] * 3
+        light.castshadow = False
 
     hinge, slide, ball = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE,
                           mujoco.mjtJoint.mjJNT_BALL)
