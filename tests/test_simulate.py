@@ -215,3 +215,24 @@ def test_spline_is_exact_for_cubics():
     tau = np.linspace(0.0, 1.0, 57)
     # Not-a-knot splines reproduce cubics exactly.
     assert_allclose(spline(t, y, tau)[:, 0], 1 - 2 * tau + 3 * tau**3, rtol=0, atol=1e-13)
+
+
+def test_slew_with_acceleration_steps(nsrt):
+    """Moving base: a 5 deg trapezoidal slew. Its acceleration steps fall between samples,
+    which no interpolant of the samples can resolve: the servo answers a one-interval
+    feed-forward blend with a transient (~0.3 % of peak for <0.1 s, 5 servo time constants
+    of 1/(2 pi 20 Hz)). Outside those windows the 0.1 % target holds; pose everywhere."""
+    motion = trajectory.slew(nsrt, np.radians(47.5), np.radians(52.5))
+    inv = driver.inverse(nsrt, motion, "upu")
+    res = simulate(nsrt, motion, feedforward=inv)
+    assert res.position_error.max() < POS_TOL
+    assert res.orientation_error.max() < ORI_TOL
+    assert np.abs(res.extras["mount_error"]).max() < ORI_TOL
+    jumps = motion.t[1:][np.abs(np.diff(motion.elevation_acc)) > 0]
+    assert jumps.size >= 2  # the test must see the steps
+    calm = np.all(np.abs(motion.t[:, None] - jumps[None]) > 0.1, axis=1)
+    peak = np.abs(inv.actuator_force).max()
+    assert_allclose(res.actuator_force[calm], inv.actuator_force[calm], rtol=0,
+                    atol=FORCE_REL_TOL * peak)
+    assert_allclose(res.drive_torque[calm], inv.drive_torque[calm], rtol=0,
+                    atol=FORCE_REL_TOL * np.abs(inv.drive_torque).max())
