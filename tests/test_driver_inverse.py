@@ -331,3 +331,34 @@ def test_near_singular_system_is_a_clear_error(tsai, monkeypatch):
     monkeypatch.setattr(driver, "MAX_CONDITION", 2.0)
     with pytest.raises(driver.DriverError, match=r"near-singular pose at t = 0 s"):
         driver.inverse(tsai, tr.static(tsai, np.array([0.0, 0.1])))
+
+
+def test_spin_rates_match_physics_notes_section_3(nsrt):
+    """MuJoCo's joint rates reproduce the notes' exact U-joint spin formulas (lam_c, lam_p)."""
+    motion = _random_motion(nsrt, 10, seed=17)
+    r = driver.inverse(nsrt, motion, "upu")
+    qv = r.extras["qvel"]
+    h1 = nsrt.base_axes
+    h4 = np.einsum("nij,kj->nki", motion.rotation, nsrt.platform_axes)  # h4 = R h4_P
+    ra = np.einsum("nij,kj->nki", motion.rotation, nsrt.platform_joints)
+    dv = motion.position[:, None] + ra - nsrt.base_joints
+    length = np.linalg.norm(dv, axis=-1)
+    s = dv / length[..., None]
+    w = motion.angular_velocity[:, None]
+    va = motion.velocity[:, None] + np.cross(w, ra)
+    w_perp = np.cross(s, va) / length[..., None]
+    h1s, h4s = np.sum(h1 * s, -1), np.sum(h4 * s, -1)
+    lam_c = h1s * np.sum(h1 * w_perp, -1) / (1 - h1s**2)
+    lam_p = (h4s * np.sum(h4 * (w_perp - w), -1) + np.sum(w * s, -1)) / (1 - h4s**2)
+    # Independent: the cylinder's spin from MuJoCo's joint axes and rates.
+    spin_c = np.zeros((len(motion), 6))
+    for k, m, d in _fwd_states(nsrt, "upu", r):
+        R = d.body("base").xmat.reshape(3, 3)
+        for i in range(6):
+            ja, jb = m.joint(f"base_u{i + 1}_a"), m.joint(f"base_u{i + 1}_b")
+            wc = R.T @ (d.xaxis[ja.id] * qv[k, ja.dofadr[0]] + d.xaxis[jb.id] * qv[k, jb.dofadr[0]])
+            spin_c[k, i] = wc @ s[k, i]
+    scale = np.abs(lam_p).max() + np.abs(lam_c).max()
+    assert np.abs(lam_c).max() > 1e-4 and np.abs(lam_p - lam_c).max() > 1e-4  # not trivial
+    assert_allclose(spin_c, lam_c, rtol=0, atol=1e-12 * scale)
+    assert_allclose(r.passive_rotation_rate, lam_p - lam_c, rtol=0, atol=1e-12 * scale)
