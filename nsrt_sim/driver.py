@@ -1,8 +1,9 @@
 """Exact closed-chain inverse dynamics of the MuJoCo model along a prescribed motion.
 
 :func:`inverse` never uses soft constraints: it assembles the closed chains, derives joint
-velocities and accelerations from the closure Jacobian, computes the tree forces with
-constraints disabled (``mj_inverse``), and solves the square system
+velocities and accelerations from the closure Jacobian (MuJoCo's joint motion subspaces
+``cdof``), computes the tree forces with constraints disabled (the RNE of ``mj_inverse``),
+and solves the square system
 ``[G  J_eq^T] [tau; lam] = F`` for the actuator forces ``tau`` and the closure multipliers
 ``lam`` (physics-notes section 7). It never imports ``analytic``.
 
@@ -42,6 +43,10 @@ wrench (moment about x_i, force) of the platform on the yoke (``ups``: force on 
 (motion subspaces about x_i, SI units) and the 6x6 actuator system; above
 :data:`MAX_CONDITION` the forces would lose more than 8 of 16 digits and :func:`inverse`
 raises :class:`DriverError`.
+
+Speed (benchmarks/mujoco_speed.py, one core shared with other jobs): ~2.1e4 samples/s on the
+NSRT ``upu`` model, ~3e4 on ``ups``; reuse an :class:`InverseDriver` for many motions to
+skip the model compilation (~10 ms).
 """
 
 from __future__ import annotations
