@@ -115,8 +115,8 @@ class BodyWrenches:
     fp: np.ndarray
     np_: np.ndarray
     c: np.ndarray          # R c_P, composite CoM relative to the platform origin, (3, 1, n)
-    x1: np.ndarray         # cylinder CoMs relative to the world origin, (3, 6, n)
-    x2: np.ndarray         # piston CoMs relative to the world origin
+    x1: np.ndarray | None  # cylinder CoMs relative to the world origin, (3, 6, n); moving base
+    x2: np.ndarray | None  # piston CoMs relative to the world origin; moving base only
     xp: np.ndarray         # composite CoM relative to the world origin, (3, 1, n)
     lam_c: np.ndarray
     lam_p: np.ndarray
@@ -135,6 +135,15 @@ def _leg_moment(s: np.ndarray, w: np.ndarray, wd: np.ndarray, i_n: float,
     """-(I wdot + w x I w) for I = I_n (1 - s s^T) + I_a s s^T."""
     di = i_a - i_n
     return -(i_n * wd + di * (dot(s, wd) * s + dot(s, w) * cross(w, s)))
+
+
+def _axisym_moment_fixed(st: LegState, lam: np.ndarray, lamd: np.ndarray, i_n: float,
+                         i_a: float) -> np.ndarray:
+    """-(I_n wdot_perp + I_a (lamdot s + lam sdot)): a leg body's moment on a fixed base."""
+    out = st.wdot_perp * (-i_n)
+    out -= (i_a * lamd) * st.s
+    out -= (i_a * lam) * st.sdot
+    return out
 
 
 def mat_vec(rc: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -171,8 +180,8 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: 
     b : (3, 6, 1) base joint centres
     """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
-    s, sd, sdd, length, rate = st.s, st.sdot, st.sddot, st.length, st.rate
-    zero = np.zeros_like(length)
+    s, sd, sdd = st.s, st.sdot, st.sddot
+    zero = np.zeros_like(st.length)
     lam_c, lamd_c = (st.lam_c, st.lamdot_c) if base_spin else (zero, zero)
     if with_cyl:
         lam_p, lamd_p = lam_c, lamd_c
@@ -180,29 +189,38 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: 
         lam_p, lamd_p = (st.lam_p, st.lamdot_p) if top_spin else (zero, zero)
     ax = mm.axis_point[:, None, None]
     g = bc.g
-    # Cylinder: CoM b + e1 s.
-    x1 = b - ax + mm.e1 * s
-    v1 = mm.e1 * sd
-    a1 = _to_absolute(bc, x1, v1, mm.e1 * sdd)
-    f1 = mm.m1 * (g - a1)
-    # Piston: CoM b + (l - e2) s.
-    le = length - mm.e2
-    x2 = b - ax + le * s
-    v2 = le * sd + rate * s
-    a2 = _to_absolute(bc, x2, v2, le * sdd + 2.0 * rate * sd + st.acc * s)
-    f2 = mm.m2 * (g - a2)
-    # Leg angular velocities and accelerations.
-    wc = st.w_perp + lam_c * s
-    wdc = st.wdot_perp + lamd_c * s + lam_c * sd
-    wpi = st.w_perp + lam_p * s
-    wdpi = st.wdot_perp + lamd_p * s + lam_p * sd
-    if bc.om is not None:
+    # Cylinder CoM b + e1 s; piston CoM a_i - e2 s, so its relative acceleration is
+    # aa - e2 sddot (= (l - e2) sddot + 2 ldot sdot + lddot s).
+    if bc.om is None:
+        x1 = x2 = None
+        # Fixed base: F1 = m1 (g - e1 sddot), F2 = m2 (g - aa + e2 sddot), and with
+        # s.wdot_perp = s.sdot = 0 the leg moments reduce to
+        # -(I_n wdot_perp + I_a (lamdot s + lam sdot))  (physics-notes section 3).
+        f1 = sdd * (-mm.m1 * mm.e1)
+        f1 += mm.m1 * g
+        f2 = sdd * (mm.m2 * mm.e2)
+        f2 -= mm.m2 * st.aa
+        f2 += mm.m2 * g
+        n1 = _axisym_moment_fixed(st, lam_c, lamd_c, mm.in1, mm.ia1)
+        n2 = _axisym_moment_fixed(st, lam_p, lamd_p, mm.in2, mm.ia2)
+    else:
+        x1 = b - ax + mm.e1 * s
+        a1 = _to_absolute(bc, x1, mm.e1 * sd, mm.e1 * sdd)
+        f1 = mm.m1 * (g - a1)
+        x2 = b - ax + (st.length - mm.e2) * s
+        a2 = _to_absolute(bc, x2, st.va - mm.e2 * sd, st.aa - mm.e2 * sdd)
+        f2 = mm.m2 * (g - a2)
+        # Leg angular velocities and accelerations.
+        wc = st.w_perp + lam_c * s
+        wdc = st.wdot_perp + lamd_c * s + lam_c * sd
+        wpi = st.w_perp + lam_p * s
+        wdpi = st.wdot_perp + lamd_p * s + lam_p * sd
         wdc = wdc + bc.omd + cross(bc.om, wc)
         wdpi = wdpi + bc.omd + cross(bc.om, wpi)
         wc = wc + bc.om
         wpi = wpi + bc.om
-    n1 = _leg_moment(s, wc, wdc, mm.in1, mm.ia1)
-    n2 = _leg_moment(s, wpi, wdpi, mm.in2, mm.ia2)
+        n1 = _leg_moment(s, wc, wdc, mm.in1, mm.ia1)
+        n2 = _leg_moment(s, wpi, wdpi, mm.in2, mm.ia2)
     # Composite platform.
     c = rotate_points(rc, mm.platform_com[None, :])
     xp = p + c - ax

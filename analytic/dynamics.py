@@ -64,32 +64,55 @@ def check_variant(variant: str) -> str:
     return variant
 
 
-def _generalised_force(st, bw, variant: str, mm: MassModel, h1: np.ndarray) -> np.ndarray:
-    """Q (6, n) = F^_pl + sum of the legs' J^T wrench terms (module docstring)."""
+def _generalised_force(st, bw, variant: str, mm: MassModel, geom: LegGeometry,
+                       drive: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    """Q (6, n) = F^_pl + sum of the legs' J^T wrench terms (module docstring), and, if
+    ``drive``, the legs' summed moment (3, n) about the world origin, sum_i X x F^ + n^.
+
+    With ``u = e1 F1 - e2 F2`` the leg force is ``y = F2 + (P u + n_sum x s)/l``, and
+    ``P u = (s x u) x s``, so ``y = F2 + (z x s)/l`` with ``z = s x u + n_sum``. The moment
+    about the world origin of both leg bodies is ``(b - r_EB) x F1 + (R a + p - r_EB) x F2
+    + s x u + n1 + n2`` (CoMs at b + e1 s and b + (l - e2) s, l s = R a + p - b).
+    """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
-    s, inv_l = st.s, 1.0 / st.length
+    s, inv_l = st.s, st.inv_l
     f1, f2, n1, n2 = bw.f1, bw.f2, bw.n1, bw.n2
-    coef1, coef2 = mm.e1 * inv_l, (st.length - mm.e2) * inv_l
-    n_sum = n1 + n2
+    u = mm.e1 * f1
+    u -= mm.e2 * f2
+    z = cross(s, u)
+    z += n1
+    z += n2
+    mo = None
+    if drive:
+        ax = mm.axis_point[:, None, None]
+        acc = cross(geom.b - ax, f1)
+        acc += cross(st.r, f2)
+        acc += z
+        # p - r_EB = xp - R c (composite CoM minus its offset)
+        mo = acc.sum(1) + cross((bw.xp - bw.c)[:, 0], f2.sum(1))
     m_extra = None
     if base_spin:
-        ns = dot(s, n_sum) if with_cyl else dot(s, n1)
-        n_sum += (st.c1 * ns / (1.0 - st.c1 * st.c1)) * h1
+        ns = dot(s, n1 + n2) if with_cyl else dot(s, n1)
+        ns *= st.c1
+        ns *= st.inv_d1
+        z += ns * geom.h1
     if top_spin:
-        kp = dot(s, n2) / (1.0 - st.c4 * st.c4)
-        n_sum += (kp * st.c4) * st.h4
-        m_extra = kp * (s - st.c4 * st.h4)
-    y = coef1 * f1
-    y += coef2 * f2
-    y += (mm.e2 * inv_l * dot(s, f2) - coef1 * dot(s, f1)) * s
-    y += cross(n_sum, s) * inv_l
+        kp = dot(s, n2)
+        kp *= st.inv_d4
+        t4 = kp * st.c4
+        z += t4 * st.h4
+        m_extra = kp * s
+        m_extra -= t4 * st.h4
+    y = cross(z, s)
+    y *= inv_l
+    y += f2
     mom = cross(st.r, y)
     if m_extra is not None:
         mom += m_extra
     q = np.empty((6, s.shape[2]))
-    q[0:3] = y.sum(1) + bw.fp[:, 0]
-    q[3:6] = mom.sum(1) + (cross(bw.c, bw.fp) + bw.np_)[:, 0]
-    return q
+    np.add(y.sum(1), bw.fp[:, 0], out=q[0:3])
+    np.add(mom.sum(1), (cross(bw.c, bw.fp) + bw.np_)[:, 0], out=q[3:6])
+    return q, mo
 
 
 def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exact", *,
@@ -180,7 +203,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
                        min_sin=min_sin, t=motion.t[sl])
         bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b)
-        q = _generalised_force(st, bw, variant, mm, geom.h1)
+        q, mo = _generalised_force(st, bw, variant, mm, geom, elev)
         jt = jacobian_transpose(st)
         if condition_norm == "fro":
             # Invert J_p^T once: the inverse gives tau and the condition number.
@@ -202,10 +225,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         leg_len[:, sl], leg_rate[:, sl] = st.length, st.rate
         prr[:, sl] = bw.lam_p - bw.lam_c
         if elev:
-            # sum of X x F over the legs with X = (b - r_EB) + offset * s
-            mo = (cross(geom.b - mm.axis_point[:, None, None], bw.f1 + bw.f2)
-                  + cross(st.s, mm.e1 * bw.f1 + (st.length - mm.e2) * bw.f2)
-                  + bw.n1 + bw.n2).sum(1) + (cross(bw.xp, bw.fp) + bw.np_)[:, 0]
+            mo += (cross(bw.xp, bw.fp) + bw.np_)[:, 0]
             ce, se = np.cos(motion.elevation[sl]), np.sin(motion.elevation[sl])
             drive[sl, 0] = -mo[0]
             drive[sl, 1] = -(ce * mo[1] - se * mo[2])
