@@ -205,17 +205,19 @@ def test_power_balance_with_moving_base(nsrt, variant):
     assert np.abs(r.drive_torque[:, 0]).max() > 1e3  # the drive does real work here
 
 
-def test_platform_newton_euler_from_top_joint_wrenches(tsai):
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_platform_newton_euler_from_top_joint_wrenches(tsai, variant):
     """Top joint wrenches (piston on yoke) move the platform + yokes as Newton-Euler says."""
     t = np.linspace(0, 1.5, 31)
     m = tr.sinusoid(tsai, t, [0.1, 0.1, 0.1, 0.15, 0.1, 0.2], [0.6, 0.5, 0.4, 0.7, 0.5, 0.3],
                     [0, 1, 2, 0.5, 1.5, 2.5])
-    r = driver.inverse(tsai, m, "upu")
+    r = driver.inverse(tsai, m, variant)
     g = tsai.mount.gravity
     mass = tsai.platform.mass  # Tsai: CoM at the platform origin
     # Tsai's yokes are massless in the file; the model's tiny stand-ins
-    # at the joint centres are part of the platform side: include them exactly.
-    my, Iy = mjcf.MASSLESS_MASS, mjcf.MASSLESS_INERTIA
+    # at the joint centres are part of the platform side: include them exactly (ups: the
+    # yokes are jointless parts of the platform and need none).
+    my, Iy = (mjcf.MASSLESS_MASS, mjcf.MASSLESS_INERTIA) if variant == "upu" else (0.0, 0.0)
     rr = np.einsum("nij,kj->nki", m.rotation, tsai.platform_joints)
     w, wd = m.angular_velocity, m.angular_acceleration
     a_y = (m.acceleration[:, None] + np.cross(wd[:, None], rr)
