@@ -364,3 +364,34 @@ def test_spin_rates_match_physics_notes_section_3(nsrt):
     assert np.abs(lam_c).max() > 1e-4 and np.abs(lam_p - lam_c).max() > 1e-4  # not trivial
     assert_allclose(spin_c, lam_c, rtol=0, atol=1e-12 * scale)
     assert_allclose(r.passive_rotation_rate, lam_p - lam_c, rtol=0, atol=1e-12 * scale)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_leg_newton_from_base_and_top_reactions(tsai, variant):
+    """Per leg: base force - top force + weight = sum m a_com, with the CoM accelerations of
+    physics-notes section 2 (acc_c1, acc_c2; fixed base, so relative = absolute)."""
+    t = np.linspace(0, 1.5, 31)
+    m = tr.sinusoid(tsai, t, [0.1, 0.1, 0.1, 0.15, 0.1, 0.2], [0.6, 0.5, 0.4, 0.7, 0.5, 0.3],
+                    [0, 1, 2, 0.5, 1.5, 2.5])
+    r = driver.inverse(tsai, m, variant)
+    ra = np.einsum("nij,kj->nki", m.rotation, tsai.platform_joints)
+    dv = m.position[:, None] + ra - tsai.base_joints
+    length = np.linalg.norm(dv, axis=-1)[..., None]
+    s = dv / length
+    w, wd = m.angular_velocity[:, None], m.angular_acceleration[:, None]
+    va = m.velocity[:, None] + np.cross(w, ra)
+    acc_a = m.acceleration[:, None] + np.cross(wd, ra) + np.cross(w, np.cross(w, ra))
+    ldot = np.sum(s * va, -1, keepdims=True)
+    w_perp = np.cross(s, va) / length
+    lddot = np.sum(s * acc_a, -1, keepdims=True) + length * np.sum(w_perp**2, -1, keepdims=True)
+    wd_perp = (np.cross(s, acc_a) - 2 * ldot * w_perp) / length
+    rot = np.cross(wd_perp, s) + np.cross(w_perp, np.cross(w_perp, s))
+    e1, e2 = tsai.cylinder.com_offset, tsai.piston.com_offset
+    acc_c1 = e1 * rot
+    acc_c2 = (length - e2) * rot + 2 * ldot * np.cross(w_perp, s) + lddot * s
+    m1, m2 = tsai.cylinder.mass, tsai.piston.mass
+    g = tsai.mount.gravity
+    lhs = r.base_joint_force - r.top_joint_force + (m1 + m2) * g
+    rhs = m1 * acc_c1 + m2 * acc_c2
+    assert np.abs(rhs).max() > 1e-2  # the legs really accelerate
+    assert_allclose(lhs, rhs, rtol=0, atol=1e-10 * np.abs(r.base_joint_force).max())
