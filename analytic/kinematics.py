@@ -280,12 +280,28 @@ def _eliminate(aug: np.ndarray, m: int, pivoting: bool) -> bool:
                 row_k = aug[k].copy()
                 aug[k] = np.take_along_axis(aug, idx, axis=0)[0]
                 np.put_along_axis(aug, idx, row_k[None], axis=0)
-        elif np.any(np.abs(aug[k, k]) < PIVOT_THRESHOLD * np.max(np.abs(aug[k:, k]), axis=0)):
-            return False
+        else:
+            col = np.abs(aug[k:, k])
+            if k + 1 < m and np.any(col[0] < PIVOT_THRESHOLD * col[1:].max(axis=0)):
+                return False
         if k + 1 < m:
             f = aug[k + 1:, k] / aug[k, k]
             aug[k + 1:, k + 1:] -= f[:, None] * aug[k, None, k + 1:]
     return True
+
+
+def _pivot_order(a0: np.ndarray) -> np.ndarray:
+    """Row order of partial pivoting for one (m, m) matrix."""
+    m = a0.shape[0]
+    work = a0.astype(float)
+    order = np.arange(m)
+    for k in range(m):
+        p = k + int(np.argmax(np.abs(work[k:, k])))
+        work[[k, p]] = work[[p, k]]
+        order[[k, p]] = order[[p, k]]
+        if work[k, k] != 0.0:
+            work[k + 1:, k:] -= np.outer(work[k + 1:, k] / work[k, k], work[k, k:])
+    return order
 
 
 def solve6(a: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -298,26 +314,24 @@ def solve6(a: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     otherwise the batch is redone with per-sample partial pivoting.
     ``a`` (m, m, n), ``rhs`` (m, k, n) -> (m, k, n). Singular systems give inf/nan.
     """
-    m = a.shape[0]
-    first = np.concatenate([a[:, :, :1], np.eye(m)[:, :, None]], axis=1)
-    order = np.arange(m)
-    for k in range(m):  # pivot order of sample 0
-        p = k + int(np.argmax(np.abs(first[k:, k, 0])))
-        first[[k, p]] = first[[p, k]]
-        order[[k, p]] = order[[p, k]]
-        if first[k, k, 0] != 0.0:
-            first[k + 1:, k:] -= (first[k + 1:, k, 0] / first[k, k, 0])[:, None, None] \
-                * first[k, None, k:]
-    aug = np.concatenate([a, rhs], axis=1)[order]
+    m, n = a.shape[0], a.shape[2]
+    order = _pivot_order(a[:, :, 0])
+    aug = np.empty((m, m + rhs.shape[1], n))
+    for i, o in enumerate(order):  # row copies: much faster than fancy indexing here
+        aug[i, :m] = a[o]
+        aug[i, m:] = rhs[o]
     if not _eliminate(aug, m, pivoting=False):
         aug = np.concatenate([a, rhs], axis=1)
         _eliminate(aug, m, pivoting=True)
-    x = np.empty((m, aug.shape[1] - m, a.shape[2]))
+    x = np.empty((m, aug.shape[1] - m, n))
+    tmp = np.empty(x.shape[1:])
     for k in range(m - 1, -1, -1):
-        acc = aug[k, m:].copy()
+        acc = x[k]
+        acc[...] = aug[k, m:]
         for j in range(k + 1, m):
-            acc -= aug[k, j] * x[j]
-        x[k] = acc / aug[k, k]
+            np.multiply(aug[k, j], x[j], out=tmp)
+            acc -= tmp
+        acc /= aug[k, k]
     return x
 
 
