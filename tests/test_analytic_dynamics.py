@@ -344,3 +344,30 @@ def test_static_drive_torques_balance_gravity_moment(nsrt, variant):
     expect = [-mo[0], -(np.array([0.0, np.cos(e), -np.sin(e)]) @ mo)]
     # ~5e4 N m of gravity moment at 11 m; rounding ~1e-16 relative per term
     assert_allclose(res.drive_torque[0], expect, rtol=0, atol=1e-10 * np.abs(expect).max())
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_fixed_base_closed_form_wrenches_equal_general_formulas(nsrt, variant):
+    """The fixed-base shortcut of analytic.bodies (F1 = m1 (g - e1 sddot),
+    F2 = m2 (g - aa + e2 sddot), n = -(I_n wdot_perp + I_a (lamdot s + lam sdot))) equals the
+    general moving-base formulas (_to_absolute, I wdot + w x I w) evaluated with Om = Omdot = 0.
+    Same physics, different arrangement: agreement to rounding, 1e-12 of the peak value."""
+    from analytic.bodies import VARIANT_SPINS, BaseChunk, MassModel, body_wrenches
+    from analytic.kinematics import LegGeometry, leg_state
+
+    m = sinusoid(nsrt, np.linspace(0.0, 4.0, 41), AMP, 4 * FREQ, PHASE,
+                 elevation=np.radians(30.0))
+    geom, mm = LegGeometry.of(nsrt), MassModel.of(nsrt)
+    p, v, w, vd, wd = (np.ascontiguousarray(x.T)[:, None, :] for x in (
+        m.position, m.velocity, m.angular_velocity, m.acceleration, m.angular_acceleration))
+    rc = np.ascontiguousarray(m.rotation.transpose(1, 2, 0))
+    g = nsrt.mount.gravity_in_base(m.elevation).T[:, None, :]
+    base_spin, top_spin, _ = VARIANT_SPINS[variant]
+    st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin)
+    fixed = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, BaseChunk(None, None, g), geom.b)
+    zero = np.zeros_like(p)
+    general = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, BaseChunk(zero, zero, g),
+                            geom.b)
+    for key in ("f1", "f2", "n1", "n2", "fp", "np_"):
+        a, b = getattr(fixed, key), getattr(general, key)
+        assert_allclose(a, b, rtol=0, atol=1e-12 * np.max(np.abs(b)), err_msg=key)
