@@ -84,12 +84,15 @@ def _generalised_force(st, bw, variant: str, mm: MassModel, geom: LegGeometry,
     z += n2
     mo = None
     if drive:
-        ax = mm.axis_point[:, None, None]
-        acc = cross(geom.b - ax, f1)
-        acc += cross(st.r, f2)
+        acc = cross(st.r, f2)
         acc += z
         # p - r_EB = xp - R c (composite CoM minus its offset)
         mo = acc.sum(1) + cross((bw.xp - bw.c)[:, 0], f2.sum(1))
+        # sum_i (b_i - r_EB) x F1_i: constant lever arms, so a leg-weighted sum (matmul)
+        cb = geom.b[:, :, 0] - mm.axis_point[:, None]
+        for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+            mo[i] += cb[j] @ f1[k]
+            mo[i] -= cb[k] @ f1[j]
     m_extra = None
     if base_spin:
         ns = dot(s, n1 + n2) if with_cyl else dot(s, n1)
