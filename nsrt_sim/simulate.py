@@ -28,12 +28,17 @@ costs ~1e-4 m of tracking error and ~15 % of force at 1 ms.
 
 Recording
 ---------
-At every sample the recorded state is re-evaluated in continuous time (``mj_forward`` and
-``mj_rnePostConstraint`` on a copy of the model with "implicitfast"; see
-:class:`_Recorder`) with the setpoints of that state's own times, so the recorded actuator
-forces are feed-forward plus the PD response to the actual tracking errors. Recorded
-``leg_rate`` is the integrator's velocity state (for the single-step integrators that of
-half a step earlier, ~h/2 lddot).
+The rollout runs one step past the last sample. The recorded state of sample j is the
+integrator's position at ``t_j`` with its velocity synchronised to ``t_j`` (for leapfrog the
+mean of the half-step velocities before and after ``t_j``, second order; recorded
+``leg_rate`` is that velocity), re-evaluated in continuous time (``mj_forward`` on a copy of
+the model with "implicitfast"; see :class:`_Recorder`) with the setpoints at ``t_j``, so the
+recorded actuator forces are feed-forward plus the PD response to the actual tracking
+errors. The closure forces are those of rigid closures at that state under those
+actuator forces (``J qacc = -Jdot qvel``; :func:`_rigid_closure_forces`), which match the
+momentum change the integrator realises over the step; MuJoCo's soft ``efc_force`` at a
+state is not that force (its Baumgarte terms supply ``Jdot qvel`` only on average over the
+steps: 0.6 % of peak off on the Tsai set at every timestep).
 
 Defaults (they meet the targets of tests/test_simulate.py)
 ----------------------------------------------------------
@@ -104,6 +109,9 @@ DEFAULT_MAX_POSITION_ERROR = 1e-3
 DEFAULT_MAX_ORIENTATION_ERROR = 1e-3
 #: Constraint solver tolerance.
 DEFAULT_SOLVER_TOLERANCE = 1e-12
+#: Rotational inertia of a massless yoke in the forward model, as a fraction of the piston's
+#: axial inertia (see :func:`build_model`).
+YOKE_INERTIA_FLOOR = 1e-3
 
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -265,8 +273,24 @@ def build_model(params: PlatformParams, variant: str, *, timestep: float = DEFAU
 
     Motors become ``pid`` actuators with inputs ``pos vel ff`` (gains zero until
     :func:`servo_gains` sets them); closures get the given solref/solimp.
+
+    A massless yoke (``upu``; Tsai's set: yoke mass 0, :mod:`nsrt_sim.mjcf` stand-in
+    1e-10 kg and 1e-10 kg m^2) gets the isotropic rotational inertia
+    :data:`YOKE_INERTIA_FLOOR` x the piston's axial inertia (Tsai: 6.25e-6 kg m^2). MuJoCo
+    scales a constraint's regulariser ``R = (1 - d)/d A_ii`` with the inverse inertia of
+    its bodies (``body_invweight0``); with 1e-10 kg m^2 the weld's rotation rows get
+    ``R`` ~ 1e6, 1e4 times the constraint-space inverse inertia of the piston's spin, so
+    the top U-joint no longer holds the spin (measured on Tsai's motion: weld rotation
+    residual 9e-3 rad, spin rate 0.1 rad/s where the exact one is 0, forces 0.1 % off at
+    all times). The added inertia acts only through the yoke's angular acceleration, i.e.
+    the platform's (the yoke is welded to it): a moment ``I alpha`` of at most
+    ``YOKE_INERTIA_FLOOR I_piston |alpha|`` per top joint (zero for Tsai's translation).
     """
     spec = mjcf.build(params, variant)
+    if variant == "upu" and params.yoke.mass == 0:
+        floor = YOKE_INERTIA_FLOOR * params.piston.inertia_axial
+        for i in range(1, 7):
+            spec.body(f"yoke{i}").fullinertia = [floor, floor, floor, 0.0, 0.0, 0.0]
     spec.option.timestep = float(timestep)
     spec.option.integrator = INTEGRATORS[integrator]
     spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
@@ -384,6 +408,9 @@ class _Ids:
 def _ids(m: mujoco.MjModel, d: mujoco.MjData, variant: str, fixed: bool) -> _Ids:
     mujoco.mj_fwdPosition(m, d)
     eq = d.efc_type[:d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    if not np.all(eq):  # _rigid_closure_forces assumes closure rows only
+        raise SimulationOptionError("simulate: the model has active constraints other than "
+                                    "the closures (contacts or limits)")
     rows = []
     for i in range(1, 7):
         r = np.flatnonzero(eq & (d.efc_id[:d.nefc] == m.equality(f"closure{i}").id))
@@ -405,16 +432,24 @@ def _ids(m: mujoco.MjModel, d: mujoco.MjData, variant: str, fixed: bool) -> _Ids
 class _Recorder:
     """Per-sample outputs, filled by :meth:`record` from a state and its controls.
 
-    States are evaluated in continuous time: under "discrete" MuJoCo's constraint forces
-    are those of the implicit step (solved in the metric ``M + hD + h^2 K``, which with stiff
-    servos on light pistons differs from the physical forces by ~10 %), so the recording
-    uses a copy of the model with "implicitfast", whose ``mj_forward`` is continuous-time.
+    The recorded state of sample j is the integrator's position ``q_j`` at ``t_j`` with the
+    velocity synchronised to ``t_j`` (:func:`_synchronised_velocity`), evaluated in
+    continuous time on a copy of the model with "implicitfast" (under "discrete" MuJoCo's
+    constraint forces are those of the implicit step, solved in the metric
+    ``M + hD + h^2 K``, which with stiff servos on light pistons differs from the physical
+    forces by ~10 %). The closure forces are those of rigid closures at that state
+    (:func:`_rigid_closure_forces`), not MuJoCo's soft-constraint ``efc_force`` of the
+    state: that one lacks the ``Jdot qvel`` term and gets it, during stepping, from its
+    Baumgarte spring ``-b J qvel - k r``, whose value at one state is not the constraint
+    acceleration the steps realised (measured on the Tsai set: 0.6 % of peak off at every
+    sample, for any timestep).
     """
 
     def __init__(self, m: mujoco.MjModel, ids: _Ids, n: int):
         m = copy.deepcopy(m)
         m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         self.m, self.d, self.ids = m, mujoco.MjData(m), ids
+        self.d_probe = mujoco.MjData(m)  # for Jdot qvel (see _closure_jdot_qvel)
         z3 = np.zeros((n, 6, 3))
         self.out = {
             "actuator": np.zeros((n, m.nactuator)), "leg_length": np.zeros((n, 6)),
@@ -424,11 +459,13 @@ class _Recorder:
             "spin": np.zeros((n, 6)), "mount": np.zeros((n, 2)),
         }
 
-    def record(self, j: int, state: np.ndarray, ctrl: np.ndarray) -> None:
+    def record(self, j: int, state: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray) -> None:
         m, d, ix, o = self.m, self.d, self.ids, self.out
         mujoco.mj_setState(m, d, state, _FULLPHYSICS)
+        d.qvel[:] = qvel
         d.ctrl[:] = ctrl
         mujoco.mj_forward(m, d)
+        _rigid_closure_forces(m, d, self.d_probe)
         mujoco.mj_rnePostConstraint(m, d)
         Rb = d.xmat[ix.base].reshape(3, 3)
         xb = d.xpos[ix.base]
@@ -457,6 +494,63 @@ class _Recorder:
             # connect rows: world force on body1 (the piston) from the platform.
             o["top_f"][j] = -d.efc_force[ix.closure_rows] @ Rb
         o["residual"][j] = np.abs(d.efc_pos[ix.closure_rows]).max()
+
+
+def _synchronised_velocity(v_k: np.ndarray, v_next: np.ndarray, v_at: float) -> np.ndarray:
+    """Velocity at the sample time from two consecutive velocity states, (nv,).
+
+    A state velocity belongs to ``t + v_at h`` (``_TIMING``: -1/2 for the leapfrog-type
+    integrators, 0 for RK4), the next one to a step later; linear interpolation to ``t``
+    (for leapfrog the mean of the two half-step velocities) is second-order accurate.
+    """
+    return v_k - v_at * (v_next - v_k)
+
+
+def _closure_jdot_qvel(m: mujoco.MjModel, d: mujoco.MjData, probe: mujoco.MjData,
+                       rows: np.ndarray) -> np.ndarray:
+    """``Jdot qvel`` (nc,) of the closure rows at the state of ``d``.
+
+    The second central difference of the residuals ``efc_pos`` along the constant-velocity
+    path ``q(s) = q (+) s qvel`` (``mj_integratePos``): ``d2r/ds2 = Jdot qvel`` exactly since
+    the path has zero acceleration. The step ``s`` moves the fastest coordinate by 1e-4
+    (m or rad): truncation ~1e-8 relative, round-off ~1e-16 m / (1e-4 / |qvel|)^2.
+    """
+    vmax = float(np.max(np.abs(d.qvel)))
+    if vmax == 0.0:
+        return np.zeros(rows.size)
+    s = 1e-4 / vmax
+    r = []
+    for sign in (1.0, -1.0):
+        probe.qpos[:] = d.qpos
+        mujoco.mj_integratePos(m, probe.qpos, d.qvel, sign * s)
+        mujoco.mj_kinematics(m, probe)
+        mujoco.mj_comPos(m, probe)
+        mujoco.mj_makeConstraint(m, probe)
+        r.append(probe.efc_pos[rows])
+    return (r[0] - 2.0 * d.efc_pos[rows] + r[1]) / (s * s)
+
+
+def _rigid_closure_forces(m: mujoco.MjModel, d: mujoco.MjData, probe: mujoco.MjData) -> None:
+    """Replace the soft closure forces of ``d`` (after ``mj_forward``) by rigid ones.
+
+    With the state's applied forces (``qacc_smooth``: actuators, gravity, bias) the closure
+    multipliers ``f`` are those that keep the closures' acceleration at that of rigid
+    joints, ``J qacc = -Jdot qvel``: ``(J M^-1 J^T) f = -Jdot qvel - J qacc_smooth``;
+    ``efc_force`` and ``qacc = qacc_smooth + M^-1 J^T f`` are overwritten so that
+    ``mj_rnePostConstraint`` gives the matching body wrenches. These are the forces the
+    simulation transmits: they agree with the momentum change the integrator realises over
+    a step (central difference of the velocity states) to ~1e-5 of peak at 1 ms on the
+    Tsai set (tests/test_simulate.py), falling with timestep^2; MuJoCo's soft ``efc_force``
+    of the same state stays 0.6 % off.
+    """
+    rows = np.arange(d.nefc)  # closures only: no contacts or limits in the mechanism
+    J = _equality_jacobian(m, d)
+    MiJt = np.zeros((rows.size, m.nv))
+    mujoco.mj_solveM(m, d, MiJt, J)  # rows of (M^-1 J^T)^T
+    rhs = -_closure_jdot_qvel(m, d, probe, rows) - J @ d.qacc_smooth
+    f = np.linalg.solve(J @ MiJt.T, rhs)
+    d.efc_force[:d.nefc] = f
+    d.qacc[:] = d.qacc_smooth + f @ MiJt
 
 
 # --------------------------------------------------------------------------- main
@@ -567,42 +661,51 @@ def simulate(
     ids = _ids(m, d, variant, fixed)
 
     # Controls per step (see _TIMING) and, for recording, at the sample states' own times.
+    # One step beyond the last sample gives its synchronised velocity.
     first = np.concatenate([[0], np.cumsum(nsub)])  # step index at which sample j starts
     nstep = int(first[-1])
     h = np.repeat(np.diff(t) / np.maximum(nsub, 1), nsub)
-    tau = np.repeat(t[:-1], nsub) + (np.arange(nstep) - np.repeat(first[:-1], nsub)) * h
-    # (Up to half a step beyond the first/last sample the interpolants extrapolate.)
+    h = np.append(h, h[-1] if h.size else timestep)
+    tau = np.append(np.repeat(t[:-1], nsub)
+                    + (np.arange(nstep) - np.repeat(first[:-1], nsub)) * h[:-1], t[-1])
+    # (Up to 1.5 steps beyond the last sample the interpolants extrapolate.)
     ctrl = _ctrl_table(m, *_references(motion, inv, fixed, tau + pos_at * h, tau + vel_at * h,
                                        tau + ff_at * h))
-    ctrl_sample = _ctrl_table(m, *_references(motion, inv, fixed, t, t + v_at * timestep, t))
+    ctrl_sample = _ctrl_table(m, *_references(motion, inv, fixed, t, t, t))
 
     rec = _Recorder(m, ids, n)
     d.ctrl[:] = ctrl_sample[0]
     mujoco.mj_forward(m, d)
     state = np.zeros(mujoco.mj_stateSize(m, _FULLPHYSICS))
     mujoco.mj_getState(m, d, state, _FULLPHYSICS)
-    rec.record(0, state, ctrl_sample[0])
-    _check_tracking(rec, motion, 0, 1, max_position_error, max_orientation_error)
+    nq = m.nq
 
     b = mjbatch.Batch(m, nsim=1, nthread=1)
     t_setup = clock()
     t_roll = 0.0
     mujoco.mj_getState(m, d, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
     nwarn = b.warning[0, :, 1].copy()
-    j_done = 1
-    for c0 in range(0, nstep, _CHUNK_STEPS):
-        c1 = min(c0 + _CHUNK_STEPS, nstep)
+    j_done = 0
+    prev = state[None]  # the state after step c0 (here: the initial state)
+    for c0 in range(0, nstep + 1, _CHUNK_STEPS):
+        c1 = min(c0 + _CHUNK_STEPS, nstep + 1)
         t0 = clock()
         out = b.rollout(c1 - c0, ctrl[None, c0:c1], record=[_FULLPHYSICS])
         t_roll += clock() - t0
         st = out[_FULLPHYSICS][0]
         _check_rollout(m, b, nwarn, st, t[0] + np.cumsum(np.r_[0, h])[c0 + 1:c1 + 1])
-        j_end = int(np.searchsorted(first, c1, side="right"))
+        st = np.concatenate([prev, st])  # states after steps c0 .. c1
+        # sample j is the state after step first[j]; its velocity needs the next state.
+        j_end = int(np.searchsorted(first, c1 - 1, side="right"))
         for j in range(j_done, j_end):
-            rec.record(j, st[first[j] - c0 - 1], ctrl_sample[j])
+            k = first[j] - c0
+            qv = _synchronised_velocity(st[k, 1 + nq:1 + nq + m.nv],
+                                        st[k + 1, 1 + nq:1 + nq + m.nv], v_at)
+            rec.record(j, st[k], qv, ctrl_sample[j])
         _check_tracking(rec, motion, j_done, j_end, max_position_error,
                         max_orientation_error)
         j_done = j_end
+        prev = st[-1:]
 
     o = rec.out
     na = 6

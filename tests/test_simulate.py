@@ -98,8 +98,12 @@ def test_static_platform_newton(nsrt):
     weight = m_side * nsrt.gravity_in_base(e)[0]
     total = res.top_joint_force.sum(axis=1)  # (N, 3) force of the legs on the platform side
     # Residual platform acceleration is ~ pose error / (servo time)^2 < 1e-5 m * (2 pi 20)^2
-    # ~ 0.2 m/s^2 at most; in practice the platform is still: 1e-4 of its weight.
-    assert_allclose(total + weight, 0.0, atol=1e-4 * np.linalg.norm(weight))
+    # ~ 0.2 m/s^2 at most; in practice the platform is still: 1e-4 of its weight. The first
+    # 50 ms (25 closure time constants) are left out: the exactly assembled start sags to the
+    # closures' static deflection (1.3e-7 m) and the recorded forces, those transmitted at
+    # the synchronised state, show that settling (0.77 N at t = 0, 2e-3 N at 50 ms).
+    settled = motion.t >= 0.05
+    assert_allclose(total[settled] + weight, 0.0, atol=1e-4 * np.linalg.norm(weight))
 
 
 def test_tsai_fixed_mount(tsai):
