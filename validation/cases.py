@@ -35,6 +35,13 @@ REASON_FORWARD = ("forward simulation under PD + feed-forward with stiff soft cl
                   "(issue 3/4: forces within 0.1 % of peak)")
 REASON_TRACK = "tracking target of the forward simulation (issue 3)"
 
+#: Forward-simulation timestep (s) per parameter set, where it differs from the engine's
+#: default (1 ms). Tsai's motion (3 rad/s, 0.2 m amplitude: ~20x NSRT's accelerations) on
+#: light bodies makes the closures' start-up settling 0.14-0.15 % of the peak force in the
+#: first samples at 1 ms; the soft-closure deflection scales with timestep^2 (solref = 2 h),
+#: and at 0.5 ms the start-up error is ~8e-4 of the peak.
+FORWARD_TIMESTEP = {"tsai2000": 5e-4}
+
 
 @dataclass(frozen=True)
 class MotionSpec:
@@ -86,16 +93,31 @@ class MotionSpec:
 
 @dataclass(frozen=True)
 class Run:
-    """One engine run: engine, variant and whether the base motion is held (gravity only)."""
+    """One engine run: engine, variant, whether the base motion is held (gravity only) and
+    engine options.
+
+    Attributes
+    ----------
+    engine, variant : str
+    hold_base : bool, zero base rates and accelerations (gravity-only model)
+    options : tuple of (name, value), keyword arguments for the engine (e.g.
+        ``(("timestep", 5e-4),)`` for the forward simulation); hashable, so runs with
+        different options are cached apart
+    """
 
     engine: str
     variant: str
     hold_base: bool = False
+    options: tuple[tuple[str, object], ...] = ()
 
     @property
     def label(self) -> str:
-        """E.g. ``mujoco-inverse upu`` or ``analytic exact (base held)``."""
-        return f"{self.engine} {self.variant}" + (" (base held)" if self.hold_base else "")
+        """E.g. ``mujoco-inverse upu``, ``analytic exact (base held)`` or
+        ``mujoco-forward upu (timestep=0.0005)``."""
+        opts = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                         for k, v in self.options)
+        return (f"{self.engine} {self.variant}" + (" (base held)" if self.hold_base else "")
+                + (f" ({opts})" if opts else ""))
 
     @property
     def slug(self) -> str:
@@ -197,11 +219,20 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
     fwd_specs = [(fwd_quick, True), (default, False)]
     if params.default_motion.duration <= 2.0:  # the default motion is already short
         fwd_specs = [(default, True)]
+    fwd_opts: tuple[tuple[str, object], ...] = ()
+    fwd_reason = REASON_FORWARD
+    if tag in FORWARD_TIMESTEP:
+        h = FORWARD_TIMESTEP[tag]
+        fwd_opts = (("timestep", h),)
+        fwd_reason += (f"; run at timestep {h * 1e3:g} ms (default 1 ms): this set's fast "
+                       "motion on light bodies needs the finer step for the closures' "
+                       "start-up settling, whose soft deflection scales with timestep^2")
     for a_var, m_var in _PAIRS:
         for spec, quick in fwd_specs:
             out.append(Case(f"{tag}/forward-{m_var}/{spec.label}", path, spec, "forward",
-                            Run("analytic", a_var), Run("mujoco-forward", m_var),
-                            _forward_fields(el), _BOUNDS, REASON_FORWARD,
+                            Run("analytic", a_var), Run("mujoco-forward", m_var, False,
+                                                         fwd_opts),
+                            _forward_fields(el), _BOUNDS, fwd_reason,
                             quick=quick and m_var == "upu"))
     if el:
         out.append(Case(f"{tag}/forward-upu/{full_slew.label}", path, full_slew, "forward",

@@ -70,7 +70,8 @@ class _Runner:
             if run.hold_base:
                 m = motions.hold_base(m)
             try:
-                r = engines.run(run.engine, run.variant, self.load(case.params), m)
+                r = engines.run(run.engine, run.variant, self.load(case.params), m,
+                                **dict(run.options))
                 self.engine_time[run.engine] = (self.engine_time.get(run.engine, 0.0)
                                                 + r.meta["wall_time_s"])
                 self.results[key] = r
