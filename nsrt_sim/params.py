@@ -7,6 +7,7 @@ The TOML schema is documented inside the shipped files (``models/nsrt.toml``,
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import math
 import tomllib
@@ -224,10 +225,20 @@ class _Reader:
     def raw(self, key: str, default: Any = ...) -> Any:
         if key not in self.table:
             if default is ...:
-                raise self.err(key, "is missing")
+                raise self.err(key, "is missing" + self._misspelt_hint(key))
             return default
         self.used.add(key)
         return self.table[key]
+
+    def _misspelt_hint(self, key: str) -> str:
+        # A missing key is most often a typo of a key that is present: name it.
+        unused = [k for k in self.table if k not in self.used]
+        close = difflib.get_close_matches(key, unused, n=1, cutoff=0.6)
+        if close:
+            return f" (found unknown key {close[0]!r}: a misspelling of {key!r}?)"
+        if unused:
+            return f" (unknown keys here: {sorted(unused)})"
+        return ""
 
     def sub(self, key: str, required: bool = True) -> _Reader | None:
         v = self.raw(key, ... if required else None)
@@ -289,13 +300,16 @@ def _check_inertia(r: _Reader, key: str, inertia: np.ndarray, allow_zero: bool =
                          "(I3 <= I1 + I2)")
 
 
-def _leg_body(r: _Reader, offset_key: str) -> LegBody:
+def _leg_body(r: _Reader, offset_key: str, max_leg: float) -> LegBody:
     body = LegBody(
         mass=r.number("mass", positive=True),
         com_offset=r.number(offset_key, nonneg=True),
         inertia_normal=r.number("inertia_normal", positive=True),
         inertia_axial=r.number("inertia_axial", positive=True),
     )
+    if body.com_offset > max_leg:
+        raise r.err(offset_key, f"{body.com_offset:.6g} m puts the centre of mass beyond the "
+                    f"longest leg ({max_leg:.6g} m): it is measured from the leg's own joint")
     # Axisymmetric principal moments (I_n, I_n, I_a): triangle inequality I_a <= 2 I_n.
     if body.inertia_axial > 2.0 * body.inertia_normal * (1 + 1e-12):
         raise r.err("inertia_axial", f"{body.inertia_axial} > 2 * inertia_normal "
@@ -417,6 +431,9 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     geo.check_unknown()
 
     st = top.sub("stroke")
+    if not (st.has("half_range") or st.has("min_length") or st.has("max_length")):
+        raise st.err("half_range", "is missing: give half_range, or min_length and max_length"
+                     + st._misspelt_hint("half_range"))
     if st.has("half_range"):
         hr = st.number("half_range", positive=True)
         lmin, lmax = l0 - hr, l0 + hr
@@ -443,8 +460,8 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     _check_inertia(pl, "inertia", platform.inertia)
     pl.check_unknown()
 
-    cyl = _leg_body(top.sub("cylinder"), "com_from_base_joint")
-    pis = _leg_body(top.sub("piston"), "com_from_platform_joint")
+    cyl = _leg_body(top.sub("cylinder"), "com_from_base_joint", float(lmax.max()))
+    pis = _leg_body(top.sub("piston"), "com_from_platform_joint", float(lmax.max()))
 
     yk = top.sub("yoke")
     yoke = RigidBody(yk.number("mass", nonneg=True), np.zeros(3), yk.array("inertia", (3, 3)))

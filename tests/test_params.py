@@ -197,6 +197,14 @@ BAD = [
      "must be a table"),
     ("bad boolean", NSRT_TOML, "estimate = true", "estimate = 1", "meta.estimate",
      "must be true or false"),
+    # A typo of a required key names the typo, not only the key it made missing.
+    ("misspelt key", NSRT_TOML, "com = [0.0, 0.0, 0.25]", "comm = [0.0, 0.0, 0.25]",
+     "platform.com", "found unknown key 'comm': a misspelling of 'com'?"),
+    ("misspelt stroke", NSRT_TOML, "half_range = 0.10", "half_rang = 0.10",
+     "stroke.half_range", "found unknown key 'half_rang'"),
+    ("CoM beyond the leg", NSRT_TOML, "com_from_base_joint = 0.32",
+     "com_from_base_joint = 3.2", "cylinder.com_from_base_joint",
+     "beyond the longest leg"),
 ]
 
 
