@@ -70,6 +70,8 @@ ASSEMBLY_MAX_ITER = 8
 MAX_CONDITION = 1e8
 #: Tolerance (m) on the stroke limits.
 STROKE_TOL = 1e-9
+#: Samples per chunk of the batched linear algebra in :meth:`InverseDriver.run`.
+CHUNK = 512
 
 
 class DriverError(ValueError):
@@ -196,19 +198,21 @@ def _rotate(axis: np.ndarray, angle: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
-                    rotation: np.ndarray) -> np.ndarray:
+                    rotation: np.ndarray,
+                    frames: dict[str, np.ndarray] | None = None) -> np.ndarray:
     """Closed-form leg joint positions for platform poses (the assembly's starting point).
 
     Parameters
     ----------
     position : (N, 3) m, platform origin in B; rotation : (N, 3, 3) platform2base
+    frames : ``mjcf.leg_frames(params)`` if already at hand (computed otherwise)
 
     Returns
     -------
     (N, 6, k) joint positions per leg in the order base_u_a, base_u_b, slide (m), spin,
     top_u_a, top_u_b (rad; ``ups``: the first three).
     """
-    g = mjcf.leg_frames(params)
+    g = mjcf.leg_frames(params) if frames is None else frames
     Rc0 = g["R_c0"]  # (6, 3, 3) cylinder2base at home
 
     def loc(v: np.ndarray) -> np.ndarray:  # base -> home cylinder coordinates
@@ -222,17 +226,17 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
     ta, tb = _u_angles(h1, g2, z, loc(d / length[..., None]))
     cols = [ta, tb, length]
     if variant == "upu":
-        def to_cyl(v: np.ndarray) -> np.ndarray:
-            # R_c^T v with R_c = R_c0 Rot(h1, ta) Rot(g2, tb) (cylinder2base now)
-            return _rotate(g2, -tb, _rotate(h1, -ta, loc(v)))
-
         h4l, k3l = loc(g["h4"]), loc(g["k3"])
         R0t = params.home_rotation.T
-        h4_now = np.swapaxes(rotation @ (R0t @ g["h4"].T), 1, 2)  # (n, 6, 3) in B
-        k3_now = np.swapaxes(rotation @ (R0t @ g["k3"].T), 1, 2)  # k3 carried by the yoke
-        phi, t3 = _u_angles(z, k3l, h4l, to_cyl(h4_now))
+        # h4 and k3 (carried by the yoke) now, in B, stacked: (n, 6, 2, 3)
+        hk_now = np.swapaxes(rotation @ (R0t @ np.concatenate([g["h4"], g["k3"]]).T), 1, 2)
+        hk_now = np.swapaxes(hk_now.reshape(-1, 2, 6, 3), 1, 2)
+        # R_c^T v with R_c = R_c0 Rot(h1, ta) Rot(g2, tb) (cylinder2base now), both at once
+        hk = (hk_now[..., None, :] @ Rc0[:, None])[..., 0, :]
+        hk = _rotate(g2[:, None], -tb[..., None], _rotate(h1[:, None], -ta[..., None], hk))
+        phi, t3 = _u_angles(z, k3l, h4l, hk[:, :, 0])
         # The yoke's k3 after spin and top_u_a, in yoke-home coordinates: a turn about h4.
-        u = _rotate(k3l, -t3, _rotate(z, -phi, to_cyl(k3_now)))
+        u = _rotate(k3l, -t3, _rotate(z, -phi, hk[:, :, 1]))
         t4 = np.arctan2(np.sum(_cross(k3l, u) * h4l, -1), np.sum(k3l * u, -1))
         cols += [phi, t3, t4]
     return np.stack(cols, -1)
@@ -266,6 +270,7 @@ class InverseDriver:
         self.model_free.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
         self.data_free = mujoco.MjData(self.model_free)
         self.ix = _index(self.model, variant, self.fixed)
+        self.frames = mjcf.leg_frames(params)
         m = self.model
         if (np.any(m.dof_armature) or np.any(m.dof_damping) or np.any(m.jnt_stiffness)
                 or np.any(m.dof_frictionloss) or np.any(m.body_gravcomp)):
@@ -322,7 +327,8 @@ class InverseDriver:
     def _assemble(self, motion: Motion) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         ix, n = self.ix, len(motion)
         qpos = self._qpos_independent(motion)
-        start = leg_joint_start(self.params, self.variant, motion.position, motion.rotation)
+        start = leg_joint_start(self.params, self.variant, motion.position, motion.rotation,
+                                self.frames)
         if not np.all(np.isfinite(start)):
             k = int(np.argmax(~np.all(np.isfinite(start), axis=(1, 2))))
             raise DriverError(f"assembly failed at t = {motion.t[k]:.6g} s (leg direction at "
@@ -404,8 +410,8 @@ class InverseDriver:
 
     def run(self, motion: Motion) -> Result:
         """Exact inverse dynamics along ``motion`` (see :func:`inverse`)."""
-        p, ix, t = self.params, self.ix, motion.t
-        n, nr = len(motion), ix.neq_rows
+        p, t = self.params, motion.t
+        n = len(motion)
         if self.fixed and (motion.moving_base or np.any(motion.elevation)
                            or np.any(motion.azimuth)):
             raise DriverError(f"{p.name} has a fixed mount: the motion must not move the base")
@@ -420,6 +426,30 @@ class InverseDriver:
                               f"{length[k, i]:.6g} m not in [{p.leg_length_min[i]:.6g}, "
                               f"{p.leg_length_max[i]:.6g}] m")
 
+        # The batched numpy work runs in chunks of CHUNK samples: its (chunk, 6, 6, 6)
+        # temporaries then stay in cache and below malloc's mmap threshold (whole-motion
+        # temporaries cost a page-fault storm per operation, ~30 % of the run time).
+        parts = [self._run_chunk(motion.select(slice(k, k + CHUNK)))
+                 for k in range(0, max(n, 1), CHUNK)]
+        out = {k: (np.concatenate([q[k] for q in parts]) if len(parts) > 1 else parts[0][k])
+               for k in parts[0]}
+        # Condition check after all chunks: assembly errors anywhere come first, as before.
+        cond = out.pop("condition")
+        if np.any(~np.isfinite(cond) | (cond > MAX_CONDITION)):
+            k = int(np.argmax(~np.isfinite(cond) | (cond > MAX_CONDITION)))
+            raise DriverError(f"near-singular pose at t = {t[k]:.6g} s (condition number "
+                              f"{cond[k]:.3g} > {MAX_CONDITION:.0e})")
+        extras = {k: out.pop(k) for k in ("closure_multiplier", "closure_rotation_residual",
+                                          "qpos", "qvel", "qacc") if k in out}
+        return Result(
+            t=np.array(t), condition=cond, **out, extras=extras,
+            meta={"engine": "mujoco", "variant": self.variant, "mujoco": mujoco.__version__,
+                  "params": p.name, "params_sha256": p.sha256, "motion": motion.name},
+        )
+
+    def _run_chunk(self, motion: Motion) -> dict[str, np.ndarray]:
+        """Result arrays (and unchecked ``condition``) of :meth:`run` for a few samples."""
+        ix, n, nr = self.ix, len(motion), self.ix.neq_rows
         qpos, pos = self._assemble(motion)
         cdof, xpos, c = pos["cdof"], pos["xpos"], pos["com"]
         x = xpos[:, ix.pistons]  # (n, 6, 3) top joint centres (world)
@@ -510,10 +540,6 @@ class InverseDriver:
         cond_leg = (np.abs(C).sum(-1).max(-1) * np.abs(Cinv).sum(-1).max(-1)).max(-1)
         cond_s = np.abs(S).sum(-1).max(-1) * np.abs(Sinv).sum(-1).max(-1)
         cond = np.maximum(cond_leg, cond_s)
-        if np.any(~np.isfinite(cond) | (cond > MAX_CONDITION)):
-            k = int(np.argmax(~np.isfinite(cond) | (cond > MAX_CONDITION)))
-            raise DriverError(f"near-singular pose at t = {t[k]:.6g} s (condition number "
-                              f"{cond[k]:.3g} > {MAX_CONDITION:.0e})")
 
         # Reactions from the interaction wrenches (about c: [moment; force]).
         Rbase = pos["xmat"].reshape(n, 3, 3)
@@ -541,17 +567,13 @@ class InverseDriver:
             extras["closure_rotation_residual"] = np.abs(
                 pos["res"].reshape(n, 6, nr)[..., 3:]).max(axis=(1, 2))
         spin = (qvel[:, ix.leg_dofs[:, ix.spin]] if ix.spin >= 0 else np.zeros((n, 6)))
-        return Result(
-            t=np.array(t), actuator_force=tau,
-            leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
+        return dict(
+            actuator_force=tau, leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
             leg_rate=qvel[:, ix.leg_dofs[:, ix.slide]], drive_torque=drive,
             top_joint_force=to_base(top_f), top_joint_moment=to_base(top_m),
             base_joint_force=to_base(base_f), base_joint_moment=to_base(base_m),
             passive_rotation_rate=spin, closure_residual=resid_pos, condition=cond,
-            extras={**extras, "qpos": qpos, "qvel": qvel, "qacc": qacc},
-            meta={"engine": "mujoco", "variant": self.variant, "mujoco": mujoco.__version__,
-                  "params": p.name, "params_sha256": p.sha256, "motion": motion.name},
-        )
+            **extras, qpos=qpos, qvel=qvel, qacc=qacc)
 
 
 def inverse(params: PlatformParams, motion: Motion, variant: str = "upu") -> Result:
