@@ -36,7 +36,8 @@ class Inspection:
     worst : dict or None, the largest discrepancy (field, comparison, joint 1..6, component,
         time s, value, unit, relative to the field's peak)
     residuals : dict, engine -> max/mean closure residual (m) or None
-    condition : dict, engine -> max/median condition number or None
+    condition : dict, engine -> max/median condition number, its kind and description (each
+        engine defines its own number: not comparable), or None
     files : list of str
     text : str, the terminal summary
     """
@@ -124,7 +125,10 @@ def inspect_case(params: PlatformParams, motion: Motion, out: str | Path | None 
                          "field": f, "unit": d["unit"], **d["worst"]}
         comparisons[eng] = comp
     residuals = {e: _stats(r.closure_residual) for e, r in runs.items()}
-    condition = {e: _stats(r.condition) for e, r in runs.items()}
+    # Each engine's condition number is its own kind (never compared): name the kind.
+    condition = {e: None if r.condition is None else
+                 {**_stats(r.condition), "kind": result_io.condition_kind(r),
+                  "description": result_io.condition_label(r)} for e, r in runs.items()}
     files: list[str] = []
     if out is not None:
         files = _write(Path(out), motion, ref, runs, comparisons, residuals, condition, worst,
@@ -161,7 +165,8 @@ def _write(out: Path, motion: Motion, ref: Result, runs: dict[str, Result], comp
             if isinstance(d, dict):
                 for j in range(6):
                     for c in range(3):
-                        lines.append(f"{eng},{f},{j + 1},{_COMP[c]},{d['max_abs'][j, c]!r},"
+                        lines.append(f"{eng},{f},{j + 1},{_COMP[c]},"
+                                     f"{result_io.csv_number(d['max_abs'][j, c])},"
                                      f"{d['unit']}")
     p = out / "joint_max_discrepancy.csv"
     p.write_text("\n".join(lines) + "\n")
@@ -174,28 +179,49 @@ def _write(out: Path, motion: Motion, ref: Result, runs: dict[str, Result], comp
                "environment": _env()}
     files.append(result_io.write_json(out / "inspect.json", summary))
     if plot:
+        el = elevation_text(motion)
         for f in JOINT_FIELDS:
+            unit = FIELD_UNITS[f][0]
+            what = f.replace("_", " ")
+            # The reactions themselves, so a discrepancy can be judged against the signal.
+            models = [(f"analytic {av}", ref)] + [(f"{e} {mv}", r) for e, r in runs.items()]
+            series = [(lab, r.t, np.linalg.norm(getattr(r, f), axis=-1)) for lab, r in models
+                      if getattr(r, f) is not None]
+            if series:
+                files.append(plots.joint_series(
+                    out / f"reaction_{f}.png", series,
+                    f"|{what}| per joint: analytic vs MuJoCo, {motion.name}, {el}",
+                    f"|{what}| ({unit})"))
             series = [(f"|{eng} {mv} - analytic {av}|", comparisons[eng][f]["norm_series"])
                       for eng in comparisons if isinstance(comparisons[eng][f], dict)]
             if series:
-                unit = FIELD_UNITS[f][0]
                 files.append(plots.joint_discrepancy(
                     out / f"discrepancy_{f}.png", ref.t, series,
-                    f"{f.replace('_', ' ')}: MuJoCo closure vs analytic reaction, "
-                    f"{motion.name}", f"|difference| ({unit})"))
+                    f"{what}: MuJoCo closure vs analytic reaction, {motion.name}, {el}",
+                    f"|difference| ({unit})"))
         res_series = [(f"{e} {mv}", r.closure_residual) for e, r in runs.items()
                       if r.closure_residual is not None and len(r.t) == len(ref.t)]
         if res_series:
             files.append(plots.time_series(out / "closure_residual.png", ref.t, res_series,
-                                           f"Closure residual, {motion.name}",
+                                           f"Closure residual, {motion.name}, {el}",
                                            "closure residual (m)", log=True))
-        cond = [(f"{e} {mv}", r.condition) for e, r in runs.items()
+        cond = [(f"{e} {mv}: {result_io.condition_label(r)}", r.condition)
+                for e, r in runs.items()
                 if r.condition is not None and len(r.t) == len(ref.t)]
         if cond:
-            files.append(plots.time_series(out / "condition.png", ref.t, cond,
-                                           f"Projection condition number, {motion.name}",
-                                           "condition number (1)", log=True))
+            files.append(plots.time_series(
+                out / "condition.png", ref.t, cond,
+                f"Condition number (each engine's own definition: not comparable), "
+                f"{motion.name}, {el}", "condition number (1)", log=True))
     return [str(Path(f).relative_to(out)) for f in files]
+
+
+def elevation_text(motion: Motion) -> str:
+    """The motion's elevation for plot titles: ``"E = 45 deg"`` or ``"E = 10..80 deg"``."""
+    e = np.degrees(np.asarray(motion.elevation, float))
+    if e.size == 0 or np.ptp(e) < 1e-9:
+        return f"E = {e[0]:.4g} deg" if e.size else "E = n/a"
+    return f"E = {e.min():.4g}..{e.max():.4g} deg"
 
 
 def _env() -> dict:
@@ -207,7 +233,8 @@ def _env() -> dict:
 def format_inspection(comparisons: dict, worst: dict | None, residuals: dict, condition: dict,
                       av: str, mv: str, motion: Motion) -> str:
     """Short terminal summary."""
-    lines = [f"inspect: {motion.name}, {len(motion)} samples; analytic {av} vs MuJoCo {mv}"]
+    lines = [f"inspect: {motion.name}, {elevation_text(motion)}, {len(motion)} samples; "
+             f"analytic {av} vs MuJoCo {mv}"]
     for eng, comp in comparisons.items():
         lines.append(f"{eng} {mv} - analytic {av}: max |difference| per joint 1..6")
         for f, d in comp.items():
@@ -225,6 +252,7 @@ def format_inspection(comparisons: dict, worst: dict | None, residuals: dict, co
     for eng in comparisons:
         r, c = residuals.get(eng), condition.get(eng)
         rs = "n/a (not produced)" if r is None else f"max {r['max']:.3g} m, mean {r['mean']:.3g} m"
-        cs = "n/a (not produced)" if c is None else f"max {c['max']:.4g}, median {c['median']:.4g}"
+        cs = ("n/a (not produced)" if c is None else
+              f"max {c['max']:.4g}, median {c['median']:.4g} ({c['description']})")
         lines.append(f"{eng}: closure residual {rs}; condition number {cs}")
     return "\n".join(lines)

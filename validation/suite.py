@@ -232,8 +232,9 @@ def _write_outputs(out: Path, runner: _Runner, main: PlatformParams, checks: lis
     with (out / "checks.csv").open("w") as f:
         f.write("case,check,metric,value,tolerance,unit,status,reason\n")
         for c in checks:
-            row = [c.case, c.check, c.metric, "" if c.value is None else repr(c.value),
-                   "" if c.tolerance is None else repr(c.tolerance), c.unit, c.status, c.reason]
+            num = result_io.csv_number  # repr of a numpy scalar is "np.float64(...)"
+            row = [c.case, c.check, c.metric, "" if c.value is None else num(c.value),
+                   "" if c.tolerance is None else num(c.tolerance), c.unit, c.status, c.reason]
             f.write(",".join('"' + str(x).replace('"', "'") + '"' for x in row) + "\n")
 
 

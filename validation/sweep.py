@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from nsrt_sim import plots, result_io
+from nsrt_sim import plots, result_io, trajectory
 from nsrt_sim.params import FixedMount, PlatformParams, load_params
-from nsrt_sim.trajectory import MotionError
+from nsrt_sim.trajectory import Motion, MotionError
 
 from . import engines, motions
 
@@ -51,6 +51,9 @@ class SweepConfig:
     duration, sample_rate : float or None, s and Hz
     engine : "analytic", "mujoco" or "both"
     analytic_variant, mujoco_variant : str
+    motion_file : str or None, a CSV of platform poses (``nsrt_sim.trajectory.from_csv``,
+        without elevation columns) used at every elevation instead of ``motion``
+    motion_file_sha256 : str or None, its SHA-256 (so ``--resume`` notices an edited file)
     """
 
     params: str
@@ -61,6 +64,8 @@ class SweepConfig:
     engine: str
     analytic_variant: str = "exact"
     mujoco_variant: str = "upu"
+    motion_file: str | None = None
+    motion_file_sha256: str | None = None
 
     def runs(self) -> list[tuple[str, str]]:
         """(engine, variant) pairs to run."""
@@ -74,7 +79,49 @@ class SweepConfig:
         """The settings that must match for ``--resume`` (the file path itself may move)."""
         d = asdict(self)
         d.pop("params")
+        if d["motion_file"] is None:  # records written before motion files keep matching
+            d.pop("motion_file")
+            d.pop("motion_file_sha256")
+        else:
+            d["motion_file"] = Path(d["motion_file"]).name
         return d
+
+    def motion_at(self, params: PlatformParams, elevation: float) -> Motion:
+        """The swept motion at ``elevation`` (rad)."""
+        if self.motion_file is not None:
+            return motion_from_file(params, self.motion_file, elevation)
+        return motions.make_motion(params, self.motion, elevation, duration=self.duration,
+                                   sample_rate=self.sample_rate)
+
+
+def motion_from_file(params: PlatformParams, path: str | Path, elevation: float) -> Motion:
+    """The platform motion of a pose CSV at a swept ``elevation`` (rad).
+
+    Raises SweepError if the file has an ``elevation_rad`` column (the sweep sets the
+    elevation) and MotionError for anything ``trajectory.from_csv`` rejects.
+    """
+    path = Path(path)
+    header: list[str] = []
+    try:
+        with path.open() as f:
+            for line in f:
+                if line.strip() and not line.lstrip().startswith("#"):
+                    header = [h.strip() for h in line.split(",")]
+                    break
+    except OSError as e:
+        raise MotionError(f"motion file {path}: cannot read it ({e.strerror or e})") from None
+    if "elevation_rad" in header:
+        raise SweepError(f"motion file {path}: has an elevation_rad column, but the sweep "
+                         "sets the elevation; write the platform poses only "
+                         "(trajectory.to_csv(..., base=False)) or drop that column")
+    return trajectory.from_csv(params, path, elevation=elevation)
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes (hex)."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def parse_elevations(spec: str | None, params: PlatformParams) -> np.ndarray:
@@ -90,25 +137,45 @@ def parse_elevations(spec: str | None, params: PlatformParams) -> np.ndarray:
         e = np.arange(5.0, 90.0 + 1e-9, 5.0)
         e = e[(e >= lo - 1e-9) & (e <= hi + 1e-9)]
     else:
-        try:
-            if ":" in spec:
-                parts = [float(x) for x in spec.split(":")]
-                if len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0]:
-                    raise ValueError
-                n = int(np.floor((parts[1] - parts[0]) / parts[2] + 1e-9)) + 1
-                e = parts[0] + parts[2] * np.arange(n)
-            else:
-                e = np.array([float(x) for x in spec.split(",") if x.strip()])
-        except ValueError:
-            raise SweepError(f"--elevations {spec!r}: give a list like 10,20,30 or a range "
-                             "start:stop:step in degrees (stop included)") from None
-        if e.size == 0 or not np.all(np.isfinite(e)):
-            raise SweepError(f"--elevations {spec!r}: no elevations")
+        e = _parse_spec(spec)
     bad = e[(e < lo - 1e-9) | (e > hi + 1e-9)]
     if bad.size:
         raise SweepError(f"elevation {bad[0]:g} deg is outside the mount limits "
                          f"{lo:g}..{hi:g} deg of {params.name}")
     return np.unique(np.round(e, 9))
+
+
+def _parse_spec(spec: str) -> np.ndarray:
+    """Degrees of a ``--elevations`` text; SweepError saying what exactly is wrong."""
+    what = f"--elevations {spec!r}"
+    hint = "give a list like 10,20,30 or a range start:stop:step in degrees (stop included)"
+    parts = [x.strip() for x in spec.split(":" if ":" in spec else ",")]
+    if ":" not in spec:
+        parts = [x for x in parts if x]
+    elif len(parts) != 3:
+        raise SweepError(f"{what}: a range has 3 parts start:stop:step, got {len(parts)}; "
+                         f"{hint}")
+    vals = []
+    for x in parts:
+        try:
+            vals.append(float(x))
+        except ValueError:
+            raise SweepError(f"{what}: {x!r} is not a number; {hint}") from None
+    bad = [x for x, v in zip(parts, vals, strict=True) if not np.isfinite(v)]
+    if bad:
+        raise SweepError(f"{what}: {bad[0]!r} is not a finite number of degrees")
+    if ":" in spec:
+        start, stop, step = vals
+        if step <= 0:
+            raise SweepError(f"{what}: the step must be > 0 deg, got {step:g}; {hint}")
+        if stop < start:
+            raise SweepError(f"{what}: stop {stop:g} deg is below start {start:g} deg; "
+                             f"ranges ascend (use {stop:g}:{start:g}:{step:g})")
+        n = int(np.floor((stop - start) / step + 1e-9)) + 1
+        return start + step * np.arange(n)
+    if not vals:
+        raise SweepError(f"{what}: no elevations")
+    return np.array(vals)
 
 
 def _stem(elevation_deg: float) -> str:
@@ -146,8 +213,7 @@ def run_elevation(config: SweepConfig, elevation_deg: float, out: str | Path) ->
     """Compute one elevation and write its files; returns its JSON record."""
     params = load_params(config.params)
     el = float(np.radians(elevation_deg))
-    motion = motions.make_motion(params, config.motion, el, duration=config.duration,
-                                 sample_rate=config.sample_rate)
+    motion = config.motion_at(params, el)
     home = motions.make_motion(params, "static", el, duration=1.0, sample_rate=1.0)
     record: dict[str, Any] = {"elevation_deg": elevation_deg, "config": config.key(),
                               "engines": {}}
@@ -300,9 +366,16 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
     if rating is not None and not rating > 0:
         raise SweepError(f"--rating must be > 0 N, got {rating}")
     config.runs()  # validate engine and variants before starting workers
+    elev = [float(e) for e in elevations_deg]
+    if plot and plot_elevations is not None:
+        missing = [float(p) for p in plot_elevations
+                   if not any(abs(float(p) - e) < 1e-9 for e in elev)]
+        if missing:
+            raise SweepError(f"--plot-elevations {', '.join(f'{m:g}' for m in missing)} deg "
+                             "not swept; the swept elevations are "
+                             + ", ".join(f"{e:g}" for e in elev) + " deg")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    elev = [float(e) for e in elevations_deg]
     done = completed(out, config) if resume else {}
     todo = [e for e in elev if not any(abs(e - d) < 1e-9 for d in done)]
     skipped = [e for e in elev if e not in todo]
@@ -325,6 +398,7 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
     summary = summarize(records, rating)
     summary["config"] = config
     summary["computed_deg"], summary["skipped_deg"] = todo, skipped
+    summary["environment"] = _environment(config)
     _write_tables(out, summary)
     if plot:
         summary["plots"] = _plots(out, summary, plot_elevations)
@@ -332,20 +406,31 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
     return SweepOutcome(summary, todo, skipped, out)
 
 
+def _environment(config: SweepConfig) -> dict:
+    from .report import environment
+
+    env = environment()
+    env["params"] = {"file": config.params, "sha256": config.params_sha256}
+    if config.motion_file is not None:
+        env["motion_file"] = {"file": config.motion_file, "sha256": config.motion_file_sha256}
+    return env
+
+
 def _write_tables(out: Path, summary: dict) -> None:
     elev = summary["elevations_deg"]
+    num = result_io.csv_number
     lines = ["engine,elevation_deg,actuator,max_N,min_N,rms_N,tension,compression,"
              "peak_top_joint_N,peak_elevation_torque_N_m,static_force_N"]
     for name, eng in summary["engines"].items():
         for j, e in enumerate(elev):
             for i in range(6):
-                top = "" if eng["peak_top_joint_N"] is None else repr(eng["peak_top_joint_N"][j, i])
+                top = "" if eng["peak_top_joint_N"] is None else num(eng["peak_top_joint_N"][j, i])
                 drv = ("" if eng["peak_elevation_torque_N_m"] is None
-                       else repr(eng["peak_elevation_torque_N_m"][j]))
-                lines.append(f"{name},{e!r},{i + 1},{eng['max_N'][j, i]!r},"
-                             f"{eng['min_N'][j, i]!r},{eng['rms_N'][j, i]!r},"
+                       else num(eng["peak_elevation_torque_N_m"][j]))
+                lines.append(f"{name},{num(e)},{i + 1},{num(eng['max_N'][j, i])},"
+                             f"{num(eng['min_N'][j, i])},{num(eng['rms_N'][j, i])},"
                              f"{int(eng['tension'][j, i])},{int(eng['compression'][j, i])},"
-                             f"{top},{drv},{eng['static_force_N'][j, i]!r}")
+                             f"{top},{drv},{num(eng['static_force_N'][j, i])}")
     (out / "sweep.csv").write_text("\n".join(lines) + "\n")
     fit_lines = ["engine,actuator,model,a_N,b_N,c_N,residual_max_N,residual_rms_N"]
     for name, eng in summary["engines"].items():
@@ -353,10 +438,10 @@ def _write_tables(out: Path, summary: dict) -> None:
             if model == "force_scale_N" or fit is None:
                 continue
             for i in range(6):
-                c = repr(fit["c_N"][i]) if "c_N" in fit else ""
-                fit_lines.append(f"{name},{i + 1},{model},{fit['a_N'][i]!r},{fit['b_N'][i]!r},"
-                                 f"{c},{fit['residual_max_N'][i]!r},"
-                                 f"{fit['residual_rms_N'][i]!r}")
+                c = num(fit["c_N"][i]) if "c_N" in fit else ""
+                fit_lines.append(f"{name},{i + 1},{model},{num(fit['a_N'][i])},"
+                                 f"{num(fit['b_N'][i])},{c},{num(fit['residual_max_N'][i])},"
+                                 f"{num(fit['residual_rms_N'][i])}")
     (out / "static_fit.csv").write_text("\n".join(fit_lines) + "\n")
 
 
@@ -368,7 +453,8 @@ def _plots(out: Path, summary: dict, plot_elevations: Sequence[float] | None) ->
         idx = np.unique(np.linspace(0, elev.size - 1, min(5, elev.size)).round().astype(int))
         sel = [float(elev[i]) for i in idx]
     else:
-        sel = [float(e) for e in plot_elevations if np.any(np.abs(elev - e) < 1e-9)]
+        # run_sweep has checked that every requested elevation was swept
+        sel = [float(elev[np.argmin(np.abs(elev - e))]) for e in plot_elevations]
     for name, eng in summary["engines"].items():
         model = f"{name} {eng['variant']}"
         files.append(plots.force_envelope(
