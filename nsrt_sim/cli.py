@@ -28,17 +28,21 @@ exit code: 0 if every check passes, 1 if any fails or errors, 2 for bad argument
   nsrt-sim sweep                                   # 5..90 deg step 5, default motion, analytic
   nsrt-sim sweep --elevations 10,20,30 --engine both --jobs 2
   nsrt-sim sweep --elevations 5:90:5 --motion static --rating 5000 --out out/static
-  nsrt-sim sweep --resume --out out/sweep          # continue an interrupted sweep""",
+  nsrt-sim sweep --resume --out out/sweep          # continue an interrupted sweep
+  nsrt-sim sweep --motion-file poses.csv --elevations 15:85:10   # your platform motion""",
     "inspect": """examples:
   nsrt-sim inspect                                 # default motion at its elevation
   nsrt-sim inspect --elevation 30 --duration 2 --out out/inspect30
-  nsrt-sim inspect --variant exact_ups --no-forward""",
+  nsrt-sim inspect --variant exact_ups --no-forward
+  nsrt-sim inspect --motion-file poses.csv --elevation 45""",
     "simulate": """examples:
   nsrt-sim simulate --engine analytic --variant complete --elevation 60
   nsrt-sim simulate --engine mujoco-inverse --variant upu --motion slew -o slew.csv
-  nsrt-sim simulate --engine mujoco-forward --duration 2 --params models/tsai2000.toml""",
+  nsrt-sim simulate --engine mujoco-forward --duration 2 --params models/tsai2000.toml
+  nsrt-sim simulate --motion-file poses.csv -o forces.csv   # your motion (CSV of poses)""",
     "model": """examples:
   nsrt-sim model --variant upu -o models/nsrt_upu.xml
+  nsrt-sim model --variant ups --out out/models     # writes out/models/nsrt_ups.xml
   nsrt-sim model --params models/tsai2000.toml --variant ups -o tsai_ups.xml""",
 }
 
@@ -54,9 +58,16 @@ def _add_params(p: argparse.ArgumentParser) -> None:
 
 def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
                 choices: tuple[str, ...] = ("default", "static", "slew")) -> None:
-    p.add_argument("--motion", default="default", choices=choices,
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--motion", default="default", choices=choices,
                    help="default: the parameter file's sinusoid; static: at rest at home; "
                         "slew: elevation slew over the mount range (default: %(default)s)")
+    cols = "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad"
+    g.add_argument("--motion-file", default=None, metavar="FILE.csv",
+                   help=f"your motion: a CSV with columns {cols}"
+                        + (" (platform poses in B; the sweep sets the elevation)"
+                           if not elevation else "[,elevation_rad,azimuth_rad]")
+                        + "; derivatives from a quintic spline (see trajectory.from_csv)")
     if elevation:
         p.add_argument("--elevation", type=float, default=None, metavar="DEG",
                        help="elevation in degrees (slew: start); default the file's")
@@ -135,7 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default: exact / upu)")
     _add_motion(p)
     p.add_argument("--out", default="out/simulate", metavar="DIR",
-                   help="output folder for ENGINE-VARIANT.csv (default: %(default)s)")
+                   help="output folder for SET-ENGINE-VARIANT.csv, SET the parameter set's "
+                        "name (default: %(default)s)")
     p.add_argument("-o", "--output", default=None, metavar="FILE",
                    help="CSV file to write instead of a file in --out")
 
@@ -144,7 +156,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--variant", default="upu", choices=("upu", "ups"),
                    help="upu: U-joints at both ends + piston spin; ups: ball top joint "
                         "(default: %(default)s)")
-    p.add_argument("-o", "--output", required=True, metavar="FILE", help="MJCF file to write")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder for SET_VARIANT.xml (default: out/model)")
+    g.add_argument("-o", "--output", default=None, metavar="FILE", help="MJCF file to write")
     return ap
 
 
@@ -158,11 +173,27 @@ def _rad(deg: float | None) -> float | None:
     return math.radians(deg)
 
 
-def _motion(params, args):
-    from validation.motions import make_motion
+def _check_motion_file_options(args) -> None:
+    if args.motion_file is not None:
+        given = [o for o, v in (("--duration", args.duration),
+                                ("--sample-rate", args.sample_rate)) if v is not None]
+        if given:
+            raise CLIError(f"{' and '.join(given)}: not with --motion-file (the file gives "
+                           "the sample times)")
 
-    return make_motion(params, args.motion, _rad(getattr(args, "elevation", None)),
-                       duration=args.duration, sample_rate=args.sample_rate)
+
+def _motion(params, args):
+    from validation.motions import check_elevation, make_motion
+
+    el = _rad(getattr(args, "elevation", None))
+    if args.motion_file is not None:
+        from nsrt_sim.trajectory import from_csv
+
+        _check_motion_file_options(args)
+        check_elevation(params, el)
+        return from_csv(params, args.motion_file, elevation=el)
+    return make_motion(params, args.motion, el, duration=args.duration,
+                       sample_rate=args.sample_rate)
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -192,15 +223,23 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     elev = sweep.parse_elevations(args.elevations, params)
     plot_el = None
     if args.plot_elevations is not None:
-        plot_el = sweep.parse_elevations(args.plot_elevations, params)
-    cfg = sweep.SweepConfig(params.source, params.sha256, args.motion, args.duration,
+        plot_el = sweep.parse_elevations(args.plot_elevations, params)  # run_sweep: swept?
+    motion, mfile, msha = args.motion, None, None
+    if args.motion_file is not None:
+        _check_motion_file_options(args)
+        mfile = str(Path(args.motion_file).resolve())
+        motion = f"file {Path(args.motion_file).name}"
+        try:
+            msha = sweep.file_sha256(mfile)
+        except OSError as e:
+            raise CLIError(f"motion file {args.motion_file}: cannot read it "
+                           f"({e.strerror or e})") from None
+    cfg = sweep.SweepConfig(params.source, params.sha256, motion, args.duration,
                             args.sample_rate, args.engine, args.analytic_variant,
-                            args.mujoco_variant)
+                            args.mujoco_variant, mfile, msha)
     # Fail on a bad motion (e.g. outside the stroke) before starting any work.
-    from validation.motions import make_motion
-
-    make_motion(params, args.motion, math.radians(float(elev[0])), duration=args.duration,
-                sample_rate=args.sample_rate)
+    for e in (elev[0], elev[-1]):
+        cfg.motion_at(params, math.radians(float(e)))
     outcome = sweep.run_sweep(cfg, elev, args.out, jobs=args.jobs, resume=args.resume,
                               rating=args.rating, plot=not args.no_plots,
                               plot_elevations=plot_el, progress=not args.no_progress)
@@ -232,7 +271,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     params = load_params(args.params)
     motion = _motion(params, args)
     res = engines.run(args.engine, variant, params, motion)
-    path = Path(args.output) if args.output else Path(args.out) / f"{args.engine}-{variant}.csv"
+    # The set's name keeps the files of different parameter sets apart.
+    path = (Path(args.output) if args.output
+            else Path(args.out) / f"{params.name}-{args.engine}-{variant}.csv")
     same = len(res.t) == len(motion) and bool(abs(res.t - motion.t).max() < 1e-9)
     result_io.write_csv(path, res, motion if same else None)
     f = res.actuator_force
@@ -247,7 +288,9 @@ def cmd_model(args: argparse.Namespace) -> int:
     from validation import engines
 
     params = load_params(args.params)
-    path = engines.write_mjcf(params, args.variant, args.output)
+    path = (Path(args.output) if args.output
+            else Path(args.out or "out/model") / f"{params.name}_{args.variant}.xml")
+    path = engines.write_mjcf(params, args.variant, path)
     print(f"wrote {path} ({params.name}, variant {args.variant})")
     return EXIT_OK
 

@@ -173,3 +173,24 @@ def time_series(path: str | Path, t: np.ndarray, series: Sequence[tuple[str, np.
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return _save(fig, path)
+
+
+def joint_series(path: str | Path, series: Sequence[tuple[str, np.ndarray, np.ndarray]],
+                 title: str, ylabel: str) -> Path:
+    """Per-joint time series (e.g. |reaction force|): one panel per joint, one curve per model.
+
+    Parameters
+    ----------
+    series : sequence of (label naming the model, (N,) time s, (N, 6) values); each model
+        may have its own sample times. Line styles differ so coinciding curves stay visible.
+    """
+    fig, axes = _six_panels(title, "time t (s)", ylabel)
+    styles = [("-", 2.4, 0.45), ("--", 1.3, 1.0), (":", 1.6, 1.0), ("-.", 1.0, 1.0)]
+    for k, (label, t, y) in enumerate(series):
+        ls, lw, alpha = styles[k % len(styles)]
+        y = np.asarray(y)
+        for i, ax in enumerate(axes):
+            ax.plot(t, y[:, i], ls=ls, lw=lw, alpha=alpha, label=label)
+            ax.set_title(f"joint {i + 1}", fontsize=10)
+    _legend(axes, len(series))
+    return _save(fig, path)

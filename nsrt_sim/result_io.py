@@ -33,6 +33,44 @@ RESULT_FIELDS = ("actuator_force", "leg_length", "leg_rate", "drive_torque",
 _AXES = ("x", "y", "z")
 _DRIVES = ("elevation", "azimuth")
 
+#: ``Result.condition`` is a different number per engine: never compare them. Engines name
+#: theirs in ``meta["condition_kind"]`` (one of these keys); else the engine name decides.
+CONDITION_KINDS = {
+    "fro_Jp": "Frobenius condition number of J_p (analytic)",
+    "2_Jp": "2-norm condition number of J_p (analytic)",
+    "inf_max_closure_blocks": "largest infinity-norm condition number of the per-leg closure "
+                              "blocks and the 6x6 actuator system (MuJoCo driver)",
+}
+
+
+def condition_kind(result: Result) -> str | None:
+    """Short token naming what ``result.condition`` is (a key of :data:`CONDITION_KINDS`).
+
+    Read from ``result.meta["condition_kind"]``; fallback by ``meta["engine"]`` (analytic:
+    ``meta["condition_norm"]`` of J_p, default Frobenius; mujoco*: the driver's closure-block
+    number). None if the result has no condition or the engine is unknown.
+    """
+    if result.condition is None:
+        return None
+    kind = result.meta.get("condition_kind")
+    if kind:
+        return str(kind)
+    engine = str(result.meta.get("engine", ""))
+    if engine.startswith("analytic"):
+        norm = result.meta.get("condition_norm") or "fro"
+        return f"{norm}_Jp"
+    if engine.startswith("mujoco"):
+        return "inf_max_closure_blocks"
+    return None
+
+
+def condition_label(result: Result) -> str:
+    """Human-readable name of ``result.condition`` (for plot labels and summaries)."""
+    kind = condition_kind(result)
+    if kind is None:
+        return "condition number (kind unknown)"
+    return CONDITION_KINDS.get(kind, f"condition number ({kind})")
+
 
 def unit_token(unit: str) -> str:
     """A unit as a header-safe token: ``"N m" -> "N_m"``, ``"m/s" -> "m_per_s"``, ``"1" -> "1"``."""
@@ -89,7 +127,9 @@ def result_columns(result: Result, motion: Motion | None = None) -> tuple[list[s
         if v is None:
             continue
         v = np.asarray(v, float)
-        headers += field_columns(name, v.shape[1:])
+        kind = condition_kind(result) if name == "condition" else None
+        # The kind goes into the header: condition numbers of different engines differ.
+        headers += [f"condition_{kind}_1"] if kind else field_columns(name, v.shape[1:])
         cols.append(v.reshape(n, -1))
     return headers, np.concatenate(cols, axis=1)
 
@@ -138,18 +178,31 @@ def read_csv(path: str | Path) -> Result:
               "base_joint_force": (6, 3), "base_joint_moment": (6, 3),
               "passive_rotation_rate": (6,), "closure_residual": (), "condition": (),
               "position_error": (), "orientation_error": (), "leg_length_error": (6,)}
+    meta: dict[str, Any] = {}
     for name, shape in shapes.items():
         cols = field_columns(name, shape)
+        if name == "condition":
+            named = [h for h in table if h.startswith("condition_") and h.endswith("_1")]
+            if named:
+                cols = named[:1]
+                kind = named[0][len("condition_"):-len("_1")]
+                if kind:
+                    meta["condition_kind"] = kind
         if all(c in table for c in cols):
             kw[name] = np.stack([table[c] for c in cols], 1).reshape((n,) + shape)
     missing = [k for k in ("actuator_force", "leg_length", "leg_rate", "drive_torque")
                if k not in kw]
     if missing:
         raise ValueError(f"{path}: required columns missing for {missing}")
-    return Result(**kw)
+    return Result(**kw, meta=meta)
 
 
 # --------------------------------------------------------------------------- JSON
+
+def csv_number(x: Any, digits: int = 17) -> str:
+    """A number as CSV text: ``repr`` of numpy scalars is ``np.float64(...)``, never use it."""
+    return f"{float(x):.{int(digits)}g}"
+
 
 def to_jsonable(x: Any) -> Any:
     """Plain JSON data from numpy arrays/scalars, dataclasses, paths; NaN/inf -> None."""
