@@ -173,22 +173,55 @@ def _inv3(M: np.ndarray) -> np.ndarray:
     return adj / det[..., None, None]
 
 
+def _mm3(a: list, b: list) -> list:
+    """Product of 3x3 matrices held as nested lists of equal-shape arrays (batched)."""
+    return [[a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3)]
+            for i in range(3)]
+
+
+def _inv3_lists(a: list) -> list:
+    """Inverse (adjugate / det) of a 3x3 matrix held as nested lists of arrays (batched)."""
+    c = [[a[1][1] * a[2][2] - a[1][2] * a[2][1], a[0][2] * a[2][1] - a[0][1] * a[2][2],
+          a[0][1] * a[1][2] - a[0][2] * a[1][1]],
+         [a[1][2] * a[2][0] - a[1][0] * a[2][2], a[0][0] * a[2][2] - a[0][2] * a[2][0],
+          a[0][2] * a[1][0] - a[0][0] * a[1][2]],
+         [a[1][0] * a[2][1] - a[1][1] * a[2][0], a[0][1] * a[2][0] - a[0][0] * a[2][1],
+          a[0][0] * a[1][1] - a[0][1] * a[1][0]]]
+    rdet = 1.0 / (a[0][0] * c[0][0] + a[0][1] * c[1][0] + a[0][2] * c[2][0])
+    return [[cij * rdet for cij in row] for row in c]
+
+
 def _inv_leg(C: np.ndarray) -> np.ndarray:
     """Inverse of the (..., 6, 6) U-C-U leg blocks by 3x3 blocks (exact block formula).
 
     Rows are (angular; linear about x_i), columns (base_u_a, base_u_b, slide | spin, top_u_a,
     top_u_b): C = [[P, Q], [R, S]] with Q (angular part of the hinges through x_i) and the
     Schur complement T = R - S Q^-1 P invertible away from singularities (S ~ 0 here).
+    The 3x3 algebra runs on contiguous per-entry arrays (``A[r, c]``, shape (...)): about
+    half the time of batched (..., 3, 3) matmuls.
     """
-    P, Q = C[..., :3, :3], C[..., :3, 3:]
-    R, S = C[..., 3:, :3], C[..., 3:, 3:]
-    Qi = _inv3(Q)
-    SQi = S @ Qi
-    Ti = _inv3(R - SQi @ P)
-    QiP = Qi @ P
-    top = np.concatenate([-Ti @ SQi, Ti], -1)
-    bottom = np.concatenate([Qi + QiP @ Ti @ SQi, -QiP @ Ti], -1)
-    return np.concatenate([top, bottom], -2)
+    A = np.moveaxis(C, (-2, -1), (0, 1)).copy()  # (6, 6, ...)
+
+    def blk(r: int, c: int) -> list:
+        return [[A[r + i, c + j] for j in range(3)] for i in range(3)]
+
+    P, Q, R, S = blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3)
+    Qi = _inv3_lists(Q)
+    SQi = _mm3(S, Qi)
+    SQiP = _mm3(SQi, P)
+    Ti = _inv3_lists([[R[i][j] - SQiP[i][j] for j in range(3)] for i in range(3)])
+    QiP = _mm3(Qi, P)
+    TiSQi = _mm3(Ti, SQi)
+    QiPTi = _mm3(QiP, Ti)
+    X = _mm3(QiPTi, SQi)
+    out = np.empty(C.shape)
+    for i in range(3):
+        for j in range(3):
+            out[..., i, j] = -TiSQi[i][j]
+            out[..., i, 3 + j] = Ti[i][j]
+            out[..., 3 + i, j] = Qi[i][j] + X[i][j]
+            out[..., 3 + i, 3 + j] = -QiPTi[i][j]
+    return out
 
 
 def _rotate(axis: np.ndarray, angle: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -497,7 +530,10 @@ class InverseDriver:
         if not self.fixed:
             vbase = (qvel[:, ix.mount_dofs][:, None, :] @ cdof[:, ix.mount_dofs])[:, 0]
         u_leg = leg_cdof_c * qd_leg[..., None]  # (n, 6, k, 6)
-        vb_leg = vbase[:, None, None, :] + np.cumsum(u_leg, axis=2) - u_leg
+        vb_leg = np.empty_like(u_leg)  # running sums over the chain (cumsum on axis 2 is slow)
+        vb_leg[:, :, 0] = vbase[:, None]
+        for j in range(1, ix.k):
+            np.add(vb_leg[:, :, j - 1], u_leg[:, :, j - 1], out=vb_leg[:, :, j])
         vp_leg = _cross_motion(vb_leg, u_leg).sum(2)  # (n, 6, 6)
         u_pl = plat_cdof * qv_plat[..., None]  # (n, 6 dofs, 6)
         vb_pl = vbase[:, None, :] + np.cumsum(u_pl, axis=1) - u_pl
@@ -537,7 +573,9 @@ class InverseDriver:
         lam = u - tau[..., None] * w  # closure wrench about x_i on the yoke (ups: piston)
 
         # infinity-norm condition numbers (row sums: contiguous, cheap)
-        cond_leg = (np.abs(C).sum(-1).max(-1) * np.abs(Cinv).sum(-1).max(-1)).max(-1)
+        # |C| row sums from the dof-major leg_cdof (contiguous reads)
+        norm_c = np.abs(leg_cdof[..., rows]).sum(-2).max(-1)
+        cond_leg = (norm_c * np.abs(Cinv).sum(-1).max(-1)).max(-1)
         cond_s = np.abs(S).sum(-1).max(-1) * np.abs(Sinv).sum(-1).max(-1)
         cond = np.maximum(cond_leg, cond_s)
 
