@@ -194,6 +194,9 @@ def test_validate_quick(tmp_path):
     assert r.returncode == 0, r.stdout[-3000:]
     assert s["counts"]["pass"] > 0 and s["counts"]["fail"] == 0
     assert Path(tmp_path / "v" / "model_nsrt_upu.xml").is_file()
+    _assert_numeric_csv(tmp_path / "v" / "checks.csv",
+                        ("case", "check", "metric", "unit", "status", "reason"),
+                        ("value", "tolerance"))
     assert elapsed < 60  # issue 4: < 30 s; slack for a loaded 2-core machine
 
 
@@ -204,7 +207,17 @@ def test_inspect(tmp_path):
     assert "largest discrepancy" in r.stdout
     s = json.loads((tmp_path / "ins" / "inspect.json").read_text())
     assert s["worst"]["joint"] in range(1, 7)
-    assert (tmp_path / "ins" / "joint_max_discrepancy.csv").is_file()
+    for p in (tmp_path / "ins").glob("*.csv"):
+        _assert_numeric_csv(p, ("comparison", "field", "component", "unit"))
+    for f in ("top_joint_force", "base_joint_moment"):
+        assert (tmp_path / "ins" / f"reaction_{f}.png").stat().st_size > 0
+    # Condition numbers are per-engine definitions: named in the CSV header, JSON and text.
+    assert "condition_inf_max_closure_blocks_1" in result_io.read_csv_table(
+        tmp_path / "ins" / "mujoco-inverse-upu.csv")
+    assert "condition_fro_Jp_1" in result_io.read_csv_table(
+        tmp_path / "ins" / "analytic-exact.csv")
+    assert s["condition"]["mujoco-inverse"]["kind"] == "inf_max_closure_blocks"
+    assert "infinity-norm" in r.stdout and "E = " in r.stdout
 
 
 @needs_driver
@@ -230,3 +243,103 @@ def test_sweep_both_engines(tmp_path):
     assert set(s["engines"]) == {"analytic", "mujoco"}
     peak = np.max(np.abs(s["engines"]["analytic"]["max_N"]))
     assert np.max(s["max_abs_difference_N"]) < 1e-8 * peak  # same mechanism, exact inverse
+
+
+def _assert_numeric_csv(path, text_columns=(), optional=()):
+    """Every column but the named text ones parses as float (numpy or csv module)."""
+    import csv
+
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert rows, path
+    for col in rows[0]:
+        if col in text_columns:
+            continue
+        vals = [r[col] for r in rows]
+        if all(v == "" for v in vals):  # a field the engine does not produce
+            continue
+        for v in vals:
+            if not (v == "" and col in optional):
+                float(v)  # raises on "np.float64(...)"
+
+
+def test_sweep_csvs_numeric_environment_plot_elevations(tmp_path):
+    r = nsrt_sim("sweep", "--elevations", "10,50", "--duration", "0.5", "--no-progress",
+                 "--out", "sw", "--plot-elevations", "50", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    _assert_numeric_csv(tmp_path / "sw" / "sweep.csv", ("engine",))
+    _assert_numeric_csv(tmp_path / "sw" / "static_fit.csv", ("engine", "model"), ("c_N",))
+    np.loadtxt(tmp_path / "sw" / "sweep.csv", delimiter=",", skiprows=1, usecols=(1, 3, 4, 5))
+    env = json.loads((tmp_path / "sw" / "sweep.json").read_text())["environment"]
+    from nsrt_sim.params import load_params
+
+    assert env["params"]["sha256"] == load_params("nsrt").sha256
+    assert env["versions"]["numpy"] == np.__version__
+    assert "commit" in env["git"]
+    r = nsrt_sim("sweep", "--elevations", "10,50", "--plot-elevations", "33", "--out", "sw2",
+                 "--no-progress", cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "33" in r.stderr and "swept elevations are 10, 50 deg" in r.stderr, r.stderr
+    assert not (tmp_path / "sw2" / "elevations").exists()
+    for spec, msg in (("10,nan", "'nan' is not a finite number"),
+                      ("60:20:5", "stop 20 deg is below start 60 deg")):
+        r = nsrt_sim("sweep", "--elevations", spec, cwd=tmp_path)
+        assert r.returncode == 2 and msg in r.stderr, r.stderr
+
+
+def test_motion_file_end_to_end(tmp_path):
+    import analytic
+    from nsrt_sim import trajectory
+    from nsrt_sim.params import load_params
+
+    nsrt = load_params("nsrt")
+    m = trajectory.default_motion(nsrt, duration=0.5)
+    trajectory.to_csv(m, tmp_path / "poses.csv", base=False)
+    trajectory.to_csv(m, tmp_path / "with_base.csv")
+    r = nsrt_sim("simulate", "--motion-file", "poses.csv", "--elevation", "40", "-o", "f.csv",
+                 cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    got = result_io.read_csv(tmp_path / "f.csv")
+    want = analytic.inverse_dynamics(nsrt, trajectory.from_csv(
+        nsrt, tmp_path / "poses.csv", elevation=np.radians(40.0)))
+    # Same pipeline in two processes, written with 17 digits: equal to round-off.
+    np.testing.assert_allclose(got.actuator_force, want.actuator_force, rtol=0, atol=1e-9)
+    _assert_numeric_csv(tmp_path / "f.csv")
+    r = nsrt_sim("sweep", "--motion-file", "poses.csv", "--elevations", "20,40", "--out", "sw",
+                 "--no-progress", "--no-plots", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "sw" / "sweep.json").read_text())
+    np.testing.assert_allclose(s["engines"]["analytic"]["max_N"][1],
+                               want.actuator_force.max(0), rtol=0, atol=1e-9)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad\n0,0,0,1,0,0,abc\n")
+    cases = [(["simulate", "--motion-file", "bad.csv"], "bad.csv"),
+             (["simulate", "--motion-file", "nope.csv"], "nope.csv"),
+             (["sweep", "--motion-file", "with_base.csv", "--elevations", "30"],
+              "elevation_rad column"),
+             (["sweep", "--motion-file", "poses.csv", "--duration", "2"],
+              "not with --motion-file"),
+             (["inspect", "--motion-file", "poses.csv", "--motion", "static"],
+              "not allowed with")]
+    for args, msg in cases:
+        r = nsrt_sim(*args, cwd=tmp_path)
+        assert r.returncode == 2 and msg in r.stderr and "Traceback" not in r.stderr, r.stderr
+        if args[0] != "inspect":  # (argparse prints its usage first)
+            assert r.stderr.startswith("nsrt-sim: error:") and r.stderr.count("\n") == 1
+
+
+def test_simulate_default_name_has_parameter_set(tmp_path):
+    for params in ("nsrt", "tsai2000"):
+        r = nsrt_sim("simulate", "--params", params, "--duration", "0.2", "--out", "o",
+                     cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+    assert {p.name for p in (tmp_path / "o").iterdir()} == {
+        "nsrt-analytic-exact.csv", "tsai2000-analytic-exact.csv"}
+
+
+def test_model_out_folder(tmp_path):
+    mujoco = pytest.importorskip("mujoco")
+    r = nsrt_sim("model", "--variant", "ups", "--out", "mdl", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    m = mujoco.MjModel.from_xml_path(str(tmp_path / "mdl" / "nsrt_ups.xml"))
+    assert m.nu >= 6

@@ -10,7 +10,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 import analytic
-from nsrt_sim import trajectory
+from nsrt_sim import result_io, trajectory
 from nsrt_sim.params import load_params
 from validation import sweep
 
@@ -81,3 +81,93 @@ def test_resume_rejects_other_settings(tmp_path, nsrt):
     again = sweep.run_sweep(cfg, [10.0, 20.0], tmp_path, resume=True, progress=False,
                             plot=False)
     assert again.skipped == [10.0] and again.computed == [20.0]
+
+
+def _assert_numeric_csv(path, text_columns=("engine", "model"), optional=("c_N",)):
+    """Every column except the named text ones parses as float.
+
+    Empty cells only in a column that is empty throughout (field not produced) or in an
+    ``optional`` one (c_N: the sin/cos model has no constant).
+    """
+    import csv
+
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert rows, path
+    for col in rows[0]:
+        if col in text_columns:
+            continue
+        vals = [r[col] for r in rows]
+        if all(v == "" for v in vals):
+            continue
+        for v in vals:
+            if not (v == "" and col in optional):
+                float(v)  # raises on "np.float64(...)"
+
+
+def test_sweep_tables_are_numeric(tmp_path, nsrt):
+    cfg = sweep.SweepConfig(nsrt.source, nsrt.sha256, "static", 1.0, 2.0, "analytic")
+    sweep.run_sweep(cfg, [20.0, 40.0, 60.0], tmp_path, progress=False, plot=False)
+    for name in ("sweep.csv", "static_fit.csv"):
+        _assert_numeric_csv(tmp_path / name)
+    tab = np.genfromtxt(tmp_path / "sweep.csv", delimiter=",", names=True, dtype=None,
+                        encoding=None)
+    assert_allclose(np.unique(tab["elevation_deg"]), [20.0, 40.0, 60.0], rtol=0, atol=0)
+
+
+def test_parse_elevations_specific_errors(nsrt):
+    for bad, msg in (("10,nan", "'nan' is not a finite number"),
+                     ("10,inf", "'inf' is not a finite number"),
+                     ("90:10:5", "stop 10 deg is below start 90 deg"),
+                     ("5:90:-5", "step must be > 0"),
+                     ("5:90:5:1", "3 parts"), ("10,x", "'x' is not a number")):
+        with pytest.raises(sweep.SweepError, match=msg):
+            sweep.parse_elevations(bad, nsrt)
+
+
+def test_plot_elevation_not_swept_is_an_error(tmp_path, nsrt):
+    cfg = sweep.SweepConfig(nsrt.source, nsrt.sha256, "static", 1.0, 2.0, "analytic")
+    with pytest.raises(sweep.SweepError, match="swept elevations are 10, 20 deg"):
+        sweep.run_sweep(cfg, [10.0, 20.0], tmp_path, progress=False, plot_elevations=[33.0])
+    assert not (tmp_path / "elevations").exists()  # refused before any work
+
+
+def test_sweep_motion_file_and_environment(tmp_path, nsrt):
+    # The file's platform poses at each swept elevation give the same forces as a direct
+    # analytic call on from_csv(..., elevation=E) (same pipeline, independent of the sweep).
+    m = trajectory.default_motion(nsrt, duration=0.5)
+    path = trajectory.to_csv(m, tmp_path / "poses.csv", base=False)
+    cfg = sweep.SweepConfig(nsrt.source, nsrt.sha256, "file poses.csv", None, None,
+                            "analytic", motion_file=str(path),
+                            motion_file_sha256=sweep.file_sha256(path))
+    out = sweep.run_sweep(cfg, [20.0, 70.0], tmp_path / "sw", progress=False, plot=False)
+    for j, e in enumerate((20.0, 70.0)):
+        direct = analytic.inverse_dynamics(
+            nsrt, trajectory.from_csv(nsrt, path, elevation=np.radians(e))).actuator_force
+        # Same computation twice: equal to round-off of ~1e3 N forces.
+        assert_allclose(out.summary["engines"]["analytic"]["max_N"][j], direct.max(0),
+                        rtol=0, atol=1e-9)
+    env = result_io.read_json(tmp_path / "sw" / "sweep.json")["environment"]
+    assert env["params"]["sha256"] == nsrt.sha256
+    assert env["motion_file"]["sha256"] == sweep.file_sha256(path)
+    for k in ("python", "numpy", "scipy", "mujoco"):
+        assert k in env["versions"]
+    assert "commit" in env["git"]
+    # Elevation columns: the sweep sets the elevation itself.
+    with_base = trajectory.to_csv(m, tmp_path / "with_base.csv")
+    with pytest.raises(sweep.SweepError, match="elevation_rad column"):
+        sweep.motion_from_file(nsrt, with_base, 0.5)
+
+
+def test_condition_kind_in_csv_header(tmp_path, nsrt):
+    res = analytic.inverse_dynamics(nsrt, trajectory.default_motion(nsrt, duration=0.1))
+    assert result_io.condition_kind(res) == "fro_Jp"
+    assert "Frobenius" in result_io.condition_label(res)
+    p = result_io.write_csv(tmp_path / "a.csv", res)
+    assert "condition_fro_Jp_1" in result_io.read_csv_table(p)
+    back = result_io.read_csv(p)
+    assert back.meta["condition_kind"] == "fro_Jp"
+    assert_allclose(back.condition, res.condition, rtol=0, atol=0)  # 17 digits round-trip
+    mj = res.with_meta(engine="mujoco-inverse", condition_kind=None)
+    assert result_io.condition_kind(mj) == "inf_max_closure_blocks"
+    assert result_io.condition_kind(res.with_meta(condition_kind="custom")) == "custom"
