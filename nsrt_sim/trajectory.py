@@ -475,6 +475,9 @@ def trapezoid_profile(t: np.ndarray, x0: float, x1: float, rate: float, acc: flo
     Accelerates at ``acc`` to ``rate``, cruises, decelerates at ``acc``; when
     ``|x1 - x0| < rate^2 / acc`` the rate is never reached and the profile is triangular
     (peak rate ``sqrt(acc |x1 - x0|)``). Holds x0 before 0 and x1 after the end.
+    The acceleration jumps at the corners (:func:`trapezoid_corners`); exactly at a corner
+    time it takes its value *after* the corner (right-continuous), the value that acts
+    over the following time step.
 
     Returns
     -------
@@ -511,9 +514,80 @@ def trapezoid_profile(t: np.ndarray, x0: float, x1: float, rate: float, acc: flo
     return x, xd, xdd, float(T)
 
 
+def trapezoid_corners(x0: float, x1: float, rate: float, acc: float) -> np.ndarray:
+    """Times (s, from the start) where the acceleration of :func:`trapezoid_profile` jumps.
+
+    Start, end of acceleration, start of deceleration and end: ``(0, ta, ta + tc, T)``
+    with ``ta`` the acceleration time and ``tc`` the cruise time; a triangular profile
+    (``tc = 0``) has three, a zero-length move one (0).
+
+    Returns
+    -------
+    (K,) s, strictly increasing, K in 1..4
+    """
+    dist = abs(x1 - x0)
+    if dist == 0:
+        return np.zeros(1)
+    if dist >= rate**2 / acc:
+        ta = rate / acc
+        tc = dist / rate - ta
+    else:
+        ta, tc = float(np.sqrt(dist / acc)), 0.0
+    c = [0.0, ta] + ([ta + tc] if tc > 0 else []) + [2.0 * ta + tc]
+    return np.array(c, dtype=float)
+
+
+def refined_grid(corners: np.ndarray, duration: float, step: float, fine_step: float,
+                 window: float) -> np.ndarray:
+    """Sample times 0..duration: every ``step``, and every ``fine_step`` within ``window``.
+
+    All times are integer multiples of ``fine_step`` (to 1e-9 relative; ``step``, the
+    corners and ``duration`` must be, else :class:`MotionError`), so a simulation timestep
+    of ``fine_step`` divides every interval; the corners are sample times exactly (their
+    given values, not a lattice rounding of them). Samples lie every ``fine_step`` within
+    ``window`` s on both sides of each corner, every ``step`` (from 0) elsewhere.
+
+    Parameters
+    ----------
+    corners : (K,) s, within [0, duration]
+    duration, step, fine_step, window : float, s; step >= fine_step > 0, window >= 0
+
+    Returns
+    -------
+    (N,) s, strictly increasing, from 0 to ``duration``
+    """
+    if not (np.isfinite(fine_step) and fine_step > 0 and np.isfinite(step)
+            and step >= fine_step and np.isfinite(window) and window >= 0):
+        raise MotionError(f"refined grid needs step ({step} s) >= fine step ({fine_step} s)"
+                          f" > 0 and window ({window} s) >= 0")
+
+    def units(x: float, what: str) -> int:
+        k = round(x / fine_step)
+        if abs(k * fine_step - x) > 1e-9 * max(fine_step, abs(x)):
+            raise MotionError(f"refined grid: {what} ({x:.12g} s) is not an integer multiple "
+                              f"of the fine step {fine_step:.6g} s")
+        return int(k)
+
+    n_end = units(duration, "duration")
+    k_step = units(step, "the sample interval")
+    c = np.asarray(corners, dtype=float)
+    k_c = np.array([units(x, f"corner time {x:.12g} s") for x in c], dtype=np.int64)
+    w = int(np.floor(window / fine_step + 1e-9))
+    idx = [np.arange(0, n_end + 1, k_step), np.array([n_end])]
+    idx += [np.arange(max(k - w, 0), min(k + w, n_end) + 1) for k in k_c]
+    lattice = np.unique(np.concatenate(idx))
+    t = lattice * fine_step
+    # The corners themselves, as given: the profile's branch at a corner must not depend
+    # on the round-off of k * fine_step.
+    t[np.searchsorted(lattice, k_c)] = c
+    t[-1] = duration
+    return t
+
+
 def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | None = None,
          acc: float | None = None, sample_rate: float | None = None,
-         t: np.ndarray | None = None, t0: float = 0.0, azimuth: float | None = None) -> Motion:
+         t: np.ndarray | None = None, t0: float = 0.0, azimuth: float | None = None,
+         refine_corners: float | None = None, refine_window: float = 0.05) -> Motion:
     """Elevation slew with a trapezoidal rate profile; the platform follows focus correction.
 
     The elevation goes rest-to-rest from ``e_start`` at ``t0`` to ``e_end`` (see
@@ -533,11 +607,26 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
     t : (N,) s, explicit sample times instead (the elevation holds outside the slew)
     t0 : float, s, start of the slew
     azimuth : float, rad, constant azimuth (None = 0)
+    refine_corners : float, s, or None (default: uniform samples). With a step ``dt``, the
+        default samples include the corners of the rate profile (:func:`trapezoid_corners`)
+        exactly and lie every ``dt`` within ``refine_window`` of each corner, every
+        ``1 / sample_rate`` elsewhere, all at integer multiples of ``dt`` from ``t0``
+        (:func:`refined_grid`): a forward simulation at timestep ``dt`` then gets the
+        feed-forward step at the corners at its knots. Needs the corner offsets and the
+        sample interval to be multiples of ``dt``; not with ``t``.
+    refine_window : float, s, half-width of the refined windows (default 0.05 s)
+
+    At a corner sample the elevation acceleration is its value after the corner (see
+    :func:`trapezoid_profile`), except with ``refine_corners``: there the corner samples
+    after the first take the mean of the values before and after the corner (what a
+    leapfrog-type integrator, whose velocities live at half steps, applies over the step
+    centred on the sample), and the first sample the value after the start.
 
     Raises
     ------
     MotionError
-        For a fixed mount, non-positive rate/acc, or a slew outside the mount limits.
+        For a fixed mount, non-positive rate/acc, or a slew outside the mount limits; a
+        refinement step that does not divide the corner times or the sample interval.
     """
     m = params.mount
     if not isinstance(m, ElevationMount):
@@ -550,15 +639,37 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
     e0, e1 = float(e_start), float(e_end)
     if not (np.isfinite(e0) and np.isfinite(e1)):
         raise MotionError("slew: e_start and e_end must be finite (rad)")
+    tau = None  # time since t0, when the samples are made here
+    if refine_corners is not None and t is not None:
+        raise MotionError("slew: give either t or refine_corners, not both")
     if t is None:
         sr = params.default_motion.sample_rate if sample_rate is None else float(sample_rate)
         if not sr > 0:
             raise MotionError(f"slew: sample_rate must be > 0 Hz, got {sr}")
         T = trapezoid_profile(np.zeros(1), e0, e1, rate, acc)[3]
-        n = int(np.ceil(T * sr - 1e-9)) + 1
-        t = t0 + np.linspace(0.0, T, n) if n > 1 else np.array([t0])
+        if refine_corners is not None:
+            try:
+                tau = refined_grid(trapezoid_corners(e0, e1, rate, acc), T, 1.0 / sr,
+                                   float(refine_corners), float(refine_window))
+            except MotionError as e:
+                raise MotionError(f"slew: {e}") from None
+            t = t0 + tau
+        else:
+            n = int(np.ceil(T * sr - 1e-9)) + 1
+            t = t0 + np.linspace(0.0, T, n) if n > 1 else np.array([t0])
     t = _as_times(t)
-    E, Ed, Edd, _ = trapezoid_profile(t - t0, e0, e1, rate, acc)
+    E, Ed, Edd, _ = trapezoid_profile(t - t0 if tau is None else tau, e0, e1, rate, acc)
+    if refine_corners is not None:
+        # A corner sample after the first gets the mean of the accelerations before and
+        # after the corner: the average over a step centred on the sample, which is what a
+        # leapfrog-type integrator (velocities at half steps) realises there; the first
+        # sample keeps the value after the start, since the motion starts there.
+        corners = trapezoid_corners(e0, e1, rate, acc)[1:]
+        k = np.searchsorted(tau, corners)
+        half = 0.5 * float(refine_corners)  # the pieces are >= one step long
+        left = trapezoid_profile(corners - half, e0, e1, rate, acc)[2]
+        right = trapezoid_profile(corners + half, e0, e1, rate, acc)[2]
+        Edd[k] = 0.5 * (left + right)
     if azimuth is not None and np.ndim(azimuth) != 0:
         raise MotionError("slew: azimuth must be a constant angle (rad)")
     A, Ad, Add = _angle_profile(t, azimuth, "azimuth")

@@ -242,6 +242,97 @@ def test_slew_elevation_is_continuous_at_breakpoints():
         assert_allclose(m.elevation_rate[0], m.elevation_rate[1], atol=1e-11)
 
 
+def test_trapezoid_corners_are_where_the_acceleration_jumps():
+    # Closed form: 10 -> 80 deg at 0.5 deg/s, 0.5 deg/s^2: ta = 1 s, cruise 139 s, T = 141 s;
+    # 40 -> 39.92 deg at 0.4 deg/s, 0.5 deg/s^2 is triangular: ta = sqrt(0.08 / 0.5) = 0.4 s.
+    cases = [((10 * DEG, 80 * DEG, 0.5 * DEG, 0.5 * DEG), [0.0, 1.0, 140.0, 141.0]),
+             ((40 * DEG, 39.92 * DEG, 0.4 * DEG, 0.5 * DEG), [0.0, 0.4, 0.8])]
+    for args, ref in cases:
+        c = tr.trapezoid_corners(*args)
+        assert_allclose(c, ref, rtol=1e-12, atol=1e-12)
+        assert_allclose(c[-1], tr.trapezoid_profile(np.zeros(1), *args)[3], rtol=1e-15)
+        # The acceleration is constant between corners and jumps by >= acc at each one.
+        eps = 1e-6
+        lo = tr.trapezoid_profile(c - eps, *args)[2]
+        hi = tr.trapezoid_profile(c + eps, *args)[2]
+        assert np.all(np.abs(hi - lo) >= args[3] * (1 - 1e-12))
+        mid = tr.trapezoid_profile(0.5 * (c[1:] + c[:-1]), *args)[2]
+        assert_allclose(mid, hi[:-1], rtol=0, atol=0)
+    assert_allclose(tr.trapezoid_corners(0.3, 0.3, 0.1, 0.1), [0.0], atol=0)
+
+
+# Full range; downward from t0 = 2 s; triangular (0.08 deg: ta = sqrt(0.08 / 0.5) = 0.4 s).
+@pytest.mark.parametrize("e0, e1, t0", [(5, 90, 0.0), (50, 45, 2.0), (30, 30.08, 0.0)])
+def test_slew_refined_corners_grid(e0, e1, t0):
+    mt = NSRT.mount
+    dt, win = 1e-3, 0.05
+    step = 1 / NSRT.default_motion.sample_rate
+    m = tr.slew(NSRT, e0 * DEG, e1 * DEG, refine_corners=dt, refine_window=win, t0=t0)
+    tr.check_motion(NSRT, m)  # within stroke and mount limits (slew checks it too)
+    c = t0 + tr.trapezoid_corners(e0 * DEG, e1 * DEG, mt.elevation_rate_max,
+                                  mt.elevation_acc_max)
+    # Every corner is a sample (to round-off of t0 + corner: 1 ulp of ~171 s ~ 3e-14 s).
+    k = np.searchsorted(m.t, c - 1e-9)
+    assert_allclose(m.t[k], c, rtol=0, atol=1e-13)
+    # Every interval an integer multiple of dt to 1e-9 relative (what simulate requires);
+    # dt within the windows, at most the sample interval elsewhere.
+    n = np.diff(m.t) / dt
+    assert np.abs(n - np.round(n)).max() < 1e-9 * n.max()
+    assert np.round(n).min() == 1 and np.round(n).max() == round(step / dt)
+    near = np.min(np.abs(m.t[:-1, None] - c[None]), axis=1) < win - 1e-9
+    assert_allclose(np.diff(m.t)[near], dt, rtol=1e-9)
+    # Same motion as the uniform slew at the common samples away from the corners.
+    u = tr.slew(NSRT, e0 * DEG, e1 * DEG, t0=t0)
+    idx = np.flatnonzero(np.isclose(m.t[:, None], u.t[None], rtol=0, atol=1e-9).any(1))
+    far = np.min(np.abs(m.t[idx, None] - c[None]), axis=1) > 1e-6
+    iu = np.searchsorted(u.t, m.t[idx[far]] - 1e-9)
+    # Samples differ by round-off in t (~1e-13 s) times rates <= 0.5 deg/s.
+    for f in ("elevation", "elevation_rate", "elevation_acc", "position", "velocity",
+              "acceleration"):
+        assert_allclose(getattr(m, f)[idx[far]], getattr(u, f)[iu], rtol=0, atol=1e-14,
+                        err_msg=f)
+    assert len(idx) >= len(u) - len(c)  # the uniform samples are kept (up to the corners)
+
+
+def test_slew_refined_corner_samples_take_the_mean_acceleration():
+    mt = NSRT.mount
+    acc = mt.elevation_acc_max
+    m = tr.slew(NSRT, 40 * DEG, 45 * DEG, refine_corners=1e-3)
+    c = tr.trapezoid_corners(40 * DEG, 45 * DEG, mt.elevation_rate_max, acc)  # 0, 1, 10, 11
+    k = np.searchsorted(m.t, c - 1e-9)
+    # First sample: the value after the start (the motion starts there); interior corners
+    # and the end: the mean of the one-sided values (+acc|0, 0|-acc, -acc|0).
+    assert_allclose(m.elevation_acc[k], [acc, acc / 2, -acc / 2, -acc / 2], rtol=1e-15)
+    # The platform acceleration p'(E) Eddot + p''(E) Edot^2 at a corner is the mean of its
+    # one-sided limits; E, Edot and v are continuous, so those equal the uniform slew's
+    # (right-continuous) values at tc. Right limit: the profile at tc; left limit: linear
+    # extrapolation from tc - eps, tc - 2 eps (error eps^2 |a''| < 1e-12 x 1e-4 m/s^4).
+    eps = 1e-6
+    for j, tc in zip(k[1:], c[1:], strict=True):
+        s = tr.slew(NSRT, 40 * DEG, 45 * DEG, t=np.array([tc - 2 * eps, tc - eps, tc]))
+        left = 2 * s.acceleration[1] - s.acceleration[0]
+        # atol: round-off of a ~ 1e-4 m/s^2 (~1e-20) and of tc (~2e-15 s x 1e-4 m/s^3).
+        assert_allclose(m.acceleration[j], 0.5 * (left + s.acceleration[2]), rtol=0,
+                        atol=1e-16)
+        assert_allclose(m.velocity[j], s.velocity[2], rtol=0, atol=1e-16)
+        assert_allclose(m.position[j], s.position[2], rtol=0, atol=1e-15)
+    # The default (uniform) slew keeps the right-continuous value at a corner sample.
+    u = tr.slew(NSRT, 40 * DEG, 45 * DEG)
+    assert_allclose(u.elevation_acc[np.argmin(np.abs(u.t - 1.0))], 0.0, atol=0)
+
+
+def test_slew_refined_corners_rejections():
+    with pytest.raises(MotionError, match="either t or refine_corners"):
+        tr.slew(NSRT, 40 * DEG, 45 * DEG, t=np.linspace(0, 11, 12), refine_corners=1e-3)
+    # 0.5 deg/s at 0.3 deg/s^2: ta = 5/3 s, not a multiple of 1 ms.
+    with pytest.raises(MotionError, match="s\\) is not an integer multiple of the fine step"):
+        tr.slew(NSRT, 40 * DEG, 45 * DEG, acc=0.3 * DEG, refine_corners=1e-3)
+    with pytest.raises(MotionError, match="sample interval .* not an integer multiple"):
+        tr.slew(NSRT, 40 * DEG, 45 * DEG, sample_rate=30.0, refine_corners=1e-3)
+    with pytest.raises(MotionError, match="fine step"):
+        tr.slew(NSRT, 40 * DEG, 45 * DEG, refine_corners=-1e-3)
+
+
 # --------------------------------------------------------------------------- CSV
 
 def _csv_tolerance(amp, freq, h, order):

@@ -41,6 +41,12 @@ REASON_TRACK = "tracking target of the forward simulation (issue 3)"
 #: first samples at 1 ms; the soft-closure deflection scales with timestep^2 (solref = 2 h),
 #: and at 0.5 ms the start-up error is ~8e-4 of the peak.
 FORWARD_TIMESTEP = {"tsai2000": 5e-4}
+#: Sample step (s) near the corners of the forward slew's rate profile: the forward engine's
+#: default timestep, so every step near a corner starts at a feed-forward knot.
+SLEW_REFINE_STEP = 1e-3
+REASON_SLEW_GRID = ("; slew sampled every 1 ms within 0.05 s of the rate profile's corners "
+                    "(corners are samples), so the spline feed-forward resolves the force "
+                    "step of the elevation acceleration")
 
 
 @dataclass(frozen=True)
@@ -55,6 +61,8 @@ class MotionSpec:
     duration : float or None, s
     sample_rate : float or None, Hz
     end_deg : float or None, end elevation of a slew (None: far end of the mount range)
+    refine_corners : float or None, s; a slew sampled every that step near the corners of
+        its rate profile (for forward simulation at that timestep; same label)
     """
 
     name: str
@@ -63,6 +71,7 @@ class MotionSpec:
     duration: float | None = None
     sample_rate: float | None = None
     end_deg: float | None = None
+    refine_corners: float | None = None
 
     @property
     def label(self) -> str:
@@ -86,9 +95,11 @@ class MotionSpec:
             return motions.static_elevations(params, np.radians(self.elevations_deg))
         if self.name == "slew" and self.end_deg is not None:
             return motions.slew(params, el if el is not None else params.mount.elevation_min,
-                                np.radians(self.end_deg), sample_rate=self.sample_rate)
+                                np.radians(self.end_deg), sample_rate=self.sample_rate,
+                                refine_corners=self.refine_corners)
         return motions.make_motion(params, self.name, el, duration=self.duration,
-                                   sample_rate=self.sample_rate)
+                                   sample_rate=self.sample_rate,
+                                   refine_corners=self.refine_corners)
 
 
 @dataclass(frozen=True)
@@ -235,9 +246,13 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
                             _forward_fields(el), _BOUNDS, fwd_reason,
                             quick=quick and m_var == "upu"))
     if el:
-        out.append(Case(f"{tag}/forward-upu/{full_slew.label}", path, full_slew, "forward",
+        # The elevation acceleration steps at the slew's corners; the simulation's
+        # feed-forward is a spline through the sampled forces, so the slew is sampled at
+        # the simulation timestep near the corners and has the corners as samples.
+        fwd_slew = MotionSpec("slew", lo, end_deg=hi, refine_corners=SLEW_REFINE_STEP)
+        out.append(Case(f"{tag}/forward-upu/{fwd_slew.label}", path, fwd_slew, "forward",
                         Run("analytic", "exact"), Run("mujoco-forward", "upu"),
-                        _forward_fields(True), _BOUNDS, REASON_FORWARD))
+                        _forward_fields(True), _BOUNDS, REASON_FORWARD + REASON_SLEW_GRID))
 
     effects = [("passive-rotation", "simplified", "complete"),
                ("cylinder-spin", "complete", "exact")]

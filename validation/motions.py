@@ -45,7 +45,8 @@ def check_elevation(params: PlatformParams, elevation: float | None, where: str 
 
 
 def make_motion(params: PlatformParams, name: str, elevation: float | None = None, *,
-                duration: float | None = None, sample_rate: float | None = None) -> Motion:
+                duration: float | None = None, sample_rate: float | None = None,
+                refine_corners: float | None = None) -> Motion:
     """Build the motion ``name`` (see module docstring).
 
     Parameters
@@ -56,6 +57,8 @@ def make_motion(params: PlatformParams, name: str, elevation: float | None = Non
         only when None)
     duration : float, s; default the file's default-motion duration (not for ``slew``)
     sample_rate : float, Hz; default the file's default-motion sample rate
+    refine_corners : float, s, or None; ``slew`` only: sample step near the corners of the
+        rate profile (see :func:`slew`)
 
     Raises
     ------
@@ -68,6 +71,8 @@ def make_motion(params: PlatformParams, name: str, elevation: float | None = Non
         raise MotionError(f"duration must be > 0 s, got {duration}")
     if sample_rate is not None and not sample_rate > 0:
         raise MotionError(f"sample rate must be > 0 Hz, got {sample_rate}")
+    if refine_corners is not None and name != "slew":
+        raise MotionError(f"refine_corners applies to the slew only, not to {name!r}")
     el = elevation if elevation is not None else spec.elevation
     if name == "default":
         return trajectory.default_motion(params, elevation=el, duration=duration,
@@ -89,15 +94,23 @@ def make_motion(params: PlatformParams, name: str, elevation: float | None = Non
             # A slew of ``duration`` s at the rate limit, towards the far end of the range.
             span = min(abs(end - start), mt.elevation_rate_max * duration)
             end = start + np.sign(end - start) * span
-        return slew(params, start, end, sample_rate=sample_rate)
+        return slew(params, start, end, sample_rate=sample_rate,
+                    refine_corners=refine_corners)
     raise MotionError(f"unknown motion {name!r} (known: {', '.join(MOTIONS)})")
 
 
 def slew(params: PlatformParams, start: float, end: float,
-         sample_rate: float | None = None) -> Motion:
-    """Elevation slew from ``start`` to ``end`` (rad) at the mount's rate/acc limits."""
-    return _renamed(trajectory.slew(params, start, end, sample_rate=sample_rate),
-                    f"slew {np.degrees(start):.4g}->{np.degrees(end):.4g} deg")
+         sample_rate: float | None = None, refine_corners: float | None = None) -> Motion:
+    """Elevation slew from ``start`` to ``end`` (rad) at the mount's rate/acc limits.
+
+    ``refine_corners`` (s): samples every that step near the rate profile's corners (see
+    :func:`nsrt_sim.trajectory.slew`), for forward simulation at that timestep.
+    """
+    m = trajectory.slew(params, start, end, sample_rate=sample_rate,
+                        refine_corners=refine_corners)
+    return _renamed(m, f"slew {np.degrees(start):.4g}->{np.degrees(end):.4g} deg"
+                    + ("" if refine_corners is None
+                       else f", {refine_corners * 1e3:g} ms near the corners"))
 
 
 def static_elevations(params: PlatformParams, elevations: np.ndarray) -> Motion:
