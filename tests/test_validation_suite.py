@@ -142,3 +142,70 @@ def test_acceleration_steps_of_a_trapezoid_slew():
     c = ck.away_from_steps_check("c", ref, test, steps, 0.05, "a", "b")
     assert c.status == "info"
     assert_allclose(c.value, 0.01 / 100.0, rtol=1e-9)
+
+
+def test_run_options_reach_the_engine_and_catalog_wiring(fakes):
+    seen = []
+
+    def spy(params, motion, variant="x", **kw):
+        seen.append(kw)
+        return _fake()(params, motion, variant)
+
+    engines.register("analytic", _fake())
+    engines.register("mujoco-forward", spy)
+    case = _case("a/fwd", kind="forward", test_engine="mujoco-forward")
+    opt = Case(case.name, case.params, case.motion, case.kind, case.reference,
+               Run("mujoco-forward", "upu", False, (("timestep", 5e-4),)), case.fields,
+               reason="test")
+    run_validation(DEFAULT_PARAMS, None, cases=[opt], log=None)
+    assert seen == [{"timestep": 5e-4}]
+    assert opt.test.label == "mujoco-forward upu (timestep=0.0005)"
+    full = {c.name: c for c in catalog(DEFAULT_PARAMS)}
+    for v in ("upu", "ups"):  # Tsai forward cases at 0.5 ms, NSRT at the engine default
+        assert dict(full[f"tsai2000/forward-{v}/default"].test.options) == {"timestep": 5e-4}
+        assert "timestep 0.5 ms" in full[f"tsai2000/forward-{v}/default"].reason
+        assert full[f"nsrt/forward-{v}/default-E45"].test.options == ()
+    slew = full["nsrt/forward-upu/slew-E5to90"]
+    assert slew.motion.refine_corners == 1e-3 and "1 ms" in slew.reason
+    assert full["nsrt/inverse-upu/slew-E5to90"].motion.refine_corners is None
+
+
+def test_forward_slew_on_the_refined_grid_follows_the_force_steps():
+    """Real engines on a short slew (45 -> 46 deg: corners at 0, 1, 2, 3 s, closed form).
+
+    With the corners as samples, 1 ms samples around them and the mean acceleration at the
+    corner samples, the feed-forward that the 1 ms "discrete" integrator holds over each
+    step is the exact force of that step (a leapfrog step centred on a corner sees the mean),
+    so the forward leg forces stay at the level of the smooth parts. On the uniform 10 ms
+    grid the spline feed-forward cannot follow the ~8 N step: 3.3e-3 of peak measured.
+    """
+    from nsrt_sim.params import load_params
+    from nsrt_sim.trajectory import trapezoid_corners
+    from validation import motions
+
+    p = load_params("nsrt")
+    e0, e1 = np.radians(45.0), np.radians(46.0)
+    m = motions.slew(p, e0, e1, refine_corners=1e-3)
+    a = engines.run("analytic", "exact", p, m)
+    f = engines.run("mujoco-forward", "upu", p, m)
+    peak = np.abs(a.actuator_force).max()
+    err = np.abs(f.actuator_force - a.actuator_force).max(axis=1) / peak
+    c = trapezoid_corners(e0, e1, p.mount.elevation_rate_max, p.mount.elevation_acc_max)
+    k = np.searchsorted(m.t, c - 1e-9)
+    # Interior corners and the 50 ms after them: measured <= 3e-6 of peak (0.01 N); with the
+    # value after the corner instead of the mean, 3.3e-4 (a half-step impulse of the step).
+    for kc in k[1:-1]:
+        w = (m.t >= m.t[kc]) & (m.t <= m.t[kc] + 0.05)
+        assert err[w].max() < 2e-5, (m.t[kc], err[w].max())
+    # Everywhere after the 20 ms start-up settling of the closures (simulate docstring),
+    # including the end sample (measured 1.6e-4 there, the rollout's last step): < 3e-4.
+    assert err[m.t > 0.02].max() < 3e-4
+    # Exactly at a corner sample the recorded drive torque carries kv (Edot_ref - Edot_sync)
+    # with the synchronised velocity (mean of the half-step velocities) off by
+    # dEddot h / 4 across the rate kink: 1.71e7 N m s/rad x 8.73e-3 rad/s^2 x 2.5e-4 s
+    # = 37.3 N m (closed form); the state itself is on track (next sample < 0.2 N m).
+    kv = f.meta["kv"]["elevation_drive"]
+    pred = kv * p.mount.elevation_acc_max * 1e-3 / 4
+    dT = np.abs(f.drive_torque[:, 0] - a.drive_torque[:, 0])
+    assert_allclose(dT[k[1:-1]], pred, rtol=0.02)
+    assert dT[k[1:-1] + 1].max() < 0.01 * pred
