@@ -248,7 +248,9 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
 
     meta = {"engine": "analytic", "variant": variant, "params": params.name,
             "params_sha256": params.sha256, "params_source": params.source,
-            "condition_norm": condition_norm, "numpy": np.__version__,
+            "condition_norm": condition_norm,
+            "condition_kind": None if condition_norm is None else f"{condition_norm}_Jp",
+            "numpy": np.__version__,
             "nsrt_sim": nsrt_version, "motion": motion.name}
     rx = {k: v.transpose(2, 1, 0) for k, v in rx.items()}
     ex = {k: v.T for k, v in ex.items()}
