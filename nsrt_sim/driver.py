@@ -24,9 +24,10 @@ Method (per sample; MuJoCo calls in two lean passes, linear algebra batched over
    ``sum_leg cdof qacc = sum_platform (cdof qacc + cdof_dot qvel) - sum_leg cdof_dot qvel``.
    ``ups``: the same for the velocity and the classical acceleration of the coincident
    top joint points.
-3. Tree forces with constraints disabled, F = M qacc + c (all dofs): the RNE part of
-   ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` (identical here, tested), then
-   ``mj_rnePostConstraint`` for the body interaction wrenches without closure forces.
+3. Tree forces with constraints disabled, F = M qacc + c (all dofs): ``mj_rnePostConstraint``
+   gives the body interaction wrenches without closure forces (the RNE recursion), and
+   F_j = cdof_j . cfrc_int[body of j] batched, its last step (identical to
+   ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` here to round-off, tested).
 4. Solve per sample, exploiting the block structure: each leg's rows give
    ``lam_i = u_i - tau_i w_i``; the platform rows then give a 6x6 system for ``tau``; the
    mount rows give the drive torques directly (the closures do not touch the mount dofs).
@@ -277,8 +278,9 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
 
 def _cross_motion(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Spatial motion cross product [w; v] x [w'; v'] = [w x w'; w x v' + v x w'] (..., 6)."""
-    w0, w1, w2, v0, v1, v2 = (a[..., j] for j in range(6))
-    x0, x1, x2, y0, y1, y2 = (b[..., j] for j in range(6))
+    # Components as contiguous arrays (strided views of (..., 6) are ~2x slower to combine).
+    w0, w1, w2, v0, v1, v2 = np.moveaxis(a, -1, 0).copy()
+    x0, x1, x2, y0, y1, y2 = np.moveaxis(b, -1, 0).copy()
     return np.stack([w1 * x2 - w2 * x1, w2 * x0 - w0 * x2, w0 * x1 - w1 * x0,
                      w1 * y2 - w2 * y1 + v1 * x2 - v2 * x1,
                      w2 * y0 - w0 * y2 + v2 * x0 - v0 * x2,
@@ -398,23 +400,28 @@ class InverseDriver:
                               "Newton steps)")
         return qpos, out
 
-    def _inverse_pass(self, qpos: np.ndarray, qvel: np.ndarray,
-                      qacc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _inverse_pass(self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray,
+                      cdof: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Tree forces F = M qacc + c (constraints disabled) and interaction wrenches.
 
-        Uses the pieces of ``mj_inverse`` that F needs (kinematics, com, velocities, RNE with
-        accelerations): identical to ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` for this model,
-        which has no passive forces and no armature (checked at construction, and
-        compared with :meth:`tree_forces_mj_inverse` in the tests), at half the cost.
+        Per sample: kinematics, com, velocities and ``mj_rnePostConstraint`` (cacc and the
+        body interaction wrenches cfrc_int with the RNE recursion of ``mj_rne``, gravity
+        included; no closure forces, constraints being disabled). Then, batched, the last
+        step of the RNE: F_j = cdof_j . cfrc_int[body of dof j] (the same sums, so ``mj_rne``
+        is not called). Identical to ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` for this model,
+        which has no passive forces and no armature (checked at construction, and compared
+        with :meth:`tree_forces_mj_inverse` in the tests), at less than half the cost.
+        ``cdof`` (n, nv, 6) of these ``qpos`` if already at hand (gathered otherwise).
         """
         m, d = self.model_free, self.data_free
         n = qpos.shape[0]
-        F = np.zeros((n, m.nv))
         cfrc = np.zeros((n, m.nbody, 6))
+        gather = cdof is None
+        if gather:
+            cdof = np.zeros((n, m.nv, 6))
         kin, cpos, cv = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel
-        rne, post = mujoco.mj_rne, mujoco.mj_rnePostConstraint
-        buf = np.zeros(m.nv)
-        q_v, v_v, a_v, c_v = d.qpos, d.qvel, d.qacc, d.cfrc_int
+        post = mujoco.mj_rnePostConstraint
+        q_v, v_v, a_v, c_v, cdof_v = d.qpos, d.qvel, d.qacc, d.cfrc_int, d.cdof
         for k in range(n):
             q_v[:] = qpos[k]
             v_v[:] = qvel[k]
@@ -422,10 +429,11 @@ class InverseDriver:
             kin(m, d)
             cpos(m, d)
             cv(m, d)
-            rne(m, d, 1, buf)
-            F[k] = buf
             post(m, d)
             cfrc[k] = c_v
+            if gather:
+                cdof[k] = cdof_v
+        F = np.einsum("njc,njc->nj", cdof, cfrc[:, m.dof_bodyid])
         return F, cfrc
 
     def tree_forces_mj_inverse(self, qpos: np.ndarray, qvel: np.ndarray,
@@ -551,7 +559,7 @@ class InverseDriver:
             rhs = rhs - _cross(wl - vplat[:, None, :3], v_x)
         qacc[:, ix.leg_dofs] = (Cinv @ rhs[..., None])[..., 0]
 
-        F, cfrc = self._inverse_pass(qpos, qvel, qacc)
+        F, cfrc = self._inverse_pass(qpos, qvel, qacc, cdof)
 
         # Solve [G J^T][tau; lam] = F by blocks. Leg rows: C^T lam + e_slide tau = F_leg,
         # so lam_i = u_i - tau_i w_i (about x_i).
