@@ -153,10 +153,15 @@ def _u_angles(e1: np.ndarray, e2: np.ndarray, v0: np.ndarray,
     Shapes: e1, e2, v0 (..., 3) broadcast against v (..., 3); returns (...) rad.
     """
     e3 = _cross(e1, e2)
-    phi0 = np.arctan2(np.sum(v0 * e1, -1), np.sum(v0 * e3, -1))
-    tb = np.arcsin(np.clip(np.sum(v * e1, -1), -1.0, 1.0)) - phi0
-    ta = np.arctan2(-np.sum(v * e2, -1), np.sum(v * e3, -1))
+    phi0 = np.arctan2(_dot(v0, e1), _dot(v0, e3))
+    tb = np.arcsin(np.clip(_dot(v, e1), -1.0, 1.0)) - phi0
+    ta = np.arctan2(-_dot(v, e2), _dot(v, e3))
     return ta, tb
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot product over the last axis of (..., 3) arrays (broadcasting), unrolled."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -228,7 +233,7 @@ def _inv_leg(C: np.ndarray) -> np.ndarray:
 def _rotate(axis: np.ndarray, angle: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rodrigues: rotate vectors v (..., 3) about unit axes (..., 3) by angle (...) rad."""
     c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
-    return v * c + _cross(axis, v) * s + axis * (np.sum(axis * v, -1)[..., None] * (1 - c))
+    return v * c + _cross(axis, v) * s + axis * (_dot(axis, v)[..., None] * (1 - c))
 
 
 def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
@@ -249,8 +254,10 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
     g = mjcf.leg_frames(params) if frames is None else frames
     Rc0 = g["R_c0"]  # (6, 3, 3) cylinder2base at home
 
-    def loc(v: np.ndarray) -> np.ndarray:  # base -> home cylinder coordinates
-        return (v[..., None, :] @ Rc0)[..., 0, :]
+    def loc(v: np.ndarray, R: np.ndarray = Rc0) -> np.ndarray:
+        # base -> home cylinder coordinates, R^T v (unrolled: tiny batched matmuls are slow)
+        return v[..., 0, None] * R[..., 0, :] + v[..., 1, None] * R[..., 1, :] \
+            + v[..., 2, None] * R[..., 2, :]
 
     h1, g2 = loc(g["h1"]), loc(g["g2"])
     z = np.array([0.0, 0.0, 1.0])
@@ -266,25 +273,29 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
         hk_now = np.swapaxes(rotation @ (R0t @ np.concatenate([g["h4"], g["k3"]]).T), 1, 2)
         hk_now = np.swapaxes(hk_now.reshape(-1, 2, 6, 3), 1, 2)
         # R_c^T v with R_c = R_c0 Rot(h1, ta) Rot(g2, tb) (cylinder2base now), both at once
-        hk = (hk_now[..., None, :] @ Rc0[:, None])[..., 0, :]
+        hk = loc(hk_now, Rc0[:, None])
         hk = _rotate(g2[:, None], -tb[..., None], _rotate(h1[:, None], -ta[..., None], hk))
         phi, t3 = _u_angles(z, k3l, h4l, hk[:, :, 0])
         # The yoke's k3 after spin and top_u_a, in yoke-home coordinates: a turn about h4.
         u = _rotate(k3l, -t3, _rotate(z, -phi, hk[:, :, 1]))
-        t4 = np.arctan2(np.sum(_cross(k3l, u) * h4l, -1), np.sum(k3l * u, -1))
+        t4 = np.arctan2(_dot(_cross(k3l, u), h4l), _dot(k3l, u))
         cols += [phi, t3, t4]
     return np.stack(cols, -1)
 
 
-def _cross_motion(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Spatial motion cross product [w; v] x [w'; v'] = [w x w'; w x v' + v x w'] (..., 6)."""
-    # Components as contiguous arrays (strided views of (..., 6) are ~2x slower to combine).
-    w0, w1, w2, v0, v1, v2 = np.moveaxis(a, -1, 0).copy()
-    x0, x1, x2, y0, y1, y2 = np.moveaxis(b, -1, 0).copy()
-    return np.stack([w1 * x2 - w2 * x1, w2 * x0 - w0 * x2, w0 * x1 - w1 * x0,
-                     w1 * y2 - w2 * y1 + v1 * x2 - v2 * x1,
-                     w2 * y0 - w0 * y2 + v2 * x0 - v0 * x2,
-                     w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0], -1)
+def _cross_motion_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Sum over axis -2 of the spatial motion cross products a_j x b_j: (..., k, 6) -> (..., 6).
+
+    [w; v] x [w'; v'] = [w x w'; w x v' + v x w']. Components are moved to contiguous
+    (k, ...) arrays first (strided views of (..., 6) are ~2x slower to combine).
+    """
+    w0, w1, w2, v0, v1, v2 = np.moveaxis(a, (-1, -2), (0, 1)).copy()
+    x0, x1, x2, y0, y1, y2 = np.moveaxis(b, (-1, -2), (0, 1)).copy()
+    return np.stack([(w1 * x2 - w2 * x1).sum(0), (w2 * x0 - w0 * x2).sum(0),
+                     (w0 * x1 - w1 * x0).sum(0),
+                     (w1 * y2 - w2 * y1 + v1 * x2 - v2 * x1).sum(0),
+                     (w2 * y0 - w0 * y2 + v2 * x0 - v0 * x2).sum(0),
+                     (w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0).sum(0)], -1)
 
 
 class InverseDriver:
@@ -542,11 +553,11 @@ class InverseDriver:
         vb_leg[:, :, 0] = vbase[:, None]
         for j in range(1, ix.k):
             np.add(vb_leg[:, :, j - 1], u_leg[:, :, j - 1], out=vb_leg[:, :, j])
-        vp_leg = _cross_motion(vb_leg, u_leg).sum(2)  # (n, 6, 6)
+        vp_leg = _cross_motion_sum(vb_leg, u_leg)  # (n, 6, 6)
         u_pl = plat_cdof * qv_plat[..., None]  # (n, 6 dofs, 6)
         vb_pl = vbase[:, None, :] + np.cumsum(u_pl, axis=1) - u_pl
         vb_pl[:, 4:] = vb_pl[:, 3:4]  # ball dofs: velocity before the ball
-        vp_pl = _cross_motion(vb_pl, u_pl).sum(1)  # (n, 6)
+        vp_pl = _cross_motion_sum(vb_pl, u_pl)  # (n, 6)
         # Platform spatial acceleration (without the common mount part) minus the leg
         # chain's velocity-product terms, about c, then about x_i.
         aplat = (qa_plat[:, None, :] @ plat_cdof)[:, 0] + vp_pl
