@@ -32,21 +32,36 @@ def _best_of(fn, repeat: int) -> float:
     return best
 
 
-def bench_inverse(samples: int = 10_000, variant: str = "upu", repeat: int = 3) -> dict:
-    """Exact closed-chain inverse samples/s along the default NSRT sinusoid (45 deg)."""
+def _best_of_wall_cpu(fn, repeat: int) -> tuple[float, float]:
+    """Best wall (perf_counter) and best CPU (process_time) seconds over ``repeat`` calls."""
+    wall = cpu = float("inf")
+    for _ in range(repeat):
+        w0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall = min(wall, time.perf_counter() - w0)
+        cpu = min(cpu, time.process_time() - c0)
+    return wall, cpu
+
+
+def bench_inverse(samples: int = 10_000, variant: str = "upu", repeat: int = 5) -> dict:
+    """Exact closed-chain inverse samples/s along the default NSRT sinusoid (45 deg).
+
+    Best of ``repeat`` runs, wall and CPU time (CPU time is less sensitive to other load on
+    a shared machine; the 1-minute load average is printed with the figures).
+    """
     params = load_params("nsrt")
     rate = params.default_motion.sample_rate
     motion = tr.default_motion(params, duration=(samples - 1) / rate)
     drv = driver.InverseDriver(params, variant)
     drv.run(motion.select(slice(0, 50)))  # warm-up
-    dt = _best_of(lambda: drv.run(motion), repeat)
-    c0 = time.process_time()
-    drv.run(motion)
-    cpu = time.process_time() - c0  # CPU time: less sensitive to other load on the machine
+    dt, cpu = _best_of_wall_cpu(lambda: drv.run(motion), repeat)
+    load = os.getloadavg()[0]
     out = {"benchmark": f"inverse_{variant}", "samples": len(motion), "seconds": dt,
-           "samples_per_s": len(motion) / dt, "cpu_samples_per_s": len(motion) / cpu}
+           "cpu_seconds": cpu, "samples_per_s": len(motion) / dt,
+           "cpu_samples_per_s": len(motion) / cpu, "load_average": load}
     print(f"exact inverse ({variant}): {len(motion)} samples in {dt:.3f} s = "
-          f"{len(motion) / dt:,.0f} samples/s wall, {len(motion) / cpu:,.0f} samples/s CPU")
+          f"{len(motion) / dt:,.0f} samples/s wall, {len(motion) / cpu:,.0f} samples/s CPU "
+          f"(best of {repeat}; load average {load:.2f})")
     return out
 
 
