@@ -168,20 +168,22 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
     assert isinstance(m, ElevationMount)
     checks = [
         (motion.elevation < m.elevation_min - tol, "elevation below the minimum",
-         motion.elevation, m.elevation_min),
+         motion.elevation, m.elevation_min, "deg"),
         (motion.elevation > m.elevation_max + tol, "elevation above the maximum",
-         motion.elevation, m.elevation_max),
+         motion.elevation, m.elevation_max, "deg"),
         (np.abs(motion.elevation_rate) > m.elevation_rate_max * (1 + 1e-9),
-         "elevation rate above the limit", motion.elevation_rate, m.elevation_rate_max),
+         "elevation rate above the limit", motion.elevation_rate, m.elevation_rate_max,
+         "deg/s"),
         (np.abs(motion.elevation_acc) > m.elevation_acc_max * (1 + 1e-9),
-         "elevation acceleration above the limit", motion.elevation_acc, m.elevation_acc_max),
+         "elevation acceleration above the limit", motion.elevation_acc, m.elevation_acc_max,
+         "deg/s^2"),
     ]
-    for bad, what, val, lim in checks:
+    for bad, what, val, lim, unit in checks:
         if np.any(bad):
             k = int(np.argmax(bad))
             raise MotionError(f"{motion.name}: {what} at t = {t[k]:.6g} s "
-                              f"({np.degrees(val[k]):.6g} deg, limit {np.degrees(lim):.6g} deg; "
-                              "rates in deg/s, accelerations in deg/s^2)")
+                              f"({np.degrees(val[k]):.6g} {unit}, limit "
+                              f"{np.degrees(lim):.6g} {unit})")
     return motion
 
 

@@ -509,10 +509,11 @@ def test_rate_and_acceleration_rejections_name_time():
     mt = NSRT.mount
     t = np.arange(0.0, 5.0, 0.01) + 0.005
     # Edot = acc t exceeds rate_max (= acc_max here) after 1 s: first sample 1.005 s.
-    with pytest.raises(MotionError, match=r"elevation rate above the limit at t = 1.005 s"):
+    with pytest.raises(MotionError, match=r"elevation rate above the limit at t = 1.005 s "
+                                          r"\(0.5025 deg/s, limit 0.5 deg/s\)"):
         tr.slew(NSRT, 10 * DEG, 80 * DEG, rate=2 * mt.elevation_rate_max, t=t)
     with pytest.raises(MotionError, match=r"elevation acceleration above the limit at "
-                                          r"t = 0.005 s"):
+                                          r"t = 0.005 s \(1 deg/s\^2, limit 0.5 deg/s\^2\)"):
         tr.slew(NSRT, 10 * DEG, 80 * DEG, acc=2 * mt.elevation_acc_max, t=t)
     # Edot = 1 deg * 2 pi 0.5 Hz cos(...) = pi deg/s > 0.5 deg/s from the first sample.
     with pytest.raises(MotionError, match=r"elevation rate above the limit at t = 0.005 s"):
