@@ -230,6 +230,15 @@ def _inv_leg(C: np.ndarray) -> np.ndarray:
     return out
 
 
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products of (..., 4) quaternions (w, x, y, z), broadcasting (as mju_mulQuat)."""
+    a0, a1, a2, a3 = (a[..., j] for j in range(4))
+    b0, b1, b2, b3 = (b[..., j] for j in range(4))
+    return np.stack([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0],
+                    -1)
+
+
 def _rotate(axis: np.ndarray, angle: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rodrigues: rotate vectors v (..., 3) about unit axes (..., 3) by angle (...) rad."""
     c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
@@ -327,6 +336,24 @@ class InverseDriver:
         if self.data.nefc != 6 * self.ix.neq_rows or np.any(
                 self.data.efc_type != mujoco.mjtConstraint.mjCNSTR_EQUALITY):
             raise RuntimeError("expected only the closure equality rows in the model")
+        self._check_closure_residual()
+
+    def _check_closure_residual(self) -> None:
+        """:meth:`_closure_residual` equals MuJoCo's efc_pos (at a deformed configuration)."""
+        m, d = self.model, self.data
+        d.qpos[:] = m.qpos0
+        d.qpos[self.ix.leg_qpos] += 0.01 * np.arange(1, self.ix.leg_qpos.size + 1).reshape(
+            self.ix.leg_qpos.shape)  # leg joints off the closure: residuals ~0.1
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_makeConstraint(m, d)
+        want = d.efc_pos[:d.nefc].copy()
+        got = self._closure_residual(d.xpos[None].copy(), d.xmat[None].copy(),
+                                     d.xquat[None].copy())[0]
+        if got.shape != want.shape or np.abs(got - want).max() > 1e-12 * np.abs(want).max():
+            raise RuntimeError("closure residual formula disagrees with mj_makeConstraint")
+        d.qpos[:] = m.qpos0
+        mujoco.mj_fwdPosition(m, d)  # efc arrays sized as the passes expect
 
     # ------------------------------------------------------------------ passes
 
@@ -344,7 +371,12 @@ class InverseDriver:
 
     def _position_pass(self, qpos: np.ndarray, rows: np.ndarray, out: dict[str, np.ndarray],
                        jac: np.ndarray | None) -> None:
-        """mj_fwdPosition at qpos[rows]; store residuals, cdof and the frames needed."""
+        """Position stage at qpos[rows]; store residuals, cdof and the frames needed.
+
+        With ``jac`` (Newton steps): kinematics, com and ``mj_makeConstraint`` (efc_pos and
+        efc_J). Without: kinematics and com only, the residuals from
+        :meth:`_closure_residual`, batched (``mj_makeConstraint`` was the costliest call).
+        """
         m, d, ix = self.model, self.data, self.ix
         ne = 6 * ix.neq_rows
         res, cdof, xpos = out["res"], out["cdof"], out["xpos"]
@@ -356,19 +388,59 @@ class InverseDriver:
         # Views into MjData, bound once (attribute access costs more than the copy).
         q_v, pos_v, cdof_v, xpos_v = d.qpos, d.efc_pos[:ne], d.cdof, d.xpos
         com_v, xmat_v = d.subtree_com[root], d.xmat[base]
-        jac_v = d.efc_J[:ne * ix.nv].reshape(ne, ix.nv)
-        for k in rows:
+        if jac is not None:
+            jac_v = d.efc_J[:ne * ix.nv].reshape(ne, ix.nv)
+            for k in rows:
+                q_v[:] = qpos[k]
+                kin(m, d)
+                cpos(m, d)
+                mkc(m, d)
+                res[k] = pos_v
+                cdof[k] = cdof_v
+                xpos[k] = xpos_v
+                com[k] = com_v
+                xmat[k] = xmat_v
+                jac[k] = jac_v
+            return
+        nr = len(rows)
+        xm = np.empty((nr, m.nbody, 9))
+        xq = np.empty((nr, m.nbody, 4))
+        xmat_v, xquat_v = d.xmat, d.xquat
+        for j, k in enumerate(rows):
             q_v[:] = qpos[k]
             kin(m, d)
             cpos(m, d)
-            mkc(m, d)
-            res[k] = pos_v
             cdof[k] = cdof_v
             xpos[k] = xpos_v
             com[k] = com_v
-            xmat[k] = xmat_v
-            if jac is not None:
-                jac[k] = jac_v
+            xm[j] = xmat_v
+            xq[j] = xquat_v
+        xmat[rows] = xm[:, base]
+        res[rows] = self._closure_residual(xpos[rows], xm, xq)
+
+    def _closure_residual(self, xpos: np.ndarray, xmat: np.ndarray,
+                          xquat: np.ndarray) -> np.ndarray:
+        """MuJoCo's equality residuals efc_pos (n, 6 * rows per closure) from body frames.
+
+        Shapes: xpos (n, nbody, 3), xmat (n, nbody, 9), xquat (n, nbody, 4). As
+        ``mj_makeConstraint``: connect p = x1 + R1 a1 - (x2 + R2 a2) (anchors eq_data[0:3]
+        on body 1, [3:6] on body 2); weld p = x1 + R1 eq_data[3:6] - (x2 + R2 eq_data[0:3])
+        and rotation error ``torquescale * Im(conj(q2) q1 q_rel)``. Checked against
+        ``mj_makeConstraint`` at construction.
+        """
+        m = self.model
+        b1, b2, D = m.eq_obj1id, m.eq_obj2id, m.eq_data
+        weld = self.ix.neq_rows == 6
+        a1, a2 = (D[:, 3:6], D[:, 0:3]) if weld else (D[:, 0:3], D[:, 3:6])
+        n = xpos.shape[0]
+        R1 = xmat[:, b1].reshape(n, 6, 3, 3)
+        R2 = xmat[:, b2].reshape(n, 6, 3, 3)
+        p = (xpos[:, b1] + _dot(R1, a1[:, None, :]) - (xpos[:, b2] + _dot(R2, a2[:, None, :])))
+        if not weld:
+            return p.reshape(n, 18)
+        q = _quat_mul(xquat[:, b2] * np.array([1.0, -1.0, -1.0, -1.0]),
+                      _quat_mul(xquat[:, b1], D[:, 6:10]))
+        return np.concatenate([p, q[..., 1:] * D[:, 10:11]], -1).reshape(n, 36)
 
     def _assemble(self, motion: Motion) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         ix, n = self.ix, len(motion)
