@@ -442,9 +442,13 @@ class InverseDriver:
                       _quat_mul(xquat[:, b1], D[:, 6:10]))
         return np.concatenate([p, q[..., 1:] * D[:, 10:11]], -1).reshape(n, 36)
 
-    def _assemble(self, motion: Motion) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    def _assemble(self, motion: Motion, qpos: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Assembled qpos (n, nq) and position-stage data; ``qpos``: the independent
+        coordinates (:meth:`_qpos_independent`) if already at hand (updated in place)."""
         ix, n = self.ix, len(motion)
-        qpos = self._qpos_independent(motion)
+        if qpos is None:
+            qpos = self._qpos_independent(motion)
         start = leg_joint_start(self.params, self.variant, motion.position, motion.rotation,
                                 self.frames)
         if not np.all(np.isfinite(start)):
@@ -553,7 +557,8 @@ class InverseDriver:
         # The batched numpy work runs in chunks of CHUNK samples: its (chunk, 6, 6, 6)
         # temporaries then stay in cache and below malloc's mmap threshold (whole-motion
         # temporaries cost a page-fault storm per operation, ~30 % of the run time).
-        parts = [self._run_chunk(motion.select(slice(k, k + CHUNK)))
+        qpos = self._qpos_independent(motion)  # once: scipy's quaternion call has overhead
+        parts = [self._run_chunk(motion.select(slice(k, k + CHUNK)), qpos[k:k + CHUNK])
                  for k in range(0, max(n, 1), CHUNK)]
         out = {k: (np.concatenate([q[k] for q in parts]) if len(parts) > 1 else parts[0][k])
                for k in parts[0]}
@@ -571,10 +576,10 @@ class InverseDriver:
                   "params": p.name, "params_sha256": p.sha256, "motion": motion.name},
         )
 
-    def _run_chunk(self, motion: Motion) -> dict[str, np.ndarray]:
+    def _run_chunk(self, motion: Motion, qpos: np.ndarray) -> dict[str, np.ndarray]:
         """Result arrays (and unchecked ``condition``) of :meth:`run` for a few samples."""
         ix, n, nr = self.ix, len(motion), self.ix.neq_rows
-        qpos, pos = self._assemble(motion)
+        qpos, pos = self._assemble(motion, qpos)
         cdof, xpos, c = pos["cdof"], pos["xpos"], pos["com"]
         x = xpos[:, ix.pistons]  # (n, 6, 3) top joint centres (world)
         r = x - c[:, None, :]  # lever from the com point c (MuJoCo's reference) to x_i
