@@ -159,6 +159,22 @@ def _u_angles(e1: np.ndarray, e2: np.ndarray, v0: np.ndarray,
     return ta, tb
 
 
+def _norm_inf(A: np.ndarray) -> np.ndarray:
+    """Infinity norms (max row sum of |A_ij|) of (..., r, c) matrices, as (...).
+
+    Unrolled over the few columns and rows: numpy reductions over short trailing axes are
+    ~4x slower here.
+    """
+    a = np.abs(A)
+    s = a[..., 0] + a[..., 1]
+    for j in range(2, a.shape[-1]):
+        s += a[..., j]
+    m = s[..., 0].copy()
+    for i in range(1, s.shape[-1]):
+        np.maximum(m, s[..., i], out=m)
+    return m
+
+
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dot product over the last axis of (..., 3) arrays (broadcasting), unrolled."""
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
@@ -668,11 +684,9 @@ class InverseDriver:
         tau = (Sinv @ b[..., None])[..., 0]
         lam = u - tau[..., None] * w  # closure wrench about x_i on the yoke (ups: piston)
 
-        # infinity-norm condition numbers (row sums: contiguous, cheap)
-        # |C| row sums from the dof-major leg_cdof (contiguous reads)
-        norm_c = np.abs(leg_cdof[..., rows]).sum(-2).max(-1)
-        cond_leg = (norm_c * np.abs(Cinv).sum(-1).max(-1)).max(-1)
-        cond_s = np.abs(S).sum(-1).max(-1) * np.abs(Sinv).sum(-1).max(-1)
+        # infinity-norm condition numbers
+        cond_leg = (_norm_inf(C) * _norm_inf(Cinv)).max(-1)
+        cond_s = _norm_inf(S) * _norm_inf(Sinv)
         cond = np.maximum(cond_leg, cond_s)
 
         # Reactions from the interaction wrenches (about c: [moment; force]).
