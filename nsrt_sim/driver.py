@@ -45,9 +45,16 @@ wrench (moment about x_i, force) of the platform on the yoke (``ups``: force on 
 :data:`MAX_CONDITION` the forces would lose more than 8 of 16 digits and :func:`inverse`
 raises :class:`DriverError`.
 
-Speed (benchmarks/mujoco_speed.py, one core shared with other jobs): ~2.1e4 samples/s on the
-NSRT ``upu`` model, ~3e4 on ``ups``; reuse an :class:`InverseDriver` for many motions to
-skip the model compilation (~10 ms).
+The residuals of converged samples come from MuJoCo's connect/weld formulas applied to the
+body frames (batched; checked against ``mj_makeConstraint`` at construction), so
+``mj_makeConstraint`` runs only for Newton steps. Per sample, MuJoCo runs
+kinematics + com (position stage) and kinematics + com + velocities +
+``mj_rnePostConstraint`` (forces); everything else is numpy, batched over chunks of
+:data:`CHUNK` samples so that the temporaries stay in cache.
+
+Speed (benchmarks/mujoco_speed.py, best of 5, one BLAS thread, 2-core machine shared with
+other jobs): ~3.4e4 samples/s CPU on the NSRT ``upu`` model, ~5e4 on ``ups``; reuse an
+:class:`InverseDriver` for many motions to skip the model compilation (~10 ms).
 """
 
 from __future__ import annotations
