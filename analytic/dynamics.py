@@ -140,13 +140,13 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     -------
     Result
         ``actuator_force`` (N, 6) N, positive pushes the platform away from the base;
-        ``leg_length``, ``leg_rate`` (N, 6); ``drive_torque`` (N, 2) N m (elevation about
-        +x_B, azimuth about world +Z); ``passive_rotation_rate`` (N, 6) rad/s = lam_p - lam_c
-        of the variant; ``condition`` (N,) of J_p; joint reactions (N, 6, 3) in B (see
-        :mod:`nsrt_sim.results`); ``extras``: ``platform_wrench`` (N, 6) composite platform
-        (with yokes) about its CoM, ``cylinder_wrench``/``piston_wrench``/``yoke_wrench``
-        (N, 6, 6) about each body's CoM (force then moment, gravity included, B),
-        ``lam_c``/``lam_p`` (N, 6) rad/s.
+        ``leg_length``, ``leg_rate`` (N, 6); ``drive_torque`` (N, 2) N m (elevation about +x_B,
+        azimuth about world +Z; None for a fixed mount, which has no drives);
+        ``passive_rotation_rate`` (N, 6) rad/s = lam_p - lam_c of the variant; ``condition`` (N,) of
+        J_p; joint reactions (N, 6, 3) in B (see :mod:`nsrt_sim.results`); ``extras``:
+        ``platform_wrench`` (N, 6) composite platform (with yokes) about its CoM,
+        ``cylinder_wrench``/``piston_wrench``/``yoke_wrench`` (N, 6, 6) about each body's CoM (force
+        then moment, gravity included, B), ``lam_c``/``lam_p`` (N, 6) rad/s.
 
     Raises
     ------
@@ -184,7 +184,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     # transposed views with the public (N, 6[, 3]) shapes: no strided copy per chunk.
     tau = np.empty((6, n_all))
     cond = np.empty(n_all)
-    drive = np.zeros((n_all, 2))
+    drive = np.empty((n_all, 2)) if elev else None
     leg_len, leg_rate, prr = np.empty((6, n_all)), np.empty((6, n_all)), np.empty((6, n_all))
     rx = {k: np.empty((3, 6, n_all)) for k in ("tf", "tm", "bf", "bm")} if reactions else {}
     ex = {}

@@ -601,7 +601,8 @@ class InverseDriver:
         qpos = self._qpos_independent(motion)  # once: scipy's quaternion call has overhead
         parts = [self._run_chunk(motion.select(slice(k, k + CHUNK)), qpos[k:k + CHUNK])
                  for k in range(0, max(n, 1), CHUNK)]
-        out = {k: (np.concatenate([q[k] for q in parts]) if len(parts) > 1 else parts[0][k])
+        out = {k: (np.concatenate([q[k] for q in parts])
+                   if len(parts) > 1 and parts[0][k] is not None else parts[0][k])
                for k in parts[0]}
         # Condition check after all chunks: assembly errors anywhere come first, as before.
         cond = out.pop("condition")
@@ -614,7 +615,8 @@ class InverseDriver:
         return Result(
             t=np.array(t), condition=cond, **out, extras=extras,
             meta={"engine": "mujoco", "variant": self.variant, "mujoco": mujoco.__version__,
-                  "params": p.name, "params_sha256": p.sha256, "motion": motion.name},
+                  "params": p.name, "params_sha256": p.sha256, "motion": motion.name,
+                  "condition_kind": "inf_max_closure_blocks"},
         )
 
     def _run_chunk(self, motion: Motion, qpos: np.ndarray) -> dict[str, np.ndarray]:
@@ -731,9 +733,7 @@ class InverseDriver:
         cyl = cfrc[:, ix.cylinders] - ext
         base_f = cyl[..., 3:]
         base_m = cyl[..., :3] + _cross(c[:, None] - xpos[:, ix.cylinders], base_f)
-        drive = np.zeros((n, 2))
-        if not self.fixed:
-            drive[:] = F[:, ix.mount_dofs]
+        drive = None if self.fixed else F[:, ix.mount_dofs]  # a fixed mount has no drives
         resid_pos = np.abs(pos["res"].reshape(n, 6, nr)[..., :3]).max(axis=(1, 2))
         extras = {"closure_multiplier": lam}
         if nr == 6:
@@ -761,13 +761,13 @@ def inverse(params: PlatformParams, motion: Motion, variant: str = "upu") -> Res
     Returns
     -------
     Result with actuator_force (N, 6) N (positive pushes the platform away from the base),
-    drive_torque (N, 2) N m (elevation about +x_B, azimuth about world +Z; zeros for a fixed
-    mount), top_joint_force/moment (N, 6, 3) (piston on yoke at the top joint centre; ``ups``:
-    piston on platform, zero moment through the ball), base_joint_force/moment (N, 6, 3)
+    drive_torque (N, 2) N m (elevation about +x_B, azimuth about world +Z; None for a fixed mount,
+    which has no drives), top_joint_force/moment (N, 6, 3) (piston on yoke at the top joint centre;
+    ``ups``: piston on platform, zero moment through the ball), base_joint_force/moment (N, 6, 3)
     (base on cylinder at b_i), all in base coordinates; leg_length, leg_rate (N, 6);
     passive_rotation_rate (N, 6) rad/s (spin hinge rate; zero for ``ups``, which has none);
-    closure_residual (N,) m; condition (N,). ``extras`` holds the closure multipliers
-    (N, 6, 6|3) and the joint states qpos, qvel, qacc.
+    closure_residual (N,) m; condition (N,). ``extras`` holds the closure multipliers (N, 6, 6|3)
+    and the joint states qpos, qvel, qacc.
 
     Raises
     ------

@@ -190,10 +190,10 @@ def read_csv(path: str | Path) -> Result:
                     meta["condition_kind"] = kind
         if all(c in table for c in cols):
             kw[name] = np.stack([table[c] for c in cols], 1).reshape((n,) + shape)
-    missing = [k for k in ("actuator_force", "leg_length", "leg_rate", "drive_torque")
-               if k not in kw]
+    missing = [k for k in ("actuator_force", "leg_length", "leg_rate") if k not in kw]
     if missing:
         raise ValueError(f"{path}: required columns missing for {missing}")
+    kw.setdefault("drive_torque", None)  # no drive columns: a fixed mount (no drives)
     return Result(**kw, meta=meta)
 
 

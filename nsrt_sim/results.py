@@ -8,7 +8,8 @@ Conventions
 - ``actuator_force`` (N, 6) N: positive pushes the platform away from the base.
 - ``drive_torque`` (N, 2) N m: torque the elevation drive (about +x_B) and the azimuth drive
   (about world +Z) exert on the moving mount to drive the hexapod's bodies (platform,
-  yokes, legs); the dish's own inertia is not included. Zero columns for a fixed mount.
+  yokes, legs); the dish's own inertia is not included. ``None`` for a fixed mount (no
+  drives), never zero columns; so are ``elevation_torque`` and ``azimuth_torque``.
 - ``top_joint_force`` / ``top_joint_moment`` (N, 6, 3) N, N m: wrench that the piston exerts
   on the platform-side body (the yoke, rigidly part of the platform) through the top joint,
   about the top joint centre, in base coordinates.
@@ -55,7 +56,7 @@ class Result:
     actuator_force: np.ndarray
     leg_length: np.ndarray
     leg_rate: np.ndarray
-    drive_torque: np.ndarray
+    drive_torque: np.ndarray | None
     top_joint_force: np.ndarray | None = None
     top_joint_moment: np.ndarray | None = None
     base_joint_force: np.ndarray | None = None
@@ -87,14 +88,14 @@ class Result:
                 raise ValueError(f"Result.{k} must have shape {shape}, got {np.shape(v)}")
 
     @property
-    def elevation_torque(self) -> np.ndarray:
-        """(N,) N m, the elevation drive torque (``drive_torque[:, 0]``)."""
-        return self.drive_torque[:, 0]
+    def elevation_torque(self) -> np.ndarray | None:
+        """(N,) N m, the elevation drive torque (``drive_torque[:, 0]``); None: fixed mount."""
+        return None if self.drive_torque is None else self.drive_torque[:, 0]
 
     @property
-    def azimuth_torque(self) -> np.ndarray:
-        """(N,) N m, the azimuth drive torque (``drive_torque[:, 1]``)."""
-        return self.drive_torque[:, 1]
+    def azimuth_torque(self) -> np.ndarray | None:
+        """(N,) N m, the azimuth drive torque (``drive_torque[:, 1]``); None: fixed mount."""
+        return None if self.drive_torque is None else self.drive_torque[:, 1]
 
     def available(self) -> list[str]:
         """Names of the array fields that are not None."""

@@ -599,17 +599,16 @@ def simulate(
 
     Returns
     -------
-    Result, per sample: actuator_force (N, 6) N applied by the leg actuators (feed-forward +
-    PD), drive_torque (N, 2) N m applied by the elevation and azimuth drives (zeros for a
-    fixed mount), top_joint_force/moment (N, 6, 3) (``upu``: piston on yoke through the top
+    Result, per sample: actuator_force (N, 6) N applied by the leg actuators (feed-forward + PD),
+    drive_torque (N, 2) N m applied by the elevation and azimuth drives (None for a fixed mount,
+    which has no drives), top_joint_force/moment (N, 6, 3) (``upu``: piston on yoke through the top
     U-joint, about its centre; ``ups``: piston on platform through the ball, zero moment),
     base_joint_force/moment (N, 6, 3) (base on cylinder, about b_i), all in base coordinates;
-    leg_length, leg_rate (N, 6) of the slides; passive_rotation_rate (N, 6) rad/s;
-    position_error (N,) m and orientation_error (N,) rad of the platform pose against the
-    motion; leg_length_error (N, 6) m (actual - reference); closure_residual (N,) m (largest
-    positional closure violation). ``extras``: feedforward_force (N, 6), platform_position
-    (N, 3), platform_rotation (N, 3, 3), mount_error (N, 2) rad. ``meta``: the options and
-    the gains used.
+    leg_length, leg_rate (N, 6) of the slides; passive_rotation_rate (N, 6) rad/s; position_error
+    (N,) m and orientation_error (N,) rad of the platform pose against the motion; leg_length_error
+    (N, 6) m (actual - reference); closure_residual (N,) m (largest positional closure violation).
+    ``extras``: feedforward_force (N, 6), platform_position (N, 3), platform_rotation (N, 3, 3),
+    mount_error (N, 2) rad (elevation mount only). ``meta``: the options and the gains used.
 
     Raises
     ------
@@ -711,12 +710,14 @@ def simulate(
     na = 6
     pos_err = np.linalg.norm(o["position"] - motion.position, axis=1)
     ori_err = orientation_error(o["rotation"], motion.rotation)
-    drive = np.zeros((n, 2)) if fixed else o["actuator"][:, na:na + 2]
+    drive = None if fixed else o["actuator"][:, na:na + 2]  # a fixed mount has no drives
     mount_ref = np.stack([motion.elevation, motion.azimuth], -1)
     meta = {
         "engine": "mujoco", "mode": "forward", "variant": variant,
         "mujoco": mujoco.__version__, "params": params.name, "params_sha256": params.sha256,
-        "motion": motion.name, "timestep": timestep, "integrator": integrator,
+        "motion": motion.name,
+        # a forward run computes no condition number (Result.condition is None)
+        "condition_kind": None, "timestep": timestep, "integrator": integrator,
         "servo_frequency": servo_frequency, "damping_ratio": damping_ratio,
         "kp": dict(zip(gains.names, gains.kp.tolist(), strict=True)),
         "kv": dict(zip(gains.names, gains.kv.tolist(), strict=True)),
@@ -734,11 +735,12 @@ def simulate(
         leg_rate=o["leg_rate"], drive_torque=drive, top_joint_force=o["top_f"],
         top_joint_moment=o["top_m"], base_joint_force=o["base_f"],
         base_joint_moment=o["base_m"], passive_rotation_rate=o["spin"],
-        closure_residual=o["residual"], position_error=pos_err, orientation_error=ori_err,
+        closure_residual=o["residual"], condition=None, position_error=pos_err,
+        orientation_error=ori_err,
         leg_length_error=o["leg_length"] - inv.leg_length,
         extras={"feedforward_force": inv.actuator_force, "platform_position": o["position"],
                 "platform_rotation": o["rotation"],
-                "mount_error": np.zeros((n, 2)) if fixed else o["mount"] - mount_ref},
+                **({} if fixed else {"mount_error": o["mount"] - mount_ref})},
         meta=meta,
     )
 

@@ -136,8 +136,20 @@ def test_power_balance_tsai_fixed_mount(tsai):
         de = sum(wk * mechanical_energy(tsai, mk(t + (k - 4) * h), variant)
                  for k, wk in enumerate(FD8) if wk) / h
         assert_allclose(p_in, de, rtol=0, atol=1e-9 * np.max(np.abs(p_in)))
-        assert not np.any(res.drive_torque)  # fixed mount: zero drive columns
+        assert res.drive_torque is None  # fixed mount: no drives (rule 2: absent, not zero)
     assert len(m) == 401
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_drive_torque_none_for_fixed_mount_finite_for_elevation_mount(nsrt, tsai, variant):
+    """Rule 2: a fixed mount has no drives (None); an elevation mount has both (N, 2)."""
+    fixed = inverse_dynamics(tsai, default_motion(tsai, duration=0.2), variant)
+    assert fixed.drive_torque is None
+    assert fixed.elevation_torque is None and fixed.azimuth_torque is None
+    m = default_motion(nsrt, duration=0.2)
+    res = inverse_dynamics(nsrt, m, variant)
+    assert res.drive_torque.shape == (len(m), 2)
+    assert np.all(np.isfinite(res.drive_torque))
 
 
 def gravity_wrench(params, motion):

@@ -152,7 +152,7 @@ def test_tsai_statics_match_virtual_work(tsai, variant):
     total = tsai.platform.mass + 6 * (tsai.cylinder.mass + tsai.piston.mass + stand_in)
     assert_allclose(res.base_joint_force.sum(1), np.broadcast_to(-total * g, (12, 3)),
                     rtol=0, atol=1e-9 * total * 9.81)
-    assert not np.any(res.drive_torque)
+    assert res.drive_torque is None  # fixed mount: no drives (rule 2: absent, not zero)
 
 
 def test_nsrt_static_forces_linear_in_sin_cos_elevation(nsrt):
@@ -266,6 +266,9 @@ def test_tiny_massless_stand_ins_are_negligible(tsai, nsrt, monkeypatch):
         peak = np.abs(a.actuator_force).max()
         diff = np.abs(a.actuator_force - b.actuator_force).max()
         assert 0 < diff < 1e-8 * peak
+        if a.drive_torque is None:  # tsai: fixed mount, no drives
+            assert b.drive_torque is None
+            continue
         assert np.abs(a.drive_torque - b.drive_torque).max() < 1e-8 * max(
             1.0, np.abs(a.drive_torque).max())
 
@@ -395,3 +398,20 @@ def test_leg_newton_from_base_and_top_reactions(tsai, variant):
     rhs = m1 * acc_c1 + m2 * acc_c2
     assert np.abs(rhs).max() > 1e-2  # the legs really accelerate
     assert_allclose(lhs, rhs, rtol=0, atol=1e-10 * np.abs(r.base_joint_force).max())
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_drive_torque_none_for_fixed_mount_finite_for_elevation_mount(nsrt, tsai, variant):
+    """Rule 2: a fixed mount has no drives (None); an elevation mount has both (N, 2).
+
+    More than one CHUNK of samples, so the chunk concatenation meets the None too.
+    """
+    n = driver.CHUNK + 3
+    fixed = driver.inverse(tsai, _random_motion(tsai, n, seed=21), variant)
+    assert fixed.drive_torque is None
+    assert fixed.elevation_torque is None and fixed.azimuth_torque is None
+    assert fixed.meta["condition_kind"] == "inf_max_closure_blocks"
+    res = driver.inverse(nsrt, _random_motion(nsrt, n, seed=22), variant)
+    assert res.drive_torque.shape == (n, 2)
+    assert np.all(np.isfinite(res.drive_torque))
+    assert res.meta["condition_kind"] == "inf_max_closure_blocks"

@@ -122,7 +122,21 @@ def test_tsai_fixed_mount(tsai):
     assert res.position_error.max() < POS_TOL
     assert res.orientation_error.max() < ORI_TOL
     assert_allclose(res.actuator_force, inv.actuator_force, rtol=0, atol=1e-2 * peak)
-    assert np.all(res.drive_torque == 0.0)  # fixed mount: no drives
+    assert res.drive_torque is None  # fixed mount: no drives (rule 2: absent, not zero)
+
+
+def test_drive_torque_none_for_fixed_mount_finite_for_elevation_mount(nsrt_run, tsai):
+    """Rule 2: a fixed mount has no drives (None); an elevation mount has both (N, 2)."""
+    motion, _, res = nsrt_run
+    assert res.drive_torque.shape == (len(motion), 2)
+    assert np.all(np.isfinite(res.drive_torque))
+    assert res.elevation_torque.shape == (len(motion),)
+    assert res.condition is None and res.meta["condition_kind"] is None
+    short = trajectory.default_motion(tsai, duration=0.1)
+    fixed = simulate(tsai, short, "upu", timestep=5e-4)
+    assert fixed.drive_torque is None
+    assert fixed.elevation_torque is None and fixed.azimuth_torque is None
+    assert "mount_error" not in fixed.extras
 
 
 def test_ups_variant(nsrt):

@@ -106,6 +106,25 @@ def test_csv_round_trip_and_unit_headers(tmp_path):
     assert back.base_joint_force is None
 
 
+def test_fixed_mount_drive_torque_absent_in_csv_and_compare(tmp_path):
+    """Rule 2: no drive torque (fixed mount) -> no drive columns, None back, n/a compare."""
+    res = _result(drive_torque=None)
+    assert res.elevation_torque is None and res.azimuth_torque is None
+    p = result_io.write_csv(tmp_path / "fixed.csv", res)
+    assert not any(h.startswith("drive_torque") for h in p.read_text().splitlines()[0].split(","))
+    back = result_io.read_csv(p)
+    assert back.drive_torque is None
+    assert_allclose(back.actuator_force, res.actuator_force, rtol=0, atol=0)  # %.17g
+    for name in ("elevation_torque", "azimuth_torque"):
+        d = compare_field(res, back, name)
+        assert not d.available and d.reason == "fixed mount: no drive"
+        c = ck.compare_checks("fixed", res, back, {name: 1e-8}, "why", "a", "b")[0]
+        assert c.status == ck.NA and c.reason == "fixed mount: no drive"
+    # Only one side without drive torque is an engine gap, named as such.
+    d = compare_field(_result(), res, "elevation_torque", test_label="engine X")
+    assert not d.available and "engine X does not produce" in d.reason
+
+
 def test_json_helpers(tmp_path):
     p = result_io.write_json(tmp_path / "x.json",
                              {"a": np.arange(3), "b": np.float64(np.nan), "c": (1, 2.5)})

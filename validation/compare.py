@@ -98,6 +98,8 @@ def reference_scale(reference: Result, name: str) -> float | None:
     if name.endswith("_joint_moment"):
         return moment_scale(reference, name)
     if name in SUBFIELDS and SUBFIELDS[name][0] == "drive_torque":
+        if reference.drive_torque is None:  # fixed mount: no drives, nothing to scale
+            return None
         return float(np.max(np.abs(reference.drive_torque)))
     return None
 
@@ -118,6 +120,9 @@ def compare_field(reference: Result, test: Result, name: str, *,
     unit = field_unit(name)
     r, x = get_field(reference, name), get_field(test, name)
     missing = [lab for lab, v in ((ref_label, r), (test_label, x)) if v is None]
+    drive = name == "drive_torque" or SUBFIELDS.get(name, ("",))[0] == "drive_torque"
+    if len(missing) == 2 and drive:  # engines return no drive torque only for a fixed mount
+        return FieldDiff(name, unit, False, reason="fixed mount: no drive")
     if missing:
         return FieldDiff(name, unit, False,
                          reason=f"{' and '.join(missing)} "
