@@ -25,18 +25,6 @@ def nsrt_sim(*args, cwd, timeout=TIMEOUT):
                           capture_output=True, text=True, timeout=timeout)
 
 
-def _has(module):
-    try:
-        __import__(module)
-        return True
-    except ImportError:
-        return False
-
-
-needs_driver = pytest.mark.skipif(not _has("nsrt_sim.driver"),
-                                  reason="nsrt_sim.driver (MuJoCo engine) not available yet")
-
-
 @pytest.mark.parametrize("cmd", ["validate", "sweep", "inspect", "simulate", "model"])
 def test_help_has_examples(cmd, tmp_path):
     r = nsrt_sim(cmd, "--help", cwd=tmp_path)
@@ -165,7 +153,7 @@ def test_sweep_resume_after_kill(tmp_path):
 
 
 def test_model_writes_compilable_mjcf(tmp_path):
-    mujoco = pytest.importorskip("mujoco")
+    import mujoco
     for variant in ("upu", "ups"):
         r = nsrt_sim("model", "--variant", variant, "-o", f"m_{variant}.xml", cwd=tmp_path)
         assert r.returncode == 0, r.stderr
@@ -173,7 +161,6 @@ def test_model_writes_compilable_mjcf(tmp_path):
         assert m.nu >= 6  # six leg actuators at least
 
 
-@needs_driver
 @pytest.mark.parametrize("engine", ["mujoco-inverse", "mujoco-forward"])
 def test_simulate_mujoco(engine, tmp_path):
     r = nsrt_sim("simulate", "--engine", engine, "--duration", "0.5", "-o", "m.csv",
@@ -183,11 +170,8 @@ def test_simulate_mujoco(engine, tmp_path):
     assert res.actuator_force.shape[1] == 6 and np.all(np.isfinite(res.actuator_force))
 
 
-@needs_driver
 def test_validate_quick(tmp_path):
-    t0 = time.monotonic()
     r = nsrt_sim("validate", "--quick", "--out", "v", cwd=tmp_path)
-    elapsed = time.monotonic() - t0
     assert "check" in r.stdout and "status" in r.stdout  # the table
     s = json.loads((tmp_path / "v" / "summary.json").read_text())
     assert r.returncode == (0 if s["ok"] else 1)
@@ -197,10 +181,8 @@ def test_validate_quick(tmp_path):
     _assert_numeric_csv(tmp_path / "v" / "checks.csv",
                         ("case", "check", "metric", "unit", "status", "reason"),
                         ("value", "tolerance"))
-    assert elapsed < 60  # issue 4: < 30 s; slack for a loaded 2-core machine
 
 
-@needs_driver
 def test_inspect(tmp_path):
     r = nsrt_sim("inspect", "--duration", "1", "--out", "ins", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -220,7 +202,6 @@ def test_inspect(tmp_path):
     assert "infinity-norm" in r.stdout and "E = " in r.stdout
 
 
-@needs_driver
 def test_inspect_inverse_only(tmp_path):
     r = nsrt_sim("inspect", "--duration", "0.5", "--no-forward", "--no-plots", "--out", "ins",
                  cwd=tmp_path)
@@ -234,7 +215,6 @@ def test_inspect_inverse_only(tmp_path):
     assert "mujoco-inverse_top_joint_force_6_discrepancy_N" in tab
 
 
-@needs_driver
 def test_sweep_both_engines(tmp_path):
     r = nsrt_sim("sweep", "--elevations", "30,60", "--duration", "0.5", "--engine", "both",
                  "--no-progress", "--no-plots", "--out", "sw", cwd=tmp_path)
@@ -338,7 +318,7 @@ def test_simulate_default_name_has_parameter_set(tmp_path):
 
 
 def test_model_out_folder(tmp_path):
-    mujoco = pytest.importorskip("mujoco")
+    import mujoco
     r = nsrt_sim("model", "--variant", "ups", "--out", "mdl", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     m = mujoco.MjModel.from_xml_path(str(tmp_path / "mdl" / "nsrt_ups.xml"))

@@ -1,0 +1,31 @@
+"""The README's first command: ``nsrt-sim validate`` on the default NSRT parameters.
+
+Runs the full suite through the installed console script (as a user would), so CI proves
+that the main job passes, not only its quick subset (tests/test_cli.py).
+"""
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def test_full_validate_passes_through_console_script(tmp_path):
+    script = Path(sys.executable).parent / "nsrt-sim"
+    assert script.is_file(), "console script nsrt-sim not installed beside the interpreter"
+    r = subprocess.run([str(script), "validate", "--no-plots", "--out", "v"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
+    s = json.loads((tmp_path / "v" / "summary.json").read_text())
+    assert s["ok"] and s["counts"]["fail"] == 0 and s["counts"]["error"] == 0
+    assert s["counts"]["pass"] >= 80  # the full catalog, not the quick subset (33 checks)
+    # Every analytic-vs-MuJoCo exact-inverse agreement is within the issue's 1e-8 of peak.
+    with open(tmp_path / "v" / "checks.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    inverse = [row for row in rows if "/inverse-" in row["case"]]
+    assert len(inverse) >= 30 and all(row["status"] == "pass" for row in inverse)
+    assert max(float(row["value"]) for row in inverse) <= 1e-8
+    assert np.all([float(row["tolerance"]) == 1e-8 for row in inverse])
