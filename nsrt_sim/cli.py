@@ -59,9 +59,11 @@ def _add_params(p: argparse.ArgumentParser) -> None:
 def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
                 choices: tuple[str, ...] = ("default", "static", "slew")) -> None:
     g = p.add_mutually_exclusive_group()
+    what = {"default": "default: the parameter file's sinusoid",
+            "static": "static: at rest at home",
+            "slew": "slew: elevation slew over the mount range"}
     g.add_argument("--motion", default="default", choices=choices,
-                   help="default: the parameter file's sinusoid; static: at rest at home; "
-                        "slew: elevation slew over the mount range (default: %(default)s)")
+                   help="; ".join(what[c] for c in choices) + " (default: %(default)s)")
     cols = "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad"
     g.add_argument("--motion-file", default=None, metavar="FILE.csv",
                    help=f"your motion: a CSV with columns {cols}"
@@ -70,22 +72,32 @@ def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
                         + "; derivatives from a quintic spline (see trajectory.from_csv)")
     if elevation:
         p.add_argument("--elevation", type=float, default=None, metavar="DEG",
-                       help="elevation in degrees (slew: start); default the file's")
+                       help="elevation in degrees (slew: start); default: the parameter "
+                            "file's default-motion elevation (a motion file's elevation_rad "
+                            "column, if any, takes precedence)")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="duration in s (default the file's default-motion duration)")
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
                    help="sample rate in Hz (default the file's)")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``nsrt-sim: error: ...`` and a pointer to --help."""
+
+    def error(self, message: str):
+        self.exit(2, f"nsrt-sim: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``nsrt-sim``."""
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="nsrt-sim",
         description="Inverse dynamics of the NSRT 6-UPU subreflector hexapod: analytic "
                     "virtual-work model vs MuJoCo, validation, sweeps and inspection.",
         epilog="run 'nsrt-sim COMMAND --help' for the options and examples of a command",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                            parser_class=_Parser)
 
     def cmd(name: str, help_: str) -> argparse.ArgumentParser:
         return sub.add_parser(name, help=help_, description=help_, epilog=_EPILOG[name],
@@ -95,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params(p)
     p.add_argument("--out", default="out/validate", metavar="DIR",
                    help="output folder (default: %(default)s)")
-    p.add_argument("--quick", action="store_true", help="quick subset (< 30 s)")
+    p.add_argument("--quick", action="store_true", help="quick subset (33 checks, about 8 s here)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--case", action="append", default=None, metavar="TEXT",
                    help="only the cases whose name contains TEXT (repeatable)")
@@ -190,6 +202,8 @@ def _motion(params, args):
         from nsrt_sim.trajectory import from_csv
 
         _check_motion_file_options(args)
+        if el is None:  # a file of poses only: the dish at the default-motion elevation
+            el = params.default_motion.elevation
         check_elevation(params, el)
         return from_csv(params, args.motion_file, elevation=el)
     return make_motion(params, args.motion, el, duration=args.duration,

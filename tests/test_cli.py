@@ -81,7 +81,8 @@ def test_bad_arguments_exit_2_without_traceback(name, tmp_path):
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert "Traceback" not in r.stderr
     assert msg in r.stderr, r.stderr
-    assert "error:" in r.stderr
+    # One line, argparse's own errors included (no usage block before it).
+    assert r.stderr.startswith("nsrt-sim: error: ") and r.stderr.count("\n") == 1, r.stderr
 
 
 def test_bad_parameter_file_and_motion_outside_stroke(tmp_path):
@@ -285,6 +286,13 @@ def test_motion_file_end_to_end(tmp_path):
     # Same pipeline in two processes, written with 17 digits: equal to round-off.
     np.testing.assert_allclose(got.actuator_force, want.actuator_force, rtol=0, atol=1e-9)
     _assert_numeric_csv(tmp_path / "f.csv")
+    # A file of poses only, no --elevation: the dish at the default-motion elevation (45 deg).
+    r = nsrt_sim("simulate", "--motion-file", "poses.csv", "-o", "g.csv", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    want45 = analytic.inverse_dynamics(nsrt, trajectory.from_csv(
+        nsrt, tmp_path / "poses.csv", elevation=nsrt.default_motion.elevation))
+    np.testing.assert_allclose(result_io.read_csv(tmp_path / "g.csv").actuator_force,
+                               want45.actuator_force, rtol=0, atol=1e-9)
     r = nsrt_sim("sweep", "--motion-file", "poses.csv", "--elevations", "20,40", "--out", "sw",
                  "--no-progress", "--no-plots", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
