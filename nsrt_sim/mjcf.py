@@ -3,7 +3,7 @@
 The spec (or the compiled ``MjModel``) is the numeric source of truth; the XML written by
 :func:`write_xml` is for people (``MjSpec.to_xml`` rounds to ~6 significant digits).
 
-Tree (frames of shared/physics-notes.md section 1)
+Tree (frames of docs/physics-notes.md section 1)
 --------------------------------------------------
 ``world -> azimuth (hinge "azimuth" about world Z at the origin) -> elevation (hinge
 "elevation" about x at the origin) -> base`` (frame B). The base is placed so that at joint

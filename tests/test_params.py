@@ -1,7 +1,7 @@
 """Parameter loader: the shipped sets, derived geometry, and one bad-input test per rule.
 
 Reference values come from the TOML text itself (parsed independently with tomllib), the
-published Tsai (2000) numbers, and the frame definitions of shared/physics-notes.md.
+published Tsai (2000) numbers, and the frame definitions of docs/physics-notes.md.
 """
 
 import hashlib
