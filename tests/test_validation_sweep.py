@@ -5,6 +5,8 @@ in gravity, and gravity in B is g (0, -cos E, sin E) (physics-notes sections 1, 
 f(E) = a sin E + b cos E exactly, with a = f(90 deg) and b = the force under g along -y_B.
 """
 
+import re
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -171,3 +173,84 @@ def test_condition_kind_in_csv_header(tmp_path, nsrt):
     mj = res.with_meta(engine="mujoco-inverse", condition_kind=None)
     assert result_io.condition_kind(mj) == "inf_max_closure_blocks"
     assert result_io.condition_kind(res.with_meta(condition_kind="custom")) == "custom"
+
+
+def test_close_elevations_get_their_own_files(tmp_path, nsrt):
+    # 10.001 and 10.004 are distinct parsed elevations; with 2-decimal names both went to
+    # E010.00 and --resume never finished.
+    elev = sweep.parse_elevations("10.001,10.004,45", nsrt)
+    cfg = sweep.SweepConfig(nsrt.source, nsrt.sha256, "static", 1.0, 2.0, "analytic")
+    sweep.run_sweep(cfg, elev, tmp_path, progress=False, plot=False)
+    names = sorted(p.name for p in (tmp_path / "elevations").glob("E*.json"))
+    assert names == ["E010.001.json", "E010.004.json", "E045.00.json"]
+    again = sweep.run_sweep(cfg, elev, tmp_path, resume=True, progress=False, plot=False)
+    assert again.computed == [] and len(again.skipped) == 3
+    # Below the 1e-9 deg resolution of the names: refused before any work.
+    with pytest.raises(sweep.SweepError, match="less than 1e-9 deg"):
+        sweep.run_sweep(cfg, [20.0, 20.0 + 1e-11], tmp_path / "x", progress=False, plot=False)
+    assert not (tmp_path / "x" / "elevations").exists()
+
+
+def _truncate(p):
+    p.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2])
+
+
+def _edit_json(key, value):
+    def edit(p):
+        rec = result_io.read_json(p)
+        if key == "drop_engine":
+            rec["engines"].pop("analytic")
+        elif key == "short_max":
+            rec["engines"]["analytic"]["max"] = rec["engines"]["analytic"]["max"][:4]
+        else:
+            rec[key] = value
+        result_io.write_json(p, rec)
+    return edit
+
+
+def _short_npz(p):
+    with np.load(p) as z:
+        arrays = {k: z[k][:-1] for k in z.files}
+    np.savez(p, **arrays)
+
+
+@pytest.mark.parametrize("damage, suffix, why", [
+    (_truncate, ".npz", "does not open"),
+    (_truncate, ".json", "E030.00.json is not valid JSON"),
+    (_edit_json("drop_engine", None), ".json", "expected \\['analytic'\\]"),
+    (_edit_json("short_max", None), ".json", "analytic max has shape \\(4,\\)"),
+    (_edit_json("elevation_deg", 25.0), ".json", "does not match the file name"),
+    (_short_npz, ".npz", "E030.00.npz: t has shape"),
+])
+@pytest.mark.parametrize("plot", [False, True])
+def test_resume_recomputes_damaged_elevations(tmp_path, nsrt, damage, suffix, why, plot):
+    cfg = sweep.SweepConfig(nsrt.source, nsrt.sha256, "default", 0.5, 20.0, "analytic")
+    first = sweep.run_sweep(cfg, [20.0, 30.0], tmp_path, progress=False, plot=False)
+    damage(tmp_path / "elevations" / f"E030.00{suffix}")
+    notes = []
+    again = sweep.run_sweep(cfg, [20.0, 30.0], tmp_path, resume=True, progress=False,
+                            plot=plot, log=notes.append)
+    assert again.skipped == [20.0] and again.computed == [30.0]
+    assert len(notes) == 1 and notes[0].startswith("recomputing E = 30 deg: damaged file")
+    assert re.search(why, notes[0]), notes[0]
+    # The recomputed elevation equals the first run's (same deterministic computation).
+    assert_allclose(again.summary["engines"]["analytic"]["max_N"],
+                    first.summary["engines"]["analytic"]["max_N"], rtol=0, atol=0)
+    _, damaged = sweep.scan_completed(tmp_path, cfg)
+    assert damaged == {}  # repaired on disk
+
+
+def test_resume_cli_reports_damage_without_traceback(tmp_path):
+    import subprocess
+    import sys
+
+    args = [sys.executable, "-m", "nsrt_sim.cli", "sweep", "--elevations", "20,30",
+            "--duration", "0.5", "--sample-rate", "20", "--out", str(tmp_path),
+            "--no-progress"]
+    subprocess.run(args, check=True, capture_output=True)
+    _truncate(tmp_path / "elevations" / "E020.00.npz")
+    r = subprocess.run(args + ["--resume"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "recomputing E = 20 deg: damaged file E020.00.npz does not open" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert "(1 computed, 1 resumed from disk)" in r.stdout

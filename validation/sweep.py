@@ -15,8 +15,9 @@ static forces are linear in gravity, physics-notes section 5), with the fit resi
 from __future__ import annotations
 
 import concurrent.futures as cf
+import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -179,7 +180,127 @@ def _parse_spec(spec: str) -> np.ndarray:
 
 
 def _stem(elevation_deg: float) -> str:
-    return f"E{elevation_deg:06.2f}"
+    """File stem of one elevation: ``E045.00``, ``E010.001``.
+
+    Two decimals at least, up to the 9 that :func:`parse_elevations` keeps (trailing zeros
+    dropped), so distinct parsed elevations never share a file and the stems of whole and
+    two-decimal elevations stay what they were.
+    """
+    whole, frac = f"{elevation_deg:.9f}".split(".")
+    return f"E{int(whole):03d}.{frac.rstrip('0').ljust(2, '0')}"
+
+
+class DamagedRecord(ValueError):
+    """An elevation's files on disk are unreadable or inconsistent (recomputed on resume)."""
+
+
+def _check_shape(what: str, x: Any, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        a = np.asarray(x, float)
+    except (TypeError, ValueError):
+        raise DamagedRecord(f"{what} is not numeric") from None
+    if a.shape != shape:
+        raise DamagedRecord(f"{what} has shape {a.shape}, expected {shape}")
+    return a
+
+
+def check_record(path: Path, rec: Any, config: SweepConfig) -> float:
+    """Check one completed elevation (its JSON ``rec`` read from ``path`` and its .npz).
+
+    Returns the elevation (deg). Raises DamagedRecord saying what is wrong: engine entries
+    not the config's runs, wrong array shapes, an elevation that does not match the file
+    name, an .npz that does not open or lacks ``t`` / ``force_<engine>`` of the motion's
+    length. (A record of other settings is the caller's SweepError, not damage.)
+    The message starts with the damaged file's name.
+    """
+    try:
+        e = _check_json_record(rec, config, path.stem)
+    except DamagedRecord as err:
+        raise DamagedRecord(f"{path.name}: {err}") from None
+    n = len(config.motion_at(load_params(config.params), float(np.radians(e))))
+    npz = path.with_suffix(".npz")
+    try:
+        with np.load(npz) as z:
+            arrays = {k: z[k] for k in ["t"] + [f"force_{name}" for name in rec["engines"]]}
+    except FileNotFoundError:
+        raise DamagedRecord(f"{npz.name} is missing") from None
+    except KeyError as err:
+        raise DamagedRecord(f"{npz.name} has no array {err}") from None
+    except Exception as err:  # BadZipFile, EOFError, OSError, ValueError of a truncated file
+        raise DamagedRecord(f"{npz.name} does not open ({type(err).__name__}: {err})") from None
+    _check_shape(f"{npz.name}: t", arrays.pop("t"), (n,))
+    for k, a in arrays.items():
+        _check_shape(f"{npz.name}: {k}", a, (n, 6))
+    return e
+
+
+def _check_json_record(rec: Any, config: SweepConfig, stem: str) -> float:
+    """The JSON part of :func:`check_record`; returns the elevation (deg)."""
+    if not isinstance(rec, dict) or not isinstance(rec.get("engines"), dict):
+        raise DamagedRecord("no engine entries")
+    if rec.get("config") != result_io.to_jsonable(config.key()):
+        raise DamagedRecord("no settings (config) of this sweep")
+    try:
+        e = float(rec["elevation_deg"])
+    except (KeyError, TypeError, ValueError):
+        raise DamagedRecord("no elevation_deg") from None
+    if _stem(e) != stem:
+        raise DamagedRecord(f"elevation_deg {e:g} does not match the file name")
+    want = {_LABEL[eng]: var for eng, var in config.runs()}
+    if set(rec["engines"]) != set(want):
+        raise DamagedRecord(f"engines {sorted(rec['engines'])}, expected {sorted(want)}")
+    for name, s in rec["engines"].items():
+        if not isinstance(s, dict):
+            raise DamagedRecord(f"engine {name}: not a record")
+        try:
+            for k in ("max", "min", "rms", "static_force", "tension", "compression"):
+                _check_shape(f"{name} {k}", s[k], (6,))
+            if s["peak_top_joint"] is not None:
+                _check_shape(f"{name} peak_top_joint", s["peak_top_joint"], (6,))
+            if s["peak_elevation_torque"] is not None:
+                _check_shape(f"{name} peak_elevation_torque", s["peak_elevation_torque"], ())
+            w = s["worst"]
+            for k in ("actuator", "time_s", "force_N"):
+                _check_shape(f"{name} worst {k}", w[k], ())
+            if s["variant"] != want[name]:
+                raise DamagedRecord(f"engine {name}: variant {s['variant']!r}, "
+                                    f"expected {want[name]!r}")
+        except (KeyError, TypeError) as err:
+            raise DamagedRecord(f"engine {name}: entry {err} missing or malformed") from None
+    if len(want) == 2:
+        _check_shape("max_abs_difference_N", rec.get("max_abs_difference_N"), ())
+    return e
+
+
+def scan_completed(out: str | Path, config: SweepConfig
+                   ) -> tuple[dict[float, dict], dict[float, str]]:
+    """The elevations on disk for ``config``: (elevation -> record, elevation -> damage).
+
+    A damaged elevation (see :func:`check_record`; a truncated or unparsable JSON too) is
+    keyed by the elevation of its file name. Raises SweepError if the folder holds a
+    well-formed record of a different sweep.
+    """
+    found, damaged = {}, {}
+    d = Path(out) / "elevations"
+    for p in sorted(d.glob("E*.json")) if d.is_dir() else []:
+        try:
+            e_name = float(p.stem[1:])
+        except ValueError:
+            continue  # not one of ours
+        try:
+            rec = result_io.read_json(p)
+        except (OSError, ValueError) as err:  # JSONDecodeError, UnicodeDecodeError
+            damaged[e_name] = f"{p.name} is not valid JSON ({err})"
+            continue
+        if isinstance(rec, dict) and "config" in rec and \
+                rec["config"] != result_io.to_jsonable(config.key()):
+            raise SweepError(f"{p}: holds a sweep with other settings; use another --out or "
+                             "run without --resume")
+        try:
+            found[check_record(p, rec, config)] = rec
+        except DamagedRecord as err:
+            damaged[e_name] = str(err)
+    return found, damaged
 
 
 def elevation_stats(result_force: np.ndarray, t: np.ndarray, top: np.ndarray | None,
@@ -245,20 +366,11 @@ def run_elevation(config: SweepConfig, elevation_deg: float, out: str | Path) ->
 
 
 def completed(out: str | Path, config: SweepConfig) -> dict[float, dict]:
-    """Elevation (deg) -> record of the elevations already on disk for this config.
+    """Elevation (deg) -> record of the intact elevations already on disk for this config.
 
     Raises SweepError if the folder holds elevations of a different sweep.
     """
-    found = {}
-    d = Path(out) / "elevations"
-    for p in sorted(d.glob("E*.json")) if d.is_dir() else []:
-        rec = result_io.read_json(p)
-        if rec.get("config") != result_io.to_jsonable(config.key()):
-            raise SweepError(f"{p}: holds a sweep with other settings; use another --out or "
-                             "run without --resume")
-        if p.with_suffix(".npz").exists():
-            found[float(rec["elevation_deg"])] = rec
-    return found
+    return scan_completed(out, config)[0]
 
 
 def static_fit(elevation_deg: np.ndarray, force: np.ndarray) -> dict[str, Any]:
@@ -347,7 +459,8 @@ class SweepOutcome:
 def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | Path, *,
               jobs: int = 1, resume: bool = False, rating: float | None = None,
               plot: bool = True, plot_elevations: Sequence[float] | None = None,
-              progress: bool = True) -> SweepOutcome:
+              progress: bool = True,
+              log: Callable[[str], None] | None = None) -> SweepOutcome:
     """Run (or resume) a sweep and write sweep.json, sweep.csv, static_fit.csv and plots.
 
     Parameters
@@ -360,7 +473,12 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
     rating : actuator rating, N (margin = rating - worst |force|)
     plot_elevations : elevations for the time-series plot (default: up to 5 spread out)
     progress : show a tqdm progress bar (on stderr)
+    log : where resume notes go ("recomputing E = 30 deg: damaged file ..."); default stderr
     """
+    if log is None:
+        def log(msg: str) -> None:
+            print(msg, file=sys.stderr)
+
     if jobs < 1:
         raise SweepError(f"--jobs must be >= 1, got {jobs}")
     if rating is not None and not rating > 0:
@@ -376,7 +494,16 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
                              + ", ".join(f"{e:g}" for e in elev) + " deg")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    done = completed(out, config) if resume else {}
+    stems: dict[str, float] = {}
+    for e in elev:
+        if stems.setdefault(_stem(e), e) != e:
+            raise SweepError(f"elevations {stems[_stem(e)]!r} and {e!r} deg differ by less "
+                             "than 1e-9 deg (the resolution of the per-elevation files)")
+    done, damaged = scan_completed(out, config) if resume else ({}, {})
+    for e in elev:
+        for d, why in damaged.items():
+            if abs(e - d) < 1e-9:
+                log(f"recomputing E = {e:g} deg: damaged file {why}")
     todo = [e for e in elev if not any(abs(e - d) < 1e-9 for d in done)]
     skipped = [e for e in elev if e not in todo]
     records = {e: r for e, r in done.items() if any(abs(e - x) < 1e-9 for x in elev)}
@@ -508,5 +635,6 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["SweepConfig", "SweepError", "parse_elevations", "run_sweep", "static_fit",
+__all__ = ["SweepConfig", "SweepError", "DamagedRecord", "parse_elevations", "run_sweep",
+           "static_fit", "check_record", "scan_completed",
            "format_summary", "MotionError"]
