@@ -141,9 +141,35 @@ def decimate(result: Result, step: int) -> Result:
     return Result(t=result.t[::step], **kw, meta=dict(result.meta, decimated_by=step))
 
 
+def meta_path(csv_path: str | Path) -> Path:
+    """The sidecar of a CSV written by :func:`write_csv`: ``forces.csv -> forces.meta.json``."""
+    return Path(csv_path).with_suffix(".meta.json")
+
+
+def _jsonable_meta(meta: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """``meta`` as JSON data; values JSON cannot hold are written as text (keys returned)."""
+    out, as_text = {}, []
+    for k, v in meta.items():
+        v = to_jsonable(v)
+        try:
+            json.dumps(v, allow_nan=False)
+        except (TypeError, ValueError):
+            v = str(v)
+            as_text.append(str(k))
+        out[str(k)] = v
+    return out, as_text
+
+
 def write_csv(path: str | Path, result: Result, motion: Motion | None = None,
               digits: int = 17) -> Path:
-    """Write a result as CSV (units in every header). Returns the path written.
+    """Write a result as CSV (units in every header) and its ``.meta.json`` sidecar.
+
+    The CSV holds ``t`` and the Result array fields (see :data:`RESULT_FIELDS`). What a
+    CSV cannot hold goes into the sidecar :func:`meta_path` (``forces.meta.json``):
+    ``meta`` (values that are not JSON data as their text, listed in ``meta_as_text``)
+    and ``extras_not_written``, the names, per-sample shapes and dtypes of
+    ``result.extras`` (engine-specific arrays such as closure multipliers, not written).
+    :func:`read_csv` reads the sidecar's meta back. Returns the CSV path.
 
     ``digits`` significant digits (17: float64 round-trips exactly).
     """
@@ -153,6 +179,11 @@ def write_csv(path: str | Path, result: Result, motion: Motion | None = None,
     tmp = path.with_name(path.name + ".tmp")
     np.savetxt(tmp, table, delimiter=",", header=",".join(headers), comments="",
                fmt=f"%.{int(digits)}g")
+    meta, as_text = _jsonable_meta(dict(result.meta))
+    extras = [{"name": str(k), "shape": list(np.shape(v)), "dtype": str(np.asarray(v).dtype)}
+              for k, v in result.extras.items()]
+    write_json(meta_path(path), {"csv": path.name, "meta": meta, "meta_as_text": as_text,
+                                 "extras_not_written": extras})
     os.replace(tmp, path)
     return path
 
@@ -169,7 +200,12 @@ def read_csv_table(path: str | Path) -> dict[str, np.ndarray]:
 
 
 def read_csv(path: str | Path) -> Result:
-    """Read a CSV written by :func:`write_csv` back into a Result (motion columns dropped)."""
+    """Read a CSV written by :func:`write_csv` back into a Result (motion columns dropped).
+
+    ``meta`` comes from the ``.meta.json`` sidecar if there is one (:func:`meta_path`), and
+    ``condition_kind`` from the condition column's header; ``extras`` are not in the CSV
+    (the sidecar lists them) and come back empty.
+    """
     table = read_csv_table(path)
     n = table["t_s"].shape[0]
     kw: dict[str, Any] = {"t": table["t_s"]}
@@ -178,7 +214,8 @@ def read_csv(path: str | Path) -> Result:
               "base_joint_force": (6, 3), "base_joint_moment": (6, 3),
               "passive_rotation_rate": (6,), "closure_residual": (), "condition": (),
               "position_error": (), "orientation_error": (), "leg_length_error": (6,)}
-    meta: dict[str, Any] = {}
+    side = meta_path(path)
+    meta: dict[str, Any] = dict(read_json(side).get("meta", {})) if side.exists() else {}
     for name, shape in shapes.items():
         cols = field_columns(name, shape)
         if name == "condition":

@@ -254,3 +254,20 @@ def test_resume_cli_reports_damage_without_traceback(tmp_path):
     assert "recomputing E = 20 deg: damaged file E020.00.npz does not open" in r.stderr
     assert "Traceback" not in r.stderr
     assert "(1 computed, 1 resumed from disk)" in r.stdout
+
+
+def test_csv_sidecar_keeps_meta_and_lists_extras(tmp_path, nsrt):
+    res = analytic.inverse_dynamics(nsrt, trajectory.default_motion(nsrt, duration=0.1))
+    assert res.extras, "analytic stores extras by default: the case this test is about"
+    res = res.with_meta(note="seeded run", opaque={1, 2})  # a set is not JSON data
+    p = result_io.write_csv(tmp_path / "forces.csv", res)
+    side = result_io.read_json(tmp_path / "forces.meta.json")
+    assert side["csv"] == "forces.csv"
+    listed = {x["name"]: tuple(x["shape"]) for x in side["extras_not_written"]}
+    assert listed == {k: np.shape(v) for k, v in res.extras.items()}
+    assert side["meta_as_text"] == ["opaque"] and side["meta"]["opaque"] == str({1, 2})
+    back = result_io.read_csv(p)
+    for k, v in res.meta.items():
+        if k != "opaque":
+            assert back.meta[k] == result_io.to_jsonable(v), k
+    assert back.meta["note"] == "seeded run" and back.extras == {}
