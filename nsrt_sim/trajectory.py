@@ -324,13 +324,44 @@ def static(params: PlatformParams, t: np.ndarray, elevation: AngleSpec = None,
         to a pitching base.
     pose : (6,) x, y, z (m), roll, pitch, yaw (rad, ``R = Rz Ry Rx``); default home
     azimuth : float rad or (mean rad, amplitude rad, frequency Hz); None = 0
+
+    Returns
+    -------
+    Motion
+        N samples at ``pose`` with zero platform velocity and acceleration relative to the
+        base, the base angles as given (their rates and accelerations are 0 for constants),
+        named ``static E=... deg`` (angles in degrees; ``static`` for a fixed mount).
+
+    Raises
+    ------
+    MotionError
+        For an invalid angle spec, an elevation on a fixed mount (or none on an elevation
+        mount), or a pose leaving the stroke or the mount limits.
     """
     t = _as_times(t)
     p6 = _home6(params) if pose is None else _vec6(pose, "pose")
     z = np.zeros((t.size, 6))
-    return from_rpy(params, t, np.broadcast_to(p6, (t.size, 6)).copy(), z, z,
-                    elevation_profile(params, t, elevation), f"static E={elevation}",
-                    azimuth=azimuth_profile(params, t, azimuth))
+    el = elevation_profile(params, t, elevation)
+    az = azimuth_profile(params, t, azimuth)  # both validate their specs before the name
+    return from_rpy(params, t, np.broadcast_to(p6, (t.size, 6)).copy(), z, z, el,
+                    _static_name(elevation, azimuth), azimuth=az)
+
+
+def _angle_label(spec: AngleSpec) -> str:
+    """A base-angle spec in degrees: ``45 deg`` or ``45 deg + 5 deg sin(2 pi 0.1 Hz t)``."""
+    e = np.asarray(spec, dtype=float)
+    if e.ndim == 0:
+        return f"{np.degrees(float(e)):.6g} deg"
+    mean, amp, f = e
+    return (f"{np.degrees(mean):.6g} deg + {np.degrees(amp):.6g} deg "
+            f"sin(2 pi {f:.6g} Hz t)")
+
+
+def _static_name(elevation: AngleSpec, azimuth: AngleSpec) -> str:
+    """``static``, ``static E=45 deg``, ``static E=45 deg, A=10 deg`` (degrees)."""
+    parts = [f"{k}={_angle_label(v)}" for k, v in (("E", elevation), ("A", azimuth))
+             if v is not None]
+    return "static" + (" " + ", ".join(parts) if parts else "")
 
 
 def sinusoid(params: PlatformParams, t: np.ndarray, amplitude: np.ndarray,
@@ -366,7 +397,23 @@ def sinusoid(params: PlatformParams, t: np.ndarray, amplitude: np.ndarray,
 
 def default_motion(params: PlatformParams, elevation: float | None = None,
                    duration: float | None = None, sample_rate: float | None = None) -> Motion:
-    """The parameter file's ``[default_motion]`` sinusoid (elevation in rad overrides)."""
+    """The parameter file's ``[default_motion]`` sinusoid, named ``default sinusoid``.
+
+    Parameters
+    ----------
+    params : PlatformParams
+    elevation : float, rad; overrides the file's ``elevation_deg`` (elevation mounts only)
+    duration : float, s; default the file's ``duration``
+    sample_rate : float, Hz; default the file's ``sample_rate``. The samples are
+        ``linspace(0, duration, round(duration sample_rate) + 1)`` (s): the spacing is
+        ``1 / sample_rate`` when ``duration sample_rate`` is an integer.
+
+    Returns
+    -------
+    Motion
+        ``pose(t) = home + amplitude sin(2 pi f t + phase)`` (see :func:`sinusoid`) with the
+        dish at a constant elevation (rad) and azimuth 0.
+    """
     spec = params.default_motion
     dur = spec.duration if duration is None else duration
     rate = spec.sample_rate if sample_rate is None else sample_rate
@@ -420,10 +467,19 @@ def min_jerk(params: PlatformParams, t: np.ndarray, start: np.ndarray, end: np.n
     t = _as_times(t)
     p0, R0 = _pose_pR(start, "start")
     p1, R1 = _pose_pR(end, "end")
+    if t0 is None and t1 is None and t.size == 1:
+        raise MotionError(f"min_jerk: t has a single sample ({t[0]:.6g} s), so the move's "
+                          "start and end (default t[0] and t[-1]) coincide: pass t0 and t1 "
+                          "(s, t1 > t0), or sample times spanning the move")
+    src0 = "" if t0 is None else " (given)"
+    src1 = "" if t1 is None else " (given)"
     t0 = float(t[0]) if t0 is None else float(t0)
     t1 = float(t[-1]) if t1 is None else float(t1)
     if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
-        raise MotionError(f"min_jerk needs t1 > t0, got t0 = {t0} s, t1 = {t1} s")
+        src0 = src0 or " (default t[0])"
+        src1 = src1 or " (default t[-1])"
+        raise MotionError(f"min_jerk needs t1 > t0, got t0 = {t0:.6g} s{src0}, "
+                          f"t1 = {t1:.6g} s{src1}")
     T = t1 - t0
     s, ds, dds = min_jerk_profile((t - t0) / T)
     sd, sdd = ds / T, dds / T**2
@@ -586,6 +642,21 @@ def refined_grid(corners: np.ndarray, duration: float, step: float, fine_step: f
     return t
 
 
+def _lattice_grid(duration: float, sample_rate: float) -> np.ndarray:
+    """Times ``k / sample_rate`` (s), k = 0 .. ceil(duration sample_rate): every interval
+    exactly one sample period; the last time is ``duration`` itself if that is on the
+    lattice (to 1e-9 relative), else the next lattice time after it."""
+    x = duration * sample_rate
+    k_end = round(x)
+    on_lattice = abs(k_end - x) <= 1e-9 * max(1.0, x)
+    if not on_lattice:
+        k_end = int(np.ceil(x))
+    tau = np.arange(k_end + 1) / sample_rate
+    if on_lattice:
+        tau[-1] = duration  # exactly the end of the profile: the rest branch, E = e_end
+    return tau
+
+
 def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | None = None,
          acc: float | None = None, sample_rate: float | None = None,
          t: np.ndarray | None = None, t0: float = 0.0, azimuth: float | None = None,
@@ -604,8 +675,14 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
     e_start, e_end : float, rad
     rate, acc : float, rad/s and rad/s^2; default the mount's maxima (larger values are
         rejected by :func:`check_motion`)
-    sample_rate : float, Hz, for the default samples ``t0 .. t0 + duration`` (both ends
-        included); default the parameter set's default-motion sample rate
+    sample_rate : float, Hz, for the default samples ``t0 + k / sample_rate``, k = 0 .. K,
+        every interval exactly ``1 / sample_rate`` (so a forward-simulation timestep that
+        divides the sample period divides every interval). The slew's duration T is a
+        sample if it is on this lattice (to 1e-9 relative); otherwise the samples run on to
+        the next lattice time ``K / sample_rate = ceil(T sample_rate) / sample_rate`` and
+        the samples after ``t0 + T`` hold the end pose: the dish rests at ``e_end``, the
+        platform at ``p(e_end)``, all rates and accelerations exactly 0. The last sample is
+        always at rest at ``e_end``. Default the parameter set's default-motion sample rate
     t : (N,) s, explicit sample times instead (the elevation holds outside the slew)
     t0 : float, s, start of the slew
     azimuth : float, rad, constant azimuth (None = 0)
@@ -614,8 +691,10 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
         exactly and lie every ``dt`` within ``refine_window`` of each corner, every
         ``1 / sample_rate`` elsewhere, all at integer multiples of ``dt`` from ``t0``
         (:func:`refined_grid`): a forward simulation at timestep ``dt`` then gets the
-        feed-forward step at the corners at its knots. Needs the corner offsets and the
-        sample interval to be multiples of ``dt``; not with ``t``.
+        feed-forward step at the corners at its knots. The last sample is ``t0 + T``
+        exactly (T is a corner), so the last interval may be shorter than the sample
+        period (it is a multiple of ``dt``). Needs the corner offsets and the sample
+        interval to be multiples of ``dt``; not with ``t``.
     refine_window : float, s, half-width of the refined windows (default 0.05 s)
 
     At a corner sample the elevation acceleration is its value after the corner (see
@@ -655,10 +734,9 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
                                    float(refine_corners), float(refine_window))
             except MotionError as e:
                 raise MotionError(f"slew: {e}") from None
-            t = t0 + tau
         else:
-            n = int(np.ceil(T * sr - 1e-9)) + 1
-            t = t0 + np.linspace(0.0, T, n) if n > 1 else np.array([t0])
+            tau = _lattice_grid(T, sr)
+        t = t0 + tau
     t = _as_times(t)
     E, Ed, Edd, _ = trapezoid_profile(t - t0 if tau is None else tau, e0, e1, rate, acc)
     if refine_corners is not None:
@@ -839,6 +917,11 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
 
     def fit(c: str, rms: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         y = col[c] if c.endswith("_m") else np.unwrap(col[c])
+        if np.all(y == y[0]):
+            # A constant column is at rest: exactly zero derivatives (the spline's are
+            # round-off, ~1e-13, which would make a resting base count as moving).
+            z = np.zeros(ts.size)
+            return np.full(ts.size, y[0]), z, z.copy()
         sp = _spline(tt, y, rms)
         return sp(ts), sp(ts, 1), sp(ts, 2)
 
@@ -846,6 +929,13 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
     pose = np.stack([f[0] for f in fits], -1)
     pose_d = np.stack([f[1] for f in fits], -1)
     pose_dd = np.stack([f[2] for f in fits], -1)
+    if isinstance(params.mount, FixedMount):
+        for c in CSV_BASE_COLUMNS:
+            if c in col and np.any(col[c] != 0):
+                k = int(np.flatnonzero(col[c] != 0)[0])
+                raise MotionError(f"{path}: line {lines[k]}: the file's {c} column is nonzero "
+                                  f"({col[c][k]:.6g} rad) but parameter set {params.name} "
+                                  "has a fixed mount")
     if "elevation_rad" in col:
         if elevation is not None:
             raise MotionError(f"{path}: the file has an elevation_rad column; give no "
@@ -854,12 +944,10 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
     else:
         el = elevation_profile(params, ts, elevation)
     az = fit("azimuth_rad", rms_a) if "azimuth_rad" in col else None
-    m = from_rpy(params, ts, pose, pose_d, pose_dd, el, name or path.name, azimuth=az,
-                 check=False)
-    try:
-        return check_motion(params, m)
-    except MotionError as e:
-        raise MotionError(f"{path}: {e}") from None
+    # Checked under a label naming the file (once) and the motion name if one was given.
+    label = str(path) if name is None else f"{path} ({name})"
+    m = from_rpy(params, ts, pose, pose_d, pose_dd, el, label, azimuth=az)
+    return _renamed(m, name or path.name)
 
 
 def to_csv(motion: Motion, path: str | Path, *, base: bool = True) -> Path:

@@ -176,6 +176,27 @@ def _rotvec(R):
     return Rotation.from_matrix(R).as_rotvec()
 
 
+def test_min_jerk_single_sample_says_what_to_pass():
+    start, end = home6(NSRT), home6(NSRT) + [0.01, 0, 0, 0, 0, 0]
+    with pytest.raises(MotionError, match=r"single sample \(0.3 s\).*pass t0 and t1"):
+        tr.min_jerk(NSRT, np.array([0.3]), start, end, elevation=0.5)
+    # With one given, the message says which value came from where.
+    with pytest.raises(MotionError, match=r"t0 = 0.5 s \(given\), t1 = 0.3 s \(default "
+                                          r"t\[-1\]\)"):
+        tr.min_jerk(NSRT, np.array([0.3]), start, end, t0=0.5, elevation=0.5)
+    m = tr.min_jerk(NSRT, np.array([0.3]), start, end, t0=0.0, t1=1.0, elevation=0.5)
+    assert len(m) == 1
+
+
+def test_static_names_angles_in_degrees():
+    t = np.zeros(1)
+    assert tr.static(TSAI, t).name == "static"
+    assert tr.static(NSRT, t, elevation=np.radians(45.0)).name == "static E=45 deg"
+    m = tr.static(NSRT, t, elevation=(np.radians(45.0), np.radians(1.0), 0.01),
+                  azimuth=np.radians(10.0))
+    assert m.name == "static E=45 deg + 1 deg sin(2 pi 0.01 Hz t), A=10 deg"
+
+
 def test_min_jerk_defaults_span_the_samples():
     start, end = home6(NSRT), home6(NSRT) + [0.01, 0, 0, 0, 0, 0.02]
     m = tr.min_jerk(NSRT, np.linspace(1.0, 2.0, 11), start, end, elevation=0.5)
@@ -198,9 +219,12 @@ def test_slew_limits_endpoints_and_focus_curve(e0, e1):
     m = tr.slew(NSRT, e0 * DEG, e1 * DEG)
     T, vpk = _trapezoid_reference(abs(e1 - e0) * DEG, mt.elevation_rate_max,
                                   mt.elevation_acc_max)
-    assert_allclose(m.t[[0, -1]], [0.0, T], rtol=1e-12, atol=0)
-    # Sample spacing at most 1 / sample_rate (linspace rounds t ~ 141 s to ~3e-12 relative).
-    assert np.diff(m.t).max() <= 1 / NSRT.default_motion.sample_rate * (1 + 1e-10)
+    sr = NSRT.default_motion.sample_rate
+    # Samples k / sample_rate up to T rounded up to the lattice (141 s is on it; the
+    # triangular 0.2 deg slew's 1.2649 s is not: 1.27 s, the dish resting at e1 after T).
+    assert_allclose(m.t[[0, -1]], [0.0, np.ceil(T * sr - 1e-9) / sr], rtol=1e-12, atol=0)
+    # Every interval one sample period (k / sr rounds t ~ 141 s to ~3e-14 s).
+    assert_allclose(np.diff(m.t), 1 / sr, rtol=0, atol=1e-13)
     assert_allclose(m.elevation[[0, -1]], [e0 * DEG, e1 * DEG], atol=1e-15)
     assert_allclose(m.elevation_rate[[0, -1]], 0, atol=1e-15)
     assert np.all(np.abs(m.elevation_rate) <= mt.elevation_rate_max * (1 + 1e-12))
@@ -215,6 +239,46 @@ def test_slew_limits_endpoints_and_focus_curve(e0, e1):
                     + NSRT.focus_cos * np.cos(E), atol=1e-15)
     assert_allclose(m.rotation, np.broadcast_to(NSRT.home_rotation, (len(m), 3, 3)), atol=0)
     assert m.moving_base
+
+
+@pytest.mark.parametrize("e0, e1, t0", [(0.5, 0.505, 0.0), (0.505, 0.5, 1.3)])
+def test_short_slew_samples_every_period_and_forward_simulates(e0, e1, t0):
+    """A slew whose duration is off the sample lattice: samples t0 + k / sample_rate, the
+    dish resting at e1 from T to the next lattice time; simulate's 1 ms step divides all."""
+    from nsrt_sim.simulate import simulate
+
+    mt = NSRT.mount
+    sr = 10.0
+    m = tr.slew(NSRT, e0, e1, sample_rate=sr, t0=t0)
+    # 0.005 rad < rate^2 / acc: triangular, T = 2 sqrt(d / acc) = 1.5139 s (closed form),
+    # not a multiple of 0.1 s: 17 samples to 1.6 s.
+    T, _ = _trapezoid_reference(0.005, mt.elevation_rate_max, mt.elevation_acc_max)
+    assert 15 < T * sr < 16
+    assert_allclose(m.t, t0 + np.arange(17) / sr, rtol=0, atol=1e-15)  # k / sr, one rounding
+    rest = m.t - t0 >= T
+    assert rest.sum() == 1
+    assert_allclose(m.elevation[rest], e1, rtol=0, atol=0)  # exactly at the end, at rest
+    for f in ("elevation_rate", "elevation_acc", "velocity", "acceleration"):
+        assert not np.any(getattr(m, f)[rest]), f
+    assert_allclose(m.elevation[0], e0, rtol=0, atol=0)
+    # The forward simulation accepts it (it rejects intervals that are not whole 1 ms
+    # steps) and tracks the pose to the 1e-5 m bound of tests/test_simulate.py.
+    res = simulate(NSRT, m)
+    assert_allclose(res.t, m.t, rtol=0, atol=0)
+    assert res.position_error.max() < 1e-5
+
+
+def test_slew_on_the_lattice_ends_exactly_at_its_duration():
+    # 40 -> 45 deg and back at 0.5 deg/s, 0.5 deg/s^2: T = 11 s (closed form), 1101 samples
+    # at 100 Hz from t0 = 0.3 s; the last time is t0 + T (not a k / sr rounding of it).
+    for e0, e1 in ((40, 45), (45, 40)):
+        m = tr.slew(NSRT, e0 * DEG, e1 * DEG, t0=0.3)
+        T = tr.trapezoid_profile(np.zeros(1), e0 * DEG, e1 * DEG, 0.5 * DEG, 0.5 * DEG)[3]
+        assert_allclose(T, 11.0, rtol=1e-15)  # 5 deg / 0.5 deg/s + 1 s, to round-off
+        assert len(m) == 1101
+        assert m.t[-1] == 0.3 + T
+        assert m.elevation[-1] == e1 * DEG
+        assert m.elevation_rate[-1] == 0 and m.elevation_acc[-1] == 0
 
 
 def test_slew_derivatives_away_from_breakpoints():
@@ -416,6 +480,39 @@ def test_csv_fixed_mount_round_trip_and_comments(tmp_path):
     assert r.name == "tsai csv" and not r.moving_base
     # Tsai: f^(6) = 0.2 * 3^6; h = 5 ms: acceleration error scale 0.2*729*6e-10 ~ 1e-7.
     assert_allclose(r.acceleration, m.acceleration, atol=1e-7)
+
+
+def test_csv_constant_base_columns_are_at_rest(tmp_path):
+    m = tr.default_motion(NSRT)  # dish at a constant elevation, azimuth 0
+    r = tr.from_csv(NSRT, tr.to_csv(m, tmp_path / "d.csv"))
+    assert not r.moving_base
+    assert_allclose(r.elevation, m.elevation, rtol=0, atol=0)  # 17 digits round-trip
+    # A constant nonzero azimuth column too.
+    path = tmp_path / "a.csv"
+    tr.to_csv(tr.static(NSRT, np.linspace(0, 1, 11), elevation=0.7, azimuth=1.2), path)
+    r = tr.from_csv(NSRT, path)
+    assert not r.moving_base
+    assert_allclose(r.azimuth, 1.2, rtol=0, atol=0)
+
+
+def test_csv_fixed_mount_nonzero_elevation_names_the_file_once(tmp_path):
+    path = tr.to_csv(tr.default_motion(TSAI), tmp_path / "tsai_e.csv")
+    lines = path.read_text().splitlines()
+    lines[3] = ",".join(lines[3].split(",")[:-2] + ["0.25", "0"])  # file line 4, row 3
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(MotionError) as e:
+        tr.from_csv(TSAI, path)
+    msg = str(e.value)
+    assert msg.count("tsai_e.csv") == 1, msg
+    assert msg == (f"{path}: line 4: the file's elevation_rad column is nonzero (0.25 rad) "
+                   "but parameter set tsai2000 has a fixed mount")
+    # A stroke error is prefixed by the path once too, with the motion name if given.
+    bad = tmp_path / "far.csv"
+    bad.write_text("\n".join([GOOD_HEADER] + _rows(z=2.0)) + "\n")
+    for name, label in ((None, str(bad)), ("far", f"{bad} (far)")):
+        with pytest.raises(MotionError) as e:
+            tr.from_csv(TSAI, bad, name=name)
+        assert str(e.value).startswith(f"{label}: leg ") and str(e.value).count("far.csv") == 1
 
 
 # --------------------------------------------------------------------------- CSV errors
