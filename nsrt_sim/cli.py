@@ -258,7 +258,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                               rating=args.rating, plot=not args.no_plots,
                               plot_elevations=plot_el, progress=not args.no_progress)
     print(sweep.format_summary(outcome.summary))
-    print(f"files in {outcome.out}: sweep.json, sweep.csv, static_fit.csv, elevations/, plots/")
+    print(f"files in {outcome.out}: sweep.json, sweep.csv, static_fit.csv, elevations/"
+          + ("" if args.no_plots else ", plots/"))
     return EXIT_OK
 
 

@@ -122,6 +122,16 @@ def test_sweep_end_to_end(tmp_path):
     for f in ("sweep.csv", "static_fit.csv", "plots/envelope_analytic.png",
               "plots/forces_vs_time_analytic.png"):
         assert (tmp_path / "sw" / f).stat().st_size > 0, f
+    assert r.stdout.rstrip().endswith("elevations/, plots/")
+
+
+def test_sweep_no_plots_lists_no_plots(tmp_path):
+    r = nsrt_sim("sweep", "--elevations", "30", "--duration", "0.5", "--sample-rate", "20",
+                 "--no-plots", "--no-progress", "--out", "sw", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    files = r.stdout.rstrip().splitlines()[-1]
+    assert files == "files in sw: sweep.json, sweep.csv, static_fit.csv, elevations/", files
+    assert not (tmp_path / "sw" / "plots").exists()
 
 
 def test_sweep_resume_after_kill(tmp_path):

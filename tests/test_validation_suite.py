@@ -209,3 +209,28 @@ def test_forward_slew_on_the_refined_grid_follows_the_force_steps():
     dT = np.abs(f.drive_torque[:, 0] - a.drive_torque[:, 0])
     assert_allclose(dT[k[1:-1]], pred, rtol=0.02)
     assert dT[k[1:-1] + 1].max() < 0.01 * pred
+
+
+def test_engine_import_failure_is_an_import_error_naming_the_engine(monkeypatch):
+    # A module that does not import is a broken installation, not a user mistake: it must
+    # not be a ValueError (the CLI would print it as one) and must name the engine.
+    monkeypatch.setitem(engines._TARGETS, "mujoco-forward", ("nsrt_sim.no_such_module", "sim"))
+    with pytest.raises(ImportError, match="engine mujoco-forward: cannot import "
+                                          "nsrt_sim.no_such_module") as e:
+        engines.engine_function("mujoco-forward")
+    assert not isinstance(e.value, ValueError)
+    assert not hasattr(engines, "EngineUnavailable")  # no scaffolding for missing engines
+
+
+def test_mjcf_write_failure_is_not_hidden(tmp_path, fakes, monkeypatch):
+    # A loaded parameter set and a known variant always compile; a failure is a bug and
+    # must surface, not become a "MJCF not written" text file beside the results.
+    def boom(params, variant, path):
+        raise RuntimeError("compiler exploded")
+
+    monkeypatch.setattr(engines, "write_mjcf", boom)
+    engines.register("analytic", _fake())
+    engines.register("mujoco-inverse", _fake(rel_error=1e-12))
+    with pytest.raises(RuntimeError, match="compiler exploded"):
+        run_validation(DEFAULT_PARAMS, tmp_path, cases=[_case("a/ok")], log=None, plot=False)
+    assert not list(tmp_path.glob("model_*.txt"))

@@ -9,9 +9,8 @@ Engines
 - ``mujoco-forward``: :func:`nsrt_sim.driver.simulate` (variants upu, ups), forward
   simulation under PD + feed-forward.
 
-Engines are imported lazily, so the validation framework works (and reports a clear
-:class:`EngineUnavailable`) while an engine is missing. Tests may register replacements
-with :func:`register`.
+Engines are imported on first use (importing ``validation`` does not load MuJoCo). Tests may
+register replacements with :func:`register`.
 """
 
 from __future__ import annotations
@@ -45,16 +44,12 @@ class EngineError(ValueError):
     """Unknown engine or variant."""
 
 
-class EngineUnavailable(EngineError):
-    """The engine's module cannot be imported (not installed or not written yet)."""
-
-
-# engine -> candidate (module, function name), first found wins. The forward simulation is
-# public as nsrt_sim.driver.simulate (issue 3) and implemented in nsrt_sim.simulate.
+# engine -> (module, function name). The forward simulation is public as
+# nsrt_sim.driver.simulate (issue 3).
 _TARGETS = {
-    "analytic": (("analytic", "inverse_dynamics"),),
-    "mujoco-inverse": (("nsrt_sim.driver", "inverse"),),
-    "mujoco-forward": (("nsrt_sim.driver", "simulate"), ("nsrt_sim.simulate", "simulate")),
+    "analytic": ("analytic", "inverse_dynamics"),
+    "mujoco-inverse": ("nsrt_sim.driver", "inverse"),
+    "mujoco-forward": ("nsrt_sim.driver", "simulate"),
 }
 _OVERRIDES: dict[str, EngineFn] = {}
 
@@ -89,18 +84,13 @@ def engine_function(engine: str) -> EngineFn:
     check_variant(engine, None)
     if engine in _OVERRIDES:
         return _OVERRIDES[engine]
-    why = []
-    for module, name in _TARGETS[engine]:
-        try:
-            mod = importlib.import_module(module)
-        except ImportError as e:
-            why.append(f"cannot import {module} ({e})")
-            continue
-        fn = getattr(mod, name, None)
-        if fn is not None:
-            return fn
-        why.append(f"{module} has no function {name}()")
-    raise EngineUnavailable(f"engine {engine}: " + "; ".join(why))
+    module, name = _TARGETS[engine]
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as e:
+        # A broken installation, not a user mistake: keep the ImportError, name the engine.
+        raise ImportError(f"engine {engine}: cannot import {module} ({e})") from e
+    return getattr(mod, name)
 
 
 def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion,
@@ -131,11 +121,9 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
 
 def write_mjcf(params: PlatformParams, variant: str, path: str | Path) -> Path:
     """Write the MuJoCo model (MJCF) of ``variant`` ("upu" or "ups") to ``path``."""
+    from nsrt_sim import mjcf
+
     v = check_variant("mujoco-inverse", variant)
-    try:
-        mjcf = importlib.import_module("nsrt_sim.mjcf")
-    except ImportError as e:
-        raise EngineUnavailable(f"cannot import nsrt_sim.mjcf ({e})") from None
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     mjcf.write_xml(params, v, path)

@@ -224,11 +224,9 @@ def _write_outputs(out: Path, runner: _Runner, main: PlatformParams, checks: lis
     out.mkdir(parents=True, exist_ok=True)
     for p in runner.params.values():
         result_io.write_json(out / f"params_{p.name}.json", p.to_dict())
+        # A loaded parameter set and a known variant always compile: a failure is a bug.
         for variant in engines.MUJOCO_VARIANTS:
-            try:
-                engines.write_mjcf(p, variant, out / f"model_{p.name}_{variant}.xml")
-            except (ValueError, ImportError, RuntimeError) as e:
-                (out / f"model_{p.name}_{variant}.txt").write_text(f"MJCF not written: {e}\n")
+            engines.write_mjcf(p, variant, out / f"model_{p.name}_{variant}.xml")
     with (out / "checks.csv").open("w") as f:
         f.write("case,check,metric,value,tolerance,unit,status,reason\n")
         for c in checks:
