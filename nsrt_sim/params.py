@@ -3,6 +3,12 @@
 The TOML schema is documented inside the shipped files (``models/nsrt.toml``,
 ``models/tsai2000.toml``). Every error names the file, the key and the problem, and is a
 :class:`ParameterError`. Loaded parameters are frozen dataclasses holding read-only arrays.
+
+Besides the per-key checks, :func:`load_params` rejects a geometry that is singular at the
+home pose: the condition number of the platform Jacobian J_p there (:func:`home_condition`)
+must not exceed :data:`MAX_HOME_CONDITION` (1e8). Accepted on purpose: a fixed mount's
+``gravity_vector = [0, 0, 0]`` (zero-g studies) and a negative elevation ``axis_offset``
+(an axis in front of the base; see :class:`ElevationMount`).
 """
 
 from __future__ import annotations
@@ -28,6 +34,13 @@ DEFAULT_PARAMS = MODELS_DIR / "nsrt.toml"
 MIN_JOINT_SEPARATION = 1e-3
 #: Largest |cos| between a U-joint first axis and its home leg (U-joint singularity margin).
 MAX_AXIS_LEG_COS = 0.95
+#: Largest accepted 2-norm condition number of the platform Jacobian J_p at the home pose
+#: (rows ``[s_i, (R a_i) x s_i]``, s_i the unit leg vectors, all in B; see
+#: :func:`home_condition`). The shipped sets have 2.1 (nsrt) and 3.6 (tsai2000); a geometry
+#: singular at home (all legs parallel; equal circles with the platform turned 90 deg) has
+#: ~1e17-1e18, which is round-off of an exactly singular matrix. Above this the loader
+#: raises :class:`ParameterError` instead of letting the engines fail later.
+MAX_HOME_CONDITION = 1e8
 
 
 class ParameterError(ValueError):
@@ -77,7 +90,14 @@ class LegBody:
 
 @dataclass(frozen=True)
 class FixedMount:
-    """Base fixed in the world; gravity is a constant vector in base coordinates (m/s^2)."""
+    """Base fixed in the world; gravity is a constant vector in base coordinates.
+
+    Attributes
+    ----------
+    gravity : (3,) m/s^2, in B (TOML ``mount.gravity_vector``). Any finite vector is
+        accepted, including ``[0, 0, 0]``: a zero-g study (inertial forces only), which is
+        allowed on purpose and not an error.
+    """
 
     gravity: np.ndarray
     type: str = field(default="fixed", init=False)
@@ -89,7 +109,12 @@ class ElevationMount:
 
     Attributes
     ----------
-    axis_offset : float, m. d_el: the elevation axis passes through (0, 0, d_el) in B.
+    axis_offset : float, m. d_el: the elevation axis passes through (0, 0, d_el) in B
+        (physics-notes section 1; z_B points from the base toward the primary). d_el > 0:
+        the axis lies behind the primary, beyond the platform; d_el = 0: through the base
+        joint circle's centre; d_el < 0: the axis lies in front of the base, on the side
+        away from the primary (towards the sky along the boresight). Any finite value is
+        accepted.
     elevation_min, elevation_max : float, rad
     elevation_rate_max : float, rad/s
     elevation_acc_max : float, rad/s^2
@@ -364,6 +389,31 @@ def _check_separation(r: _Reader, key: str, pts: np.ndarray) -> None:
         raise r.err(key, f"joints {i + 1} and {j + 1} coincide (distance {d[i, j]:.3g} m)")
 
 
+def home_condition(base_joints: np.ndarray, platform_joints: np.ndarray,
+                   position: np.ndarray, rotation: np.ndarray) -> float:
+    """2-norm condition number of the platform Jacobian J_p at one pose (plain numpy).
+
+    Parameters
+    ----------
+    base_joints : (6, 3) m, b_i in B
+    platform_joints : (6, 3) m, a_i in P
+    position : (3,) m, platform origin in B
+    rotation : (3, 3) platform2base
+
+    Returns
+    -------
+    float
+        ``sigma_max / sigma_min`` of the (6, 6) matrix with rows ``[s_i, (R a_i) x s_i]``
+        (s_i the unit leg vectors in B), which maps the platform twist (v, w) to the leg
+        rates; ``inf`` if it is exactly singular.
+    """
+    Ra = platform_joints @ rotation.T
+    d = position + Ra - base_joints
+    s = d / np.linalg.norm(d, axis=1, keepdims=True)
+    sv = np.linalg.svd(np.hstack([s, np.cross(Ra, s)]), compute_uv=False)
+    return float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+
+
 def load_params(path: str | Path = DEFAULT_PARAMS) -> PlatformParams:
     """Load and validate a platform parameter file.
 
@@ -426,6 +476,17 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     l0 = np.linalg.norm(legs, axis=1)
     if np.any(l0 < 1e-6):
         raise home.err("position", f"home leg {int(np.argmin(l0)) + 1} has zero length")
+    cond = home_condition(b, a, p0, R0)
+    if not cond <= MAX_HOME_CONDITION:
+        keys = [k for k in ("base_joints", "base_radius", "base_angles_deg", "platform_joints",
+                            "platform_radius", "platform_angles_deg") if geo.has(k)]
+        raise ParameterError(
+            f"{path}: [geometry] the geometry is singular at the home pose: condition number "
+            f"of the platform Jacobian J_p (rows [s_i, (R a_i) x s_i]) is {cond:.3g}, above "
+            f"the limit {MAX_HOME_CONDITION:.0e}; check "
+            + ", ".join(f"geometry.{k}" for k in keys)
+            + " and home.position, home.orientation_rpy (e.g. all legs parallel, or equal "
+            "joint circles with the platform turned 90 deg)")
     h1 = _axes(geo, "base_joint_axes", legs)
     h4 = _axes(geo, "platform_joint_axes", legs @ R0)  # home legs in platform coordinates
     geo.check_unknown()

@@ -15,10 +15,12 @@ from numpy.testing import assert_allclose
 
 from nsrt_sim.params import (
     DEFAULT_PARAMS,
+    MAX_HOME_CONDITION,
     MODELS_DIR,
     ElevationMount,
     FixedMount,
     ParameterError,
+    home_condition,
     load_params,
 )
 
@@ -236,3 +238,72 @@ def test_missing_file(tmp_path):
 
 def test_parameter_error_is_a_value_error():
     assert issubclass(ParameterError, ValueError)
+
+
+# --------------------------------------------------------------------------- home singularity
+
+_NSRT_GEO = ("platform_radius = 0.75", "platform_angles_deg = [-50.0, 50.0, 70.0, 170.0, "
+             "190.0, 290.0]")
+SINGULAR = [
+    # Equal circles, platform turned 90 deg about z relative to the base (NSRT base angles
+    # -10, 10, 110, ... + 90): a known architectural singularity of the 6-6 hexapod.
+    ("turned 90 deg", "platform_radius = 1.10",
+     "platform_angles_deg = [80.0, 100.0, 200.0, 220.0, 320.0, 340.0]", None),
+    # Platform circle = base circle, home shifted sideways: all six legs parallel, so the
+    # force columns s_i of J_p are equal (rank 1).
+    ("legs parallel", "platform_radius = 1.10",
+     "platform_angles_deg = [-10.0, 10.0, 110.0, 130.0, 230.0, 250.0]",
+     ("position = [0.0, 0.0, 1.00]", "position = [0.2, 0.0, 1.00]")),
+]
+
+
+@pytest.mark.parametrize("radius, angles, home", [c[1:] for c in SINGULAR],
+                         ids=[c[0] for c in SINGULAR])
+def test_geometry_singular_at_home_is_rejected(tmp_path, radius, angles, home):
+    text = NSRT_TOML.read_text()
+    for old, new in ((_NSRT_GEO[0], radius), (_NSRT_GEO[1], angles)) + ((home,) if home
+                                                                           else ()):
+        assert text.count(old) == 1, f"test setup: {old!r}"
+        text = text.replace(old, new)
+    path = tmp_path / "singular.toml"
+    path.write_text(text)
+    with pytest.raises(ParameterError) as exc:
+        load_params(path)
+    msg = str(exc.value)
+    assert msg.startswith(f"{path}: [geometry] the geometry is singular at the home pose"), msg
+    for key in ("geometry.platform_radius", "geometry.platform_angles_deg",
+                "geometry.base_radius", "geometry.base_angles_deg", "home.position"):
+        assert key in msg, (key, msg)
+    assert "above the limit 1e+08" in msg, msg
+
+
+def test_home_condition_of_the_shipped_sets_and_its_definition():
+    rng = np.random.default_rng(7)
+    for path in (NSRT_TOML, TSAI_TOML):
+        p = load_params(path)
+        c = home_condition(p.base_joints, p.platform_joints, p.home_position, p.home_rotation)
+        # Independent: J_p maps (v, w) to the leg rates ldot_i = s_i . (v + w x R a_i)
+        # (physics-notes section 2); build it column by column from unit twists.
+        Ra = p.platform_joints @ p.home_rotation.T
+        s = p.home_leg_vectors / p.home_leg_lengths[:, None]
+        J = np.empty((6, 6))
+        for j, tw in enumerate(np.eye(6)):
+            J[:, j] = np.sum(s * (tw[:3] + np.cross(tw[3:], Ra)), axis=1)
+        assert_allclose(c, np.linalg.cond(J), rtol=1e-12)  # same SVD, round-off only
+        assert 1 <= c < 10  # well-conditioned: far below the limit
+        # A condition number does not depend on the order of the legs.
+        k = rng.permutation(6)
+        assert_allclose(home_condition(p.base_joints[k], p.platform_joints[k],
+                                       p.home_position, p.home_rotation), c, rtol=1e-12)
+    assert MAX_HOME_CONDITION == 1e8
+
+
+def test_fixed_mount_accepts_zero_gravity_and_negative_axis_offset(tmp_path):
+    # Documented as allowed (FixedMount / ElevationMount docstrings).
+    text = TSAI_TOML.read_text()
+    old = re.search(r"gravity_vector = \[[^\]]*\]", text).group(0)
+    path = tmp_path / "zero_g.toml"
+    path.write_text(text.replace(old, "gravity_vector = [0.0, 0.0, 0.0]"))
+    assert_allclose(load_params(path).gravity_in_base(), [[0.0, 0.0, 0.0]], atol=0)
+    path = _write(tmp_path, NSRT_TOML, "axis_offset = 11.0", "axis_offset = -2.0")
+    assert load_params(path).mount.axis_offset == -2.0
