@@ -294,7 +294,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     f = res.actuator_force
     print(f"{args.engine} {variant}: {len(res.t)} samples of {motion.name} in "
           f"{res.meta['wall_time_s']:.3g} s; actuator force {f.min():.4g} .. {f.max():.4g} N")
-    print(f"wrote {path}")
+    print(f"wrote {path} (meta and the extras not written: {result_io.meta_path(path).name})")
     return EXIT_OK
 
 

@@ -332,7 +332,8 @@ def test_simulate_default_name_has_parameter_set(tmp_path):
                      cwd=tmp_path)
         assert r.returncode == 0, r.stderr
     assert {p.name for p in (tmp_path / "o").iterdir()} == {
-        "nsrt-analytic-exact.csv", "tsai2000-analytic-exact.csv"}
+        "nsrt-analytic-exact.csv", "tsai2000-analytic-exact.csv",
+        "nsrt-analytic-exact.meta.json", "tsai2000-analytic-exact.meta.json"}  # sidecars
 
 
 def test_model_out_folder(tmp_path):
