@@ -312,7 +312,9 @@ def solve6(a: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     the first sample and kept for the batch as long as every pivot stays within
     :data:`PIVOT_THRESHOLD` of its column's largest candidate (threshold pivoting, stable);
     otherwise the batch is redone with per-sample partial pivoting.
-    ``a`` (m, m, n), ``rhs`` (m, k, n) -> (m, k, n). Singular systems give inf/nan.
+    ``a`` (m, m, n), ``rhs`` (m, k, n) -> (m, k, n). Singular systems give inf/nan,
+    silently: the callers detect them by the condition number and raise a clear error
+    (numpy's divide/invalid RuntimeWarnings before it would only be noise).
     """
     m, n = a.shape[0], a.shape[2]
     order = _pivot_order(a[:, :, 0])
@@ -320,18 +322,19 @@ def solve6(a: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     for i, o in enumerate(order):  # row copies: much faster than fancy indexing here
         aug[i, :m] = a[o]
         aug[i, m:] = rhs[o]
-    if not _eliminate(aug, m, pivoting=False):
-        aug = np.concatenate([a, rhs], axis=1)
-        _eliminate(aug, m, pivoting=True)
-    x = np.empty((m, aug.shape[1] - m, n))
-    tmp = np.empty(x.shape[1:])
-    for k in range(m - 1, -1, -1):
-        acc = x[k]
-        acc[...] = aug[k, m:]
-        for j in range(k + 1, m):
-            np.multiply(aug[k, j], x[j], out=tmp)
-            acc -= tmp
-        acc /= aug[k, k]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        if not _eliminate(aug, m, pivoting=False):
+            aug = np.concatenate([a, rhs], axis=1)
+            _eliminate(aug, m, pivoting=True)
+        x = np.empty((m, aug.shape[1] - m, n))
+        tmp = np.empty(x.shape[1:])
+        for k in range(m - 1, -1, -1):
+            acc = x[k]
+            acc[...] = aug[k, m:]
+            for j in range(k + 1, m):
+                np.multiply(aug[k, j], x[j], out=tmp)
+                acc -= tmp
+            acc /= aug[k, k]
     return x
 
 
