@@ -139,14 +139,26 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     Returns
     -------
     Result
+        ``t`` (N,) s, the motion's samples;
         ``actuator_force`` (N, 6) N, positive pushes the platform away from the base;
-        ``leg_length``, ``leg_rate`` (N, 6); ``drive_torque`` (N, 2) N m (elevation about +x_B,
+        ``leg_length`` (N, 6) m, between the joint centres; ``leg_rate`` (N, 6) m/s, its time
+        derivative (positive extending); ``drive_torque`` (N, 2) N m (elevation about +x_B,
         azimuth about world +Z; None for a fixed mount, which has no drives);
-        ``passive_rotation_rate`` (N, 6) rad/s = lam_p - lam_c of the variant; ``condition`` (N,) of
-        J_p; joint reactions (N, 6, 3) in B (see :mod:`nsrt_sim.results`); ``extras``:
-        ``platform_wrench`` (N, 6) composite platform (with yokes) about its CoM,
-        ``cylinder_wrench``/``piston_wrench``/``yoke_wrench`` (N, 6, 6) about each body's CoM (force
-        then moment, gravity included, B), ``lam_c``/``lam_p`` (N, 6) rad/s.
+        ``passive_rotation_rate`` (N, 6) rad/s = lam_p - lam_c of the variant;
+        ``condition`` (N,) dimensionless, condition number of J_p in the norm
+        ``condition_norm`` (``meta["condition_kind"]`` is ``"fro_Jp"`` or ``"2_Jp"``; None
+        with ``condition_norm=None``);
+        joint reactions, None with ``reactions=False``: ``top_joint_force`` (N, 6, 3) N and
+        ``top_joint_moment`` (N, 6, 3) N m, of the piston on the platform side about the top
+        joint centre; ``base_joint_force`` (N, 6, 3) N and ``base_joint_moment`` (N, 6, 3)
+        N m, of the base on the cylinder about the base joint centre; all in base
+        coordinates (see :mod:`nsrt_sim.results`);
+        ``extras`` (empty with ``extras=False``): inertia wrenches ``m (g - a_c)`` (N) then
+        ``-(I wdot + w x I w)`` (N m), gravity included, in base coordinates:
+        ``platform_wrench`` (N, 6) of the composite platform (with yokes) about its CoM,
+        ``cylinder_wrench``/``piston_wrench`` (N, 6 legs, 6) about each body's CoM,
+        ``yoke_wrench`` (N, 6 legs, 6) about the top joint centre (the yoke's CoM);
+        ``lam_c``/``lam_p`` (N, 6) rad/s, cylinder and piston spin rates about the leg.
 
     Raises
     ------

@@ -760,14 +760,18 @@ def inverse(params: PlatformParams, motion: Motion, variant: str = "upu") -> Res
 
     Returns
     -------
-    Result with actuator_force (N, 6) N (positive pushes the platform away from the base),
-    drive_torque (N, 2) N m (elevation about +x_B, azimuth about world +Z; None for a fixed mount,
-    which has no drives), top_joint_force/moment (N, 6, 3) (piston on yoke at the top joint centre;
-    ``ups``: piston on platform, zero moment through the ball), base_joint_force/moment (N, 6, 3)
-    (base on cylinder at b_i), all in base coordinates; leg_length, leg_rate (N, 6);
+    Result with t (N,) s; actuator_force (N, 6) N (positive pushes the platform away from the
+    base); drive_torque (N, 2) N m (elevation about +x_B, azimuth about world +Z; None for a
+    fixed mount, which has no drives); top_joint_force (N, 6, 3) N and top_joint_moment
+    (N, 6, 3) N m (piston on yoke about the top joint centre; ``ups``: piston on platform,
+    zero moment through the ball); base_joint_force (N, 6, 3) N and base_joint_moment
+    (N, 6, 3) N m (base on cylinder about b_i), all in base coordinates; leg_length (N, 6) m
+    between the joint centres and leg_rate (N, 6) m/s (positive extending);
     passive_rotation_rate (N, 6) rad/s (spin hinge rate; zero for ``ups``, which has none);
-    closure_residual (N,) m; condition (N,). ``extras`` holds the closure multipliers (N, 6, 6|3)
-    and the joint states qpos, qvel, qacc.
+    closure_residual (N,) m; condition (N,) dimensionless: the largest infinity-norm
+    condition number among the per-leg closure blocks and the 6x6 actuator system (module
+    docstring), ``meta["condition_kind"] == "inf_max_closure_blocks"``. ``extras`` holds the
+    closure multipliers (N, 6, 6|3) and the joint states qpos, qvel, qacc.
 
     Raises
     ------

@@ -599,12 +599,16 @@ def simulate(
 
     Returns
     -------
-    Result, per sample: actuator_force (N, 6) N applied by the leg actuators (feed-forward + PD),
+    Result, per sample (t (N,) s, the motion's samples): actuator_force (N, 6) N applied by the
+    leg actuators (feed-forward + PD, positive pushes the platform away from the base),
     drive_torque (N, 2) N m applied by the elevation and azimuth drives (None for a fixed mount,
-    which has no drives), top_joint_force/moment (N, 6, 3) (``upu``: piston on yoke through the top
-    U-joint, about its centre; ``ups``: piston on platform through the ball, zero moment),
-    base_joint_force/moment (N, 6, 3) (base on cylinder, about b_i), all in base coordinates;
-    leg_length, leg_rate (N, 6) of the slides; passive_rotation_rate (N, 6) rad/s; position_error
+    which has no drives), top_joint_force (N, 6, 3) N and top_joint_moment (N, 6, 3) N m
+    (``upu``: piston on yoke through the top U-joint, about its centre; ``ups``: piston on
+    platform through the ball, zero moment), base_joint_force (N, 6, 3) N and
+    base_joint_moment (N, 6, 3) N m (base on cylinder, about b_i), all in base coordinates;
+    leg_length (N, 6) m and leg_rate (N, 6) m/s of the slides (simulated, between the joint
+    centres); condition None (a forward run solves no system: ``meta["condition_kind"]`` is
+    None); passive_rotation_rate (N, 6) rad/s; position_error
     (N,) m and orientation_error (N,) rad of the platform pose against the motion; leg_length_error
     (N, 6) m (actual - reference); closure_residual (N,) m (largest positional closure violation).
     ``extras``: feedforward_force (N, 6), platform_position (N, 3), platform_rotation (N, 3, 3),
