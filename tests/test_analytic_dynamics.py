@@ -383,3 +383,31 @@ def test_fixed_base_closed_form_wrenches_equal_general_formulas(nsrt, variant):
     for key in ("f1", "f2", "n1", "n2", "fp", "np_"):
         a, b = getattr(fixed, key), getattr(general, key)
         assert_allclose(a, b, rtol=0, atol=1e-12 * np.max(np.abs(b)), err_msg=key)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("which", ["nsrt", "tsai", "tilted"])
+def test_fused_forces_path_equals_general_path(nsrt, tsai, which, variant):
+    """reactions=False, extras=False on a fixed base takes the fused, symbolically reduced
+    path of analytic.dynamics (_forces_fixed_base); the general path (reactions on) is the
+    one the power-balance, loop and MuJoCo tests check. Same physics, different arrangement:
+    agreement to rounding, 1e-12 of the peak value (forces ~1e4 N, terms ~1e-16 relative)."""
+    pl = {"nsrt": nsrt, "tsai": tsai, "tilted": tilted_axes(nsrt)}[which]
+    t = np.linspace(0.0, 4.0, 41)
+    if which == "tsai":
+        m = sinusoid(pl, t, 0.5 * AMP, 4 * FREQ, PHASE)
+    else:
+        m = sinusoid(pl, t, AMP, 4 * FREQ, PHASE, elevation=np.radians(30.0))
+    fast = inverse_dynamics(pl, m, variant, reactions=False, extras=False, chunk=16)
+    full = inverse_dynamics(pl, m, variant, chunk=16)
+    for key in ("actuator_force", "drive_torque", "leg_length", "leg_rate",
+                "passive_rotation_rate", "condition"):
+        a, b = getattr(fast, key), getattr(full, key)
+        if b is None:
+            assert a is None, key
+            continue
+        assert_allclose(a, b, rtol=0, atol=1e-12 * max(np.max(np.abs(b)), 1e-300),
+                        err_msg=key)
+    if variant != "simplified":
+        spins = np.abs(full.extras["lam_c"]) + np.abs(full.extras["lam_p"])
+        assert spins.max() > 0  # the spin terms are exercised
