@@ -38,13 +38,9 @@ from .kinematics import (
     DEFAULT_MIN_SIN,
     LegGeometry,
     SingularJacobianError,
-    _check_singular,
-    _cross_cols,
-    _rt_vecs,
     condition_number,
     jacobian_transpose,
     leg_state,
-    rotate_points,
     solve6,
 )
 from .reactions import leg_reactions
@@ -210,11 +206,6 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
               "piston_wrench": np.empty((6, 6, n_all)), "yoke_wrench": np.empty((6, 6, n_all)),
               "lam_c": np.empty((6, n_all)), "lam_p": np.empty((6, n_all))}
     eye = np.eye(6)[:, :, None]
-    # Forces-only on a fixed base: the fused path (same equations, reduced symbolically).
-    fast = not (moving or reactions or extras)
-    if fast:
-        # The platform's wrench is per sample (no legs): all samples at once, few calls.
-        plat = _platform_fixed_base(mm, motion, P, W, VD, WD, G)
     step = int(chunk)
     for k0 in range(0, n_all, step):
         sl = slice(k0, min(n_all, k0 + step))
@@ -224,17 +215,11 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         rc = np.ascontiguousarray(motion.rotation[sl].transpose(1, 2, 0))
         bc = BaseChunk(om=OM[:, None, sl] if moving else None,
                        omd=OMD[:, None, sl] if moving else None, g=G[:, None, sl])
-        if fast:
-            q, mo, jt, length, rate, lam_c, lam_p = _forces_fixed_base(
-                geom, mm, variant, p, rc, v, w, vd, wd, bc.g,
-                tuple(x[..., sl] for x in plat), elev, min_sin, motion.t[sl])
-        else:
-            st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin,
-                           top_spin=top_spin, min_sin=min_sin, t=motion.t[sl])
-            bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b)
-            q, mo = _generalised_force(st, bw, variant, mm, geom, elev)
-            jt = jacobian_transpose(st)
-            length, rate, lam_c, lam_p = st.length, st.rate, bw.lam_c, bw.lam_p
+        st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
+                       min_sin=min_sin, t=motion.t[sl])
+        bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b)
+        q, mo = _generalised_force(st, bw, variant, mm, geom, elev)
+        jt = jacobian_transpose(st)
         if condition_norm == "fro":
             # Invert J_p^T once: the inverse gives tau and the condition number.
             jinv = solve6(jt, np.broadcast_to(eye, (6, 6, n)))
@@ -252,11 +237,10 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
                 f"(condition number {c[kb]:.3g} >= {MAX_CONDITION:g})")
         tau[:, sl] = tau_c
         cond[sl] = c
-        leg_len[:, sl], leg_rate[:, sl] = length, rate
-        np.subtract(lam_p, lam_c, out=prr[:, sl])
+        leg_len[:, sl], leg_rate[:, sl] = st.length, st.rate
+        prr[:, sl] = bw.lam_p - bw.lam_c
         if elev:
-            if not fast:
-                mo += (cross(bw.xp, bw.fp) + bw.np_)[:, 0]
+            mo += (cross(bw.xp, bw.fp) + bw.np_)[:, 0]
             ce, se = np.cos(motion.elevation[sl]), np.sin(motion.elevation[sl])
             drive[sl, 0] = -mo[0]
             drive[sl, 1] = -(ce * mo[1] - se * mo[2])
@@ -301,213 +285,3 @@ def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray, rc: np.ndarray
     f = mm.yoke_mass * (bc.g - a)
     m = np.broadcast_to(rigid_moment(rc, mm.yoke_inertia, bw.wp, bw.wdp), f.shape)
     return f, np.array(m)
-
-
-def _forces_fixed_base(geom: LegGeometry, mm: MassModel, variant: str, p: np.ndarray,
-                       rc: np.ndarray, v: np.ndarray, w: np.ndarray, vd: np.ndarray,
-                       wd: np.ndarray, g: np.ndarray, plat: tuple, drive: bool,
-                       min_sin: float, t: np.ndarray | None):
-    """Fused forces-only path on a fixed base (no reactions, no extras).
-
-    Same equations as :func:`leg_state`, :func:`body_wrenches` and
-    :func:`_generalised_force`, reduced symbolically to what Q, J_p^T and the drive moment
-    need. With ``K1 = m1 e1^2 + m2 e2^2``, ``K = K1 + I_n1 + I_n2``,
-    ``alpha = m1 e1 - m2 e2``, ``L = I_a1 lam_c + I_a2 lam_p`` and the identities
-    ``s x sddot = (s x aa - 2 ldot w_perp)/l``, ``s.sddot = -sdot.sdot``,
-    ``(z x s)`` of the module-docstring z expands to
-    ``alpha g + m2 e2 aa - K sddot - (alpha s.g + m2 e2 s.aa + K sdot.sdot) s + L w_perp
-    + kc (h1 x s) + kp c4 (h4 x s)``: the spin derivatives enter only through the scalars kc
-    and kp, and h.wdot_perp = (aa.(h x s) - 2 ldot h.w_perp)/l needs no sddot.
-
-    ``plat`` is (R c_P, F^_pl, n^_pl) (3, 1, n) of the composite platform (fixed base).
-    Returns q (6, n), mo (3, n) or None, jt (6, 6, n), length, rate, lam_c, lam_p (6, n).
-    """
-    base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
-    n = rc.shape[2]
-    w0, wd0 = w[:, 0], wd[:, 0]
-    mats = np.empty((3, 3, 4, n))
-    mats[0, :, :3] = rc
-    mats[0, :, 3] = p[:, 0]
-    wr = _cross_cols(w0, rc, mats[1, :, :3])
-    mats[1, :, 3] = v[:, 0]
-    ar = _cross_cols(wd0, rc, mats[2, :, :3])
-    ar += _cross_cols(w0, wr, np.empty((3, 3, n)))
-    mats[2, :, 3] = vd[:, 0]
-    pts = np.matmul(geom.a_aug, mats)
-    rp, va, aa = pts[0], pts[1], pts[2]
-    s = rp - geom.b
-    r = rp
-    r -= p
-    length = np.sqrt(dot(s, s))
-    inv_l = 1.0 / length
-    s *= inv_l
-    rate = dot(s, va)
-    sdot = va
-    sdot -= rate * s
-    sdot *= inv_l
-    w_perp = cross(s, sdot)
-    sdsd = dot(sdot, sdot)
-    saa = dot(s, aa)
-    acc = length * sdsd
-    acc += saa
-    zero = None
-    lam_c = lamd_c = lam_p = lamd_p = zero
-    if base_spin:
-        h1 = geom.h1
-        c1 = dot(h1, s)
-        d1 = 1.0 - c1 * c1
-        _check_singular(c1, d1, min_sin, "base", t)
-        inv_d1 = np.divide(1.0, d1, out=d1)
-        g1 = cross(h1, s)
-        q1 = dot(h1, w_perp)
-        lam_c = c1 * q1
-        lam_c *= inv_d1
-        c1d = dot(h1, sdot)
-        num = dot(aa, g1)
-        num -= 2.0 * rate * q1
-        num *= inv_l
-        num += 2.0 * c1d * lam_c
-        num *= c1
-        num += c1d * q1
-        num *= inv_d1
-        lamd_c = num
-    if with_cyl:
-        lam_p, lamd_p = lam_c, lamd_c
-    elif top_spin:
-        h4 = np.matmul(geom.h4, rc)
-        c4 = dot(h4, s)
-        d4 = 1.0 - c4 * c4
-        _check_singular(c4, d4, min_sin, "top", t)
-        inv_d4 = np.divide(1.0, d4, out=d4)
-        g4 = cross(h4, s)
-        rtw = np.matmul(geom.h4, _rt_vecs(rc, w0, wd0))
-        h4w, h4wd = rtw[:, :n], rtw[:, n:]
-        h4wp = dot(h4, w_perp)
-        h4u = h4wp - h4w
-        ws = dot(w, s)
-        lam_p = c4 * h4u
-        lam_p += ws
-        lam_p *= inv_d4
-        h4sd = dot(h4, sdot)
-        wsd = dot(w, sdot)
-        c4d = dot(w, g4)
-        c4d += h4sd
-        # (w x h4).w_perp = (w.s)(h4.sdot) - (w.sdot)(h4.s); h4.wdot_perp as for h1
-        num = dot(aa, g4)
-        num -= 2.0 * rate * h4wp
-        num *= inv_l
-        num += ws * h4sd
-        num -= wsd * c4
-        num -= h4wd
-        num *= c4
-        num += c4d * h4u
-        num += dot(wd, s)
-        num += wsd
-        num += 2.0 * c4 * c4d * lam_p
-        num *= inv_d4
-        lamd_p = num
-    zeros = np.zeros_like(length)
-    if lam_c is None:
-        lam_c = lamd_c = zeros
-    if lam_p is None:
-        lam_p = lamd_p = zeros
-    m1, e1, m2, e2 = mm.m1, mm.e1, mm.m2, mm.e2
-    alpha = m1 * e1 - m2 * e2
-    k_all = m1 * e1 * e1 + m2 * e2 * e2 + mm.in1 + mm.in2
-    sig = -k_all * inv_l
-    sig += m2 * e2
-    sig *= inv_l                                # (m2 e2 - K/l)/l: sddot's coefficient
-    # y = cg g + ca aa + cs s + csd sdot + L/l w_perp + kc/l g1 + kp c4/l g4
-    cg = alpha * inv_l
-    cg += m2
-    ca = sig + (m2 * e2 * inv_l - m2)
-    bracket = alpha * dot(s, g)
-    bracket += (m2 * e2) * saa
-    bracket += k_all * sdsd
-    cs = sig * acc
-    cs += bracket * inv_l
-    cs *= -1.0
-    csd = sig * rate
-    csd *= -2.0
-    y = aa * ca
-    y += cs * s
-    y += csd * sdot
-    if base_spin or top_spin:
-        lsum = mm.ia1 * lam_c
-        lsum += mm.ia2 * lam_p
-        lsum *= inv_l
-        y += lsum * w_perp
-    m_extra = None
-    if base_spin:
-        kc = (-mm.ia1) * lamd_c          # s.n1 (+ s.n2): the only use of the spin derivative
-        if with_cyl:
-            kc -= mm.ia2 * lamd_p
-        kc *= c1
-        kc *= inv_d1
-        y += (kc * inv_l) * g1
-    if top_spin:
-        kp = (-mm.ia2) * lamd_p
-        kp *= inv_d4
-        t4 = kp * c4
-        y += (t4 * inv_l) * g4
-        m_extra = (kp[None] * s - t4[None] * h4).sum(1)
-    # g enters y as cg g: sum it over the legs before the cross products
-    g0 = g[:, 0]
-    ysum = y.sum(1)
-    ysum += cg.sum(0) * g0
-    mry = cross(r, y).sum(1)
-    mry += cross(np.einsum("cln,ln->cn", r, cg), g0)   # sum_i r_i x y_i
-    q = np.empty((6, n))
-    c, fp, npl = plat
-    np.add(ysum, fp[:, 0], out=q[0:3])
-    np.add(mry, (cross(c, fp) + npl)[:, 0], out=q[3:6])
-    if m_extra is not None:
-        q[3:6] += m_extra
-    mo = None
-    if drive:
-        # Legs' moment about the world origin from y: with r = l s + b - p,
-        # r x F2 = r x y - z_perp - (b - p) x (y - F2), so
-        # sum_i [(b - r_EB) x F1 + (R a + p - r_EB) x F2 + s x u + n1 + n2]
-        #   = sum_i [b x (F1 + F2 - y) - r_EB x (F1 + F2) + p x y + r x y + z - z_perp]
-        # with z - z_perp = (s.z) s: constant lever arms b_i, so leg-weighted matmuls.
-        ax = mm.axis_point[:, None]
-        bl = geom.b[:, :, 0]
-        di = (m2 * e2 - m1 * e1) * inv_l
-        f12 = aa * (di - m2)
-        f12 -= (di * acc) * s
-        f12 -= (2.0 * di * rate) * sdot           # F1 + F2 without (m1 + m2) g
-        f12s = f12.sum(1)
-        f12s += (6.0 * (m1 + m2)) * g0
-        f12 -= y
-        mo = mry
-        for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
-            mo[i] += bl[j] @ f12[k]
-            mo[i] -= bl[k] @ f12[j]
-        mo += cross(bl @ ((m1 + m2) - cg), g0)
-        mo -= cross(ax, f12s)
-        mo += cross(p[:, 0], ysum)
-        sz = (-mm.ia1) * lamd_c
-        sz -= mm.ia2 * lamd_p
-        if base_spin:
-            sz += kc * c1
-            mo -= geom.h1[:, :, 0] @ kc
-        if top_spin:
-            sz += t4 * c4
-            mo -= np.einsum("cln,ln->cn", h4, t4)
-        mo += np.einsum("cln,ln->cn", s, sz)
-        mo += (cross(c + p - ax[:, :, None], fp) + npl)[:, 0]
-    jt = np.concatenate([s, cross(r, s)], axis=0)
-    return q, mo, jt, length, rate, lam_c, lam_p
-
-
-def _platform_fixed_base(mm: MassModel, motion: Motion, P, W, VD, WD, G) -> tuple:
-    """(R c_P, F^_pl, n^_pl) (3, 1, N) of the composite platform on a fixed base, all
-    samples: F^ = M (g - vd - wd x c - w x (w x c)), n^ = -(I wd + w x I w)."""
-    rc = np.ascontiguousarray(motion.rotation.transpose(1, 2, 0))
-    w, wd = W[:, None], WD[:, None]
-    c = rotate_points(rc, mm.platform_com[None, :])
-    wc_ = cross(w, c)
-    ap = VD[:, None] + cross(wd, c) + cross(w, wc_)
-    fp = mm.platform_mass * (G[:, None] - ap)
-    npl = rigid_moment(rc, mm.platform_inertia, w, wd)
-    return c, fp, npl

@@ -387,11 +387,10 @@ def test_fixed_base_closed_form_wrenches_equal_general_formulas(nsrt, variant):
 
 @pytest.mark.parametrize("variant", VARIANTS)
 @pytest.mark.parametrize("which", ["nsrt", "tsai", "tilted"])
-def test_fused_forces_path_equals_general_path(nsrt, tsai, which, variant):
-    """reactions=False, extras=False on a fixed base takes the fused, symbolically reduced
-    path of analytic.dynamics (_forces_fixed_base); the general path (reactions on) is the
-    one the power-balance, loop and MuJoCo tests check. Same physics, different arrangement:
-    agreement to rounding, 1e-12 of the peak value (forces ~1e4 N, terms ~1e-16 relative)."""
+def test_lean_configuration_equals_default(nsrt, tsai, which, variant):
+    """The lean configuration (reactions=False, extras=False, the benchmark's "forces") gives
+    the numbers of the default one, which the power-balance, loop and MuJoCo tests check:
+    switching outputs off must not change the forces (1e-12 of the peak: rounding only)."""
     pl = {"nsrt": nsrt, "tsai": tsai, "tilted": tilted_axes(nsrt)}[which]
     t = np.linspace(0.0, 4.0, 41)
     if which == "tsai":
