@@ -11,26 +11,18 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from analytic_cases import AMP, FREQ, PHASE, platform_wrench, tilted
 from numpy.testing import assert_allclose
 
 from analytic import VARIANTS, VariantError, inverse_dynamics, inverse_kinematics
 from analytic.base_motion import base_motion
-from nsrt_sim.params import load_params
 from nsrt_sim.trajectory import default_motion, sinusoid, static
 
 # 8th-order central difference weights for d/dt (offsets -4..4).
 FD8 = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
-AMP = np.array([0.03, 0.03, 0.04, 0.02, 0.02, 0.03])
-FREQ = np.array([0.50, 0.40, 0.30, 0.35, 0.45, 0.25])
-PHASE = np.array([0.0, 1.0, 2.0, 0.5, 1.5, 2.5])
 # Base motion far beyond the real drive limits so that the Coriolis/Euler terms are large.
 ELEV = (np.radians(45.0), np.radians(30.0), 0.3)  # mean, amplitude, Hz
 AZIM = (0.3, 0.8, 0.2)
-
-
-@pytest.fixture(scope="module")
-def nsrt():
-    return load_params("nsrt")
 
 
 @pytest.fixture(scope="module")
@@ -38,11 +30,6 @@ def nsrt_fast(nsrt):
     """NSRT set whose mount accepts fast slews (the test motions exceed the real limits)."""
     return replace(nsrt, mount=replace(nsrt.mount, elevation_rate_max=10.0,
                                        elevation_acc_max=10.0))
-
-
-@pytest.fixture(scope="module")
-def tsai():
-    return load_params("tsai2000")
 
 
 def moving_motion(params, t, elevation=ELEV, azimuth=AZIM):
@@ -210,28 +197,7 @@ def test_massless_legs_equal_rigid_platform_newton_euler(nsrt_fast):
     pl = massless_legs(nsrt_fast)
     t = np.linspace(0.0, 5.0, 25)
     m = moving_motion(pl, t)
-    bm = base_motion(pl, m)
-    om, omd, g, r_eb = bm.omega, bm.omega_dot, bm.gravity, bm.axis_point
-    R, p, v, w = m.rotation, m.position, m.velocity, m.angular_velocity
-    vd, wd = m.acceleration, m.angular_acceleration
-    wabs = om + w
-    wdabs = omd + np.cross(om, w) + wd
-    F = np.zeros((len(t), 3))
-    M = np.zeros((len(t), 3))
-    bodies = [(pl.platform.mass, pl.platform.com, pl.platform.inertia)] + [
-        (pl.yoke.mass, a, pl.yoke.inertia) for a in pl.platform_joints]
-    for mass, com_p, inertia_p in bodies:
-        c = R @ com_p
-        X = p + c - r_eb
-        vrel = v + np.cross(w, c)
-        arel = vd + np.cross(wd, c) + np.cross(w, np.cross(w, c))
-        aabs = np.cross(omd, X) + np.cross(om, np.cross(om, X)) + 2 * np.cross(om, vrel) + arel
-        ib = np.einsum("nij,jk,nlk->nil", R, inertia_p, R)
-        f = mass * (g - aabs)
-        n = -(np.einsum("nij,nj->ni", ib, wdabs)
-              + np.cross(wabs, np.einsum("nij,nj->ni", ib, wabs)))
-        F += f
-        M += n + np.cross(c, f)
+    F, M = platform_wrench(pl, m)
     for variant in VARIANTS:
         res = inverse_dynamics(pl, m, variant)
         ik = inverse_kinematics(pl, m)
@@ -290,23 +256,12 @@ def test_chunking_does_not_change_results(nsrt_fast):
     assert_allclose(a.top_joint_force, b.top_joint_force, rtol=0, atol=1e-12 * 1e4)
 
 
-def tilted_axes(params, tilt=0.8):
-    """U-joint first axes tilted toward the home legs (|h.s| ~ 0.6): large spin rates."""
-    d0 = params.home_leg_vectors
-    s0 = d0 / np.linalg.norm(d0, axis=1, keepdims=True)
-    h1 = params.base_axes + tilt * s0
-    s0p = s0 @ params.home_rotation
-    h4 = params.platform_axes - tilt * s0p
-    return replace(params, base_axes=h1 / np.linalg.norm(h1, axis=1, keepdims=True),
-                   platform_axes=h4 / np.linalg.norm(h4, axis=1, keepdims=True))
-
-
 def spin_dominated(params):
     """No gravity, light bodies with large leg inertias, tilted U-joint axes, short lever
     to the elevation axis: leg spin carries a large share of the power."""
     cy, pi = params.cylinder, params.piston
     return replace(
-        tilted_axes(params), mount=replace(params.mount, gravity=0.0, axis_offset=1.5),
+        tilted(params), mount=replace(params.mount, gravity=0.0, axis_offset=1.5),
         platform=replace(params.platform, mass=1.0, inertia=np.diag([0.1, 0.1, 0.15])),
         yoke=replace(params.yoke, mass=0.01),
         cylinder=replace(cy, mass=0.2, inertia_axial=1.9 * cy.inertia_normal),
@@ -391,7 +346,7 @@ def test_lean_configuration_equals_default(nsrt, tsai, which, variant):
     """The lean configuration (reactions=False, extras=False, the benchmark's "forces") gives
     the numbers of the default one, which the power-balance, loop and MuJoCo tests check:
     switching outputs off must not change the forces (1e-12 of the peak: rounding only)."""
-    pl = {"nsrt": nsrt, "tsai": tsai, "tilted": tilted_axes(nsrt)}[which]
+    pl = {"nsrt": nsrt, "tsai": tsai, "tilted": tilted(nsrt)}[which]
     t = np.linspace(0.0, 4.0, 41)
     if which == "tsai":
         m = sinusoid(pl, t, 0.5 * AMP, 4 * FREQ, PHASE)

@@ -12,6 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from analytic_cases import AMP, FREQ, PHASE, tilted
 from numpy.testing import assert_allclose
 
 from analytic import (
@@ -30,19 +31,6 @@ from nsrt_sim.trajectory import sinusoid, static
 FD1 = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
 FD2 = np.array([-1 / 560, 8 / 315, -1 / 5, 8 / 5, -205 / 72, 8 / 5, -1 / 5, 8 / 315, -1 / 560])
 H = 1e-3
-AMP = np.array([0.03, 0.03, 0.04, 0.02, 0.02, 0.03])
-FREQ = np.array([0.50, 0.40, 0.30, 0.35, 0.45, 0.25])
-PHASE = np.array([0.0, 1.0, 2.0, 0.5, 1.5, 2.5])
-
-
-def tilted(params, tilt=0.8):
-    """U-joint first axes tilted toward the legs (|h.s| ~ 0.6) so that spins are large."""
-    d0 = params.home_leg_vectors
-    s0 = d0 / np.linalg.norm(d0, axis=1, keepdims=True)
-    h1 = params.base_axes + tilt * s0
-    h4 = params.platform_axes - tilt * (s0 @ params.home_rotation)
-    return replace(params, base_axes=h1 / np.linalg.norm(h1, axis=1, keepdims=True),
-                   platform_axes=h4 / np.linalg.norm(h4, axis=1, keepdims=True))
 
 
 @pytest.fixture(scope="module", params=["auto", "tilted"])

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from csv_checks import assert_numeric_csv
 
 from nsrt_sim import result_io
 from nsrt_sim.params import DEFAULT_PARAMS
@@ -189,9 +190,9 @@ def test_validate_quick(tmp_path):
     assert r.returncode == 0, r.stdout[-3000:]
     assert s["counts"]["pass"] > 0 and s["counts"]["fail"] == 0
     assert Path(tmp_path / "v" / "model_nsrt_upu.xml").is_file()
-    _assert_numeric_csv(tmp_path / "v" / "checks.csv",
-                        ("case", "check", "metric", "unit", "status", "reason"),
-                        ("value", "tolerance"))
+    assert_numeric_csv(tmp_path / "v" / "checks.csv",
+                       ("case", "check", "metric", "unit", "status", "reason"),
+                       ("value", "tolerance"))
 
 
 def test_inspect(tmp_path):
@@ -201,7 +202,7 @@ def test_inspect(tmp_path):
     s = json.loads((tmp_path / "ins" / "inspect.json").read_text())
     assert s["worst"]["joint"] in range(1, 7)
     for p in (tmp_path / "ins").glob("*.csv"):
-        _assert_numeric_csv(p, ("comparison", "field", "component", "unit"))
+        assert_numeric_csv(p, ("comparison", "field", "component", "unit"))
     for f in ("top_joint_force", "base_joint_moment"):
         assert (tmp_path / "ins" / f"reaction_{f}.png").stat().st_size > 0
     # Condition numbers are per-engine definitions: named in the CSV header, JSON and text.
@@ -236,30 +237,12 @@ def test_sweep_both_engines(tmp_path):
     assert np.max(s["max_abs_difference_N"]) < 1e-8 * peak  # same mechanism, exact inverse
 
 
-def _assert_numeric_csv(path, text_columns=(), optional=()):
-    """Every column but the named text ones parses as float (numpy or csv module)."""
-    import csv
-
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    assert rows, path
-    for col in rows[0]:
-        if col in text_columns:
-            continue
-        vals = [r[col] for r in rows]
-        if all(v == "" for v in vals):  # a field the engine does not produce
-            continue
-        for v in vals:
-            if not (v == "" and col in optional):
-                float(v)  # raises on "np.float64(...)"
-
-
 def test_sweep_csvs_numeric_environment_plot_elevations(tmp_path):
     r = nsrt_sim("sweep", "--elevations", "10,50", "--duration", "0.5", "--no-progress",
                  "--out", "sw", "--plot-elevations", "50", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    _assert_numeric_csv(tmp_path / "sw" / "sweep.csv", ("engine",))
-    _assert_numeric_csv(tmp_path / "sw" / "static_fit.csv", ("engine", "model"), ("c_N",))
+    assert_numeric_csv(tmp_path / "sw" / "sweep.csv", ("engine",))
+    assert_numeric_csv(tmp_path / "sw" / "static_fit.csv", ("engine", "model"), ("c_N",))
     np.loadtxt(tmp_path / "sw" / "sweep.csv", delimiter=",", skiprows=1, usecols=(1, 3, 4, 5))
     env = json.loads((tmp_path / "sw" / "sweep.json").read_text())["environment"]
     from nsrt_sim.params import load_params
@@ -295,7 +278,7 @@ def test_motion_file_end_to_end(tmp_path):
         nsrt, tmp_path / "poses.csv", elevation=np.radians(40.0)))
     # Same pipeline in two processes, written with 17 digits: equal to round-off.
     np.testing.assert_allclose(got.actuator_force, want.actuator_force, rtol=0, atol=1e-9)
-    _assert_numeric_csv(tmp_path / "f.csv")
+    assert_numeric_csv(tmp_path / "f.csv")
     # A file of poses only, no --elevation: the dish at the default-motion elevation (45 deg).
     r = nsrt_sim("simulate", "--motion-file", "poses.csv", "-o", "g.csv", cwd=tmp_path)
     assert r.returncode == 0, r.stderr

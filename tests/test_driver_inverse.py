@@ -20,16 +20,6 @@ from nsrt_sim.rotations import matrix_to_rpy, rpy_to_matrix
 VARIANTS = mjcf.VARIANTS
 
 
-@pytest.fixture(scope="module")
-def nsrt():
-    return load_params("nsrt")
-
-
-@pytest.fixture(scope="module")
-def tsai():
-    return load_params("tsai2000")
-
-
 def _random_motion(params, n, seed, elevation=None, moving=True):
     """Seeded random poses (and rates) inside the stroke; elevation (rad) or random."""
     rng = np.random.default_rng(seed)

@@ -13,7 +13,6 @@ import pytest
 from numpy.testing import assert_allclose
 
 from nsrt_sim import driver, trajectory
-from nsrt_sim.params import load_params
 from nsrt_sim.simulate import (
     SimulationError,
     SimulationOptionError,
@@ -27,16 +26,6 @@ from nsrt_sim.simulate import (
 POS_TOL = 1e-5  # m
 ORI_TOL = 1e-5  # rad
 FORCE_REL_TOL = 1e-3  # of the peak exact actuator force
-
-
-@pytest.fixture(scope="module")
-def nsrt():
-    return load_params("nsrt")
-
-
-@pytest.fixture(scope="module")
-def tsai():
-    return load_params("tsai2000")
 
 
 @pytest.fixture(scope="module")

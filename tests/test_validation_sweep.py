@@ -9,17 +9,13 @@ import re
 
 import numpy as np
 import pytest
+from csv_checks import assert_numeric_csv
 from numpy.testing import assert_allclose
 
 import analytic
 from nsrt_sim import result_io, trajectory
 from nsrt_sim.params import load_params
 from validation import sweep
-
-
-@pytest.fixture(scope="module")
-def nsrt():
-    return load_params("nsrt")
 
 
 def test_parse_elevations(nsrt):
@@ -85,33 +81,11 @@ def test_resume_rejects_other_settings(tmp_path, nsrt):
     assert again.skipped == [10.0] and again.computed == [20.0]
 
 
-def _assert_numeric_csv(path, text_columns=("engine", "model"), optional=("c_N",)):
-    """Every column except the named text ones parses as float.
-
-    Empty cells only in a column that is empty throughout (field not produced) or in an
-    ``optional`` one (c_N: the sin/cos model has no constant).
-    """
-    import csv
-
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    assert rows, path
-    for col in rows[0]:
-        if col in text_columns:
-            continue
-        vals = [r[col] for r in rows]
-        if all(v == "" for v in vals):
-            continue
-        for v in vals:
-            if not (v == "" and col in optional):
-                float(v)  # raises on "np.float64(...)"
-
-
 def test_sweep_tables_are_numeric(tmp_path, nsrt):
     cfg = sweep.SweepConfig(nsrt.source, nsrt.sha256, "static", 1.0, 2.0, "analytic")
     sweep.run_sweep(cfg, [20.0, 40.0, 60.0], tmp_path, progress=False, plot=False)
     for name in ("sweep.csv", "static_fit.csv"):
-        _assert_numeric_csv(tmp_path / name)
+        assert_numeric_csv(tmp_path / name, ("engine", "model"), ("c_N",))
     tab = np.genfromtxt(tmp_path / "sweep.csv", delimiter=",", names=True, dtype=None,
                         encoding=None)
     assert_allclose(np.unique(tab["elevation_deg"]), [20.0, 40.0, 60.0], rtol=0, atol=0)
