@@ -18,7 +18,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import mujoco  # noqa: E402
 
-from nsrt_sim import driver  # noqa: E402
+from nsrt_sim import driver, mjcf  # noqa: E402
 from nsrt_sim import trajectory as tr  # noqa: E402
 from nsrt_sim.params import load_params  # noqa: E402
 
@@ -67,7 +67,7 @@ def bench_inverse(samples: int = 10_000, variant: str = "upu", repeat: int = 5) 
 
 def bench_mujoco_calls(calls: int = 20_000) -> dict:
     """Cost of one mj_fwdPosition and one mj_inverse on the NSRT upu model (reference)."""
-    m = driver.mjcf.compile_model(load_params("nsrt"), "upu")
+    m = mjcf.compile_model(load_params("nsrt"), "upu")
     d = mujoco.MjData(m)
     t_pos = _best_of(lambda: [mujoco.mj_fwdPosition(m, d) for _ in range(calls)], 2) / calls
     t_inv = _best_of(lambda: [mujoco.mj_inverse(m, d) for _ in range(calls)], 2) / calls
@@ -79,11 +79,11 @@ def bench_forward(duration: float = 10.0, variant: str = "upu", repeat: int = 3)
     """Forward simulation of the default NSRT sinusoid (45 deg) under feed-forward + PD.
 
     Reports the C stepping loop alone (``mujoco.batch`` rollout with the pid actuators in the
-    loop, 1 ms step) and :func:`nsrt_sim.simulate.simulate` end to end (exact feed-forward,
+    loop, 1 ms step) and :func:`nsrt_sim.driver.simulate` end to end (exact feed-forward,
     setup, stepping and recording), each as steps/s and real-time factor (best of
     ``repeat``).
     """
-    from nsrt_sim.simulate import simulate
+    from nsrt_sim.driver import simulate
 
     params = load_params("nsrt")
     motion = tr.default_motion(params, duration=duration)

@@ -197,6 +197,14 @@ class PlatformParams:
     focus_cos: np.ndarray
 
     @property
+    def fixed_mount(self) -> bool:
+        """True for a fixed base (:class:`FixedMount`), False for an :class:`ElevationMount`.
+
+        The one test of the mount type: code branches on this, never on ``isinstance``.
+        """
+        return isinstance(self.mount, FixedMount)
+
+    @property
     def home_leg_vectors(self) -> np.ndarray:
         """(6, 3) m, d_i = p + R a_i - b_i at home, in B."""
         return (self.home_position + self.platform_joints @ self.home_rotation.T
@@ -212,7 +220,7 @@ class PlatformParams:
 
         For a fixed mount the elevation is ignored and may be None.
         """
-        if isinstance(self.mount, FixedMount):
+        if self.fixed_mount:
             n = 1 if elevation is None else np.size(elevation)
             return np.broadcast_to(self.mount.gravity, (n, 3)).copy()
         if elevation is None:

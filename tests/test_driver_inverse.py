@@ -12,8 +12,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from nsrt_sim import driver, mjcf
+from nsrt_sim import driver
 from nsrt_sim import trajectory as tr
+from nsrt_sim.multibody import inverse as inverse_module
+from nsrt_sim.multibody import mjcf
 from nsrt_sim.params import load_params
 from nsrt_sim.rotations import matrix_to_rpy, rpy_to_matrix
 
@@ -283,7 +285,7 @@ def test_other_errors_and_meta(nsrt, tsai):
     r = driver.inverse(tsai, m)
     assert r.meta["engine"] == "mujoco" and r.meta["variant"] == "upu"
     assert r.meta["params_sha256"] == tsai.sha256 and r.meta["mujoco"] == mujoco.__version__
-    assert np.all(r.condition >= 1) and np.all(r.condition < driver.MAX_CONDITION)
+    assert np.all(r.condition >= 1) and np.all(r.condition < inverse_module.MAX_CONDITION)
 
 
 # ------------------------------------------------------------------------- method details
@@ -304,26 +306,26 @@ def test_newton_assembly_converges_from_a_perturbed_start(nsrt, monkeypatch):
     """Newton on efc_pos alone reaches < 1e-10 m from a start 0.02 rad/m away."""
     motion = _random_motion(nsrt, 20, seed=4)
     exact = driver.inverse(nsrt, motion, "upu")
-    start = driver.leg_joint_start
+    start = inverse_module.leg_joint_start
     rng = np.random.default_rng(9)
 
     def perturbed(*args):
         q = start(*args)
         return q + rng.uniform(-0.02, 0.02, q.shape)
 
-    monkeypatch.setattr(driver, "leg_joint_start", perturbed)
+    monkeypatch.setattr(inverse_module, "leg_joint_start", perturbed)
     r = driver.inverse(nsrt, motion, "upu")
     assert r.closure_residual.max() < 1e-10
     assert_allclose(r.actuator_force, exact.actuator_force, rtol=0,
                     atol=1e-9 * np.abs(exact.actuator_force).max())
-    monkeypatch.setattr(driver, "ASSEMBLY_MAX_ITER", 1)
+    monkeypatch.setattr(inverse_module, "ASSEMBLY_MAX_ITER", 1)
     with pytest.raises(driver.DriverError, match=r"assembly did not converge at t = [\d.]+ s"):
         driver.inverse(nsrt, motion, "upu")
 
 
 def test_near_singular_system_is_a_clear_error(tsai, monkeypatch):
     # Conditions here are ~10-100 (see test_other_errors_and_meta): a threshold of 2 trips.
-    monkeypatch.setattr(driver, "MAX_CONDITION", 2.0)
+    monkeypatch.setattr(inverse_module, "MAX_CONDITION", 2.0)
     with pytest.raises(driver.DriverError, match=r"near-singular pose at t = 0 s"):
         driver.inverse(tsai, tr.static(tsai, np.array([0.0, 0.1])))
 
@@ -396,7 +398,7 @@ def test_drive_torque_none_for_fixed_mount_finite_for_elevation_mount(nsrt, tsai
 
     More than one CHUNK of samples, so the chunk concatenation meets the None too.
     """
-    n = driver.CHUNK + 3
+    n = inverse_module.CHUNK + 3
     fixed = driver.inverse(tsai, _random_motion(tsai, n, seed=21), variant)
     assert fixed.drive_torque is None
     assert fixed.elevation_torque is None and fixed.azimuth_torque is None

@@ -1,16 +1,23 @@
-"""Rule 1 of shared/architecture.md: the two engines are independent.
+"""The independence rule of docs/architecture.md: the two engines are independent.
 
 `analytic` must not load mujoco or nsrt_sim's MuJoCo modules; those must not load `analytic`.
 Checked in fresh interpreters, so that nothing imported by other tests can hide a violation.
 """
 
 import json
+import pkgutil
 import subprocess
 import sys
 
 import pytest
 
-MUJOCO_SIDE = ["nsrt_sim.mjcf", "nsrt_sim.driver", "nsrt_sim.simulate"]
+import nsrt_sim.multibody
+
+#: The MuJoCo side: the subpackage, every module in it, and the thin public modules.
+MUJOCO_SIDE = (["nsrt_sim.multibody"]
+               + [f"nsrt_sim.multibody.{m.name}"
+                  for m in pkgutil.iter_modules(nsrt_sim.multibody.__path__)]
+               + ["nsrt_sim.mjcf", "nsrt_sim.driver"])
 
 
 def _loaded_after(stmt: str) -> set[str]:
@@ -18,6 +25,12 @@ def _loaded_after(stmt: str) -> set[str]:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     return set(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+def test_mujoco_side_is_found():
+    # The discovery above must see the engine's modules (else the checks below are empty).
+    for name in ("mjcf", "index", "inverse", "forward"):
+        assert f"nsrt_sim.multibody.{name}" in MUJOCO_SIDE
 
 
 def test_analytic_does_not_load_mujoco():

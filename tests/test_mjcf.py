@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from nsrt_sim import mjcf
+from nsrt_sim.multibody import mjcf
 from nsrt_sim.params import MODELS_DIR, load_params
 from nsrt_sim.rotations import rot_x, rot_z
 

@@ -13,14 +13,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from nsrt_sim import driver, trajectory
-from nsrt_sim.simulate import (
-    SimulationError,
-    SimulationOptionError,
-    hermite,
-    simulate,
-    spline,
-    step_grid,
-)
+from nsrt_sim.driver import SimulationError, SimulationOptionError, simulate
+from nsrt_sim.multibody.control import hermite, spline, step_grid
 
 #: Issue 3 targets.
 POS_TOL = 1e-5  # m

@@ -245,7 +245,7 @@ def test_slew_limits_endpoints_and_focus_curve(e0, e1):
 def test_short_slew_samples_every_period_and_forward_simulates(e0, e1, t0):
     """A slew whose duration is off the sample lattice: samples t0 + k / sample_rate, the
     dish resting at e1 from T to the next lattice time; simulate's 1 ms step divides all."""
-    from nsrt_sim.simulate import simulate
+    from nsrt_sim.driver import simulate
 
     mt = NSRT.mount
     sr = 10.0

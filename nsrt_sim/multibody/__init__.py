@@ -1,0 +1,19 @@
+"""The MuJoCo engine: model generation, the exact closed-chain inverse, forward simulation.
+
+Modules (each imports only those above it; docs/architecture.md):
+
+- :mod:`.names`: the variant names and every body, joint, equality and actuator name the
+  generator creates (pure Python: importing it does not load MuJoCo);
+- :mod:`.errors`: the engine's exception classes;
+- :mod:`.index`: :class:`~.index.ModelIndex`, the addresses of those names in a compiled model;
+- :mod:`.mjcf`: the model generator (``mujoco.MjSpec``) and the engine defaults;
+- :mod:`.linalg`, :mod:`.leg_start`: batched small linear algebra and the closed-form leg
+  joint start of the inverse;
+- :mod:`.inverse`: the exact inverse dynamics (:func:`~.inverse.inverse`);
+- :mod:`.forward_model`, :mod:`.control`, :mod:`.rollout`, :mod:`.forward`: the forward
+  simulation (servo model and gains, control tables, stepping with recording, the result;
+  :func:`~.forward.simulate`).
+
+The public entry points are re-exported by :mod:`nsrt_sim.driver` and :mod:`nsrt_sim.mjcf`.
+Nothing here imports :mod:`analytic`.
+"""

@@ -1,0 +1,299 @@
+"""Forward simulation of the MuJoCo model along a motion, under feed-forward + PD control.
+
+The model of :func:`nsrt_sim.multibody.mjcf.build` is stepped by MuJoCo with the platform free: only
+the actuators move it. Each leg motor and each mount drive becomes a MuJoCo ``pid``
+actuator with inputs ``pos vel ff``::
+
+    force = kp (l_ref - l) + kv (ldot_ref - ldot) + ff
+
+where ``ff`` is the exact closed-chain inverse-dynamics force of :func:`nsrt_sim.driver.inverse`
+(never the analytic package), ``l_ref``/``ldot_ref`` the leg lengths and rates of the motion
+(for the drives: E(t), A(t) and their rates). The control loop runs in C
+(:class:`mujoco.batch.Batch` ``rollout``), so Python only prepares the control table and
+reads the recorded states. Modules: :mod:`.forward_model` (servo model, gains, defaults),
+:mod:`.control` (time grid and control tables), :mod:`.rollout` (stepping and recording);
+this one checks the options and assembles the :class:`~nsrt_sim.results.Result`.
+
+Time grid
+---------
+The motion's samples are the record times. The integration timestep must divide every
+sample interval (to 1e-9 relative); between samples the setpoints are cubic Hermite
+interpolants of the sampled leg lengths and rates (exact, from the inverse) and of E, A and
+their rates, the feed-forward a not-a-knot cubic spline of the sampled forces. Each
+integrator gets its setpoints where it evaluates the servo terms (:data:`.control.TIMING`): the
+single-step integrators are semi-implicit Euler, i.e. leapfrog, whose velocity state is
+that of mid-step, so the run starts from ``qvel(t0) - h/2 qacc(t0)`` (exact from the
+inverse) and positions stay second-order accurate; "discrete" evaluates the position and
+velocity feedback at the end of the step (setpoints at ``t + h`` and ``t + h/2``), RK4 holds
+ctrl constant over its stages (all inputs at mid-step). A first-order alignment instead
+costs ~1e-4 m of tracking error and ~15 % of force at 1 ms.
+
+Recording
+---------
+The rollout runs one step past the last sample. The recorded state of sample j is the
+integrator's position at ``t_j`` with its velocity synchronised to ``t_j`` (for leapfrog the
+mean of the half-step velocities before and after ``t_j``, second order; recorded
+``leg_rate`` is that velocity), re-evaluated in continuous time (``mj_forward`` on a copy of
+the model with "implicitfast"; see :class:`_Recorder`) with the setpoints at ``t_j``, so the
+recorded actuator forces are feed-forward plus the PD response to the actual tracking
+errors. The closure forces are those of rigid closures at that state under those
+actuator forces (``J qacc = -Jdot qvel``; :func:`.rollout.rigid_closure_forces`), which match the
+momentum change the integrator realises over the step; MuJoCo's soft ``efc_force`` at a
+state is not that force (its Baumgarte terms supply ``Jdot qvel`` only on average over the
+steps: 0.6 % of peak off on the Tsai set at every timestep).
+
+Defaults (they meet the targets of tests/test_simulate.py)
+----------------------------------------------------------
+- ``timestep`` 1 ms, ``integrator`` "discrete": MuJoCo's velocity-stepping integrator,
+  whose constraint solve uses the metric ``M + hD + h^2 K`` that also performs the update.
+  With "implicitfast", "implicit" or "euler" the stiff leg servo acts on the light pistons
+  (7 kg against 370 kg of effective leg inertia) through soft closures that the constraint
+  solver computes without the servo's implicit terms: the default gains go unstable
+  (``kv h / m_piston`` ~ 13). They remain available for soft gains;
+- gains from a servo bandwidth: ``kp = m_eff w^2``, ``kv = 2 zeta m_eff w`` with
+  ``w = 2 pi servo_frequency`` (``servo_frequency`` 20 Hz, ``damping_ratio`` 1) and ``m_eff``
+  each actuator's effective inertia of the closed chain at the first sample (diagonal of
+  ``(G M_c^-1 G^T)^-1``, ``M_c^-1`` the constraint-projected inverse mass matrix); explicit
+  ``kp``/``kv`` override. NSRT: legs ~370 kg -> kp ~5.8e6 N/m, kv ~9.3e4 N s/m; elevation
+  drive ~6.8e4 kg m^2 -> kp ~1.1e9 N m/rad;
+- closures ``solref = (2 timestep, 1)``, ``solimp = (0.9999, 0.9999, 0.001, 0.5, 2)``
+  (physics-notes section 7: the soft-constraint error scales with ``1 - solimp[0]``, and
+  MuJoCo caps the impedance at ``mjMAXIMP`` = 0.9999 at run time, so larger solimp values
+  change nothing; the closure deflection scales with timestep^2 through the solref);
+- Newton solver, tolerance 1e-12.
+
+Measured (default NSRT sinusoid at 45 deg, 10 s, 1 ms): platform position error 2.7e-7 m,
+orientation error 1.9e-7 rad, leg length error 3.5e-8 m, closure residual 1.9e-7 m,
+actuator forces within 1.5e-4 of the peak exact force (max 0.5 N during the first 10 ms
+while the closures settle to their soft-constraint deflection, then ~1e-3 N).
+
+Failures
+--------
+MuJoCo warnings (bad qacc, NaN, ...) stop the rollout; a platform position error above
+``max_position_error`` (default 1 mm) or an orientation error above
+``max_orientation_error`` (default 1 mrad) is taken as instability. Both raise
+:class:`SimulationError` naming the time. Bad options raise :class:`SimulationOptionError`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from ..params import PlatformParams
+from ..results import Result
+from ..rotations import orientation_error
+from ..trajectory import Motion
+from .control import TIMING, ctrl_table, references, step_grid, step_times
+from .errors import SimulationError, SimulationOptionError
+from .forward_model import (
+    DEFAULT_CLOSURE_DAMPRATIO,
+    DEFAULT_CLOSURE_SOLIMP,
+    DEFAULT_DAMPING_RATIO,
+    DEFAULT_INTEGRATOR,
+    DEFAULT_MAX_ORIENTATION_ERROR,
+    DEFAULT_MAX_POSITION_ERROR,
+    DEFAULT_SERVO_FREQUENCY,
+    DEFAULT_TIMESTEP,
+    INTEGRATORS,
+    build_model,
+    servo_gains,
+)
+from .index import model_index
+from .inverse import inverse
+from .names import DEFAULT_VARIANT, VARIANTS
+from .rollout import Recorder, check_closure_rows_only, rollout
+
+__all__ = ["SimulationError", "SimulationOptionError", "simulate"]
+
+
+def _check_options(timestep: float, integrator: str, servo_frequency: float,
+                   damping_ratio: float, closure_timeconst: float | None,
+                   closure_dampratio: float, closure_solimp: tuple[float, ...]) -> None:
+    def positive(name: str, v: float) -> None:
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise SimulationOptionError(f"simulate: {name} must be a positive number, got {v!r}")
+
+    positive("timestep", timestep)
+    positive("servo_frequency", servo_frequency)
+    positive("damping_ratio", damping_ratio)
+    positive("closure_dampratio", closure_dampratio)
+    if closure_timeconst is not None:
+        positive("closure_timeconst", closure_timeconst)
+        if closure_timeconst < 2 * timestep * (1 - 1e-12):
+            raise SimulationOptionError(
+                f"simulate: closure_timeconst {closure_timeconst:.6g} s is below twice the "
+                f"timestep ({2 * timestep:.6g} s); MuJoCo would silently clamp it")
+    if integrator not in INTEGRATORS:
+        raise SimulationOptionError(f"simulate: unknown integrator {integrator!r} "
+                                    f"(known: {', '.join(INTEGRATORS)})")
+    si = np.asarray(closure_solimp, dtype=float)
+    if si.shape != (5,) or not (0 < si[0] < 1 and 0 < si[1] < 1):
+        raise SimulationOptionError("simulate: closure_solimp must be 5 numbers (dmin, dmax, "
+                                    f"width, midpoint, power) with 0 < dmin, dmax < 1, got "
+                                    f"{closure_solimp!r}")
+
+def simulate(
+    params: PlatformParams,
+    motion: Motion,
+    variant: str = DEFAULT_VARIANT,
+    *,
+    timestep: float = DEFAULT_TIMESTEP,
+    integrator: str = DEFAULT_INTEGRATOR,
+    servo_frequency: float = DEFAULT_SERVO_FREQUENCY,
+    damping_ratio: float = DEFAULT_DAMPING_RATIO,
+    kp: np.ndarray | float | None = None,
+    kv: np.ndarray | float | None = None,
+    closure_timeconst: float | None = None,
+    closure_dampratio: float = DEFAULT_CLOSURE_DAMPRATIO,
+    closure_solimp: tuple[float, ...] = DEFAULT_CLOSURE_SOLIMP,
+    max_position_error: float = DEFAULT_MAX_POSITION_ERROR,
+    max_orientation_error: float = DEFAULT_MAX_ORIENTATION_ERROR,
+    feedforward: Result | None = None,
+) -> Result:
+    """Forward-simulate the MuJoCo model along ``motion`` under feed-forward + PD control.
+
+    Parameters
+    ----------
+    params : PlatformParams
+    motion : Motion; its samples are the record times, the first one the initial state
+        (assembled exactly by :func:`nsrt_sim.driver.inverse`)
+    variant : "upu" or "ups" (see :mod:`nsrt_sim.mjcf`)
+    timestep : s, integration step; must divide every sample interval (default 1 ms)
+    integrator : "discrete" (default), "implicitfast", "implicit", "euler" or "rk4" (see the
+        module docstring: only "discrete" is stable with the default gains)
+    servo_frequency : Hz, PD bandwidth when kp/kv are not given (default 20 Hz)
+    damping_ratio : PD damping ratio when kv is not given (default 1)
+    kp, kv : scalar or (na,) gains in actuator order leg1..leg6[, elevation_drive,
+        azimuth_drive]: N/m and N s/m for legs, N m/rad and N m s/rad for drives; override
+        the bandwidth-derived gains
+    closure_timeconst : s, closure solref time constant (default 2 timestep, the smallest
+        MuJoCo accepts); closure_dampratio : solref damping ratio (default 1)
+    closure_solimp : closure solimp (default (0.9999, 0.9999, 0.001, 0.5, 2))
+    max_position_error : m, platform position error taken as instability (default 1 mm)
+    max_orientation_error : rad, orientation error taken as instability (default 1 mrad)
+    feedforward : Result of ``driver.inverse(params, motion, variant)`` to reuse (it is
+        computed when None)
+
+    Returns
+    -------
+    Result, per sample (t (N,) s, the motion's samples): actuator_force (N, 6) N applied by the
+    leg actuators (feed-forward + PD, positive pushes the platform away from the base),
+    drive_torque (N, 2) N m applied by the elevation and azimuth drives (None for a fixed mount,
+    which has no drives), top_joint_force (N, 6, 3) N and top_joint_moment (N, 6, 3) N m
+    (``upu``: piston on yoke through the top U-joint, about its centre; ``ups``: piston on
+    platform through the ball, zero moment), base_joint_force (N, 6, 3) N and
+    base_joint_moment (N, 6, 3) N m (base on cylinder, about b_i), all in base coordinates;
+    leg_length (N, 6) m and leg_rate (N, 6) m/s of the slides (simulated, between the joint
+    centres); condition None (a forward run solves no system: ``meta["condition_kind"]`` is
+    None); passive_rotation_rate (N, 6) rad/s; position_error
+    (N,) m and orientation_error (N,) rad of the platform pose against the motion; leg_length_error
+    (N, 6) m (actual - reference); closure_residual (N,) m (largest positional closure violation).
+    ``extras``: feedforward_force (N, 6), platform_position (N, 3), platform_rotation (N, 3, 3),
+    mount_error (N, 2) rad (elevation mount only). ``meta``: the options and the gains used.
+
+    Raises
+    ------
+    SimulationOptionError
+        Invalid options (e.g. a timestep that does not divide the sample interval).
+    SimulationError
+        A MuJoCo warning, non-finite state or a tracking error above the limits; the message
+        and ``.time`` give the time.
+    nsrt_sim.driver.DriverError
+        The feed-forward cannot be computed (pose outside the stroke, singular, ...).
+    """
+    _check_options(timestep, integrator, servo_frequency, damping_ratio, closure_timeconst,
+                   closure_dampratio, closure_solimp)
+    for name, v in (("max_position_error", max_position_error),
+                    ("max_orientation_error", max_orientation_error)):
+        if not (isinstance(v, (int, float)) and v > 0):
+            raise SimulationOptionError(f"simulate: {name} must be a positive number, got {v!r}")
+    if variant not in VARIANTS:
+        raise SimulationOptionError(f"simulate: unknown MuJoCo variant {variant!r} "
+                                    f"(known: {', '.join(VARIANTS)})")
+    t = motion.t
+    n = len(motion)
+    nsub = step_grid(t, timestep) if n > 1 else np.zeros(0, int)
+
+    clock = time.perf_counter
+    t_start = clock()
+    inv = inverse(params, motion, variant) if feedforward is None else feedforward
+    t_ff = clock()
+    if inv.t.shape != t.shape or not np.allclose(inv.t, t, rtol=0, atol=1e-12):
+        raise SimulationOptionError("simulate: feedforward was computed for other sample times")
+    fixed = params.fixed_mount
+
+    m = build_model(params, variant, timestep=timestep, integrator=integrator,
+                    closure_timeconst=closure_timeconst, closure_dampratio=closure_dampratio,
+                    closure_solimp=closure_solimp)
+    d = mujoco.MjData(m)
+    d.qpos[:] = inv.extras["qpos"][0]
+    pos_at, vel_at, ff_at, v_at = TIMING[integrator]
+    # Leapfrog start: the state velocity of a single-step integrator is v(t0 - h/2).
+    d.qvel[:] = inv.extras["qvel"][0] + v_at * timestep * inv.extras["qacc"][0]
+    d.time = float(t[0])
+    gains = servo_gains(m, d, servo_frequency=servo_frequency, damping_ratio=damping_ratio,
+                        kp=kp, kv=kv)
+    m.actuator_biasprm[:, 1] = -gains.kp
+    m.actuator_biasprm[:, 2] = -gains.kv
+    ix = model_index(m)
+    check_closure_rows_only(m, d)
+    closure_rows = ix.closure_rows(m, d)
+
+    # Controls per step (see TIMING) and, for recording, at the sample states' own times.
+    # One step beyond the last sample gives its synchronised velocity.
+    first, h, tau = step_times(t, nsub, timestep)
+    nstep = int(first[-1])
+    # (Up to 1.5 steps beyond the last sample the interpolants extrapolate.)
+    ctrl = ctrl_table(m, *references(motion, inv, fixed, tau + pos_at * h, tau + vel_at * h,
+                                     tau + ff_at * h))
+    ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t))
+
+    rec = Recorder(m, ix, closure_rows, n)
+    d.ctrl[:] = ctrl_sample[0]
+    mujoco.mj_forward(m, d)
+    t_rollout_call = clock()
+    t_batch, t_roll = rollout(m, d, rec, motion, ctrl, ctrl_sample, first, h, v_at,
+                              max_position_error, max_orientation_error)
+    t_setup_end = t_rollout_call + t_batch  # setup includes creating the batch
+
+    o = rec.out
+    na = 6
+    pos_err = np.linalg.norm(o["position"] - motion.position, axis=1)
+    ori_err = orientation_error(o["rotation"], motion.rotation)
+    drive = None if fixed else o["actuator"][:, na:na + 2]  # a fixed mount has no drives
+    mount_ref = np.stack([motion.elevation, motion.azimuth], -1)
+    meta = {
+        "engine": "mujoco", "mode": "forward", "variant": variant,
+        "mujoco": mujoco.__version__, "params": params.name, "params_sha256": params.sha256,
+        "motion": motion.name,
+        # a forward run computes no condition number (Result.condition is None)
+        "condition_kind": None, "timestep": timestep, "integrator": integrator,
+        "servo_frequency": servo_frequency, "damping_ratio": damping_ratio,
+        "kp": dict(zip(gains.names, gains.kp.tolist(), strict=True)),
+        "kv": dict(zip(gains.names, gains.kv.tolist(), strict=True)),
+        "effective_inertia": dict(zip(gains.names, gains.effective_inertia.tolist(),
+                                      strict=True)),
+        "closure_solref": [2 * timestep if closure_timeconst is None else closure_timeconst,
+                           closure_dampratio],
+        "closure_solimp": list(closure_solimp), "steps": nstep,
+        # wall times: feed-forward (inverse), model/controls setup, C stepping, recording
+        "timing_s": {"feedforward": t_ff - t_start, "setup": t_setup_end - t_ff,
+                     "rollout": t_roll, "record": clock() - t_setup_end - t_roll},
+    }
+    return Result(
+        t=np.array(t), actuator_force=o["actuator"][:, :na], leg_length=o["leg_length"],
+        leg_rate=o["leg_rate"], drive_torque=drive, top_joint_force=o["top_f"],
+        top_joint_moment=o["top_m"], base_joint_force=o["base_f"],
+        base_joint_moment=o["base_m"], passive_rotation_rate=o["spin"],
+        closure_residual=o["residual"], condition=None, position_error=pos_err,
+        orientation_error=ori_err,
+        leg_length_error=o["leg_length"] - inv.leg_length,
+        extras={"feedforward_force": inv.actuator_force, "platform_position": o["position"],
+                "platform_rotation": o["rotation"],
+                **({} if fixed else {"mount_error": o["mount"] - mount_ref})},
+        meta=meta,
+    )

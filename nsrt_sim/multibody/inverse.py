@@ -1,0 +1,536 @@
+"""Exact closed-chain inverse dynamics of the MuJoCo model along a prescribed motion.
+
+:func:`inverse` never uses soft constraints: it assembles the closed chains, derives joint
+velocities and accelerations from the closure Jacobian (MuJoCo's joint motion subspaces
+``cdof``), computes the tree forces with constraints disabled (the RNE of ``mj_inverse``),
+and solves the square system
+``[G  J_eq^T] [tau; lam] = F`` for the actuator forces ``tau`` and the closure multipliers
+``lam`` (physics-notes section 7). It never imports ``analytic``.
+
+Method (per sample; MuJoCo calls in two lean passes, linear algebra batched over samples)
+---------------------------------------------------------------------------------------
+1. Assembly. The mount hinges and the platform joints are set from the motion. The leg
+   joints start from a closed-form solution of each leg's joint chain (U-joint angles from
+   the leg direction and from h4; an exact start, better than the previous sample), then
+   Newton on the equality residuals ``efc_pos`` with the per-leg 6x6 (``ups``: 3x3) blocks
+   of ``efc_J``, with the platform and the base fixed, until every residual is below
+   :data:`ASSEMBLY_TOL`; no convergence in :data:`ASSEMBLY_MAX_ITER` steps is a
+   :class:`DriverError`.
+2. Velocities and accelerations in MuJoCo's own spatial (com-based) coordinates: the yoke
+   (``upu``) moves rigidly with the platform, so with ``cdof`` the columns of the joint motion
+   subspaces, ``sum_leg cdof qdot = sum_platform cdof qdot`` per leg, and, with the exact
+   acceleration recursion of MuJoCo (``cacc = sum cdof qacc + cdof_dot qvel``, no finite
+   difference; ``cdof_dot`` by the recursion of ``mj_comVel``, batched),
+   ``sum_leg cdof qacc = sum_platform (cdof qacc + cdof_dot qvel) - sum_leg cdof_dot qvel``.
+   ``ups``: the same for the velocity and the classical acceleration of the coincident
+   top joint points.
+3. Tree forces with constraints disabled, F = M qacc + c (all dofs): ``mj_rnePostConstraint``
+   gives the body interaction wrenches without closure forces (the RNE recursion), and
+   F_j = cdof_j . cfrc_int[body of j] batched, its last step (identical to
+   ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` here to round-off, tested).
+4. Solve per sample, exploiting the block structure: each leg's rows give
+   ``lam_i = u_i - tau_i w_i``; the platform rows then give a 6x6 system for ``tau``; the
+   mount rows give the drive torques directly (the closures do not touch the mount dofs).
+   The generalized actuator map ``G`` is read from ``actuator_moment`` (sparse fields) and
+   checked to be the unit selection of the slide and mount dofs.
+5. Reactions: the closure wrench on the yoke is an external wrench of the leg's subtree,
+   so ``wrench(parent -> body) = cfrc_int (without closures) - closure wrench`` for the
+   yoke (top joint: piston on yoke) and the cylinder (base joint: base on cylinder).
+
+All closure quantities are computed about the top joint centre x_i, so ``lam_i`` is the
+wrench (moment about x_i, force) of the platform on the yoke (``ups``: force on the piston).
+
+``condition`` is the largest infinity-norm condition number among the per-leg closure blocks
+(motion subspaces about x_i, SI units) and the 6x6 actuator system; above
+:data:`MAX_CONDITION` the forces would lose more than 8 of 16 digits and :func:`inverse`
+raises :class:`DriverError`.
+
+The residuals of converged samples come from MuJoCo's connect/weld formulas applied to the
+body frames (batched; checked against ``mj_makeConstraint`` at construction), so
+``mj_makeConstraint`` runs only for Newton steps. Per sample, MuJoCo runs
+kinematics + com (position stage) and kinematics + com + velocities +
+``mj_rnePostConstraint`` (forces); everything else is numpy, batched over chunks of
+:data:`CHUNK` samples so that the temporaries stay in cache.
+
+Speed (benchmarks/mujoco_speed.py, best of 5, one BLAS thread, 2-core machine shared with
+other jobs): ~3.4e4 samples/s CPU on the NSRT ``upu`` model, ~5e4 on ``ups``; reuse an
+:class:`InverseDriver` for many motions to skip the model compilation (~10 ms).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from ..params import PlatformParams
+from ..results import Result
+from ..rotations import matrix_to_quat_wxyz
+from ..trajectory import Motion
+from . import mjcf
+from .errors import DriverError
+from .index import ModelIndex, model_index
+from .leg_start import leg_joint_start
+from .linalg import cross, cross_motion_sum, dot, inv3, inv_leg, norm_inf, quat_mul
+from .names import DEFAULT_VARIANT, VARIANTS
+
+__all__ = ["ASSEMBLY_TOL", "ASSEMBLY_MAX_ITER", "MAX_CONDITION", "STROKE_TOL", "CHUNK",
+           "DriverError", "InverseDriver", "inverse", "leg_joint_start"]
+
+#: Largest equality residual (m for positions, rad-like for weld rotations) after assembly.
+ASSEMBLY_TOL = 1e-12
+#: Newton steps allowed in the assembly.
+ASSEMBLY_MAX_ITER = 8
+#: Largest accepted condition number of the solved systems (see the module docstring).
+MAX_CONDITION = 1e8
+#: Tolerance (m) on the stroke limits.
+STROKE_TOL = 1e-9
+#: Samples per chunk of the batched linear algebra in :meth:`InverseDriver.run`.
+CHUNK = 512
+
+
+
+def _actuator_map(m: mujoco.MjModel, d: mujoco.MjData, ix: ModelIndex) -> None:
+    """Check that G (from the sparse actuator_moment) selects the slide and mount dofs."""
+    mujoco.mj_fwdPosition(m, d)
+    want = list(ix.leg_dofs[:, ix.slide]) + list(ix.mount_dofs)
+    for a in range(m.nu):
+        adr, nnz = d.moment_rowadr[a], d.moment_rownnz[a]
+        cols = d.moment_colind[adr:adr + nnz]
+        vals = d.actuator_moment[adr:adr + nnz]
+        if list(cols) != [want[a]] or not np.allclose(vals, 1.0, rtol=0, atol=1e-15):
+            raise RuntimeError(f"actuator {a} does not map to dof {want[a]} with gear 1")
+
+
+class InverseDriver:
+    """Reusable exact inverse solver for one parameter set and variant.
+
+    Builds two compiled copies of the model: one with constraints (assembly, Jacobians) and
+    one with ``mjDSBL_CONSTRAINT`` (tree forces). Call :meth:`run` for each motion.
+    """
+
+    def __init__(self, params: PlatformParams, variant: str = DEFAULT_VARIANT):
+        if variant not in VARIANTS:
+            raise DriverError(f"unknown MuJoCo variant {variant!r} (known: {VARIANTS})")
+        self.params, self.variant = params, variant
+        self.fixed = params.fixed_mount
+        self.model = mjcf.compile_model(params, variant)
+        self.data = mujoco.MjData(self.model)
+        self.model_free = mjcf.compile_model(params, variant)
+        self.model_free.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        self.data_free = mujoco.MjData(self.model_free)
+        self.ix = model_index(self.model)
+        self.frames = mjcf.leg_frames(params)
+        m = self.model
+        if (np.any(m.dof_armature) or np.any(m.dof_damping) or np.any(m.jnt_stiffness)
+                or np.any(m.dof_frictionloss) or np.any(m.body_gravcomp)):
+            raise RuntimeError("the exact inverse assumes no armature, damping, stiffness, "
+                               "friction loss or gravity compensation in the model")
+        _actuator_map(self.model, self.data, self.ix)
+        mujoco.mj_fwdPosition(self.model, self.data)
+        if self.data.nefc != 6 * self.ix.neq_rows or np.any(
+                self.data.efc_type != mujoco.mjtConstraint.mjCNSTR_EQUALITY):
+            raise RuntimeError("expected only the closure equality rows in the model")
+        self._check_closure_residual()
+
+    def _check_closure_residual(self) -> None:
+        """:meth:`_closure_residual` equals MuJoCo's efc_pos (at a deformed configuration)."""
+        m, d = self.model, self.data
+        d.qpos[:] = m.qpos0
+        d.qpos[self.ix.leg_qpos] += 0.01 * np.arange(1, self.ix.leg_qpos.size + 1).reshape(
+            self.ix.leg_qpos.shape)  # leg joints off the closure: residuals ~0.1
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_makeConstraint(m, d)
+        want = d.efc_pos[:d.nefc].copy()
+        got = self._closure_residual(d.xpos[None].copy(), d.xmat[None].copy(),
+                                     d.xquat[None].copy())[0]
+        if got.shape != want.shape or np.abs(got - want).max() > 1e-12 * np.abs(want).max():
+            raise RuntimeError("closure residual formula disagrees with mj_makeConstraint")
+        d.qpos[:] = m.qpos0
+        mujoco.mj_fwdPosition(m, d)  # efc arrays sized as the passes expect
+
+    # ------------------------------------------------------------------ passes
+
+    def _qpos_independent(self, motion: Motion) -> np.ndarray:
+        ix, n = self.ix, len(motion)
+        q = np.zeros((n, ix.nq))
+        q[:] = self.model.qpos0
+        if not self.fixed:
+            q[:, ix.mount_qpos[0]] = motion.elevation
+            q[:, ix.mount_qpos[1]] = motion.azimuth
+        q[:, ix.plat_qpos[:3]] = motion.position
+        rel = np.swapaxes(self.params.home_rotation, 0, 1)[None] @ motion.rotation
+        q[:, ix.plat_qpos[3:]] = matrix_to_quat_wxyz(rel)
+        return q
+
+    def _position_pass(self, qpos: np.ndarray, rows: np.ndarray, out: dict[str, np.ndarray],
+                       jac: np.ndarray | None) -> None:
+        """Position stage at qpos[rows]; store residuals, cdof and the frames needed.
+
+        With ``jac`` (Newton steps): kinematics, com and ``mj_makeConstraint`` (efc_pos and
+        efc_J). Without: kinematics and com only, the residuals from
+        :meth:`_closure_residual`, batched (``mj_makeConstraint`` was the costliest call).
+        """
+        m, d, ix = self.model, self.data, self.ix
+        ne = 6 * ix.neq_rows
+        res, cdof, xpos = out["res"], out["cdof"], out["xpos"]
+        com, xmat = out["com"], out["xmat"]
+        root, base = ix.root, ix.base
+        # The subset of mj_fwdPosition that efc_pos, efc_J and cdof need (no mass matrix,
+        # no collision: the mechanism has no contacts).
+        kin, cpos, mkc = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_makeConstraint
+        # Views into MjData, bound once (attribute access costs more than the copy).
+        q_v, pos_v, cdof_v, xpos_v = d.qpos, d.efc_pos[:ne], d.cdof, d.xpos
+        com_v, xmat_v = d.subtree_com[root], d.xmat[base]
+        if jac is not None:
+            jac_v = d.efc_J[:ne * ix.nv].reshape(ne, ix.nv)
+            for k in rows:
+                q_v[:] = qpos[k]
+                kin(m, d)
+                cpos(m, d)
+                mkc(m, d)
+                res[k] = pos_v
+                cdof[k] = cdof_v
+                xpos[k] = xpos_v
+                com[k] = com_v
+                xmat[k] = xmat_v
+                jac[k] = jac_v
+            return
+        nr = len(rows)
+        xm = np.empty((nr, m.nbody, 9))
+        xq = np.empty((nr, m.nbody, 4))
+        xmat_v, xquat_v = d.xmat, d.xquat
+        for j, k in enumerate(rows):
+            q_v[:] = qpos[k]
+            kin(m, d)
+            cpos(m, d)
+            cdof[k] = cdof_v
+            xpos[k] = xpos_v
+            com[k] = com_v
+            xm[j] = xmat_v
+            xq[j] = xquat_v
+        xmat[rows] = xm[:, base]
+        res[rows] = self._closure_residual(xpos[rows], xm, xq)
+
+    def _closure_residual(self, xpos: np.ndarray, xmat: np.ndarray,
+                          xquat: np.ndarray) -> np.ndarray:
+        """MuJoCo's equality residuals efc_pos (n, 6 * rows per closure) from body frames.
+
+        Shapes: xpos (n, nbody, 3), xmat (n, nbody, 9), xquat (n, nbody, 4). As
+        ``mj_makeConstraint``: connect p = x1 + R1 a1 - (x2 + R2 a2) (anchors eq_data[0:3]
+        on body 1, [3:6] on body 2); weld p = x1 + R1 eq_data[3:6] - (x2 + R2 eq_data[0:3])
+        and rotation error ``torquescale * Im(conj(q2) q1 q_rel)``. Checked against
+        ``mj_makeConstraint`` at construction.
+        """
+        m = self.model
+        b1, b2, D = m.eq_obj1id, m.eq_obj2id, m.eq_data
+        weld = self.ix.neq_rows == 6
+        a1, a2 = (D[:, 3:6], D[:, 0:3]) if weld else (D[:, 0:3], D[:, 3:6])
+        n = xpos.shape[0]
+        R1 = xmat[:, b1].reshape(n, 6, 3, 3)
+        R2 = xmat[:, b2].reshape(n, 6, 3, 3)
+        p = (xpos[:, b1] + dot(R1, a1[:, None, :]) - (xpos[:, b2] + dot(R2, a2[:, None, :])))
+        if not weld:
+            return p.reshape(n, 18)
+        q = quat_mul(xquat[:, b2] * np.array([1.0, -1.0, -1.0, -1.0]),
+                      quat_mul(xquat[:, b1], D[:, 6:10]))
+        return np.concatenate([p, q[..., 1:] * D[:, 10:11]], -1).reshape(n, 36)
+
+    def _assemble(self, motion: Motion, qpos: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Assembled qpos (n, nq) and position-stage data; ``qpos``: the independent
+        coordinates (:meth:`_qpos_independent`) if already at hand (updated in place)."""
+        ix, n = self.ix, len(motion)
+        if qpos is None:
+            qpos = self._qpos_independent(motion)
+        start = leg_joint_start(self.params, self.variant, motion.position, motion.rotation,
+                                self.frames)
+        if not np.all(np.isfinite(start)):
+            k = int(np.argmax(~np.all(np.isfinite(start), axis=(1, 2))))
+            raise DriverError(f"assembly failed at t = {motion.t[k]:.6g} s (leg direction at "
+                              "a U-joint singularity)")
+        qpos[:, ix.leg_qpos] = start
+        nb = self.model.nbody
+        out = {"res": np.zeros((n, 6 * ix.neq_rows)), "cdof": np.zeros((n, ix.nv, 6)),
+               "xpos": np.zeros((n, nb, 3)), "com": np.zeros((n, 3)),
+               "xmat": np.zeros((n, 9))}
+        rows = np.arange(n)
+        self._position_pass(qpos, rows, out, None)
+        for _ in range(ASSEMBLY_MAX_ITER):
+            bad = np.flatnonzero(np.abs(out["res"]).max(axis=1) > ASSEMBLY_TOL)
+            if bad.size == 0:
+                break
+            jac = np.zeros((n, 6 * ix.neq_rows, ix.nv))
+            self._position_pass(qpos, bad, out, jac)
+            r = out["res"][bad].reshape(-1, 6, ix.neq_rows)
+            # Per-leg Newton block: rows of closure i, columns of leg i's dofs.
+            J = jac[bad].reshape(-1, 6, ix.neq_rows, ix.nv)
+            blk = np.take_along_axis(J, ix.leg_dofs[None, :, None, :], axis=3)
+            try:
+                dq = -np.linalg.solve(blk, r[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                raise DriverError(f"assembly failed at t = {motion.t[bad[0]]:.6g} s: singular "
+                                  "closure Jacobian") from None
+            qpos[bad[:, None, None], ix.leg_qpos[None]] += dq
+            self._position_pass(qpos, bad, out, None)
+        else:
+            resid = np.abs(out["res"]).max(axis=1)
+            k = int(np.argmax(resid > ASSEMBLY_TOL))
+            raise DriverError(f"assembly did not converge at t = {motion.t[k]:.6g} s "
+                              f"(closure residual {resid[k]:.3g} after {ASSEMBLY_MAX_ITER} "
+                              "Newton steps)")
+        return qpos, out
+
+    def _inverse_pass(self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray,
+                      cdof: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Tree forces F = M qacc + c (constraints disabled) and interaction wrenches.
+
+        Per sample: kinematics, com, velocities and ``mj_rnePostConstraint`` (cacc and the
+        body interaction wrenches cfrc_int with the RNE recursion of ``mj_rne``, gravity
+        included; no closure forces, constraints being disabled). Then, batched, the last
+        step of the RNE: F_j = cdof_j . cfrc_int[body of dof j] (the same sums, so ``mj_rne``
+        is not called). Identical to ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` for this model,
+        which has no passive forces and no armature (checked at construction, and compared
+        with :meth:`tree_forces_mj_inverse` in the tests), at less than half the cost.
+        ``cdof`` (n, nv, 6) of these ``qpos`` if already at hand (gathered otherwise).
+        """
+        m, d = self.model_free, self.data_free
+        n = qpos.shape[0]
+        cfrc = np.zeros((n, m.nbody, 6))
+        gather = cdof is None
+        if gather:
+            cdof = np.zeros((n, m.nv, 6))
+        kin, cpos, cv = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel
+        post = mujoco.mj_rnePostConstraint
+        q_v, v_v, a_v, c_v, cdof_v = d.qpos, d.qvel, d.qacc, d.cfrc_int, d.cdof
+        for k in range(n):
+            q_v[:] = qpos[k]
+            v_v[:] = qvel[k]
+            a_v[:] = qacc[k]
+            kin(m, d)
+            cpos(m, d)
+            cv(m, d)
+            post(m, d)
+            cfrc[k] = c_v
+            if gather:
+                cdof[k] = cdof_v
+        F = np.einsum("njc,njc->nj", cdof, cfrc[:, m.dof_bodyid])
+        return F, cfrc
+
+    def tree_forces_mj_inverse(self, qpos: np.ndarray, qvel: np.ndarray,
+                               qacc: np.ndarray) -> np.ndarray:
+        """Reference F: ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` -> qfrc_inverse (N, nv)."""
+        m, d = self.model_free, self.data_free
+        F = np.zeros((qpos.shape[0], m.nv))
+        for k in range(qpos.shape[0]):
+            d.qpos[:], d.qvel[:], d.qacc[:] = qpos[k], qvel[k], qacc[k]
+            mujoco.mj_inverse(m, d)
+            F[k] = d.qfrc_inverse
+        return F
+
+    # ------------------------------------------------------------------ main
+
+    def run(self, motion: Motion) -> Result:
+        """Exact inverse dynamics along ``motion`` (see :func:`inverse`)."""
+        p, t = self.params, motion.t
+        n = len(motion)
+        if self.fixed and (motion.moving_base or np.any(motion.elevation)
+                           or np.any(motion.azimuth)):
+            raise DriverError(f"{p.name} has a fixed mount: the motion must not move the base")
+        # Stroke check before any MuJoCo work (names the first violating sample).
+        dleg = (motion.position[:, None, :]
+                + np.einsum("nij,kj->nki", motion.rotation, p.platform_joints) - p.base_joints)
+        length = np.linalg.norm(dleg, axis=-1)
+        bad = (length < p.leg_length_min - STROKE_TOL) | (length > p.leg_length_max + STROKE_TOL)
+        if np.any(bad):
+            k, i = np.argwhere(bad)[0]
+            raise DriverError(f"pose outside the stroke at t = {t[k]:.6g} s: leg {i + 1} length "
+                              f"{length[k, i]:.6g} m not in [{p.leg_length_min[i]:.6g}, "
+                              f"{p.leg_length_max[i]:.6g}] m")
+
+        # The batched numpy work runs in chunks of CHUNK samples: its (chunk, 6, 6, 6)
+        # temporaries then stay in cache and below malloc's mmap threshold (whole-motion
+        # temporaries cost a page-fault storm per operation, ~30 % of the run time).
+        qpos = self._qpos_independent(motion)  # once: scipy's quaternion call has overhead
+        parts = [self._run_chunk(motion.select(slice(k, k + CHUNK)), qpos[k:k + CHUNK])
+                 for k in range(0, max(n, 1), CHUNK)]
+        out = {k: (np.concatenate([q[k] for q in parts])
+                   if len(parts) > 1 and parts[0][k] is not None else parts[0][k])
+               for k in parts[0]}
+        # Condition check after all chunks: assembly errors anywhere come first, as before.
+        cond = out.pop("condition")
+        if np.any(~np.isfinite(cond) | (cond > MAX_CONDITION)):
+            k = int(np.argmax(~np.isfinite(cond) | (cond > MAX_CONDITION)))
+            raise DriverError(f"near-singular pose at t = {t[k]:.6g} s (condition number "
+                              f"{cond[k]:.3g} > {MAX_CONDITION:.0e})")
+        extras = {k: out.pop(k) for k in ("closure_multiplier", "closure_rotation_residual",
+                                          "qpos", "qvel", "qacc") if k in out}
+        return Result(
+            t=np.array(t), condition=cond, **out, extras=extras,
+            meta={"engine": "mujoco", "variant": self.variant, "mujoco": mujoco.__version__,
+                  "params": p.name, "params_sha256": p.sha256, "motion": motion.name,
+                  "condition_kind": "inf_max_closure_blocks"},
+        )
+
+    def _run_chunk(self, motion: Motion, qpos: np.ndarray) -> dict[str, np.ndarray]:
+        """Result arrays (and unchecked ``condition``) of :meth:`run` for a few samples."""
+        ix, n, nr = self.ix, len(motion), self.ix.neq_rows
+        qpos, pos = self._assemble(motion, qpos)
+        cdof, xpos, c = pos["cdof"], pos["xpos"], pos["com"]
+        x = xpos[:, ix.pistons]  # (n, 6, 3) top joint centres (world)
+        r = x - c[:, None, :]  # lever from the com point c (MuJoCo's reference) to x_i
+
+        def shift(mv: np.ndarray) -> np.ndarray:
+            """Motion vectors [w; v_c] about c -> [w; v_c + w x r_i] about x_i (axis 1 = leg)."""
+            rr = r.reshape(r.shape[:2] + (1,) * (mv.ndim - 3) + (3,))
+            w = mv[..., :3]
+            return np.concatenate([w, mv[..., 3:] + cross(w, rr)], -1)
+
+        rows = slice(0, 6) if nr == 6 else slice(3, 6)  # ups: point velocity rows only
+        leg_cdof_c = cdof[:, ix.leg_dofs]  # (n, 6 legs, k dofs, 6) about c
+        leg_cdof = shift(leg_cdof_c)  # about x_i
+        C = np.swapaxes(leg_cdof[..., rows], -1, -2)  # (n, 6, nr, k)
+        # 3x3 closed-form blocks: far cheaper than a batched LAPACK inverse of 6x6 blocks.
+        Cinv = inv_leg(C) if nr == 6 else inv3(C)
+        plat_cdof = cdof[:, ix.plat_dofs]  # (n, 6 dofs, 6) about c
+
+        # Independent velocities and accelerations.
+        qvel = np.zeros((n, ix.nv))
+        qacc = np.zeros((n, ix.nv))
+        if not self.fixed:
+            qvel[:, ix.mount_dofs] = np.stack([motion.elevation_rate, motion.azimuth_rate], -1)
+            qacc[:, ix.mount_dofs] = np.stack([motion.elevation_acc, motion.azimuth_acc], -1)
+        # Ball qvel/qacc are in the platform body frame P: R^T w (R = platform2base).
+        Rt = np.swapaxes(motion.rotation, 1, 2)
+        qvel[:, ix.plat_dofs[:3]] = motion.velocity
+        qvel[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_velocity[..., None])[..., 0]
+        qacc[:, ix.plat_dofs[:3]] = motion.acceleration
+        qacc[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_acceleration[..., None])[..., 0]
+        qv_plat, qa_plat = qvel[:, ix.plat_dofs], qacc[:, ix.plat_dofs]
+
+        # Velocity closure: the yoke (ups: the top joint point) moves with the platform.
+        vplat = (qv_plat[:, None, :] @ plat_cdof)[:, 0]  # (n, 6) platform twist part, about c
+        vp = shift(np.broadcast_to(vplat[:, None], (n, 6, 6)))[..., rows]
+        qd_leg = (Cinv @ vp[..., None])[..., 0]  # (n, 6, k)
+        qvel[:, ix.leg_dofs] = qd_leg
+
+        # Velocity-product terms sum_j cdof_dot_j qvel_j, with MuJoCo's own recursion
+        # (mj_comVel): cdof_dot_j = V_before_j x cdof_j (spatial motion cross product),
+        # V_before_j the body velocity before dof j; a ball's three dofs all use the
+        # velocity before the ball. Computed here about c, batched.
+        vbase = np.zeros((n, 6))
+        if not self.fixed:
+            vbase = (qvel[:, ix.mount_dofs][:, None, :] @ cdof[:, ix.mount_dofs])[:, 0]
+        u_leg = leg_cdof_c * qd_leg[..., None]  # (n, 6, k, 6)
+        vb_leg = np.empty_like(u_leg)  # running sums over the chain (cumsum on axis 2 is slow)
+        vb_leg[:, :, 0] = vbase[:, None]
+        for j in range(1, ix.k):
+            np.add(vb_leg[:, :, j - 1], u_leg[:, :, j - 1], out=vb_leg[:, :, j])
+        vp_leg = cross_motion_sum(vb_leg, u_leg)  # (n, 6, 6)
+        u_pl = plat_cdof * qv_plat[..., None]  # (n, 6 dofs, 6)
+        vb_pl = vbase[:, None, :] + np.cumsum(u_pl, axis=1) - u_pl
+        vb_pl[:, 4:] = vb_pl[:, 3:4]  # ball dofs: velocity before the ball
+        vp_pl = cross_motion_sum(vb_pl, u_pl)  # (n, 6)
+        # Platform spatial acceleration (without the common mount part) minus the leg
+        # chain's velocity-product terms, about c, then about x_i.
+        aplat = (qa_plat[:, None, :] @ plat_cdof)[:, 0] + vp_pl
+        rhs = shift(aplat[:, None] - vp_leg)[..., rows]
+        if nr == 3:
+            # Classical acceleration of coincident points: subtract (w_leg - w_plat) x v_x.
+            wl = (qd_leg[..., None, :] @ leg_cdof[..., :3])[..., 0, :]
+            vb = vbase + vplat  # platform twist about c, mount included
+            v_x = vb[:, None, 3:] + cross(vb[:, None, :3], r)
+            rhs = rhs - cross(wl - vplat[:, None, :3], v_x)
+        qacc[:, ix.leg_dofs] = (Cinv @ rhs[..., None])[..., 0]
+
+        F, cfrc = self._inverse_pass(qpos, qvel, qacc, cdof)
+
+        # Solve [G J^T][tau; lam] = F by blocks. Leg rows: C^T lam + e_slide tau = F_leg,
+        # so lam_i = u_i - tau_i w_i (about x_i).
+        CinvT = np.swapaxes(Cinv, -1, -2)
+        u = (CinvT @ F[:, ix.leg_dofs][..., None])[..., 0]  # (n, 6, nr)
+        w = CinvT[..., ix.slide]  # (n, 6, nr)
+
+        def about_c(wr: np.ndarray) -> np.ndarray:
+            """Wrenches about x_i ([m; f], ups: f) -> about c ([m + r x f; f])."""
+            if nr == 3:
+                return np.concatenate([cross(r, wr), wr], -1)
+            return np.concatenate([wr[..., :3] + cross(r, wr[..., 3:]), wr[..., 3:]], -1)
+
+        # Platform rows: F_plat = -sum_i P^T lam_i (about c).
+        S = plat_cdof @ np.swapaxes(about_c(w), 1, 2)  # (n, 6 dofs, 6 legs)
+        b = F[:, ix.plat_dofs] + (plat_cdof @ about_c(u).sum(1)[..., None])[..., 0]
+        Sinv = np.linalg.inv(S)
+        tau = (Sinv @ b[..., None])[..., 0]
+        lam = u - tau[..., None] * w  # closure wrench about x_i on the yoke (ups: piston)
+
+        # infinity-norm condition numbers
+        cond_leg = (norm_inf(C) * norm_inf(Cinv)).max(-1)
+        cond_s = norm_inf(S) * norm_inf(Sinv)
+        cond = np.maximum(cond_leg, cond_s)
+
+        # Reactions from the interaction wrenches (about c: [moment; force]).
+        Rbase = pos["xmat"].reshape(n, 3, 3)
+
+        def to_base(v: np.ndarray) -> np.ndarray:
+            return v @ Rbase  # row vectors: (R^T v)^T = v^T R
+
+        ext = about_c(lam)  # closure wrench on the leg subtree, about c
+        if nr == 6:
+            top = cfrc[:, ix.yokes] - ext
+            top_f = top[..., 3:]
+            top_m = top[..., :3] - cross(r, top_f)
+        else:
+            top_f = -lam
+            top_m = np.zeros_like(lam)
+        cyl = cfrc[:, ix.cylinders] - ext
+        base_f = cyl[..., 3:]
+        base_m = cyl[..., :3] + cross(c[:, None] - xpos[:, ix.cylinders], base_f)
+        drive = None if self.fixed else F[:, ix.mount_dofs]  # a fixed mount has no drives
+        resid_pos = np.abs(pos["res"].reshape(n, 6, nr)[..., :3]).max(axis=(1, 2))
+        extras = {"closure_multiplier": lam}
+        if nr == 6:
+            extras["closure_rotation_residual"] = np.abs(
+                pos["res"].reshape(n, 6, nr)[..., 3:]).max(axis=(1, 2))
+        spin = (qvel[:, ix.leg_dofs[:, ix.spin]] if ix.spin >= 0 else np.zeros((n, 6)))
+        return dict(
+            actuator_force=tau, leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
+            leg_rate=qvel[:, ix.leg_dofs[:, ix.slide]], drive_torque=drive,
+            top_joint_force=to_base(top_f), top_joint_moment=to_base(top_m),
+            base_joint_force=to_base(base_f), base_joint_moment=to_base(base_m),
+            passive_rotation_rate=spin, closure_residual=resid_pos, condition=cond,
+            **extras, qpos=qpos, qvel=qvel, qacc=qacc)
+
+
+def inverse(params: PlatformParams, motion: Motion, variant: str = DEFAULT_VARIANT) -> Result:
+    """Exact closed-chain inverse dynamics of the MuJoCo model along ``motion``.
+
+    Parameters
+    ----------
+    params : PlatformParams
+    motion : Motion (platform pose relative to the base, base elevation/azimuth)
+    variant : "upu" (U-C-U legs, yoke + weld) or "ups" (U-P-S legs, ball closure)
+
+    Returns
+    -------
+    Result with t (N,) s; actuator_force (N, 6) N (positive pushes the platform away from the
+    base); drive_torque (N, 2) N m (elevation about +x_B, azimuth about world +Z; None for a
+    fixed mount, which has no drives); top_joint_force (N, 6, 3) N and top_joint_moment
+    (N, 6, 3) N m (piston on yoke about the top joint centre; ``ups``: piston on platform,
+    zero moment through the ball); base_joint_force (N, 6, 3) N and base_joint_moment
+    (N, 6, 3) N m (base on cylinder about b_i), all in base coordinates; leg_length (N, 6) m
+    between the joint centres and leg_rate (N, 6) m/s (positive extending);
+    passive_rotation_rate (N, 6) rad/s (spin hinge rate; zero for ``ups``, which has none);
+    closure_residual (N,) m; condition (N,) dimensionless: the largest infinity-norm
+    condition number among the per-leg closure blocks and the 6x6 actuator system (module
+    docstring), ``meta["condition_kind"] == "inf_max_closure_blocks"``. ``extras`` holds the
+    closure multipliers (N, 6, 6|3) and the joint states qpos, qvel, qacc.
+
+    Raises
+    ------
+    DriverError
+        Naming the sample time: pose outside the stroke, assembly not converging,
+        near-singular system (condition above :data:`MAX_CONDITION`).
+    """
+    return InverseDriver(params, variant).run(motion)
+

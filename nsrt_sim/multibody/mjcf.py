@@ -1,0 +1,351 @@
+"""MuJoCo model of the 6-UPU (or 6-UPS) platform on its mount, generated with ``mujoco.MjSpec``.
+
+The spec (or the compiled ``MjModel``) is the numeric source of truth; the XML written by
+:func:`write_xml` is for people (``MjSpec.to_xml`` rounds to ~6 significant digits).
+
+Tree (frames of docs/physics-notes.md section 1)
+--------------------------------------------------
+``world -> azimuth (hinge "azimuth" about world Z at the origin) -> elevation (hinge
+"elevation" about x at the origin) -> base`` (frame B). The base is placed so that at joint
+angles (A, E) ``base2world = Rz(A) Rx(E + pi/2)`` and the base origin is at
+``base2world @ (0, 0, -d_el)``: the hinge qpos are the azimuth and elevation angles (rad).
+A ``fixed`` mount has no mount bodies: base frame = world frame and
+``opt.gravity = params.mount.gravity`` (given in base coordinates).
+
+Under the base:
+
+- ``platform``: three slides ``platform_x/y/z`` along the base axes, qpos = platform origin in
+  B (m), and a ball ``platform_rot`` whose quaternion (w, x, y, z) is ``R_home^T R``
+  (the rotation relative to the home orientation; equal to platform2base when the home
+  orientation is the identity, as in both shipped parameter sets). Mass, CoM and inertia of
+  the platform with subreflector (yokes excluded).
+- per leg i (1..6): ``cylinder{i}`` at b_i with the base U-joint hinges ``base_u{i}_a`` (axis
+  h1_i, fixed in the base) and ``base_u{i}_b`` (fixed in the cylinder, along
+  ``normalize(s0 x h1)``, perpendicular to h1 and the home leg s0); CoM at ``e1`` along the
+  leg, inertia ``(I_n, I_n, I_a)`` about the leg axis. ``piston{i}``: actuated slide
+  ``slide{i}`` along the leg (qpos = leg length between joint centres, m; the piston frame
+  origin is the top joint centre) and, for ``upu``, the free spin hinge ``spin{i}`` about
+  the leg axis; CoM at ``a_i - e2 s``.
+- ``upu``: ``yoke{i}`` (child of the piston) with the top U-joint hinges ``top_u{i}_a``
+  (fixed in the piston, along ``normalize(h4 x s0)``) and ``top_u{i}_b`` (axis
+  ``h4 = R_home h4_P``, fixed in the yoke), the yoke's mass and inertia (about the joint
+  centre), welded to the platform by ``closure{i}`` with the anchor set explicitly at the
+  joint centre.
+- ``ups``: no spin hinge; ``connect`` closure ``closure{i}`` between the piston's frame origin
+  and a_i; ``yoke{i}`` is a jointless child of the platform (rigidly part of it).
+
+The reference configuration ``qpos0`` is the assembled home pose at A = E = 0, so MuJoCo's
+own defaults (weld relative pose, connect anchors, ``mj_resetData``) are consistent.
+
+Actuators: motors (gear 1, no force or control limit) ``leg1``..``leg6`` on the slides
+(positive force pushes the platform away from the base), ``elevation_drive`` and
+``azimuth_drive`` on the mount hinges (none for a fixed mount).
+
+Massless bodies: MuJoCo rejects moving bodies with zero mass. The mount bodies (no mass in
+the parameter file) and a zero-mass yoke (Tsai's set) get :data:`MASSLESS_MASS` kg and an
+isotropic :data:`MASSLESS_INERTIA` kg m^2; tests/test_driver_inverse.py shows that their
+effect on the forces is far below 1e-8 of the peak force (~3e-10 of the peak on Tsai's
+set, whose forces are only ~10 N).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from ..params import PlatformParams
+from ..rotations import matrix_to_quat_wxyz, rot_x
+from . import names
+from .errors import ModelError
+from .names import VARIANTS
+
+__all__ = ["VARIANTS", "MASSLESS_MASS", "MASSLESS_INERTIA", "TIMESTEP", "CLOSURE_DAMPRATIO",
+           "CLOSURE_SOLREF", "CLOSURE_SOLIMP", "COMMITTED_MODELS", "ModelError", "leg_frames",
+           "build", "compile_model", "to_xml", "write_xml"]
+
+#: Mass (kg) given to bodies that are massless in the parameter file.
+MASSLESS_MASS = 1e-10
+#: Isotropic inertia (kg m^2) given to bodies that are massless in the parameter file.
+MASSLESS_INERTIA = 1e-10
+#: Simulation time step (s); the closure solref time constant is twice this. The engine
+#: default of both the generated model and the forward simulation.
+TIMESTEP = 1e-3
+#: Closure solref damping ratio.
+CLOSURE_DAMPRATIO = 1.0
+#: Stiff closures (physics-notes section 7): solref (time constant 2 timestep, the smallest
+#: MuJoCo accepts; damping ratio) and solimp (dmin, dmax, width, midpoint, power).
+CLOSURE_SOLREF = (2 * TIMESTEP, CLOSURE_DAMPRATIO)
+CLOSURE_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+
+_RGBA = {
+    "base": (0.6, 0.6, 0.65, 0.6),
+    "platform": (0.2, 0.4, 0.8, 1.0),
+    "cylinder": (0.25, 0.25, 0.28, 1.0),
+    "piston": (0.8, 0.8, 0.85, 1.0),
+    "yoke": (0.9, 0.5, 0.1, 1.0),
+    "mount": (0.3, 0.6, 0.3, 0.4),
+}
+_HINGE, _SLIDE, _BALL = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE,
+                         mujoco.mjtJoint.mjJNT_BALL)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _floats(v: np.ndarray) -> list[float]:
+    return [float(x) for x in v]
+
+
+def leg_frames(params: PlatformParams) -> dict[str, np.ndarray]:
+    """Home leg geometry used to build the model, all in base coordinates.
+
+    Returns
+    -------
+    dict with (6, 3) arrays ``s0`` (home leg unit vectors), ``h1`` (base U first axis),
+    ``g2`` (base U second axis at home), ``h4`` (top U platform-side axis at home), ``k3``
+    (top U piston-side axis), ``a0`` (home top joint centres), (6, 3, 3) ``R_c0``
+    (cylinder2base at home: z along the leg) and (6,) ``l0`` (home leg lengths, m).
+    """
+    d = params.home_leg_vectors
+    l0 = np.linalg.norm(d, axis=1)
+    s0 = d / l0[:, None]
+    h1 = np.asarray(params.base_axes, dtype=float)
+    h4 = np.asarray(params.platform_axes, dtype=float) @ params.home_rotation.T
+    g2 = np.array([_unit(np.cross(s, h)) for s, h in zip(s0, h1, strict=True)])
+    k3 = np.array([_unit(np.cross(h, s)) for s, h in zip(s0, h4, strict=True)])
+    x = np.array([_unit(h - (h @ s) * s) for s, h in zip(s0, h1, strict=True)])
+    y = np.cross(s0, x)
+    R_c0 = np.stack([x, y, s0], axis=-1)
+    return {"s0": s0, "h1": h1, "g2": g2, "h4": h4, "k3": k3, "R_c0": R_c0, "l0": l0,
+            "a0": params.base_joints + d}
+
+
+def _quat(R: np.ndarray) -> list[float]:
+    return [float(v) for v in matrix_to_quat_wxyz(np.asarray(R, dtype=float))]
+
+
+def _set_inertial(body: mujoco.MjsBody, mass: float, com: np.ndarray,
+                  inertia: np.ndarray) -> None:
+    """Explicit mass (kg), CoM (m, body frame) and full inertia (kg m^2, about the CoM)."""
+    body.explicitinertial = True
+    body.mass = float(mass)
+    body.ipos = [float(v) for v in com]
+    inert = np.asarray(inertia, dtype=float)
+    body.fullinertia = [inert[0, 0], inert[1, 1], inert[2, 2], inert[0, 1], inert[0, 2],
+                        inert[1, 2]]
+
+
+def _set_massless(body: mujoco.MjsBody) -> None:
+    _set_inertial(body, MASSLESS_MASS, np.zeros(3), MASSLESS_INERTIA * np.eye(3))
+
+
+def _visual(body: mujoco.MjsBody, kind: str, **kw: object) -> None:
+    g = body.add_geom(**kw)
+    g.contype = 0
+    g.conaffinity = 0
+    g.rgba = list(_RGBA[kind])
+    g.mass = 0.0
+
+
+def build(params: PlatformParams, variant: str = names.DEFAULT_VARIANT) -> mujoco.MjSpec:
+    """Build the editable MuJoCo spec of the platform (see the module docstring).
+
+    Parameters
+    ----------
+    params : PlatformParams
+    variant : "upu" (U-C-U legs, yoke + weld closure) or "ups" (U-P-S legs, connect closure)
+
+    Returns
+    -------
+    mujoco.MjSpec
+    """
+    if variant not in VARIANTS:
+        raise ModelError(f"unknown MuJoCo model variant {variant!r} (known: {VARIANTS})")
+    spec = _new_spec(params, variant)
+    scale = float(np.max(np.linalg.norm(params.base_joints, axis=1)))  # m, for the visuals
+    base = _add_mount(spec, params, scale)
+    plat = _add_platform(base, params, scale)
+    geo = leg_frames(params)
+    for i in range(6):
+        piston = _add_leg(base, params, variant, geo, i, scale)
+        _add_closure(spec, plat, piston, params, variant, geo, i, scale)
+    _add_actuators(spec, params)
+    return spec
+
+
+def _new_spec(params: PlatformParams, variant: str) -> mujoco.MjSpec:
+    """Empty spec with the compiler and physics options and the viewer's lights."""
+    spec = mujoco.MjSpec()
+    spec.modelname = f"{params.name}_{variant}"
+    spec.compiler.degree = False
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.option.timestep = TIMESTEP
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.gravity = (_floats(params.mount.gravity) if params.fixed_mount
+                           else [0.0, 0.0, -float(params.mount.gravity)])
+    # Lights for the viewer: a sun from above and a fill light from the side.
+    for name, pos, direction, level in (("sun", [0, 0, 30], [0, 0, -1], 0.7),
+                                        ("fill", [20, -20, 5], [-1, 1, -0.25], 0.4)):
+        light = spec.worldbody.add_light(name=name, pos=pos, dir=direction)
+        light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+        light.diffuse = [level] * 3
+        light.castshadow = False
+    return spec
+
+
+def _add_mount(spec: mujoco.MjSpec, params: PlatformParams, scale: float) -> mujoco.MjsBody:
+    """The mount bodies and hinges (none for a fixed mount); returns the base body."""
+    r_leg = 0.03 * scale
+    if params.fixed_mount:
+        base = spec.worldbody.add_body(name=names.BASE)
+    else:
+        az = spec.worldbody.add_body(name=names.AZIMUTH)
+        _set_massless(az)
+        az.add_joint(name=names.AZIMUTH, type=_HINGE, axis=[0, 0, 1])
+        el = az.add_body(name=names.ELEVATION)
+        _set_massless(el)
+        el.add_joint(name=names.ELEVATION, type=_HINGE, axis=[1, 0, 0])
+        _visual(el, "mount", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.5 * r_leg, 0, 0],
+                fromto=[-scale, 0, 0, scale, 0, 0])
+        d_el = float(params.mount.axis_offset)
+        # base2elevation = Rx(pi/2): then base2world = Rz(A) Rx(E) Rx(pi/2).
+        base = el.add_body(name=names.BASE, pos=[0.0, d_el, 0.0],
+                           quat=_quat(rot_x(np.pi / 2)))
+    _visual(base, "base", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[1.1 * scale, 0.02 * scale, 0])
+    return base
+
+
+def _add_platform(base: mujoco.MjsBody, params: PlatformParams,
+                  scale: float) -> mujoco.MjsBody:
+    """The platform: slides along the base axes (qpos = position in B), ball rel. to home."""
+    R0, p0 = params.home_rotation, params.home_position
+    plat = base.add_body(name=names.PLATFORM, pos=_floats(p0), quat=_quat(R0))
+    for k, joint in enumerate(names.PLATFORM_SLIDES):
+        plat.add_joint(name=joint, type=_SLIDE, axis=_floats(R0[k]), ref=float(p0[k]))
+    plat.add_joint(name=names.PLATFORM_BALL, type=_BALL)
+    pb = params.platform
+    _set_inertial(plat, pb.mass, pb.com, pb.inertia)
+    r_plat = float(np.max(np.linalg.norm(params.platform_joints, axis=1)))
+    _visual(plat, "platform", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[1.1 * r_plat, 0.02 * scale, 0])
+    return plat
+
+
+def _add_leg(base: mujoco.MjsBody, params: PlatformParams, variant: str,
+             geo: dict[str, np.ndarray], i: int, scale: float) -> mujoco.MjsBody:
+    """Cylinder (base U-joint) and piston (slide[, spin]) of leg i; returns the piston."""
+    r_leg = 0.03 * scale
+    cyl, pis = params.cylinder, params.piston
+    Rc = geo["R_c0"][i]
+    loc = Rc.T  # base -> cylinder-local coordinates
+    l0 = float(geo["l0"][i])
+    c = base.add_body(name=names.cylinder(i), pos=_floats(params.base_joints[i]), quat=_quat(Rc))
+    c.add_joint(name=names.base_u(i, "a"), type=_HINGE, axis=_floats(loc @ geo["h1"][i]))
+    c.add_joint(name=names.base_u(i, "b"), type=_HINGE, axis=_floats(loc @ geo["g2"][i]))
+    _set_inertial(c, cyl.mass, [0, 0, cyl.com_offset],
+                  np.diag([cyl.inertia_normal, cyl.inertia_normal, cyl.inertia_axial]))
+    _visual(c, "cylinder", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[r_leg, 0, 0],
+            fromto=[0, 0, 0, 0, 0, 0.55 * l0])
+    p = c.add_body(name=names.piston(i), pos=[0.0, 0.0, l0])
+    p.add_joint(name=names.slide(i), type=_SLIDE, axis=[0, 0, 1], ref=l0)
+    if variant == "upu":
+        p.add_joint(name=names.spin(i), type=_HINGE, axis=[0, 0, 1])
+    _set_inertial(p, pis.mass, [0, 0, -pis.com_offset],
+                  np.diag([pis.inertia_normal, pis.inertia_normal, pis.inertia_axial]))
+    _visual(p, "piston", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.6 * r_leg, 0, 0],
+            fromto=[0, 0, -0.6 * l0, 0, 0, 0])
+    return p
+
+
+def _add_closure(spec: mujoco.MjSpec, plat: mujoco.MjsBody, piston: mujoco.MjsBody,
+                 params: PlatformParams, variant: str, geo: dict[str, np.ndarray], i: int,
+                 scale: float) -> None:
+    """Top joint of leg i and its closure: ``upu`` yoke (top U-joint) welded to the platform;
+    ``ups`` connect between the piston's frame origin and a_i (jointless yoke on the platform).
+    """
+    r_leg = 0.03 * scale
+    yk, R0 = params.yoke, params.home_rotation
+    data = np.zeros(12)
+    data[10] = 1.0  # torquescale
+    if variant == "upu":
+        Rc = geo["R_c0"][i]
+        loc = Rc.T
+        y = piston.add_body(name=names.yoke(i))
+        y.add_joint(name=names.top_u(i, "a"), type=_HINGE, axis=_floats(loc @ geo["k3"][i]))
+        y.add_joint(name=names.top_u(i, "b"), type=_HINGE, axis=_floats(loc @ geo["h4"][i]))
+        # Yoke inertia is given in P axes; yoke-local = R_c0, P = R0 at home.
+        Q = R0.T @ Rc
+        if yk.mass > 0:
+            _set_inertial(y, yk.mass, np.zeros(3), Q.T @ yk.inertia @ Q)
+        else:
+            _set_massless(y)
+        _visual(y, "yoke", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.3 * r_leg, 0, 0])
+        eq = spec.add_equality(name=names.closure(i), type=mujoco.mjtEq.mjEQ_WELD,
+                               objtype=mujoco.mjtObj.mjOBJ_BODY,
+                               name1=names.yoke(i), name2=names.PLATFORM)
+        # anchor in platform coords, anchor in yoke coords, platform rel. yoke, torquescale
+        data[0:3] = params.platform_joints[i]
+        data[6:10] = _quat(Rc.T @ R0)
+    else:
+        y = plat.add_body(name=names.yoke(i), pos=_floats(params.platform_joints[i]))
+        if yk.mass > 0:
+            _set_inertial(y, yk.mass, np.zeros(3), yk.inertia)
+        _visual(y, "yoke", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.3 * r_leg, 0, 0])
+        eq = spec.add_equality(name=names.closure(i), type=mujoco.mjtEq.mjEQ_CONNECT,
+                               objtype=mujoco.mjtObj.mjOBJ_BODY,
+                               name1=names.piston(i), name2=names.PLATFORM)
+        data[3:6] = params.platform_joints[i]  # piston origin (0,0,0) <-> a_i on platform
+    eq.data = data.tolist()
+    eq.solref = list(CLOSURE_SOLREF)
+    eq.solimp = list(CLOSURE_SOLIMP)
+
+
+def _add_actuators(spec: mujoco.MjSpec, params: PlatformParams) -> None:
+    """Motors on the six slides and, for an elevation mount, on the two mount hinges."""
+    for i in range(6):
+        _motor(spec, names.leg_actuator(i), names.slide(i))
+    if not params.fixed_mount:
+        for name, joint in zip(names.DRIVE_ACTUATORS, names.MOUNT_JOINTS, strict=True):
+            _motor(spec, name, joint)
+
+
+def _motor(spec: mujoco.MjSpec, name: str, joint: str) -> None:
+    a = spec.add_actuator(name=name, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    a.gear = [1.0, 0, 0, 0, 0, 0]
+    a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    a.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    a.gainprm = [1.0] + [0.0] * 9
+    a.biastype = mujoco.mjtBias.mjBIAS_NONE
+    a.dyntype = mujoco.mjtDyn.mjDYN_NONE
+
+
+def compile_model(params: PlatformParams, variant: str = names.DEFAULT_VARIANT) -> mujoco.MjModel:
+    """Compile :func:`build` into an ``MjModel``."""
+    return build(params, variant).compile()
+
+
+def to_xml(params: PlatformParams, variant: str = names.DEFAULT_VARIANT) -> str:
+    """The model as MJCF text (for people: numbers rounded by ``MjSpec.to_xml``)."""
+    spec = build(params, variant)
+    spec.compile()
+    return spec.to_xml()
+
+
+def write_xml(params: PlatformParams, variant: str, path: str | Path) -> Path:
+    """Write the MJCF of ``params``/``variant`` to ``path``; returns the path."""
+    path = Path(path)
+    path.write_text(to_xml(params, variant))
+    return path
+
+
+#: Committed model files: file name -> (parameter set name, variant).
+COMMITTED_MODELS = {
+    "nsrt_upu.xml": ("nsrt", "upu"),
+    "nsrt_ups.xml": ("nsrt", "ups"),
+    "tsai2000_upu.xml": ("tsai2000", "upu"),
+    "tsai2000_ups.xml": ("tsai2000", "ups"),
+}

@@ -1,0 +1,89 @@
+"""Names of the MuJoCo model: variants, bodies, joints, closures and actuators.
+
+The one place these names are spelled: :mod:`.mjcf` creates the elements under them and
+:mod:`.index` looks them up. Pure Python (no MuJoCo import), so that the command line and
+``validation`` can take the variant names from here without loading the engine. Legs are
+numbered 1..6 in names (``leg`` arguments below are 0-based: leg index i -> name i + 1).
+"""
+
+from __future__ import annotations
+
+#: Model variants: "upu" (U-C-U legs: spin hinge, yoke, weld closure), "ups" (U-P-S legs:
+#: connect closure at the top joint centre).
+VARIANTS = ("upu", "ups")
+#: Variant of the real mechanism (6-UPU).
+DEFAULT_VARIANT = "upu"
+
+#: Bodies and joints that exist once.
+AZIMUTH = "azimuth"  # mount body and its hinge about world Z
+ELEVATION = "elevation"  # mount body and its hinge about x
+BASE = "base"
+PLATFORM = "platform"
+PLATFORM_SLIDES = ("platform_x", "platform_y", "platform_z")
+PLATFORM_BALL = "platform_rot"
+#: Mount joints in the order used for drives and results: elevation, azimuth.
+MOUNT_JOINTS = (ELEVATION, AZIMUTH)
+#: Drive actuators of the mount joints, same order.
+DRIVE_ACTUATORS = ("elevation_drive", "azimuth_drive")
+
+
+def cylinder(leg: int) -> str:
+    """Cylinder body of leg ``leg`` (0-based)."""
+    return f"cylinder{leg + 1}"
+
+
+def piston(leg: int) -> str:
+    """Piston body of leg ``leg`` (0-based)."""
+    return f"piston{leg + 1}"
+
+
+def yoke(leg: int) -> str:
+    """Yoke body (top U-joint cross) of leg ``leg`` (0-based)."""
+    return f"yoke{leg + 1}"
+
+
+def base_u(leg: int, k: str) -> str:
+    """Base U-joint hinge ``k`` ("a": axis h1 in the base, "b": in the cylinder)."""
+    return f"base_u{leg + 1}_{k}"
+
+
+def top_u(leg: int, k: str) -> str:
+    """Top U-joint hinge ``k`` ("a": in the piston, "b": axis h4 in the yoke)."""
+    return f"top_u{leg + 1}_{k}"
+
+
+def slide(leg: int) -> str:
+    """Actuated slide (leg length) of leg ``leg`` (0-based)."""
+    return f"slide{leg + 1}"
+
+
+def spin(leg: int) -> str:
+    """Free spin hinge about the leg axis (``upu`` only)."""
+    return f"spin{leg + 1}"
+
+
+def closure(leg: int) -> str:
+    """Equality closing leg ``leg`` on the platform (weld for ``upu``, connect for ``ups``)."""
+    return f"closure{leg + 1}"
+
+
+def leg_actuator(leg: int) -> str:
+    """Motor on the slide of leg ``leg`` (0-based)."""
+    return f"leg{leg + 1}"
+
+
+#: Motors of the six slides, in actuator order.
+LEG_ACTUATORS = tuple(leg_actuator(i) for i in range(6))
+
+
+def leg_joints(leg: int, variant: str) -> tuple[str, ...]:
+    """Joints of one leg from the base up: base_u a, b, slide[, spin, top_u a, b (upu)]."""
+    chain = (base_u(leg, "a"), base_u(leg, "b"), slide(leg))
+    if variant == "upu":
+        chain += (spin(leg), top_u(leg, "a"), top_u(leg, "b"))
+    return chain
+
+
+#: Position of the slide and of the spin hinge in :func:`leg_joints`.
+LEG_SLIDE_COLUMN = 2
+LEG_SPIN_COLUMN = 3
