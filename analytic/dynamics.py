@@ -27,6 +27,8 @@ move the hexapod's bodies (the dish's own inertia excluded); zero for a fixed mo
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from nsrt_sim.params import ElevationMount, PlatformParams
@@ -34,6 +36,7 @@ from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
 from .bodies import VARIANT_SPINS, BaseChunk, MassModel, body_wrenches, rigid_moment
+from .drive import DriveChunk, passive_rotation, relative_spin
 from .kinematics import (
     DEFAULT_MIN_SIN,
     LegGeometry,
@@ -145,6 +148,15 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         derivative (positive extending); ``drive_torque`` (N, 2) N m (elevation about +x_B,
         azimuth about world +Z; None for a fixed mount, which has no drives);
         ``passive_rotation_rate`` (N, 6) rad/s = lam_p - lam_c of the variant;
+        ``passive_rotation`` (N, 6) rad, its angle (:func:`analytic.drive.passive_rotation`;
+        ``meta["passive_rotation"]`` says how it is defined for the variant);
+        with a drive table (``params.drive``, docs/drivetrain-notes.md): ``actuator_force``
+        is the axial force of the nut on the piston, ``motor_torque`` (N, 6) N m (lossless,
+        on the rotor about +s) and ``motor_speed`` (N, 6) rad/s (rotor relative to the
+        cylinder), the joint reactions include the screw torque on the piston and the rotor
+        groups' moments on the cylinder, ``condition`` is that of J_F (``meta
+        ["condition_kind"]`` ``"fro_JF"``); without one the legs are ideal prismatic force
+        actuators and both motor fields are None;
         ``condition`` (N,) dimensionless, condition number of J_p in the norm
         ``condition_norm`` (``meta["condition_kind"]`` is ``"fro_Jp"`` or ``"2_Jp"``; None
         with ``condition_norm=None``);
@@ -158,7 +170,9 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         ``platform_wrench`` (N, 6) of the composite platform (with yokes) about its CoM,
         ``cylinder_wrench``/``piston_wrench`` (N, 6 legs, 6) about each body's CoM,
         ``yoke_wrench`` (N, 6 legs, 6) about the top joint centre (the yoke's CoM);
-        ``lam_c``/``lam_p`` (N, 6) rad/s, cylinder and piston spin rates about the leg.
+        ``lam_c``/``lam_p`` (N, 6) rad/s, cylinder and piston spin rates about the leg;
+        with a drive table ``rotor_moment``/``screw_moment`` (N, 6 legs, 3) N m,
+        ``-(I wdot + w x I w)`` of the rotor and screw groups (axial inertia only).
 
     Raises
     ------
@@ -198,10 +212,16 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     cond = np.empty(n_all)
     drive = np.empty((n_all, 2)) if elev else None
     leg_len, leg_rate, prr = np.empty((6, n_all)), np.empty((6, n_all)), np.empty((6, n_all))
+    prr_dot = np.empty((6, n_all))
+    dp = params.drive
+    if dp is not None:
+        t_motor, w_motor = np.empty((6, n_all)), np.empty((6, n_all))
     rx = {k: np.empty((3, 6, n_all)) for k in ("tf", "tm", "bf", "bm")} if reactions else {}
     ex = {}
     if extras:
         ex = {"platform_wrench": np.empty((6, n_all)),
+              **({"rotor_moment": np.empty((3, 6, n_all)),
+                  "screw_moment": np.empty((3, 6, n_all))} if dp is not None else {}),
               "cylinder_wrench": np.empty((6, 6, n_all)),
               "piston_wrench": np.empty((6, 6, n_all)), "yoke_wrench": np.empty((6, 6, n_all)),
               "lam_c": np.empty((6, n_all)), "lam_p": np.empty((6, n_all))}
@@ -218,8 +238,16 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
                        min_sin=min_sin, t=motion.t[sl])
         bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b)
-        q, mo = _generalised_force(st, bw, variant, mm, geom, elev)
+        dc = bwq = None
+        if dp is not None:
+            # The rotor groups share the cylinder's rotation Jacobian J_w + s k_c^T apart
+            # from their spin, whose term the nut force F collects (analytic.drive).
+            dc = DriveChunk(dp, st, bc, variant, geom.h1)
+            bwq = replace(bw, n1=bw.n1 + dc.n_rotor + dc.n_screw)
+        q, mo = _generalised_force(st, bwq or bw, variant, mm, geom, elev)
         jt = jacobian_transpose(st)
+        if dc is not None:
+            jt = dc.force_jacobian_transpose(jt)
         if condition_norm == "fro":
             # Invert J_p^T once: the inverse gives tau and the condition number.
             jinv = solve6(jt, np.broadcast_to(eye, (6, 6, n)))
@@ -239,13 +267,19 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         cond[sl] = c
         leg_len[:, sl], leg_rate[:, sl] = st.length, st.rate
         prr[:, sl] = bw.lam_p - bw.lam_c
+        prr_dot[:, sl] = relative_spin(st, variant)[1]
+        if dc is not None:
+            t_motor[:, sl], w_motor[:, sl] = dc.motor_torque(tau_c), dc.speed
         if elev:
             mo += (cross(bw.xp, bw.fp) + bw.np_)[:, 0]
             ce, se = np.cos(motion.elevation[sl]), np.sin(motion.elevation[sl])
             drive[sl, 0] = -mo[0]
             drive[sl, 1] = -(ce * mo[1] - se * mo[2])
         if reactions:
-            lr = leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1)
+            lr = (leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1) if dc is None
+                  else leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1,
+                                     n_extra=dc.n_rotor + dc.n_screw,
+                                     screw_torque=dc.screw_torque(tau_c)))
             for key, val in (("tf", lr.top_force), ("tm", lr.top_moment),
                              ("bf", lr.base_force), ("bm", lr.base_moment)):
                 rx[key][..., sl] = val
@@ -256,12 +290,23 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
                               ("yoke_wrench", *_yoke_wrench(mm, st, bc, p, rc, bw))):
                 ex[key][0:3, :, sl], ex[key][3:6, :, sl] = f, m
             ex["lam_c"][:, sl], ex["lam_p"][:, sl] = bw.lam_c, bw.lam_p
+            if dc is not None:
+                ex["rotor_moment"][..., sl], ex["screw_moment"][..., sl] = \
+                    dc.n_rotor, dc.n_screw
     from nsrt_sim import __version__ as nsrt_version
+
+    phi, phi_how = passive_rotation(params, motion, variant, prr.T, prr_dot.T)
 
     meta = {"engine": "analytic", "variant": variant, "params": params.name,
             "params_sha256": params.sha256, "params_source": params.source,
             "condition_norm": condition_norm,
-            "condition_kind": None if condition_norm is None else f"{condition_norm}_Jp",
+            "condition_kind": None if condition_norm is None
+            else f"{condition_norm}_{'Jp' if dp is None else 'JF'}",
+            "passive_rotation": f"{variant}: {phi_how}",
+            "drive": None if dp is None else {
+                "screw_lead_m": dp.screw_lead, "gear_ratio": dp.gear_ratio,
+                "rotor_inertia_kg_m2": dp.rotor_inertia,
+                "screw_inertia_kg_m2": dp.screw_inertia},
             "numpy": np.__version__,
             "nsrt_sim": nsrt_version, "motion": motion.name}
     rx = {k: v.transpose(2, 1, 0) for k, v in rx.items()}
@@ -271,7 +316,10 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         drive_torque=drive,
         top_joint_force=rx.get("tf"), top_joint_moment=rx.get("tm"),
         base_joint_force=rx.get("bf"), base_joint_moment=rx.get("bm"),
-        passive_rotation_rate=prr.T, condition=cond if condition_norm is not None else None,
+        passive_rotation_rate=prr.T, passive_rotation=phi,
+        motor_torque=None if dp is None else t_motor.T,
+        motor_speed=None if dp is None else w_motor.T,
+        condition=cond if condition_norm is not None else None,
         extras=ex, meta=meta)
 
 

@@ -25,6 +25,13 @@ and, per variant, the moment each joint can carry:
   (``M_base`` along s), ball at the top (``M_top = 0``); cylinder and piston do not rotate
   relative to each other.
 
+With a screw drive train (docs/drivetrain-notes.md) ``tau`` is the nut's axial force F on
+the piston, the screw also turns the piston by the torque ``(p / 2 pi) F`` about s (its
+reaction is on the screw, i.e. inside the leg), and the rotor groups' inertia moments
+``n_R + n_S`` act on the leg (on the cylinder through their bearings):
+``N_b`` gains ``n_R + n_S`` and the piston axial balance becomes
+``s.(n2 - M_top) + (p / 2 pi) F = 0`` where the piston spins freely in the cylinder.
+
 These idealisations are the ones whose constraint moments do no work in the variant's
 virtual displacements, so the reactions also satisfy the platform's Newton-Euler equations
 when ``tau`` is the virtual-work solution (tested).
@@ -52,7 +59,8 @@ class LegReactions:
 
 
 def leg_reactions(variant: str, st: LegState, bw: BodyWrenches, tau: np.ndarray, e1: float,
-                  e2: float, h1: np.ndarray) -> LegReactions:
+                  e2: float, h1: np.ndarray, n_extra: np.ndarray | None = None,
+                  screw_torque: np.ndarray | None = None) -> LegReactions:
     """Solve each leg's equations (module docstring) for the joint reactions.
 
     Parameters
@@ -63,17 +71,22 @@ def leg_reactions(variant: str, st: LegState, bw: BodyWrenches, tau: np.ndarray,
     tau : (6, n) N, actuator forces
     e1, e2 : m, cylinder and piston CoM offsets
     h1 : (3, 1, 6) base U-joint first axes in B
+    n_extra : (3, 6, n) N m or None, inertia moments of the rotor groups (drive train)
+    screw_torque : (6, n) N m or None, torque of the screw on the piston about +s
     """
     base_u = variant in ("exact", "exact_ups")
     top_u = variant in ("exact", "complete")
     assert variant in VARIANT_SPINS
     s, length = st.s, st.length
     nb = bw.n1 + bw.n2 + cross(s, e1 * bw.f1 + (length - e2) * bw.f2)
+    if n_extra is not None:
+        nb += n_extra
     if top_u:
         sin4 = np.sqrt(1.0 - st.c4 * st.c4)
         m4 = (s - st.c4 * st.h4) / sin4
-        # Piston axial moment: s.M_top = s.n2, and s.m4 = sin4.
-        mt = (dot(s, bw.n2) / sin4) * m4
+        # Piston axial moment: s.M_top = s.n2 (+ screw torque), and s.m4 = sin4.
+        ax = dot(s, bw.n2) if screw_torque is None else dot(s, bw.n2) + screw_torque
+        mt = (ax / sin4) * m4
         k = mt - nb
     else:
         mt = np.zeros_like(s)

@@ -6,6 +6,12 @@ with explicit 3x3 inertia tensors and the explicit 6x6 body Jacobians
 ``J_wc = (1/l)[s]x J_b + s k_c^T`` ..., one sample and one leg at a time with small numpy
 arrays. It is the "straightforward Python loop" that ``benchmarks/analytic_speed.py`` compares
 against, and an independent arrangement of the equations that the tests compare with.
+
+With a drive table (docs/drivetrain-notes.md) the loop adds the rotor and screw groups as
+bodies of inertia ``J s s^T`` with the rotation Jacobians ``J_w + s (k_c + N J_theta)^T``
+and ``J_w + s (k_c + J_theta)^T``, solves ``N J_theta^T T = -Q`` for the motor torques
+(``J_theta = (2 pi / p) J_p,row + (k_p - k_c)^T``) and takes the nut force from the axial
+balances of the rotor and screw, ``F = (2 pi / p)[N (T - J_R lamdot_R) - J_S lamdot_S]``.
 """
 
 from __future__ import annotations
@@ -25,6 +31,20 @@ def _skew(v: np.ndarray) -> np.ndarray:
 def inverse_dynamics_loop(params: PlatformParams, motion: Motion,
                           variant: str = "exact") -> tuple[np.ndarray, np.ndarray]:
     """Actuator forces (N, 6) N and drive torques (N, 2) N m, one sample at a time."""
+    out = inverse_dynamics_loop_full(params, motion, variant)
+    return out["actuator_force"], out["drive_torque"]
+
+
+def inverse_dynamics_loop_full(params: PlatformParams, motion: Motion,
+                               variant: str = "exact") -> dict[str, np.ndarray]:
+    """Per-sample reference with the drive train.
+
+    Returns
+    -------
+    dict with ``actuator_force`` (N, 6) N (the nut force with a drive table),
+    ``drive_torque`` (N, 2) N m, and with a drive table ``motor_torque`` (N, 6) N m and
+    ``motor_speed`` (N, 6) rad/s.
+    """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
     cy, pi, pl, yk = params.cylinder, params.piston, params.platform, params.yoke
     elev = isinstance(params.mount, ElevationMount)
@@ -33,6 +53,8 @@ def inverse_dynamics_loop(params: PlatformParams, motion: Motion,
     n_s = len(motion)
     tau = np.empty((n_s, 6))
     drive = np.zeros((n_s, 2))
+    dp = params.drive
+    motor_t, motor_w = np.empty((n_s, 6)), np.empty((n_s, 6))
     for k in range(n_s):
         p, R = motion.position[k], motion.rotation[k]
         v, w = motion.velocity[k], motion.angular_velocity[k]
@@ -66,6 +88,9 @@ def inverse_dynamics_loop(params: PlatformParams, motion: Motion,
         q = np.zeros(6)
         mo = np.zeros(3)
         jp = np.zeros((6, 6))
+        jth = np.zeros((6, 6))  # rows N J_theta (drive train)
+        xdot = np.concatenate([v, w])
+        screw_axial = np.zeros((6, 2))  # s.n_R, s.n_S
         # Platform and yokes, each a body rigid with the platform (J = J_b at its point).
         rigid = [(pl.mass, pl.com, pl.inertia)] + [
             (yk.mass, a, yk.inertia) for a in params.platform_joints]
@@ -131,7 +156,33 @@ def inverse_dynamics_loop(params: PlatformParams, motion: Motion,
             jwp = jw + np.outer(s, kp)
             q += j1.T @ f1 + jwc.T @ n1 + j2.T @ f2 + jwp.T @ n2
             mo += np.cross(x1, f1) + n1 + np.cross(x2, f2) + n2
-        tau[k] = np.linalg.solve(jp.T, -q)
+            if dp is not None:
+                ratio, kk = dp.gear_ratio, 2 * np.pi / dp.screw_lead
+                j_th = kk * jp[i] + (kp - kc)
+                ths_d = j_th @ xdot
+                ths_dd = kk * ldd + (lpd - lcd)
+                jth[i] = ratio * j_th
+                motor_w[k, i] = ratio * ths_d
+                for col, (inertia, rate, acc, jrow) in enumerate((
+                        (dp.rotor_inertia, ratio * ths_d, ratio * ths_dd, ratio * j_th),
+                        (dp.screw_inertia, ths_d, ths_dd, j_th))):
+                    lam_g = lc + rate
+                    _, n_g, _ = body(0.0, inertia * np.outer(s, s), b, np.zeros(3),
+                                     np.zeros(3), wp + lam_g * s,
+                                     wdp + (lcd + acc) * s + lam_g * sd)
+                    q += (jw + np.outer(s, kc + jrow)).T @ n_g
+                    mo += n_g
+                    screw_axial[i, col] = s @ n_g
+        if dp is None:
+            tau[k] = np.linalg.solve(jp.T, -q)
+        else:
+            motor_t[k] = np.linalg.solve(jth.T, -q)
+            # F = (2 pi / p)[N (T + s.n_R) + s.n_S], s.n = -J lamdot (absolute)
+            tau[k] = 2 * np.pi / dp.screw_lead * (
+                dp.gear_ratio * (motor_t[k] + screw_axial[:, 0]) + screw_axial[:, 1])
         if elev:
             drive[k] = [-mo[0], -(z_az @ mo)]
-    return tau, drive
+    out = {"actuator_force": tau, "drive_torque": drive}
+    if dp is not None:
+        out.update(motor_torque=motor_t, motor_speed=motor_w)
+    return out

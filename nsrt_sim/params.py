@@ -17,7 +17,7 @@ import difflib
 import hashlib
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -148,6 +148,29 @@ class SinusoidSpec:
 
 
 @dataclass(frozen=True)
+class DriveParams:
+    """Screw drive train of every leg (docs/drivetrain-notes.md section 1), TOML ``[drive]``.
+
+    A motor on the cylinder turns a screw through a gearbox; the screw's nut is fixed to the
+    piston. The rotor's and the screw's masses and normal inertias are part of the
+    cylinder's (``[cylinder]``); only their axial inertias are given here.
+
+    Attributes
+    ----------
+    screw_lead : float, m per screw revolution, nonzero, signed: positive when a positive
+        rotation of the screw relative to the nut (about +s) extends the leg
+    gear_ratio : float, >= 1, motor revolutions per screw revolution (N)
+    rotor_inertia : float, kg m^2, >= 0, about the leg axis: motor rotor with gear input (J_R)
+    screw_inertia : float, kg m^2, >= 0, about the leg axis: gear output with screw (J_S)
+    """
+
+    screw_lead: float
+    gear_ratio: float
+    rotor_inertia: float
+    screw_inertia: float
+
+
+@dataclass(frozen=True)
 class PlatformParams:
     """A validated 6-UPU platform description (SI units).
 
@@ -171,6 +194,8 @@ class PlatformParams:
     mount : FixedMount | ElevationMount
     default_motion : SinusoidSpec
     focus_sin, focus_cos : (3,) m, focus-correction coefficients for slews
+    drive : DriveParams or None, the legs' screw drive train (TOML ``[drive]``); None: ideal
+        prismatic force actuators (see :func:`without_drive`)
     """
 
     name: str
@@ -195,6 +220,7 @@ class PlatformParams:
     default_motion: SinusoidSpec
     focus_sin: np.ndarray
     focus_cos: np.ndarray
+    drive: DriveParams | None = None
 
     @property
     def home_leg_vectors(self) -> np.ndarray:
@@ -230,6 +256,20 @@ class PlatformParams:
             return x
 
         return conv(self)
+
+
+def without_drive(params: PlatformParams) -> PlatformParams:
+    """The same set with the drive table ignored: ideal prismatic force actuators.
+
+    Parameters
+    ----------
+    params : PlatformParams
+
+    Returns
+    -------
+    PlatformParams, equal to ``params`` except ``drive`` is None (same name, source, hash)
+    """
+    return replace(params, drive=None)
 
 
 # --------------------------------------------------------------------------- loading
@@ -341,6 +381,23 @@ def _leg_body(r: _Reader, offset_key: str, max_leg: float) -> LegBody:
                     f"({body.inertia_normal}) violates the triangle inequality")
     r.check_unknown()
     return body
+
+
+def _drive(r: _Reader | None) -> DriveParams | None:
+    """The optional ``[drive]`` table (:class:`DriveParams`); None when absent."""
+    if r is None:
+        return None
+    lead = r.number("screw_lead")
+    if lead == 0.0:
+        raise r.err("screw_lead", "must be nonzero (m per screw revolution, signed)")
+    ratio = r.number("gear_ratio")
+    if ratio < 1.0:
+        raise r.err("gear_ratio", f"must be >= 1 (motor turns per screw turn), got {ratio}")
+    drive = DriveParams(screw_lead=lead, gear_ratio=ratio,
+                        rotor_inertia=r.number("rotor_inertia", nonneg=True),
+                        screw_inertia=r.number("screw_inertia", nonneg=True))
+    r.check_unknown()
+    return drive
 
 
 def _circle(r: _Reader, radius_key: str, angles_key: str) -> np.ndarray:
@@ -578,6 +635,7 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         fc.check_unknown()
     else:
         fs, fcos = np.zeros(3), np.zeros(3)
+    drive = _drive(top.sub("drive", required=False))
     top.check_unknown()
 
     return PlatformParams(
@@ -588,5 +646,5 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         yoke=RigidBody(yoke.mass, _ro(yoke.com), _ro(yoke.inertia)),
         home_position=_ro(p0), home_rpy=_ro(rpy0), home_rotation=_ro(R0),
         leg_length_min=_ro(lmin), leg_length_max=_ro(lmax), mount=mount,
-        default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos),
+        default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos), drive=drive,
     )

@@ -38,6 +38,8 @@ _DRIVES = ("elevation", "azimuth")
 CONDITION_KINDS = {
     "fro_Jp": "Frobenius condition number of J_p (analytic)",
     "2_Jp": "2-norm condition number of J_p (analytic)",
+    "fro_JF": "Frobenius condition number of J_F, the screw drive's J_p (analytic)",
+    "2_JF": "2-norm condition number of J_F, the screw drive's J_p (analytic)",
     "inf_max_closure_blocks": "largest infinity-norm condition number of the per-leg closure "
                               "blocks and the 6x6 actuator system (MuJoCo driver)",
 }

@@ -15,6 +15,14 @@ Conventions
   about the top joint centre, in base coordinates.
 - ``base_joint_force`` / ``base_joint_moment`` (N, 6, 3) N, N m: wrench that the base exerts on
   the cylinder through the base U-joint, about the base joint centre, in base coordinates.
+- Screw drive train (docs/drivetrain-notes.md; only with a ``[drive]`` table, else None):
+  ``actuator_force`` is then the axial force of the nut on the piston along s;
+  ``motor_torque`` (N, 6) N m, lossless, of the stator on the rotor about +s (the leg axis
+  from base to platform); ``motor_speed`` (N, 6) rad/s, the rotor's rate relative to the
+  cylinder about +s.
+- ``passive_rotation`` (N, 6) rad: rotation of the piston relative to the cylinder about +s
+  (integral of ``passive_rotation_rate``), a property of the U-joints, produced with or
+  without a drive table; its zero is given in ``meta["passive_rotation"]``.
 """
 
 from __future__ import annotations
@@ -36,6 +44,9 @@ FIELD_UNITS: dict[str, tuple[str, str]] = {
     "base_joint_force": ("N", "force of the base on the cylinder at the base joint, B"),
     "base_joint_moment": ("N m", "moment of the base on the cylinder at the base joint, B"),
     "passive_rotation_rate": ("rad/s", "spin rate of the piston relative to the cylinder"),
+    "passive_rotation": ("rad", "rotation of the piston relative to the cylinder"),
+    "motor_torque": ("N m", "motor torque on the rotor about the leg axis, lossless"),
+    "motor_speed": ("rad/s", "motor rotor speed relative to the cylinder"),
     "closure_residual": ("m", "largest closure constraint violation"),
     "condition": ("1", "condition number of the linear system solved"),
     "position_error": ("m", "platform position tracking error (norm)"),
@@ -62,6 +73,9 @@ class Result:
     base_joint_force: np.ndarray | None = None
     base_joint_moment: np.ndarray | None = None
     passive_rotation_rate: np.ndarray | None = None
+    passive_rotation: np.ndarray | None = None
+    motor_torque: np.ndarray | None = None
+    motor_speed: np.ndarray | None = None
     closure_residual: np.ndarray | None = None
     condition: np.ndarray | None = None
     position_error: np.ndarray | None = None
@@ -78,6 +92,7 @@ class Result:
                   "drive_torque": (n, 2), "top_joint_force": (n, 6, 3),
                   "top_joint_moment": (n, 6, 3), "base_joint_force": (n, 6, 3),
                   "base_joint_moment": (n, 6, 3), "passive_rotation_rate": (n, 6),
+                  "passive_rotation": (n, 6), "motor_torque": (n, 6), "motor_speed": (n, 6),
                   "closure_residual": (n,), "condition": (n,), "position_error": (n,),
                   "orientation_error": (n,), "leg_length_error": (n, 6)}
         for k, shape in expect.items():

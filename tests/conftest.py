@@ -2,12 +2,14 @@
 
 import pytest
 
-from nsrt_sim.params import load_params
+from nsrt_sim.params import load_params, without_drive
 
 
 @pytest.fixture(scope="session")
 def nsrt():
-    return load_params("nsrt")
+    """The NSRT set with prismatic legs (its [drive] table ignored, as the engines'
+    comparisons run it); the drive-train tests load the table themselves."""
+    return without_drive(load_params("nsrt"))
 
 
 @pytest.fixture(scope="session")

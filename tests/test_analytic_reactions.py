@@ -18,14 +18,14 @@ from numpy.testing import assert_allclose
 
 from analytic import VARIANTS, inverse_dynamics
 from analytic.reference import inverse_dynamics_loop
-from nsrt_sim.params import load_params
+from nsrt_sim.params import load_params, without_drive
 from nsrt_sim.trajectory import default_motion, sinusoid
 
 
 @pytest.fixture(scope="module")
 def fast():
     """NSRT with tilted U-joint axes (large spins) and a mount that accepts fast slews."""
-    p = load_params("nsrt")
+    p = without_drive(load_params("nsrt"))  # prismatic legs: test_analytic_drive has the screw
     return tilted(replace(p, mount=replace(p.mount, elevation_rate_max=10.0,
                                            elevation_acc_max=10.0)))
 

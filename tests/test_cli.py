@@ -264,9 +264,9 @@ def test_sweep_csvs_numeric_environment_plot_elevations(tmp_path):
 def test_motion_file_end_to_end(tmp_path):
     import analytic
     from nsrt_sim import trajectory
-    from nsrt_sim.params import load_params
+    from nsrt_sim.params import load_params, without_drive
 
-    nsrt = load_params("nsrt")
+    nsrt = without_drive(load_params("nsrt"))  # the CLI's engines run prismatic legs
     m = trajectory.default_motion(nsrt, duration=0.5)
     trajectory.to_csv(m, tmp_path / "poses.csv", base=False)
     trajectory.to_csv(m, tmp_path / "with_base.csv")

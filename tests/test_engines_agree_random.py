@@ -13,11 +13,11 @@ import pytest
 
 import analytic
 from nsrt_sim import driver
-from nsrt_sim.params import load_params
+from nsrt_sim.params import load_params, without_drive
 from nsrt_sim.rotations import rpy_to_matrix
 from nsrt_sim.trajectory import Motion, check_motion
 
-NSRT = load_params("nsrt")
+NSRT = without_drive(load_params("nsrt"))  # the MuJoCo engine has prismatic legs
 
 
 def _random_states(n: int, seed: int) -> Motion:

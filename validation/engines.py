@@ -21,7 +21,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from nsrt_sim.params import PlatformParams
+from nsrt_sim.params import PlatformParams, without_drive
 from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
@@ -111,6 +111,9 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     """
     v = check_variant(engine, variant)
     fn = engine_function(engine)
+    # The MuJoCo engine does not model the screw drive train yet: every engine runs the
+    # prismatic legs, so the comparisons stay like for like (docs/drivetrain-notes.md).
+    params = without_drive(params)
     t0 = time.perf_counter()
     res = fn(params, motion, variant=v, **options)
     dt = time.perf_counter() - t0
