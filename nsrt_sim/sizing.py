@@ -1,0 +1,471 @@
+"""Motor and screw sizing: drive-train losses, torque and speed figures, margins and
+buckling (pure numpy, shared post-processing of an ideal, lossless result of either engine).
+
+Model (docs/drivetrain-notes.md section 6). Per leg, from the ideal motor torque T (N m,
+rotor relative to cylinder), the actuator force F (N, positive pushes the platform away)
+and the motor speed w (rad/s), with screw lead p (m per screw turn) and gear ratio N
+(motor turns per screw turn):
+
+- load torque through gear and screw, at the motor: ``T_L = p F / (2 pi N)``;
+- ``T - T_L`` is the rotor's own inertia torque; the efficiencies act on ``T_L`` only
+  (an approximation: the screw group's inertia torque is lumped with the rotor's, so it
+  passes the gear without loss);
+- motoring (``T_L w >= 0``, the motor does work on the load): ``T_m = (T - T_L) + T_L /
+  (eta_g eta_s)``; back-driving (``T_L w < 0``): ``T_m = (T - T_L) + T_L eta_b`` with the
+  whole-train back-drive efficiency eta_b. ``eta_b <= 0`` is a self-locking train: the load
+  cannot turn the motor, and lowering it takes motor work (``T_m`` then has the sign of w);
+- plus Coulomb ``T_c sign(w)`` and viscous ``b w`` friction at the motor.
+
+Holding at standstill (the dwell of a duty cycle): a self-locking train or a brake holds
+the load (0 N m at the motor); otherwise the motor supplies ``T_L eta_b``, the least torque
+that keeps the load from back-driving the train (static friction taken equal to the
+back-drive friction).
+
+Screw buckling (Euler): ``F_cr = pi^2 E I / (K L)^2``, ``I = pi d_r^4 / 64``, with the
+unsupported length ``L = length_factor * l + length_offset`` (l the leg length). With
+F > 0 the nut on the piston is pushed outward, so the screw is pushed back onto its bearing
+at the motor: positive F compresses the screw.
+
+Margins are ratios ``limit / value`` (>= 1 passes).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .params import ParameterError
+
+#: Envelope regions of an operating point (|w|, |T_m|) (:func:`envelope_region`).
+CONTINUOUS, INTERMITTENT, OUTSIDE = 0, 1, 2
+
+_RPM = 60.0 / (2.0 * math.pi)  # rpm per rad/s
+
+
+@dataclass(frozen=True)
+class MotorSpec:
+    """A motor with its gearbox and screw efficiencies (TOML table ``[motor]``).
+
+    Attributes
+    ----------
+    rated_torque : N m, continuous (thermal) torque limit, compared with the RMS torque
+    peak_torque : N m, intermittent limit (>= rated_torque), compared with the peak torque
+    max_speed_rpm : rpm, maximum motor speed
+    gear_efficiency, screw_efficiency : (0, 1], forward (motoring) efficiencies
+    backdrive_efficiency : <= 1, whole train when the load drives the motor; <= 0 means
+        self-locking
+    coulomb_torque : N m (>= 0), at the motor
+    viscous : N m s/rad (>= 0), at the motor
+    """
+
+    rated_torque: float
+    peak_torque: float
+    max_speed_rpm: float
+    gear_efficiency: float
+    screw_efficiency: float
+    backdrive_efficiency: float
+    coulomb_torque: float = 0.0
+    viscous: float = 0.0
+
+    @property
+    def self_locking(self) -> bool:
+        """True if the load cannot back-drive the train (backdrive_efficiency <= 0)."""
+        return self.backdrive_efficiency <= 0.0
+
+    @property
+    def max_speed(self) -> float:
+        """Maximum motor speed, rad/s."""
+        return self.max_speed_rpm / _RPM
+
+
+@dataclass(frozen=True)
+class ScrewSpec:
+    """Screw data for the buckling check (TOML table ``[screw]``).
+
+    Attributes
+    ----------
+    root_diameter : m, d_r
+    youngs_modulus : Pa, E
+    end_fixity : K (dimensionless, > 0): 0.5 fixed-fixed, 0.7 fixed-pinned, 1 pinned-pinned,
+        2 fixed-free
+    length_factor, length_offset : unsupported length ``L = length_factor * l +
+        length_offset`` (m) at leg length l (m); dimensionless and m
+    """
+
+    root_diameter: float
+    youngs_modulus: float
+    end_fixity: float
+    length_factor: float = 1.0
+    length_offset: float = 0.0
+
+    def unsupported_length(self, leg_length: np.ndarray) -> np.ndarray:
+        """Unsupported screw length (m) at leg lengths (m), same shape."""
+        return self.length_factor * np.asarray(leg_length, dtype=float) + self.length_offset
+
+    def critical_load(self, leg_length: np.ndarray) -> np.ndarray:
+        """Euler buckling load (N) at leg lengths (m): ``pi^2 E (pi d_r^4 / 64) / (K L)^2``.
+
+        Raises
+        ------
+        ValueError
+            If the unsupported length is not > 0 at some leg length.
+        """
+        L = self.unsupported_length(leg_length)
+        if np.any(L <= 0):
+            i = int(np.argmin(L))
+            raise ValueError(f"unsupported screw length {L.flat[i]:.6g} m <= 0 at leg length "
+                             f"{np.asarray(leg_length).flat[i]:.6g} m (check "
+                             "screw.unsupported_length_factor and _offset)")
+        inertia = math.pi * self.root_diameter**4 / 64.0
+        return math.pi**2 * self.youngs_modulus * inertia / (self.end_fixity * L) ** 2
+
+
+@dataclass(frozen=True)
+class DutyCycle:
+    """The duty cycle the RMS torque is taken over: the motion, then a dwell at rest.
+
+    Attributes
+    ----------
+    dwell_time : s (>= 0), standstill after the motion, holding the load of its last sample
+    brake : bool, a brake holds the load during the dwell (0 N m at the motor)
+    """
+
+    dwell_time: float = 0.0
+    brake: bool = False
+
+
+@dataclass(frozen=True)
+class Sizing:
+    """Sizing figures per actuator (every array (6,) unless stated).
+
+    Attributes
+    ----------
+    motor_torque : (N, 6) N m, with losses and friction
+    peak_torque : N m, max |T_m| over the motion; peak_index : sample of it
+    rms_torque : N m, over the duty cycle (motion plus dwell)
+    holding_torque : N m, |T_m| during the dwell
+    max_speed_rpm : rpm, max |w|; max_speed_index : sample of it
+    peak_power : W, max of the motor's output power T_m w (0 if it never drives)
+    backdrive_energy : J, energy returned to the motor, integral of max(-T_m w, 0) dt
+    rated_margin, peak_margin, speed_margin : rated / RMS, peak limit / peak, max speed /
+        max |w| (inf where the value is 0)
+    region : (N, 6) int8, :data:`CONTINUOUS`, :data:`INTERMITTENT` or :data:`OUTSIDE`
+    buckling_margin : F_cr / F at the worst compressive sample (inf without compression),
+        or None without screw data and leg lengths; buckling_index : that sample (-1 if none)
+    """
+
+    motor_torque: np.ndarray
+    peak_torque: np.ndarray
+    peak_index: np.ndarray
+    rms_torque: np.ndarray
+    holding_torque: np.ndarray
+    max_speed_rpm: np.ndarray
+    max_speed_index: np.ndarray
+    peak_power: np.ndarray
+    backdrive_energy: np.ndarray
+    rated_margin: np.ndarray
+    peak_margin: np.ndarray
+    speed_margin: np.ndarray
+    region: np.ndarray
+    buckling_margin: np.ndarray | None
+    buckling_index: np.ndarray | None
+
+    def failures(self) -> list[str]:
+        """Names of the limits that fail for some actuator (margin < 1)."""
+        out = [n for n in ("rated_margin", "peak_margin", "speed_margin")
+               if np.any(getattr(self, n) < 1.0)]
+        if self.buckling_margin is not None and np.any(self.buckling_margin < 1.0):
+            out.append("buckling_margin")
+        return out
+
+
+# --------------------------------------------------------------------------- checks
+
+def _check_positive(x: float, name: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {x!r}")
+    return float(x)
+
+
+def _check_samples(x: object, name: str, n: int | None) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 6 or (n is not None and a.shape[0] != n):
+        want = f"({n}, 6)" if n is not None else "(N, 6)"
+        raise ValueError(f"{name} must have shape {want}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite")
+    return a
+
+
+def _check_times(t: object) -> np.ndarray:
+    a = np.asarray(t, dtype=float)
+    if a.ndim != 1 or a.size < 2:
+        raise ValueError(f"t must be a 1-D array of >= 2 times, got shape {a.shape}")
+    if not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0):
+        raise ValueError("t must be finite and strictly increasing")
+    return a
+
+
+def _trapezoid(v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Trapezoidal integral along axis 0 (numpy 1.26 lacks np.trapezoid)."""
+    dt = np.diff(t).reshape((-1,) + (1,) * (v.ndim - 1))
+    return 0.5 * np.sum((v[1:] + v[:-1]) * dt, axis=0)
+
+
+# --------------------------------------------------------------------------- model
+
+def load_torque(force: np.ndarray, lead: float, gear_ratio: float) -> np.ndarray:
+    """``T_L = p F / (2 pi N)`` (N m, at the motor) from the actuator force F (N)."""
+    return lead * np.asarray(force, dtype=float) / (2.0 * math.pi * gear_ratio)
+
+
+def motor_torque(torque: np.ndarray, force: np.ndarray, speed: np.ndarray, lead: float,
+                 gear_ratio: float, motor: MotorSpec) -> np.ndarray:
+    """Motor torque with drive-train losses and friction (module docstring).
+
+    Parameters
+    ----------
+    torque : (...,) N m, ideal (lossless) motor torque T
+    force : (...,) N, actuator force F (positive pushes the platform away)
+    speed : (...,) rad/s, motor speed
+    lead : m per screw turn; gear_ratio : motor turns per screw turn
+    motor : MotorSpec
+
+    Returns
+    -------
+    (...,) N m, T_m
+    """
+    T, w = np.asarray(torque, dtype=float), np.asarray(speed, dtype=float)
+    TL = load_torque(force, lead, gear_ratio)
+    motoring = TL * w >= 0.0
+    eta_fwd = motor.gear_efficiency * motor.screw_efficiency
+    load = np.where(motoring, TL / eta_fwd, TL * motor.backdrive_efficiency)
+    return (T - TL) + load + motor.coulomb_torque * np.sign(w) + motor.viscous * w
+
+
+def holding_torque(force: np.ndarray, lead: float, gear_ratio: float, motor: MotorSpec,
+                   brake: bool = False) -> np.ndarray:
+    """Motor torque (N m) holding a static load F (N): 0 if self-locking or braked, else
+    ``T_L eta_b`` (module docstring)."""
+    TL = load_torque(force, lead, gear_ratio)
+    if brake or motor.self_locking:
+        return np.zeros_like(TL)
+    return TL * motor.backdrive_efficiency
+
+
+def envelope_region(motor_torque: np.ndarray, speed: np.ndarray, motor: MotorSpec
+                    ) -> np.ndarray:
+    """Operating points against the torque-speed envelope (int8, same shape).
+
+    :data:`CONTINUOUS`: ``|w| <= max speed`` and ``|T_m| <= rated``; :data:`INTERMITTENT`:
+    ``|w| <= max speed`` and ``rated < |T_m| <= peak``; :data:`OUTSIDE` otherwise.
+    ``motor_torque`` in N m, ``speed`` in rad/s.
+    """
+    T, w = np.abs(motor_torque), np.abs(speed)
+    region = np.full(T.shape, OUTSIDE, dtype=np.int8)
+    fast_ok = w <= motor.max_speed
+    region[fast_ok & (T <= motor.peak_torque)] = INTERMITTENT
+    region[fast_ok & (T <= motor.rated_torque)] = CONTINUOUS
+    return region
+
+
+def rms(t: np.ndarray, values: np.ndarray, dwell_time: float = 0.0,
+        dwell_value: np.ndarray | float = 0.0) -> np.ndarray:
+    """Time-weighted RMS over ``t`` (trapezoidal rule) and a dwell at a constant value.
+
+    ``sqrt((int v^2 dt + v_dwell^2 t_dwell) / (t[-1] - t[0] + t_dwell))``.
+
+    Parameters
+    ----------
+    t : (N,) s, strictly increasing; values : (N, ...) any unit
+    dwell_time : s (>= 0); dwell_value : (...) same unit as values
+
+    Returns
+    -------
+    (...) RMS, unit of values
+    """
+    t = _check_times(t)
+    v = np.asarray(values, dtype=float)
+    if v.shape[:1] != t.shape:
+        raise ValueError(f"values must have {t.size} samples along axis 0, got {v.shape}")
+    if not (math.isfinite(dwell_time) and dwell_time >= 0):
+        raise ValueError(f"dwell_time must be finite and >= 0, got {dwell_time!r}")
+    sq = _trapezoid(v**2, t) + np.asarray(dwell_value, float) ** 2 * dwell_time
+    return np.sqrt(sq / (t[-1] - t[0] + dwell_time))
+
+
+def size_actuators(t: np.ndarray, torque: np.ndarray, force: np.ndarray, speed: np.ndarray,
+                   lead: float, gear_ratio: float, motor: MotorSpec,
+                   duty: DutyCycle = DutyCycle(), leg_length: np.ndarray | None = None,
+                   screw: ScrewSpec | None = None) -> Sizing:
+    """Sizing figures of the six actuators over one motion (module docstring).
+
+    Parameters
+    ----------
+    t : (N,) s, strictly increasing sample times
+    torque : (N, 6) N m, ideal motor torque (Result.motor_torque)
+    force : (N, 6) N, actuator force (Result.actuator_force), positive pushes
+    speed : (N, 6) rad/s, motor speed (Result.motor_speed)
+    lead : m per screw turn (> 0); gear_ratio : motor turns per screw turn (> 0)
+    motor : MotorSpec
+    duty : DutyCycle, the dwell after the motion for the RMS torque
+    leg_length : (N, 6) m, leg lengths, needed with ``screw`` for the buckling margin
+    screw : ScrewSpec or None
+
+    Returns
+    -------
+    Sizing
+
+    Raises
+    ------
+    ValueError
+        Naming the bad argument (shapes, non-finite values, lead, gear_ratio, a screw
+        without leg lengths).
+    """
+    t = _check_times(t)
+    n = t.size
+    T = _check_samples(torque, "torque", n)
+    F = _check_samples(force, "force", n)
+    w = _check_samples(speed, "speed", n)
+    lead = _check_positive(lead, "lead")
+    gear_ratio = _check_positive(gear_ratio, "gear_ratio")
+    if not isinstance(motor, MotorSpec):
+        raise ValueError(f"motor must be a MotorSpec, got {type(motor).__name__}")
+    if (screw is None) != (leg_length is None):
+        raise ValueError("screw and leg_length go together: give both for the buckling "
+                         "margin, or neither")
+
+    Tm = motor_torque(T, F, w, lead, gear_ratio, motor)
+    absT, absw = np.abs(Tm), np.abs(w)
+    peak_i = np.argmax(absT, axis=0)
+    peak = absT.max(axis=0)
+    hold = np.abs(holding_torque(F[-1], lead, gear_ratio, motor, duty.brake))
+    rms_T = rms(t, Tm, duty.dwell_time, hold)
+    speed_i = np.argmax(absw, axis=0)
+    wmax = absw.max(axis=0)
+    power = Tm * w
+    returned = _trapezoid(np.maximum(-power, 0.0), t)
+
+    def ratio(limit: float, value: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return np.where(value > 0, limit / np.where(value > 0, value, 1.0), np.inf)
+
+    buck = buck_i = None
+    if screw is not None:
+        ll = _check_samples(leg_length, "leg_length", n)
+        Fcr = screw.critical_load(ll)
+        # Only compression (F > 0) can buckle the screw.
+        load_ratio = np.where(F > 0, F / Fcr, 0.0)
+        buck_i = np.where(load_ratio.max(axis=0) > 0, np.argmax(load_ratio, axis=0), -1)
+        worst = load_ratio.max(axis=0)
+        buck = ratio(1.0, worst)
+
+    return Sizing(
+        motor_torque=Tm, peak_torque=peak, peak_index=peak_i, rms_torque=rms_T,
+        holding_torque=hold, max_speed_rpm=wmax * _RPM, max_speed_index=speed_i,
+        peak_power=np.maximum(power.max(axis=0), 0.0), backdrive_energy=returned,
+        rated_margin=ratio(motor.rated_torque, rms_T),
+        peak_margin=ratio(motor.peak_torque, peak),
+        speed_margin=ratio(motor.max_speed, wmax),
+        region=envelope_region(Tm, w, motor), buckling_margin=buck, buckling_index=buck_i,
+    )
+
+
+# --------------------------------------------------------------------------- TOML tables
+
+class _Table:
+    """Typed access to one optional TOML table; errors name the file and ``[table.key]``."""
+
+    def __init__(self, table: Any, path: str, name: str):
+        if not isinstance(table, dict):
+            raise ParameterError(f"{path}: [{name}] must be a table, got "
+                                 f"{type(table).__name__}")
+        self.table, self.path, self.name, self.used = table, path, name, set()
+
+    def err(self, key: str, problem: str) -> ParameterError:
+        return ParameterError(f"{self.path}: [{self.name}.{key}] {problem}")
+
+    def number(self, key: str, default: float | None = None, *, low: float | None = None,
+               low_open: bool = False, high: float | None = None) -> float:
+        if key not in self.table:
+            if default is None:
+                raise self.err(key, "is missing")
+            return default
+        self.used.add(key)
+        v = self.table[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise self.err(key, f"must be a finite number, got {v!r}")
+        v = float(v)
+        if low is not None and (v < low or (low_open and v == low)):
+            raise self.err(key, f"must be {'>' if low_open else '>='} {low:g}, got {v:g}")
+        if high is not None and v > high:
+            raise self.err(key, f"must be <= {high:g}, got {v:g}")
+        return v
+
+    def check_unknown(self) -> None:
+        unknown = sorted(set(self.table) - self.used)
+        if unknown:
+            raise self.err(unknown[0], f"unknown key (known: {sorted(self.used)})")
+
+
+def motor_from_table(table: dict[str, Any], path: str) -> MotorSpec:
+    """Parse a ``[motor]`` TOML table.
+
+    Keys: ``rated_torque`` (N m, > 0), ``peak_torque`` (N m, >= rated_torque),
+    ``max_speed_rpm`` (rpm, > 0), ``gear_efficiency`` and ``screw_efficiency`` (in (0, 1]),
+    ``backdrive_efficiency`` (<= 1; <= 0 self-locking), optional ``coulomb_torque``
+    (N m, >= 0, default 0) and ``viscous`` (N m s/rad, >= 0, default 0).
+
+    Parameters
+    ----------
+    table : the parsed table; path : the file name, for the error messages
+
+    Raises
+    ------
+    ParameterError
+        Naming the file and the key.
+    """
+    r = _Table(table, path, "motor")
+    rated = r.number("rated_torque", low=0.0, low_open=True)
+    peak = r.number("peak_torque", low=0.0, low_open=True)
+    if peak < rated:
+        raise r.err("peak_torque", f"{peak:g} N m must be >= rated_torque ({rated:g} N m)")
+    spec = MotorSpec(
+        rated_torque=rated, peak_torque=peak,
+        max_speed_rpm=r.number("max_speed_rpm", low=0.0, low_open=True),
+        gear_efficiency=r.number("gear_efficiency", low=0.0, low_open=True, high=1.0),
+        screw_efficiency=r.number("screw_efficiency", low=0.0, low_open=True, high=1.0),
+        backdrive_efficiency=r.number("backdrive_efficiency", high=1.0),
+        coulomb_torque=r.number("coulomb_torque", 0.0, low=0.0),
+        viscous=r.number("viscous", 0.0, low=0.0),
+    )
+    r.check_unknown()
+    return spec
+
+
+def screw_from_table(table: dict[str, Any], path: str) -> ScrewSpec:
+    """Parse a ``[screw]`` TOML table (buckling data).
+
+    Keys: ``root_diameter`` (m, > 0), ``youngs_modulus`` (Pa, > 0), ``end_fixity`` (K, > 0),
+    optional ``unsupported_length_factor`` (default 1) and ``unsupported_length_offset``
+    (m, default 0): the unsupported length is ``factor * leg length + offset``; it must be
+    > 0 over the stroke, which :meth:`ScrewSpec.critical_load` checks.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file and the key.
+    """
+    r = _Table(table, path, "screw")
+    spec = ScrewSpec(
+        root_diameter=r.number("root_diameter", low=0.0, low_open=True),
+        youngs_modulus=r.number("youngs_modulus", low=0.0, low_open=True),
+        end_fixity=r.number("end_fixity", low=0.0, low_open=True),
+        length_factor=r.number("unsupported_length_factor", 1.0),
+        length_offset=r.number("unsupported_length_offset", 0.0),
+    )
+    r.check_unknown()
+    return spec
