@@ -195,31 +195,42 @@ def forward_kinematics(base_joints: np.ndarray, platform_joints: np.ndarray,
     R = _check_rotation(rotation0, "rotation0")
     batch = np.broadcast_shapes(b.shape[:-2], a.shape[:-2], ltar.shape[:-1], p.shape[:-1],
                                 R.shape[:-2])
-    p = np.broadcast_to(p, batch + (3,)).copy()
-    R = np.broadcast_to(R, batch + (3, 3)).copy()
+    n = int(np.prod(batch))
+    b = np.broadcast_to(b, batch + (6, 3)).reshape(n, 6, 3)
+    a = np.broadcast_to(a, batch + (6, 3)).reshape(n, 6, 3)
+    ltar = np.broadcast_to(ltar, batch + (6,)).reshape(n, 6)
+    p = np.broadcast_to(p, batch + (3,)).reshape(n, 3).copy()
+    R = np.broadcast_to(R, batch + (3, 3)).reshape(n, 3, 3).copy()
     tol = FK_LENGTH_RTOL * max(float(ltar.max(initial=0.0)), 1.0)
-    for _ in range(FK_MAX_ITER):
-        d, ln, r = _legs(b, a, p, R)
-        res = np.broadcast_to(ln - ltar, batch + (6,))
-        if np.abs(res).max(initial=0.0) <= tol:
+    # Each solution is iterated until its own residual is below tol and then frozen, so
+    # that it does not depend on the other members of the batch (bit-identical results
+    # for any chunking of a Monte-Carlo run).
+    active = np.arange(n)
+    for it in range(FK_MAX_ITER + 1):
+        d, ln, r = _legs(b[active], a[active], p[active], R[active])
+        res = ln - ltar[active]
+        open_ = np.abs(res).max(axis=-1) > tol
+        active, d, ln, r, res = active[open_], d[open_], ln[open_], r[open_], res[open_]
+        if active.size == 0:
             break
+        if it == FK_MAX_ITER:
+            worst = float(np.abs(res).max())
+            _raise_if_singular(b[active], a[active], p[active], R[active])
+            raise FKConvergenceError(f"forward kinematics did not converge in {FK_MAX_ITER} "
+                                     f"Newton iterations for {active.size} of {n} poses "
+                                     f"(largest leg-length residual {worst:.3g} m, "
+                                     f"tolerance {tol:.3g} m)")
         s = d / ln[..., None]
-        J = np.broadcast_to(np.concatenate([s, np.cross(r, s)], axis=-1), batch + (6, 6))
+        J = np.concatenate([s, np.cross(r, s)], axis=-1)
         try:
             step = -np.linalg.solve(J, res[..., None])[..., 0]
         except np.linalg.LinAlgError:
             raise FKSingularError("forward kinematics: J_p is exactly singular at an "
                                   "iterate") from None
-        p = p + step[..., :3]
-        R = rotvec_to_matrix(step[..., 3:]) @ R
-    else:
-        worst = float(np.abs(res).max())
-        _raise_if_singular(b, a, p, R)
-        raise FKConvergenceError(f"forward kinematics did not converge in {FK_MAX_ITER} "
-                                 f"Newton iterations (largest leg-length residual "
-                                 f"{worst:.3g} m, tolerance {tol:.3g} m)")
+        p[active] = p[active] + step[..., :3]
+        R[active] = rotvec_to_matrix(step[..., 3:]) @ R[active]
     _raise_if_singular(b, a, p, R)
-    return p, R
+    return p.reshape(batch + (3,)), R.reshape(batch + (3, 3))
 
 
 def _raise_if_singular(b, a, p, R) -> None:

@@ -1,0 +1,330 @@
+"""Tolerance specs for Monte-Carlo error and uncertainty studies: reading and validating
+a tolerance TOML file (pure numpy; the schema is below and in ``models/nsrt_tolerances.toml``).
+
+Schema (SI units; every key is checked, unknown keys are errors naming them):
+
+``[meta]``
+    ``name`` (str), ``description`` (str, optional), ``params`` (str: a shipped parameter
+    set's name such as ``"nsrt"``, or a path relative to the tolerance file), ``estimate``
+    (bool, optional).
+``[sources.<source>]`` one table per error source, all optional:
+    ``distribution`` = ``"normal"`` with ``sigma``, or ``"uniform"`` with ``bound`` (values
+    uniform in [-bound, +bound]), both >= 0, in the source's unit; ``per_leg`` (bool,
+    default true; only for the per-leg sources): true draws each leg (joint) independently,
+    false draws one value shared by all six. Vector sources draw each component
+    independently with the same distribution. The sources (:data:`SOURCES`):
+
+    - ``leg_length`` (m, per leg): length error of each leg, true minus commanded;
+    - ``homing`` (m, per leg): homing offset of each leg's length reference;
+    - ``base_joint`` (m, per joint, 3-D in B): base joint-centre position error;
+    - ``platform_joint`` (m, per joint, 3-D in P): platform joint-centre position error;
+    - ``ujoint_axis`` (rad, per joint, rotation vector): misalignment of the U-joint axes,
+      base and platform joints. It does not move the joint centres, so it does not change
+      the pose of a mechanism whose U-joint axes intersect (6-UPU): it is drawn for load
+      studies only and has no share in the kinematic budget;
+    - ``platform_mass`` (relative, shared): mass factor 1 + value;
+    - ``platform_com`` (m, 3-D in P, shared): CoM offset;
+    - ``platform_inertia`` (relative, shared): inertia factor 1 + value.
+
+    The last three (and ``ujoint_axis``) act on loads, not on the kinematic pose error.
+``[evaluation]``
+    ``poses``: ``"home"``, ``"corners"`` (the 64 corners of ``workspace``), ``"offsets"``
+    (the rows of ``offsets``) or ``"motion"`` (the parameter set's default motion, every
+    ``motion_stride``-th sample); ``workspace``: a table with ``x, y, z`` (m) and ``roll,
+    pitch, yaw`` (rad), each ``[min, max]`` offsets from home (required for corners);
+    ``offsets``: (k, 6) offsets x, y, z (m), roll, pitch, yaw (rad) from home (required
+    for offsets); ``motion_stride`` (int >= 1, default 1); ``elevations_deg`` (list of deg
+    in [-90, 90], default [90]: the kinematic pose error does not depend on elevation, the
+    load studies do); ``vertex`` (3,) m in P, the point whose error is budgeted (default
+    the origin of P); ``passive_rotation_compensation`` (bool, default true; false adds
+    the passive-rotation length error of a screw drive, which the caller must supply).
+``[requirement]``
+    ``vertex_position_um`` (um, > 0) and ``orientation_urad`` (urad, > 0): limits on the
+    vertex displacement and the orientation error magnitude at the ``percentile``
+    (in (0, 100], default 95).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .params import MODELS_DIR, ParameterError
+
+#: Error sources in draw order (the order keys the per-source random streams).
+SOURCES = ("leg_length", "homing", "base_joint", "platform_joint", "ujoint_axis",
+           "platform_mass", "platform_com", "platform_inertia")
+#: Sources that change the pose reached by the nominal leg commands.
+KINEMATIC_SOURCES = ("leg_length", "homing", "base_joint", "platform_joint")
+#: Per-draw shape of each source's values ((2, 6, 3) for ujoint_axis: base, platform).
+SOURCE_SHAPES = {"leg_length": (6,), "homing": (6,), "base_joint": (6, 3),
+                 "platform_joint": (6, 3), "ujoint_axis": (2, 6, 3), "platform_mass": (),
+                 "platform_com": (3,), "platform_inertia": ()}
+#: Unit of each source's values.
+SOURCE_UNITS = {"leg_length": "m", "homing": "m", "base_joint": "m", "platform_joint": "m",
+                "ujoint_axis": "rad", "platform_mass": "1", "platform_com": "m",
+                "platform_inertia": "1"}
+#: Axis of the six legs/joints in the per-draw shape of each per-leg source.
+LEG_AXIS = {"leg_length": 0, "homing": 0, "base_joint": 0, "platform_joint": 0,
+            "ujoint_axis": 1}
+POSE_KINDS = ("home", "corners", "offsets", "motion")
+_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """One source's distribution.
+
+    Attributes
+    ----------
+    kind : ``"normal"`` or ``"uniform"``
+    scale : sigma (normal) or bound (uniform), in the source's unit
+    per_leg : bool, independent per leg/joint (True) or one value shared by all (False)
+    """
+
+    kind: str
+    scale: float
+    per_leg: bool = True
+
+    @property
+    def std(self) -> float:
+        """Standard deviation of each drawn component (unit of the source)."""
+        return self.scale if self.kind == "normal" else self.scale / math.sqrt(3.0)
+
+    def sample(self, rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+        """Draw independent values of ``shape`` (unit of the source)."""
+        if self.kind == "normal":
+            return self.scale * rng.standard_normal(shape)
+        return rng.uniform(-self.scale, self.scale, shape)
+
+
+@dataclass(frozen=True)
+class ToleranceSpec:
+    """A validated tolerance spec (see the module docstring for every field's meaning).
+
+    Attributes
+    ----------
+    name, description : str; source : str, the file; estimate : bool
+    params : str, parameter set name or path (resolved against the file's folder)
+    sources : dict source -> Distribution (only those given)
+    poses : one of :data:`POSE_KINDS`
+    workspace : (6, 2) m and rad, [min, max] offsets from home, or None
+    offsets : (k, 6) m and rad, or None
+    motion_stride : int
+    elevations_deg : (E,) deg
+    vertex : (3,) m in P
+    passive_rotation_compensation : bool
+    requirement_position_um : um; requirement_orientation_urad : urad
+    requirement_percentile : percent
+    """
+
+    name: str
+    description: str
+    source: str
+    estimate: bool
+    params: str
+    sources: dict[str, Distribution]
+    poses: str
+    workspace: np.ndarray | None
+    offsets: np.ndarray | None
+    motion_stride: int
+    elevations_deg: np.ndarray
+    vertex: np.ndarray
+    passive_rotation_compensation: bool
+    requirement_position_um: float
+    requirement_orientation_urad: float
+    requirement_percentile: float
+
+
+class _R:
+    """Typed access to one table; errors name the file and ``[table.key]``."""
+
+    def __init__(self, path: str, table: Any, name: str):
+        if not isinstance(table, dict):
+            raise ParameterError(f"{path}: [{name}] must be a table, got "
+                                 f"{type(table).__name__}")
+        self.path, self.t, self.name, self.used = path, table, name, set()
+
+    def err(self, key: str, problem: str) -> ParameterError:
+        full = f"{self.name}.{key}" if self.name else key
+        return ParameterError(f"{self.path}: [{full}] {problem}")
+
+    def has(self, key: str) -> bool:
+        return key in self.t
+
+    def raw(self, key: str, default: Any = ...) -> Any:
+        if key not in self.t:
+            if default is ...:
+                raise self.err(key, "is missing")
+            return default
+        self.used.add(key)
+        return self.t[key]
+
+    def number(self, key: str, default: Any = ..., *, low: float | None = None,
+               low_open: bool = False, high: float | None = None) -> float:
+        v = self.raw(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise self.err(key, f"must be a finite number, got {v!r}")
+        v = float(v)
+        if low is not None and (v < low or (low_open and v == low)):
+            raise self.err(key, f"must be {'>' if low_open else '>='} {low:g}, got {v:g}")
+        if high is not None and v > high:
+            raise self.err(key, f"must be <= {high:g}, got {v:g}")
+        return v
+
+    def string(self, key: str, default: Any = ..., choices: tuple[str, ...] | None = None
+               ) -> str:
+        v = self.raw(key, default)
+        if not isinstance(v, str):
+            raise self.err(key, f"must be a string, got {v!r}")
+        if choices is not None and v not in choices:
+            raise self.err(key, f"must be one of {list(choices)}, got {v!r}")
+        return v
+
+    def boolean(self, key: str, default: Any = ...) -> bool:
+        v = self.raw(key, default)
+        if not isinstance(v, bool):
+            raise self.err(key, f"must be true or false, got {v!r}")
+        return v
+
+    def array(self, key: str, shape: tuple[int | None, ...], default: Any = ...) -> np.ndarray:
+        v = self.raw(key, default)
+        try:
+            a = np.array(v, dtype=float)
+        except (TypeError, ValueError):
+            raise self.err(key, f"must be a numeric array, got {v!r}") from None
+        if a.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, a.shape,
+                                                                                 strict=True)):
+            want = "(" + ", ".join("k" if s is None else str(s) for s in shape) + ")"
+            raise self.err(key, f"must have shape {want}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise self.err(key, "must be finite")
+        return a
+
+    def sub(self, key: str, required: bool = True) -> _R | None:
+        v = self.raw(key, ... if required else None)
+        return None if v is None else _R(self.path, v,
+                                          f"{self.name}.{key}" if self.name else key)
+
+    def done(self) -> None:
+        unknown = sorted(set(self.t) - self.used)
+        if unknown:
+            raise self.err(unknown[0], f"unknown key (known: {sorted(self.used)})")
+
+
+def _distribution(r: _R, source: str) -> Distribution:
+    kind = r.string("distribution", choices=("normal", "uniform"))
+    key, other = ("sigma", "bound") if kind == "normal" else ("bound", "sigma")
+    if r.has(other):
+        raise r.err(other, f"belongs to the other distribution: a {kind} source takes "
+                           f"{key!r}")
+    scale = r.number(key, low=0.0)
+    if source in LEG_AXIS:
+        per_leg = r.boolean("per_leg", True)
+    else:
+        if r.has("per_leg"):
+            raise r.err("per_leg", f"{source} is one value for the platform, not per leg")
+        per_leg = False
+    r.done()
+    return Distribution(kind, scale, per_leg)
+
+
+def _evaluation(r: _R) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    out["poses"] = r.string("poses", "home", POSE_KINDS)
+    out["workspace"] = out["offsets"] = None
+    ws = r.sub("workspace", required=out["poses"] == "corners")
+    if ws is not None:
+        rows = []
+        for ax in _AXES:
+            lo, hi = ws.array(ax, (2,))
+            if lo > hi:
+                raise ws.err(ax, f"min {lo:g} > max {hi:g}")
+            rows.append((lo, hi))
+        ws.done()
+        out["workspace"] = np.array(rows)
+    if out["poses"] == "offsets" or r.has("offsets"):
+        out["offsets"] = r.array("offsets", (None, 6))
+        if out["offsets"].shape[0] == 0:
+            raise r.err("offsets", "needs at least one row")
+    out["motion_stride"] = int(r.number("motion_stride", 1, low=1))
+    if out["motion_stride"] != r.t.get("motion_stride", 1):
+        raise r.err("motion_stride", "must be an integer")
+    el = r.array("elevations_deg", (None,), [90.0])
+    if el.size == 0 or np.any(np.abs(el) > 90.0):
+        raise r.err("elevations_deg", "needs one or more angles in [-90, 90] deg")
+    out["elevations_deg"] = el
+    out["vertex"] = r.array("vertex", (3,), [0.0, 0.0, 0.0])
+    out["passive_rotation_compensation"] = r.boolean("passive_rotation_compensation", True)
+    r.done()
+    return out
+
+
+def load_tolerances(path: str | Path) -> ToleranceSpec:
+    """Read and validate a tolerance spec TOML file (schema in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path, the file, or the bare name of a shipped spec (``"nsrt_tolerances"``)
+
+    Returns
+    -------
+    ToleranceSpec
+
+    Raises
+    ------
+    ParameterError
+        Naming the file, the key and the problem.
+    """
+    p = Path(path)
+    if not p.exists() and not p.suffix and (MODELS_DIR / f"{p.name}.toml").exists():
+        p = MODELS_DIR / f"{p.name}.toml"
+    if not p.is_file():
+        raise ParameterError(f"{path}: tolerance spec not found")
+    try:
+        doc = tomllib.loads(p.read_bytes().decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ParameterError(f"{p}: not valid TOML: {e}") from None
+    return spec_from_dict(doc, str(p))
+
+
+def spec_from_dict(doc: dict[str, Any], path: str) -> ToleranceSpec:
+    """Validate a parsed tolerance document; ``path`` names it in errors and anchors a
+    relative ``meta.params`` path. See :func:`load_tolerances`."""
+    top = _R(path, doc, "")
+    meta = top.sub("meta")
+    name = meta.string("name")
+    description = meta.string("description", "")
+    estimate = meta.boolean("estimate", False)
+    params = meta.string("params")
+    rel = Path(path).parent / params
+    if Path(params).suffix and rel.is_file():
+        params = str(rel)
+    meta.done()
+
+    sources: dict[str, Distribution] = {}
+    src = top.sub("sources", required=False)
+    if src is not None:
+        for key in src.t:
+            if key not in SOURCES:
+                raise src.err(key, f"unknown error source (known: {list(SOURCES)})")
+            sources[key] = _distribution(src.sub(key), key)
+        src.done()
+    ev = _evaluation(top.sub("evaluation"))
+    req = top.sub("requirement")
+    spec = ToleranceSpec(
+        name=name, description=description, source=path, estimate=estimate, params=params,
+        sources={k: sources[k] for k in SOURCES if k in sources}, **ev,
+        requirement_position_um=req.number("vertex_position_um", low=0.0, low_open=True),
+        requirement_orientation_urad=req.number("orientation_urad", low=0.0, low_open=True),
+        requirement_percentile=req.number("percentile", 95.0, low=0.0, low_open=True,
+                                          high=100.0),
+    )
+    req.done()
+    top.done()
+    return spec
