@@ -233,3 +233,17 @@ def test_missing_file_and_bad_toml(tmp_path):
     f.write_text("[meta\nname = 1")
     with pytest.raises(ParameterError, match="not valid TOML"):
         load_tolerances(f)
+
+
+def test_motion_poses_follow_the_default_motion(nsrt):
+    from nsrt_sim import trajectory
+
+    d = doc()
+    d["evaluation"] = {"poses": "motion", "motion_stride": 100}
+    poses = mc.evaluation_poses(spec_from_dict(d, "t.toml"), nsrt)
+    m = trajectory.default_motion(nsrt)
+    assert len(poses.labels) == len(range(0, m.t.size, 100))
+    np.testing.assert_array_equal(poses.position, m.position[::100])
+    np.testing.assert_allclose(poses.lengths, trajectory.leg_lengths(nsrt, m.position[::100],
+                                                                     m.rotation[::100]),
+                               rtol=1e-14)
