@@ -2,7 +2,7 @@
 
 Public API: :func:`inverse_dynamics`, :func:`inverse_kinematics`, :func:`forward_kinematics`,
 :data:`VARIANTS` and the error classes. This package never imports mujoco or nsrt_sim's
-MuJoCo modules (architecture rule 1).
+MuJoCo modules (the independence rule of docs/architecture.md).
 """
 
 from .base_motion import BaseMotion, base_motion

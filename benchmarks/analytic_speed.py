@@ -1,4 +1,4 @@
-"""Samples per second of the analytic inverse dynamics (issue 2, section 7).
+"""Samples per second of the analytic inverse dynamics .
 
 Run on one core:  OMP_NUM_THREADS=1 python benchmarks/analytic_speed.py [N]
 

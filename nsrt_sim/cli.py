@@ -12,9 +12,16 @@ import math
 import sys
 from pathlib import Path
 
+from validation import engines
+
 from .params import DEFAULT_PARAMS
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+
+
+def _or(names: tuple[str, ...]) -> str:
+    """'a, b or c'."""
+    return ", ".join(names[:-1]) + " or " + names[-1] if len(names) > 1 else names[0]
 
 _EPILOG = {
     "validate": """examples:
@@ -123,10 +130,12 @@ def build_parser() -> argparse.ArgumentParser:
     _add_motion(p, elevation=False, choices=("default", "static"))
     p.add_argument("--engine", default="analytic", choices=("analytic", "mujoco", "both"),
                    help="engine(s) (default: %(default)s)")
-    p.add_argument("--analytic-variant", default="exact", metavar="VARIANT",
-                   help="simplified, complete, exact or exact_ups (default: %(default)s)")
-    p.add_argument("--mujoco-variant", default="upu", metavar="VARIANT",
-                   help="upu or ups (default: %(default)s)")
+    p.add_argument("--analytic-variant", default=engines.DEFAULT_VARIANT["analytic"],
+                   metavar="VARIANT",
+                   help=f"{_or(engines.ANALYTIC_VARIANTS)} (default: %(default)s)")
+    p.add_argument("--mujoco-variant", default=engines.DEFAULT_VARIANT["mujoco-inverse"],
+                   metavar="VARIANT",
+                   help=f"{_or(engines.MUJOCO_VARIANTS)} (default: %(default)s)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="worker processes (default: %(default)s)")
     p.add_argument("--rating", type=float, default=None, metavar="N",
@@ -143,19 +152,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/inspect", metavar="DIR",
                    help="output folder (default: %(default)s)")
     _add_motion(p)
-    p.add_argument("--variant", default="exact", choices=("exact", "exact_ups"),
+    p.add_argument("--variant", default=engines.DEFAULT_VARIANT["analytic"],
+                   choices=tuple(engines.MUJOCO_EQUIVALENT),
                    help="analytic variant; compared with MuJoCo upu / ups (default: %(default)s)")
     p.add_argument("--no-forward", action="store_true", help="skip the forward simulation")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
 
     p = cmd("simulate", "run one motion through one engine; write the time series as CSV")
     _add_params(p)
-    p.add_argument("--engine", default="analytic",
-                   choices=("analytic", "mujoco-inverse", "mujoco-forward"),
+    p.add_argument("--engine", default="analytic", choices=tuple(engines.VARIANTS),
                    help="engine (default: %(default)s)")
     p.add_argument("--variant", default=None,
-                   help="analytic: simplified, complete, exact, exact_ups; MuJoCo: upu, ups "
-                        "(default: exact / upu)")
+                   help=f"analytic: {', '.join(engines.ANALYTIC_VARIANTS)}; MuJoCo: "
+                        f"{', '.join(engines.MUJOCO_VARIANTS)} (default: "
+                        f"{engines.DEFAULT_VARIANT['analytic']} / "
+                        f"{engines.DEFAULT_VARIANT['mujoco-inverse']})")
     _add_motion(p)
     p.add_argument("--out", default="out/simulate", metavar="DIR",
                    help="output folder for SET-ENGINE-VARIANT.csv, SET the parameter set's "
@@ -165,7 +176,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = cmd("model", "write the MuJoCo model (MJCF) of a parameter set")
     _add_params(p)
-    p.add_argument("--variant", default="upu", choices=("upu", "ups"),
+    p.add_argument("--variant", default=engines.DEFAULT_VARIANT["mujoco-inverse"],
+                   choices=engines.MUJOCO_VARIANTS,
                    help="upu: U-joints at both ends + piston spin; ups: ball top joint "
                         "(default: %(default)s)")
     g = p.add_mutually_exclusive_group()
@@ -280,7 +292,6 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from nsrt_sim import result_io
     from nsrt_sim.params import load_params
-    from validation import engines
 
     variant = engines.check_variant(args.engine, args.variant)
     params = load_params(args.params)
@@ -300,7 +311,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_model(args: argparse.Namespace) -> int:
     from nsrt_sim.params import load_params
-    from validation import engines
 
     params = load_params(args.params)
     path = (Path(args.output) if args.output

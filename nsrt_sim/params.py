@@ -1,5 +1,7 @@
 """Platform parameter sets: loading and validating ``models/*.toml`` (pure numpy).
 
+One reader per TOML table (``_read_meta``, ``_read_joints`` ... ``_read_focus_correction``).
+
 The TOML schema is documented inside the shipped files (``models/nsrt.toml``,
 ``models/tsai2000.toml``). Every error names the file, the key and the problem, and is a
 :class:`ParameterError`. Loaded parameters are frozen dataclasses holding read-only arrays.
@@ -25,8 +27,17 @@ import numpy as np
 
 from .rotations import rpy_to_matrix
 
-#: Folder of the shipped parameter sets.
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+
+def _models_dir() -> Path:
+    """The shipped parameter sets: the repository's top-level ``models/``, which an
+    installed package carries as ``nsrt_sim/models`` (pyproject.toml maps it there)."""
+    here = Path(__file__).resolve().parent
+    packaged = here / "models"
+    return packaged if packaged.is_dir() else here.parent / "models"
+
+
+#: Folder of the shipped parameter sets (and of the committed MJCF models).
+MODELS_DIR = _models_dir()
 #: The default parameter set.
 DEFAULT_PARAMS = MODELS_DIR / "nsrt.toml"
 
@@ -200,7 +211,7 @@ class PlatformParams:
     def fixed_mount(self) -> bool:
         """True for a fixed base (:class:`FixedMount`), False for an :class:`ElevationMount`.
 
-        The one test of the mount type: code branches on this, never on ``isinstance``.
+        The one test of the mount type: code outside this module branches on this.
         """
         return isinstance(self.mount, FixedMount)
 
@@ -453,16 +464,49 @@ def load_params(path: str | Path = DEFAULT_PARAMS) -> PlatformParams:
 
 
 def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
+    """Read the tables in a fixed order (the first bad key is the one reported)."""
     top = _Reader(path, doc, "")
-    meta = top.sub("meta")
+    name, description, estimate = _read_meta(top.sub("meta"))
+    geo = top.sub("geometry")
+    b, a = _read_joints(geo)
+    home = top.sub("home")
+    p0, rpy0, R0 = _read_home(home, geo, b, a)
+    legs = p0 + a @ R0.T - b  # home leg vectors in B
+    h1, h4 = _read_axes(geo, legs, R0)
+    lmin, lmax = _read_stroke(top.sub("stroke"), home, np.linalg.norm(legs, axis=1))
+    platform = _read_platform(top.sub("platform"))
+    cyl = _leg_body(top.sub("cylinder"), "com_from_base_joint", float(lmax.max()))
+    pis = _leg_body(top.sub("piston"), "com_from_platform_joint", float(lmax.max()))
+    yoke = _read_yoke(top.sub("yoke"))
+    mount = _read_mount(top.sub("mount"))
+    default_motion = _read_default_motion(top.sub("default_motion"), mount)
+    fs, fcos = _read_focus_correction(top.sub("focus_correction", required=False))
+    top.check_unknown()
+    return PlatformParams(
+        name=name, description=description, source=path, sha256=sha, estimate=estimate,
+        base_joints=_ro(b), platform_joints=_ro(a), base_axes=_ro(h1), platform_axes=_ro(h4),
+        platform=RigidBody(platform.mass, _ro(platform.com), _ro(platform.inertia)),
+        cylinder=cyl, piston=pis,
+        yoke=RigidBody(yoke.mass, _ro(yoke.com), _ro(yoke.inertia)),
+        home_position=_ro(p0), home_rpy=_ro(rpy0), home_rotation=_ro(R0),
+        leg_length_min=_ro(lmin), leg_length_max=_ro(lmax), mount=mount,
+        default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos),
+    )
+
+
+def _read_meta(meta: _Reader) -> tuple[str, str, bool]:
+    """[meta]: name, description, estimate."""
     name = meta.string("name")
     description = meta.string("description", "")
     estimate = meta.raw("estimate", False)
     if not isinstance(estimate, bool):
         raise meta.err("estimate", "must be true or false")
     meta.check_unknown()
+    return name, description, estimate
 
-    geo = top.sub("geometry")
+
+def _read_joints(geo: _Reader) -> tuple[np.ndarray, np.ndarray]:
+    """[geometry] joint centres: (6, 3) m b_i in B and a_i in P (lists or circles)."""
     if geo.has("base_joints"):
         b = geo.array("base_joints", (6, 3))
     else:
@@ -474,14 +518,18 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     _check_separation(geo, "base_joints" if geo.has("base_joints") else "base_angles_deg", b)
     _check_separation(geo, "platform_joints" if geo.has("platform_joints")
                       else "platform_angles_deg", a)
+    return b, a
 
-    home = top.sub("home")
+
+def _read_home(home: _Reader, geo: _Reader, b: np.ndarray,
+               a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """[home]: position (3,) m, orientation (3,) rad and (3, 3) platform2base; the home
+    legs must have a length and J_p must be well conditioned there (:func:`home_condition`)."""
     p0 = home.array("position", (3,))
     rpy0 = home.array("orientation_rpy", (3,))
     R0 = rpy_to_matrix(rpy0)
     home.check_unknown()
-    legs = p0 + a @ R0.T - b
-    l0 = np.linalg.norm(legs, axis=1)
+    l0 = np.linalg.norm(p0 + a @ R0.T - b, axis=1)
     if np.any(l0 < 1e-6):
         raise home.err("position", f"home leg {int(np.argmin(l0)) + 1} has zero length")
     cond = home_condition(b, a, p0, R0)
@@ -489,17 +537,26 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         keys = [k for k in ("base_joints", "base_radius", "base_angles_deg", "platform_joints",
                             "platform_radius", "platform_angles_deg") if geo.has(k)]
         raise ParameterError(
-            f"{path}: [geometry] the geometry is singular at the home pose: condition number "
-            f"of the platform Jacobian J_p (rows [s_i, (R a_i) x s_i]) is {cond:.3g}, above "
-            f"the limit {MAX_HOME_CONDITION:.0e}; check "
+            f"{home.path}: [geometry] the geometry is singular at the home pose: condition "
+            f"number of the platform Jacobian J_p (rows [s_i, (R a_i) x s_i]) is {cond:.3g}, "
+            f"above the limit {MAX_HOME_CONDITION:.0e}; check "
             + ", ".join(f"geometry.{k}" for k in keys)
             + " and home.position, home.orientation_rpy (e.g. all legs parallel, or equal "
             "joint circles with the platform turned 90 deg)")
+    return p0, rpy0, R0
+
+
+def _read_axes(geo: _Reader, legs: np.ndarray, R0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """[geometry] U-joint axes: h1 (6, 3) in B and h4 (6, 3) in P, unit."""
     h1 = _axes(geo, "base_joint_axes", legs)
     h4 = _axes(geo, "platform_joint_axes", legs @ R0)  # home legs in platform coordinates
     geo.check_unknown()
+    return h1, h4
 
-    st = top.sub("stroke")
+
+def _read_stroke(st: _Reader, home: _Reader,
+                 l0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """[stroke]: (6,) m leg length limits, which must contain the home lengths ``l0``."""
     if not (st.has("half_range") or st.has("min_length") or st.has("max_length")):
         raise st.err("half_range", "is missing: give half_range, or min_length and max_length"
                      + st._misspelt_hint("half_range"))
@@ -522,24 +579,30 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         i = bad[0]
         raise home.err("position", f"home pose is outside the stroke: leg {i + 1} length "
                        f"{l0[i]:.6g} m not in [{lmin[i]:.6g}, {lmax[i]:.6g}] m")
+    return lmin, lmax
 
-    pl = top.sub("platform")
+
+def _read_platform(pl: _Reader) -> RigidBody:
+    """[platform]: mass kg, com (3,) m in P, inertia (3, 3) kg m^2 about the CoM."""
     platform = RigidBody(pl.number("mass", positive=True), pl.array("com", (3,)),
                          pl.array("inertia", (3, 3)))
     _check_inertia(pl, "inertia", platform.inertia)
     pl.check_unknown()
+    return platform
 
-    cyl = _leg_body(top.sub("cylinder"), "com_from_base_joint", float(lmax.max()))
-    pis = _leg_body(top.sub("piston"), "com_from_platform_joint", float(lmax.max()))
 
-    yk = top.sub("yoke")
+def _read_yoke(yk: _Reader) -> RigidBody:
+    """[yoke]: mass kg (may be 0 with zero inertia), inertia (3, 3) kg m^2 in P axes."""
     yoke = RigidBody(yk.number("mass", nonneg=True), np.zeros(3), yk.array("inertia", (3, 3)))
     _check_inertia(yk, "inertia", yoke.inertia, allow_zero=True)
     if (yoke.mass == 0) != (not np.any(yoke.inertia)):
         raise yk.err("mass", "a massless yoke must have zero inertia and vice versa")
     yk.check_unknown()
+    return yoke
 
-    mt = top.sub("mount")
+
+def _read_mount(mt: _Reader) -> FixedMount | ElevationMount:
+    """[mount]: type "fixed" (gravity vector in B) or "elevation" (axis, limits, gravity)."""
     mtype = mt.string("type")
     if mtype == "fixed":
         mount: FixedMount | ElevationMount = FixedMount(_ro(mt.array("gravity_vector", (3,))))
@@ -560,8 +623,12 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     else:
         raise mt.err("type", f"must be \"fixed\" or \"elevation\", got {mtype!r}")
     mt.check_unknown()
+    return mount
 
-    dm = top.sub("default_motion")
+
+def _read_default_motion(dm: _Reader, mount: FixedMount | ElevationMount) -> SinusoidSpec:
+    """[default_motion]: per-axis sinusoid (amplitude, frequency Hz, phase rad), duration s,
+    sample rate Hz and, for an elevation mount only, the elevation (deg in the file)."""
     amp = dm.array("amplitude", (6,))
     freq = dm.array("frequency", (6,))
     if np.any(freq < 0):
@@ -569,7 +636,7 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     phase = dm.array("phase", (6,), default=[0.0] * 6)
     dur = dm.number("duration", positive=True)
     rate = dm.number("sample_rate", positive=True)
-    if mtype == "elevation":
+    if isinstance(mount, ElevationMount):
         el = math.radians(dm.number("elevation_deg"))
         if not (mount.elevation_min - 1e-12 <= el <= mount.elevation_max + 1e-12):
             raise dm.err("elevation_deg", "outside the mount's elevation limits")
@@ -578,23 +645,13 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         if dm.has("elevation_deg"):
             raise dm.err("elevation_deg", "a fixed mount has no elevation")
     dm.check_unknown()
-    default_motion = SinusoidSpec(_ro(amp), _ro(freq), _ro(phase), dur, rate, el)
+    return SinusoidSpec(_ro(amp), _ro(freq), _ro(phase), dur, rate, el)
 
-    fc = top.sub("focus_correction", required=False)
-    if fc is not None:
-        fs, fcos = fc.array("sin_coeff", (3,)), fc.array("cos_coeff", (3,))
-        fc.check_unknown()
-    else:
-        fs, fcos = np.zeros(3), np.zeros(3)
-    top.check_unknown()
 
-    return PlatformParams(
-        name=name, description=description, source=path, sha256=sha, estimate=estimate,
-        base_joints=_ro(b), platform_joints=_ro(a), base_axes=_ro(h1), platform_axes=_ro(h4),
-        platform=RigidBody(platform.mass, _ro(platform.com), _ro(platform.inertia)),
-        cylinder=cyl, piston=pis,
-        yoke=RigidBody(yoke.mass, _ro(yoke.com), _ro(yoke.inertia)),
-        home_position=_ro(p0), home_rpy=_ro(rpy0), home_rotation=_ro(R0),
-        leg_length_min=_ro(lmin), leg_length_max=_ro(lmax), mount=mount,
-        default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos),
-    )
+def _read_focus_correction(fc: _Reader | None) -> tuple[np.ndarray, np.ndarray]:
+    """[focus_correction] (optional): sin and cos coefficients (3,) m; zero when absent."""
+    if fc is None:
+        return np.zeros(3), np.zeros(3)
+    fs, fcos = fc.array("sin_coeff", (3,)), fc.array("cos_coeff", (3,))
+    fc.check_unknown()
+    return fs, fcos

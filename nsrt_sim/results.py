@@ -1,6 +1,7 @@
 """The one result type both engines return (pure numpy).
 
-Field names, units, frames and sign conventions are shared (shared/architecture.md, rule 2).
+Field names, units, frames and sign conventions are shared (one result type for both
+engines, docs/architecture.md).
 A field an engine cannot produce is ``None``, never silently zero.
 
 Conventions

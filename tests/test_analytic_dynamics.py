@@ -123,13 +123,13 @@ def test_power_balance_tsai_fixed_mount(tsai):
         de = sum(wk * mechanical_energy(tsai, mk(t + (k - 4) * h), variant)
                  for k, wk in enumerate(FD8) if wk) / h
         assert_allclose(p_in, de, rtol=0, atol=1e-9 * np.max(np.abs(p_in)))
-        assert res.drive_torque is None  # fixed mount: no drives (rule 2: absent, not zero)
+        assert res.drive_torque is None  # fixed mount: no drives (absent, not zero)
     assert len(m) == 401
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_drive_torque_none_for_fixed_mount_finite_for_elevation_mount(nsrt, tsai, variant):
-    """Rule 2: a fixed mount has no drives (None); an elevation mount has both (N, 2)."""
+    """Absent, not zero: a fixed mount has no drives (None); an elevation mount has both (N, 2)."""
     fixed = inverse_dynamics(tsai, default_motion(tsai, duration=0.2), variant)
     assert fixed.drive_torque is None
     assert fixed.elevation_torque is None and fixed.azimuth_torque is None

@@ -144,7 +144,7 @@ def test_tsai_statics_match_virtual_work(tsai, variant):
     total = tsai.platform.mass + 6 * (tsai.cylinder.mass + tsai.piston.mass + stand_in)
     assert_allclose(res.base_joint_force.sum(1), np.broadcast_to(-total * g, (12, 3)),
                     rtol=0, atol=1e-9 * total * 9.81)
-    assert res.drive_torque is None  # fixed mount: no drives (rule 2: absent, not zero)
+    assert res.drive_torque is None  # fixed mount: no drives (absent, not zero)
 
 
 def test_nsrt_static_forces_linear_in_sin_cos_elevation(nsrt):
@@ -394,7 +394,7 @@ def test_leg_newton_from_base_and_top_reactions(tsai, variant):
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_drive_torque_none_for_fixed_mount_finite_for_elevation_mount(nsrt, tsai, variant):
-    """Rule 2: a fixed mount has no drives (None); an elevation mount has both (N, 2).
+    """Absent, not zero: a fixed mount has no drives (None); an elevation mount has both (N, 2).
 
     More than one CHUNK of samples, so the chunk concatenation meets the None too.
     """

@@ -1,4 +1,4 @@
-"""Forward simulation under feed-forward + PD (nsrt_sim/simulate.py), issue 3 section 3.
+"""Forward simulation under feed-forward + PD (nsrt_sim/multibody/forward.py).
 
 Reference values come from the exact closed-chain inverse (driver.inverse, an independent
 computation without soft constraints), from Newton's law for the platform at rest, and from
@@ -16,7 +16,7 @@ from nsrt_sim import driver, trajectory
 from nsrt_sim.driver import SimulationError, SimulationOptionError, simulate
 from nsrt_sim.multibody.control import hermite, spline, step_grid
 
-#: Issue 3 targets.
+#: Tracking and force targets of the forward simulation (docs/architecture.md).
 POS_TOL = 1e-5  # m
 ORI_TOL = 1e-5  # rad
 FORCE_REL_TOL = 1e-3  # of the peak exact actuator force
@@ -105,11 +105,11 @@ def test_tsai_fixed_mount(tsai):
     assert res.position_error.max() < POS_TOL
     assert res.orientation_error.max() < ORI_TOL
     assert_allclose(res.actuator_force, inv.actuator_force, rtol=0, atol=1e-2 * peak)
-    assert res.drive_torque is None  # fixed mount: no drives (rule 2: absent, not zero)
+    assert res.drive_torque is None  # fixed mount: no drives (absent, not zero)
 
 
 def test_drive_torque_none_for_fixed_mount_finite_for_elevation_mount(nsrt_run, tsai):
-    """Rule 2: a fixed mount has no drives (None); an elevation mount has both (N, 2)."""
+    """Absent, not zero: a fixed mount has no drives (None); an elevation mount has both (N, 2)."""
     motion, _, res = nsrt_run
     assert res.drive_torque.shape == (len(motion), 2)
     assert np.all(np.isfinite(res.drive_torque))

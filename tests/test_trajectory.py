@@ -628,7 +628,7 @@ def test_fixed_mount_rejects_base_motion():
     m = tr.static(TSAI, t)
     rate = np.zeros(11)
     rate[4] = 1e-3
-    bad = Motion(**{k: getattr(m, k) for k in tr._ARRAY_FIELDS if k != "azimuth_rate"},
+    bad = Motion(**{k: getattr(m, k) for k in tr.ARRAY_FIELDS if k != "azimuth_rate"},
                  azimuth_rate=rate, name="hand-made")
     with pytest.raises(MotionError, match=r"hand-made: a fixed mount \(tsai2000\) cannot have "
                                           r"elevation or azimuth motion \(nonzero at t = 0.4 s\)"):
@@ -663,7 +663,7 @@ def test_bad_shapes_and_arguments():
     with pytest.raises(MotionError, match="rate .* and acc .* must be > 0"):
         tr.slew(NSRT, 0.2, 0.3, rate=0.0)
     m = tr.static(NSRT, t, elevation=0.5)
-    kw = {k: getattr(m, k) for k in tr._ARRAY_FIELDS}
+    kw = {k: getattr(m, k) for k in tr.ARRAY_FIELDS}
     with pytest.raises(MotionError, match=r"Motion.position must have shape \(11, 3\)"):
         Motion(**{**kw, "position": np.zeros((11, 2))})
     with pytest.raises(MotionError, match="Motion.velocity contains non-finite"):
@@ -677,7 +677,7 @@ def test_bad_shapes_and_arguments():
 def test_to_csv_rejects_rpy_singularity(tmp_path):
     m = tr.static(TSAI, [0.0])
     R = rpy_to_matrix(np.array([0.0, np.pi / 2, 0.0]))[None]
-    kw = {k: getattr(m, k) for k in tr._ARRAY_FIELDS}
+    kw = {k: getattr(m, k) for k in tr.ARRAY_FIELDS}
     with pytest.raises(MotionError, match=r"pitch at t = 0 s is at \+-90 deg"):
         tr.to_csv(Motion(**{**kw, "rotation": R}, name="m"), tmp_path / "x.csv")
 

@@ -107,7 +107,7 @@ def test_csv_round_trip_and_unit_headers(tmp_path):
 
 
 def test_fixed_mount_drive_torque_absent_in_csv_and_compare(tmp_path):
-    """Rule 2: no drive torque (fixed mount) -> no drive columns, None back, n/a compare."""
+    """No drive torque (fixed mount) -> no drive columns, None back, n/a compare."""
     res = _result(drive_torque=None)
     assert res.elevation_torque is None and res.azimuth_torque is None
     p = result_io.write_csv(tmp_path / "fixed.csv", res)

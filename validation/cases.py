@@ -20,20 +20,22 @@ from . import motions
 
 TSAI_PARAMS = MODELS_DIR / "tsai2000.toml"
 
-#: Two exact closed-chain inverse dynamics of one mechanism differ by round-off only; issue 4
-#: asks for <= 1e-8 of the peak (leaves ~1e6 x eps for the closure solve and assembly).
+#: Two exact closed-chain inverse dynamics of one mechanism differ by round-off only: <= 1e-8
+#: of the peak (leaves ~1e6 x eps for the closure solve and assembly; docs/architecture.md,
+#: validation targets).
 TOL_INVERSE = 1e-8
-#: Forward simulation with soft closures (solimp 0.9999) and PD tracking: issue 3/4 target.
+#: Forward simulation with soft closures (solimp 0.9999) and PD tracking: forces within 0.1 %
+#: of the peak (docs/architecture.md, validation targets).
 TOL_FORWARD = 1e-3
-#: Tracking targets of the forward simulation (issue 3), m and rad.
+#: Tracking targets of the forward simulation, m and rad (docs/architecture.md).
 TOL_TRACK_POSITION = 1e-5
 TOL_TRACK_ORIENTATION = 1e-5
 
 REASON_INVERSE = ("independent exact inverse dynamics of the same mechanism: only round-off "
-                  "may differ (issue 4: <= 1e-8 of peak)")
+                  "may differ (<= 1e-8 of peak)")
 REASON_FORWARD = ("forward simulation under PD + feed-forward with stiff soft closures "
-                  "(issue 3/4: forces within 0.1 % of peak)")
-REASON_TRACK = "tracking target of the forward simulation (issue 3)"
+                  "(forces within 0.1 % of peak)")
+REASON_TRACK = "tracking target of the forward simulation"
 
 #: Forward-simulation timestep (s) per parameter set, where it differs from the engine's
 #: default (1 ms). Tsai's motion (3 rad/s, 0.2 m amplitude: ~20x NSRT's accelerations) on
@@ -199,7 +201,7 @@ _PAIRS = (("exact", "upu"), ("exact_ups", "ups"))
 def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case]:
     """Cases for one parameter set (elevation cases only for an elevation mount)."""
     tag = params.name
-    el = motions.has_elevation(params)
+    el = not params.fixed_mount
     out: list[Case] = []
     e_def = None if not el else float(np.degrees(params.default_motion.elevation))
     default = MotionSpec("default", e_def)

@@ -1,4 +1,5 @@
-"""Comparing two Results field by field (rule 2: by name; a missing field is "n/a", not zero).
+"""Comparing two Results field by field (by name; a missing field is "n/a", not
+zero: one result type for both engines, docs/architecture.md).
 
 All errors are max |test - reference| over samples (and legs/components), in the field's
 unit, and relative to the reference field's peak |value| (max over everything).

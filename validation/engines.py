@@ -9,7 +9,8 @@ Engines
 - ``mujoco-forward``: :func:`nsrt_sim.driver.simulate` (variants upu, ups), forward
   simulation under PD + feed-forward.
 
-Engines are imported on first use (importing ``validation`` does not load MuJoCo). Tests may
+Engines are imported on first use (importing ``validation`` does not load MuJoCo: the MuJoCo
+variant names come from the pure-Python :mod:`nsrt_sim.multibody.names`). Tests may
 register replacements with :func:`register`.
 """
 
@@ -21,19 +22,23 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from analytic.dynamics import VARIANTS as ANALYTIC_VARIANTS
+from nsrt_sim.multibody.names import DEFAULT_VARIANT as MUJOCO_DEFAULT_VARIANT
+from nsrt_sim.multibody.names import VARIANTS as MUJOCO_VARIANTS
 from nsrt_sim.params import PlatformParams
 from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
-ANALYTIC_VARIANTS = ("simplified", "complete", "exact", "exact_ups")
-MUJOCO_VARIANTS = ("upu", "ups")
+# The variant names come from the engines (analytic.VARIANTS, nsrt_sim.multibody.names);
+# the command line takes its choices from here.
 VARIANTS: dict[str, tuple[str, ...]] = {
     "analytic": ANALYTIC_VARIANTS,
     "mujoco-inverse": MUJOCO_VARIANTS,
     "mujoco-forward": MUJOCO_VARIANTS,
 }
 #: Default variant per engine: the real mechanism (6-UPU).
-DEFAULT_VARIANT = {"analytic": "exact", "mujoco-inverse": "upu", "mujoco-forward": "upu"}
+DEFAULT_VARIANT = {"analytic": "exact", "mujoco-inverse": MUJOCO_DEFAULT_VARIANT,
+                   "mujoco-forward": MUJOCO_DEFAULT_VARIANT}
 #: The MuJoCo model variant that realises each analytic variant's mechanism, if any.
 MUJOCO_EQUIVALENT = {"exact": "upu", "exact_ups": "ups"}
 
@@ -44,8 +49,7 @@ class EngineError(ValueError):
     """Unknown engine or variant."""
 
 
-# engine -> (module, function name). The forward simulation is public as
-# nsrt_sim.driver.simulate (issue 3).
+# engine -> (module, function name): the public entry points of the two engines.
 _TARGETS = {
     "analytic": ("analytic", "inverse_dynamics"),
     "mujoco-inverse": ("nsrt_sim.driver", "inverse"),

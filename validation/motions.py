@@ -16,21 +16,16 @@ from __future__ import annotations
 import numpy as np
 
 from nsrt_sim import trajectory
-from nsrt_sim.params import ElevationMount, FixedMount, PlatformParams
+from nsrt_sim.params import PlatformParams
 from nsrt_sim.trajectory import Motion, MotionError
 
 MOTIONS = ("default", "static", "slew")
 
 
-def has_elevation(params: PlatformParams) -> bool:
-    """True for an elevation mount."""
-    return isinstance(params.mount, ElevationMount)
-
-
 def check_elevation(params: PlatformParams, elevation: float | None, where: str = "") -> None:
     """Raise MotionError if ``elevation`` (rad) is outside the mount limits or not allowed."""
     at = f" ({where})" if where else ""
-    if isinstance(params.mount, FixedMount):
+    if params.fixed_mount:
         if elevation is not None:
             raise MotionError(f"parameter set {params.name} has a fixed mount: it takes no "
                               f"elevation{at}")
@@ -84,7 +79,7 @@ def make_motion(params: PlatformParams, name: str, elevation: float | None = Non
         m = trajectory.static(params, t, elevation=el)
         return _renamed(m, "static at home")
     if name == "slew":
-        if not has_elevation(params):
+        if params.fixed_mount:
             raise MotionError(f"parameter set {params.name} has a fixed mount: no slew")
         mt = params.mount
         start = mt.elevation_min if elevation is None else elevation
@@ -120,7 +115,7 @@ def static_elevations(params: PlatformParams, elevations: np.ndarray) -> Motion:
         check_elevation(params, float(x))
     one = trajectory.static(params, np.zeros(1), elevation=float(e[0]))
     n = e.size
-    kw = {k: np.repeat(getattr(one, k), n, axis=0) for k in trajectory._ARRAY_FIELDS}
+    kw = {k: np.repeat(getattr(one, k), n, axis=0) for k in trajectory.ARRAY_FIELDS}
     kw["t"] = np.arange(n, dtype=float)
     kw["elevation"] = e
     m = Motion(**kw, name="static elevations")
@@ -148,11 +143,11 @@ def hold_base(motion: Motion) -> Motion:
     The gravity-only model of the moving base: elevation and azimuth are kept sample by
     sample, their rates and accelerations are set to zero.
     """
-    kw = {k: getattr(motion, k) for k in trajectory._ARRAY_FIELDS}
+    kw = {k: getattr(motion, k) for k in trajectory.ARRAY_FIELDS}
     z = np.zeros(len(motion))
     kw.update(elevation_rate=z, elevation_acc=z, azimuth_rate=z, azimuth_acc=z)
     return Motion(**kw, name=motion.name + " (base held)")
 
 
 def _renamed(m: Motion, name: str) -> Motion:
-    return Motion(**{k: getattr(m, k) for k in trajectory._ARRAY_FIELDS}, name=name)
+    return Motion(**{k: getattr(m, k) for k in trajectory.ARRAY_FIELDS}, name=name)

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from nsrt_sim import plots, result_io, trajectory
-from nsrt_sim.params import FixedMount, PlatformParams, load_params
+from nsrt_sim.params import PlatformParams, load_params
 from nsrt_sim.trajectory import Motion, MotionError
 
 from . import engines, motions
@@ -131,7 +131,7 @@ def parse_elevations(spec: str | None, params: PlatformParams) -> np.ndarray:
     None gives 5..90 deg in 5 deg steps within the mount limits. Raises SweepError for a
     malformed list, a fixed mount, or an elevation outside the mount limits.
     """
-    if isinstance(params.mount, FixedMount):
+    if params.fixed_mount:
         raise SweepError(f"parameter set {params.name} has a fixed mount: nothing to sweep")
     lo, hi = np.degrees(params.mount.elevation_min), np.degrees(params.mount.elevation_max)
     if spec is None:

@@ -1,191 +1,16 @@
-"""Trajectories: platform motion relative to the base, and the motion of the base (pure numpy).
+"""Trajectory constructors: rest, sinusoids, point-to-point moves, elevation slews.
 
-A :class:`Motion` holds N time samples with *analytic* first and second derivatives.
-Platform pose is relative to the base frame B (``platform2base``): position p (m),
-rotation R, velocity v (m/s), angular velocity w (rad/s), accelerations (m/s^2, rad/s^2),
-all in base coordinates. The base motion is the elevation E and azimuth A of the mount
-(rad) with their rates and accelerations.
-
-Constructors (all return a checked :class:`Motion`):
-
-- :func:`static` — rest at a pose (default home), constant or sinusoidal base angles;
-- :func:`sinusoid` — ``pose(t) = home + amplitude sin(2 pi f t + phase)`` per axis;
-- :func:`default_motion` — the parameter file's ``[default_motion]`` sinusoid;
-- :func:`min_jerk` — point-to-point, quintic blend, rotation about one fixed axis;
-- :func:`slew` — trapezoidal elevation slew, platform on the focus-correction curve;
-- :func:`from_csv` / :func:`to_csv` — poses from/to CSV, derivatives by a quintic spline.
-
-Poses given as 6-vectors are x, y, z (m) and roll, pitch, yaw (rad) with
-``R = Rz(yaw) Ry(pitch) Rx(roll)`` (rotations about the fixed base axes x, then y, then z).
-Base angles (``elevation=``, ``azimuth=``) are a constant (rad) or a triple (mean rad,
-amplitude rad, frequency Hz) for ``mean + amplitude sin(2 pi f t)``; azimuth None means 0.
-
-Constructors check the motion against the parameter set (leg stroke, mount limits) with
-:func:`check_motion` and raise :class:`MotionError` naming the time and the leg.
+Every constructor returns a :class:`~.motion.Motion` checked with
+:func:`~.motion.check_motion` (see :mod:`nsrt_sim.trajectory` for the conventions).
 """
 
 from __future__ import annotations
 
-import warnings
-from dataclasses import dataclass
-from pathlib import Path
-
 import numpy as np
 
-from .params import ElevationMount, FixedMount, PlatformParams
-from .rotations import rpy_rates_to_angular, rpy_to_matrix
-
-
-class MotionError(ValueError):
-    """A motion is malformed or leaves the stroke or the mount limits."""
-
-
-@dataclass(frozen=True)
-class Motion:
-    """Sampled platform and base motion with analytic derivatives.
-
-    Attributes
-    ----------
-    t : (N,) s, strictly increasing
-    position, velocity, acceleration : (N, 3) m, m/s, m/s^2; platform origin in B
-    rotation : (N, 3, 3) platform2base
-    angular_velocity, angular_acceleration : (N, 3) rad/s, rad/s^2, in B, relative to B
-    elevation, elevation_rate, elevation_acc : (N,) rad, rad/s, rad/s^2 (zero: fixed mount)
-    azimuth, azimuth_rate, azimuth_acc : (N,) rad, rad/s, rad/s^2
-    name : str, a short description
-    """
-
-    t: np.ndarray
-    position: np.ndarray
-    rotation: np.ndarray
-    velocity: np.ndarray
-    angular_velocity: np.ndarray
-    acceleration: np.ndarray
-    angular_acceleration: np.ndarray
-    elevation: np.ndarray
-    elevation_rate: np.ndarray
-    elevation_acc: np.ndarray
-    azimuth: np.ndarray
-    azimuth_rate: np.ndarray
-    azimuth_acc: np.ndarray
-    name: str = "motion"
-
-    def __post_init__(self) -> None:
-        t = np.asarray(self.t)
-        n = t.shape[0] if t.ndim == 1 else -1
-        if n < 1:
-            raise MotionError("t must be a non-empty 1-D array of sample times (s)")
-        shapes = {"position": (n, 3), "rotation": (n, 3, 3), "velocity": (n, 3),
-                  "angular_velocity": (n, 3), "acceleration": (n, 3),
-                  "angular_acceleration": (n, 3), "elevation": (n,), "elevation_rate": (n,),
-                  "elevation_acc": (n,), "azimuth": (n,), "azimuth_rate": (n,),
-                  "azimuth_acc": (n,)}
-        for k, shape in shapes.items():
-            a = np.array(getattr(self, k), dtype=float)
-            if a.shape != shape:
-                raise MotionError(f"Motion.{k} must have shape {shape}, got {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise MotionError(f"Motion.{k} contains non-finite values")
-            a.flags.writeable = False
-            object.__setattr__(self, k, a)
-        t = np.array(t, dtype=float)
-        if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-            raise MotionError("t must be finite and strictly increasing")
-        t.flags.writeable = False
-        object.__setattr__(self, "t", t)
-
-    def __len__(self) -> int:
-        return self.t.shape[0]
-
-    @property
-    def moving_base(self) -> bool:
-        """True if the base turns (nonzero elevation/azimuth rate or acceleration)."""
-        return bool(np.any(self.elevation_rate) or np.any(self.elevation_acc)
-                    or np.any(self.azimuth_rate) or np.any(self.azimuth_acc))
-
-    def select(self, index: np.ndarray | slice) -> Motion:
-        """A motion with the samples ``index`` (a slice or index array)."""
-        kw = {k: getattr(self, k)[index] for k in _ARRAY_FIELDS}
-        return Motion(**kw, name=self.name)
-
-
-_ARRAY_FIELDS = ("t", "position", "rotation", "velocity", "angular_velocity", "acceleration",
-                 "angular_acceleration", "elevation", "elevation_rate", "elevation_acc",
-                 "azimuth", "azimuth_rate", "azimuth_acc")
-#: Names of the array fields of :class:`Motion`, in constructor order (public alias).
-ARRAY_FIELDS = _ARRAY_FIELDS
-
-
-# --------------------------------------------------------------------------- checks
-
-def leg_lengths(params: PlatformParams, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-    """Leg lengths (N, 6) m for poses (N, 3), (N, 3, 3)."""
-    d = (position[:, None, :] + np.einsum("nij,kj->nki", rotation, params.platform_joints)
-         - params.base_joints[None])
-    return np.linalg.norm(d, axis=-1)
-
-
-def check_motion(params: PlatformParams, motion: Motion) -> Motion:
-    """Raise :class:`MotionError` if the motion leaves the stroke or the mount limits.
-
-    Checks, in this order: rotation matrices orthonormal (to 1e-8), every leg length within
-    ``[leg_length_min, leg_length_max]`` (to 1e-9 m), no base motion for a fixed mount,
-    elevation within the mount's limits, |elevation rate| and |elevation acceleration| within
-    the mount's maxima (to 1e-9 relative). The message names the motion, the first offending
-    time and, for the stroke, the leg (1-based).
-
-    Returns the motion unchanged, so constructors can ``return check_motion(...)``.
-    """
-    t = motion.t
-    tol = 1e-9
-    R = motion.rotation
-    ortho = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max(axis=(-2, -1))
-    det = np.linalg.det(R)
-    bad_rot = (ortho > 1e-8) | (det < 0)
-    if np.any(bad_rot):
-        k = int(np.argmax(bad_rot))
-        raise MotionError(f"{motion.name}: rotation at t = {t[k]:.6g} s is not a rotation "
-                          f"matrix (|R^T R - I| = {ortho[k]:.3g}, det = {det[k]:.6g})")
-    lengths = leg_lengths(params, motion.position, motion.rotation)
-    lo = lengths < params.leg_length_min - tol
-    hi = lengths > params.leg_length_max + tol
-    if np.any(lo | hi):
-        k, i = np.argwhere(lo | hi)[0]
-        lim = params.leg_length_min[i] if lo[k, i] else params.leg_length_max[i]
-        raise MotionError(
-            f"{motion.name}: leg {i + 1} leaves the stroke at t = {t[k]:.6g} s "
-            f"(length {lengths[k, i]:.6g} m, limit {lim:.6g} m)")
-    m = params.mount
-    if isinstance(m, FixedMount):
-        base = np.stack([motion.elevation, motion.elevation_rate, motion.elevation_acc,
-                         motion.azimuth, motion.azimuth_rate, motion.azimuth_acc], -1)
-        moving = np.any(base != 0, axis=1)
-        if np.any(moving):
-            k = int(np.argmax(moving))
-            raise MotionError(f"{motion.name}: a fixed mount ({params.name}) cannot have "
-                              f"elevation or azimuth motion (nonzero at t = {t[k]:.6g} s)")
-        return motion
-    assert isinstance(m, ElevationMount)
-    checks = [
-        (motion.elevation < m.elevation_min - tol, "elevation below the minimum",
-         motion.elevation, m.elevation_min, "deg"),
-        (motion.elevation > m.elevation_max + tol, "elevation above the maximum",
-         motion.elevation, m.elevation_max, "deg"),
-        (np.abs(motion.elevation_rate) > m.elevation_rate_max * (1 + 1e-9),
-         "elevation rate above the limit", motion.elevation_rate, m.elevation_rate_max,
-         "deg/s"),
-        (np.abs(motion.elevation_acc) > m.elevation_acc_max * (1 + 1e-9),
-         "elevation acceleration above the limit", motion.elevation_acc, m.elevation_acc_max,
-         "deg/s^2"),
-    ]
-    for bad, what, val, lim, unit in checks:
-        if np.any(bad):
-            k = int(np.argmax(bad))
-            raise MotionError(f"{motion.name}: {what} at t = {t[k]:.6g} s "
-                              f"({np.degrees(val[k]):.6g} {unit}, limit "
-                              f"{np.degrees(lim):.6g} {unit})")
-    return motion
-
+from ..params import PlatformParams
+from ..rotations import rpy_rates_to_angular, rpy_to_matrix
+from .motion import ARRAY_FIELDS, Motion, MotionError, check_motion
 
 # --------------------------------------------------------------------------- helpers
 
@@ -193,7 +18,7 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
 AngleSpec = float | tuple[float, float, float] | None
 
 
-def _as_times(t: np.ndarray) -> np.ndarray:
+def as_times(t: np.ndarray) -> np.ndarray:
     t = np.atleast_1d(np.asarray(t, dtype=float))
     if t.ndim != 1 or t.size == 0:
         raise MotionError("t must be a non-empty 1-D array of sample times (s)")
@@ -251,7 +76,7 @@ def elevation_profile(
     None (or 0); an elevation mount requires an elevation.
     """
     t = np.asarray(t, dtype=float)
-    if isinstance(params.mount, FixedMount):
+    if params.fixed_mount:
         if not _is_zero_spec(elevation):
             raise MotionError(f"parameter set {params.name} has a fixed mount: "
                               "give no elevation")
@@ -270,7 +95,7 @@ def azimuth_profile(
     None means azimuth 0 at rest. A fixed mount accepts only None (or 0).
     """
     t = np.asarray(t, dtype=float)
-    if isinstance(params.mount, FixedMount) and not _is_zero_spec(azimuth):
+    if params.fixed_mount and not _is_zero_spec(azimuth):
         raise MotionError(f"parameter set {params.name} has a fixed mount: give no azimuth")
     return _angle_profile(t, azimuth, "azimuth")
 
@@ -305,8 +130,8 @@ def _home6(params: PlatformParams) -> np.ndarray:
     return np.concatenate([params.home_position, params.home_rpy])
 
 
-def _renamed(m: Motion, name: str) -> Motion:
-    return Motion(**{k: getattr(m, k) for k in _ARRAY_FIELDS}, name=name)
+def renamed(m: Motion, name: str) -> Motion:
+    return Motion(**{k: getattr(m, k) for k in ARRAY_FIELDS}, name=name)
 
 
 # --------------------------------------------------------------------------- constructors
@@ -338,7 +163,7 @@ def static(params: PlatformParams, t: np.ndarray, elevation: AngleSpec = None,
         For an invalid angle spec, an elevation on a fixed mount (or none on an elevation
         mount), or a pose leaving the stroke or the mount limits.
     """
-    t = _as_times(t)
+    t = as_times(t)
     p6 = _home6(params) if pose is None else _vec6(pose, "pose")
     z = np.zeros((t.size, 6))
     el = elevation_profile(params, t, elevation)
@@ -381,7 +206,7 @@ def sinusoid(params: PlatformParams, t: np.ndarray, amplitude: np.ndarray,
         ``E(t) = mean + amplitude sin(2 pi f t)``; None for a fixed mount
     azimuth : same forms as ``elevation``; None = 0 (the default, backwards compatible)
     """
-    t = _as_times(t)
+    t = as_times(t)
     amp, f, ph = (_vec6(amplitude, "amplitude"), _vec6(frequency, "frequency"),
                   _vec6(phase, "phase"))
     if np.any(f < 0):
@@ -423,7 +248,7 @@ def default_motion(params: PlatformParams, elevation: float | None = None,
     t = np.linspace(0.0, dur, n)
     el = spec.elevation if elevation is None else elevation
     m = sinusoid(params, t, spec.amplitude, spec.frequency, spec.phase, elevation=el)
-    return _renamed(m, "default sinusoid")
+    return renamed(m, "default sinusoid")
 
 
 def min_jerk_profile(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -464,7 +289,7 @@ def min_jerk(params: PlatformParams, t: np.ndarray, start: np.ndarray, end: np.n
     """
     from .rotations import matrix_to_rotvec, rotvec_to_matrix
 
-    t = _as_times(t)
+    t = as_times(t)
     p0, R0 = _pose_pR(start, "start")
     p1, R1 = _pose_pR(end, "end")
     if t0 is None and t1 is None and t.size == 1:
@@ -710,7 +535,7 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
         refinement step that does not divide the corner times or the sample interval.
     """
     m = params.mount
-    if not isinstance(m, ElevationMount):
+    if params.fixed_mount:
         raise MotionError(f"slew: parameter set {params.name} has a fixed mount; an "
                           "elevation slew needs an elevation mount")
     rate = m.elevation_rate_max if rate is None else float(rate)
@@ -737,7 +562,7 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
         else:
             tau = _lattice_grid(T, sr)
         t = t0 + tau
-    t = _as_times(t)
+    t = as_times(t)
     E, Ed, Edd, _ = trapezoid_profile(t - t0 if tau is None else tau, e0, e1, rate, acc)
     if refine_corners is not None:
         # A corner sample after the first gets the mean of the accelerations before and
@@ -771,209 +596,3 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
         name=f"slew {np.degrees(e0):.6g}->{np.degrees(e1):.6g} deg",
     )
     return check_motion(params, mo)
-
-
-# --------------------------------------------------------------------------- CSV
-
-#: Required CSV columns, in order: time and pose (roll, pitch, yaw: ``R = Rz Ry Rx``).
-CSV_POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad")
-#: Optional CSV columns: the base angles.
-CSV_BASE_COLUMNS = ("elevation_rad", "azimuth_rad")
-#: Fewest rows a quintic spline fit accepts.
-CSV_MIN_ROWS = 6
-
-
-def _read_csv_table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
-    """Header, (rows, cols) values and the 1-based file line of each row."""
-    import csv
-
-    if not path.is_file():
-        raise MotionError(f"{path}: motion CSV file not found")
-    header: list[str] | None = None
-    rows: list[list[float]] = []
-    lines: list[int] = []
-    with path.open(newline="") as fh:
-        for lineno, rec in enumerate(csv.reader(fh), start=1):
-            if not rec or all(not c.strip() for c in rec) or rec[0].lstrip().startswith("#"):
-                continue
-            if header is None:
-                header = [c.strip() for c in rec]
-                continue
-            if len(rec) != len(header):
-                raise MotionError(f"{path}: line {lineno} has {len(rec)} fields, the header "
-                                  f"has {len(header)}")
-            vals = []
-            for col, cell in zip(header, rec, strict=True):
-                try:
-                    v = float(cell)
-                except ValueError:
-                    raise MotionError(f"{path}: line {lineno}, column {col}: not a number: "
-                                      f"{cell.strip()!r}") from None
-                if not np.isfinite(v):
-                    raise MotionError(f"{path}: line {lineno}, column {col}: value {cell.strip()}"
-                                      " is not finite")
-                vals.append(v)
-            rows.append(vals)
-            lines.append(lineno)
-    if header is None:
-        raise MotionError(f"{path}: empty motion CSV (no header line)")
-    return header, np.array(rows, dtype=float).reshape(len(rows), len(header)), lines
-
-
-def _spline(t: np.ndarray, y: np.ndarray, rms: float | None):
-    from scipy.interpolate import make_interp_spline, make_splrep
-
-    if rms is None or rms == 0:
-        return make_interp_spline(t, y, k=5)
-    # FITPACK's knot search sometimes stops ~1 % off the requested residual and warns
-    # ("theoretically impossible result"); the fit is still a valid, slightly different
-    # smoothing spline, so the warning is not passed on to the user.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return make_splrep(t, y, k=5, s=t.size * rms**2)
-
-
-def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None = None,
-             smoothing: tuple[float, float] | None = None, elevation: AngleSpec = None,
-             name: str | None = None) -> Motion:
-    """Load a motion from a CSV of poses; derivatives from a quintic spline fit.
-
-    File format: comma-separated, lines starting with ``#`` and blank lines ignored, one
-    header line naming the columns (any order):
-
-    - required ``t_s`` (s, strictly increasing), ``x_m, y_m, z_m`` (m, platform origin in
-      B), ``roll_rad, pitch_rad, yaw_rad`` (rad, ``R = Rz(yaw) Ry(pitch) Rx(roll)``);
-    - optional ``elevation_rad``, ``azimuth_rad`` (rad); without ``elevation_rad`` the
-      ``elevation`` argument is used as in :func:`sinusoid`, without ``azimuth_rad`` it is 0.
-
-    Each column is fitted, as a function of time, by a quintic (k = 5) spline: by default the
-    interpolating spline with not-a-knot ends (``scipy.interpolate.make_interp_spline``),
-    which reproduces the samples and gives C4-continuous derivatives; with ``smoothing`` a
-    smoothing quintic spline (``scipy.interpolate.make_splrep``) whose residual RMS is
-    ``smoothing = (position m, angle rad)`` (FITPACK meets it to about 1 %). Velocities and
-    accelerations are the spline's derivatives; angular velocity and acceleration follow
-    from the rpy rates.
-    Angle columns are unwrapped (``numpy.unwrap``) before fitting, so a +-pi wrap is fine.
-    Derivatives are least accurate within a few samples of either end.
-
-    Parameters
-    ----------
-    params : PlatformParams
-    path : CSV file
-    t : (M,) s, optional sample times within the file's time span (default: the file's)
-    smoothing : (float m, float rad) or None (interpolate)
-    elevation : used when the file has no ``elevation_rad`` column
-    name : motion name (default the file name)
-
-    Raises
-    ------
-    MotionError
-        Naming the file, line and column: missing, duplicate or unknown columns, a
-        non-number or non-finite value, non-increasing time, fewer than 6 rows, a motion
-        leaving the stroke or the mount limits.
-    """
-    path = Path(path)
-    header, data, lines = _read_csv_table(path)
-    known = CSV_POSE_COLUMNS + CSV_BASE_COLUMNS
-    dup = sorted({c for c in header if header.count(c) > 1})
-    if dup:
-        raise MotionError(f"{path}: duplicate column(s) {dup} in the header")
-    unknown = [c for c in header if c not in known]
-    if unknown:
-        raise MotionError(f"{path}: unknown column(s) {unknown} in the header; "
-                          f"known: {list(known)}")
-    missing = [c for c in CSV_POSE_COLUMNS if c not in header]
-    if missing:
-        raise MotionError(f"{path}: missing column(s) {missing}; the header must name "
-                          f"{list(CSV_POSE_COLUMNS)} (optional {list(CSV_BASE_COLUMNS)})")
-    if data.shape[0] < CSV_MIN_ROWS:
-        raise MotionError(f"{path}: {data.shape[0]} data rows, need at least {CSV_MIN_ROWS} "
-                          "for the quintic spline fit")
-    col = {c: data[:, header.index(c)] for c in header}
-    tt = col["t_s"]
-    bad = np.flatnonzero(np.diff(tt) <= 0)
-    if bad.size:
-        k = bad[0] + 1
-        raise MotionError(f"{path}: line {lines[k]}, column t_s: time {tt[k]:.9g} s does not "
-                          f"increase (previous row {tt[k - 1]:.9g} s)")
-    if smoothing is not None:
-        try:
-            sm = np.asarray(smoothing, dtype=float)
-        except (TypeError, ValueError):
-            sm = np.empty(0)
-        if sm.shape != (2,) or not np.all(np.isfinite(sm)) or np.any(sm < 0):
-            raise MotionError(f"smoothing must be (position RMS m, angle RMS rad) >= 0, "
-                              f"got {smoothing!r}")
-        rms_p, rms_a = float(sm[0]), float(sm[1])
-    else:
-        rms_p = rms_a = None
-    if t is None:
-        ts = tt
-    else:
-        ts = _as_times(t)
-        if ts[0] < tt[0] - 1e-12 or ts[-1] > tt[-1] + 1e-12:
-            raise MotionError(f"{path}: requested times [{ts[0]:.6g}, {ts[-1]:.6g}] s leave "
-                              f"the file's span [{tt[0]:.6g}, {tt[-1]:.6g}] s")
-
-    def fit(c: str, rms: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        y = col[c] if c.endswith("_m") else np.unwrap(col[c])
-        if np.all(y == y[0]):
-            # A constant column is at rest: exactly zero derivatives (the spline's are
-            # round-off, ~1e-13, which would make a resting base count as moving).
-            z = np.zeros(ts.size)
-            return np.full(ts.size, y[0]), z, z.copy()
-        sp = _spline(tt, y, rms)
-        return sp(ts), sp(ts, 1), sp(ts, 2)
-
-    fits = [fit(c, rms_p if c.endswith("_m") else rms_a) for c in CSV_POSE_COLUMNS[1:]]
-    pose = np.stack([f[0] for f in fits], -1)
-    pose_d = np.stack([f[1] for f in fits], -1)
-    pose_dd = np.stack([f[2] for f in fits], -1)
-    if isinstance(params.mount, FixedMount):
-        for c in CSV_BASE_COLUMNS:
-            if c in col and np.any(col[c] != 0):
-                k = int(np.flatnonzero(col[c] != 0)[0])
-                raise MotionError(f"{path}: line {lines[k]}: the file's {c} column is nonzero "
-                                  f"({col[c][k]:.6g} rad) but parameter set {params.name} "
-                                  "has a fixed mount")
-    if "elevation_rad" in col:
-        if elevation is not None:
-            raise MotionError(f"{path}: the file has an elevation_rad column; give no "
-                              "elevation argument")
-        el = fit("elevation_rad", rms_a)
-    else:
-        el = elevation_profile(params, ts, elevation)
-    az = fit("azimuth_rad", rms_a) if "azimuth_rad" in col else None
-    # Checked under a label naming the file (once) and the motion name if one was given.
-    label = str(path) if name is None else f"{path} ({name})"
-    m = from_rpy(params, ts, pose, pose_d, pose_dd, el, label, azimuth=az)
-    return _renamed(m, name or path.name)
-
-
-def to_csv(motion: Motion, path: str | Path, *, base: bool = True) -> Path:
-    """Write the motion's poses as a CSV that :func:`from_csv` reads back.
-
-    Columns ``t_s, x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad`` (rpy from the rotation,
-    ``R = Rz Ry Rx``) and, if ``base``, ``elevation_rad, azimuth_rad``; 17 significant
-    digits, so the samples round-trip exactly. Derivatives are not written: from_csv refits
-    them. Raises :class:`MotionError` if a pitch is within 1e-6 rad of +-pi/2 (rpy singular).
-
-    Returns the path written.
-    """
-    from .rotations import matrix_to_rpy
-
-    path = Path(path)
-    rpy = matrix_to_rpy(motion.rotation)
-    near = np.abs(np.abs(rpy[:, 1]) - np.pi / 2) < 1e-6
-    if np.any(near):
-        k = int(np.argmax(near))
-        raise MotionError(f"{motion.name}: pitch at t = {motion.t[k]:.6g} s is at +-90 deg, "
-                          "where roll-pitch-yaw is singular; cannot write it as rpy")
-    cols = [motion.t[:, None], motion.position, rpy]
-    names = list(CSV_POSE_COLUMNS)
-    if base:
-        cols += [motion.elevation[:, None], motion.azimuth[:, None]]
-        names += list(CSV_BASE_COLUMNS)
-    np.savetxt(path, np.hstack(cols), delimiter=",", fmt="%.17g", header=",".join(names),
-               comments="")
-    return path

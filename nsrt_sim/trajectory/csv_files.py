@@ -1,0 +1,221 @@
+"""CSV motion files: poses from/to CSV, derivatives by a quintic smoothing spline.
+
+See :func:`from_csv` for the columns (``t_s``, ``x_m`` ... ``yaw_rad``, optionally
+``elevation_rad``, ``azimuth_rad``) and :func:`to_csv` for the file it writes.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..params import PlatformParams
+from .constructors import AngleSpec, as_times, elevation_profile, from_rpy, renamed
+from .motion import Motion, MotionError
+
+# --------------------------------------------------------------------------- CSV
+
+#: Required CSV columns, in order: time and pose (roll, pitch, yaw: ``R = Rz Ry Rx``).
+CSV_POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad")
+#: Optional CSV columns: the base angles.
+CSV_BASE_COLUMNS = ("elevation_rad", "azimuth_rad")
+#: Fewest rows a quintic spline fit accepts.
+CSV_MIN_ROWS = 6
+
+
+def _read_csv_table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
+    """Header, (rows, cols) values and the 1-based file line of each row."""
+    import csv
+
+    if not path.is_file():
+        raise MotionError(f"{path}: motion CSV file not found")
+    header: list[str] | None = None
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    with path.open(newline="") as fh:
+        for lineno, rec in enumerate(csv.reader(fh), start=1):
+            if not rec or all(not c.strip() for c in rec) or rec[0].lstrip().startswith("#"):
+                continue
+            if header is None:
+                header = [c.strip() for c in rec]
+                continue
+            if len(rec) != len(header):
+                raise MotionError(f"{path}: line {lineno} has {len(rec)} fields, the header "
+                                  f"has {len(header)}")
+            vals = []
+            for col, cell in zip(header, rec, strict=True):
+                try:
+                    v = float(cell)
+                except ValueError:
+                    raise MotionError(f"{path}: line {lineno}, column {col}: not a number: "
+                                      f"{cell.strip()!r}") from None
+                if not np.isfinite(v):
+                    raise MotionError(f"{path}: line {lineno}, column {col}: value {cell.strip()}"
+                                      " is not finite")
+                vals.append(v)
+            rows.append(vals)
+            lines.append(lineno)
+    if header is None:
+        raise MotionError(f"{path}: empty motion CSV (no header line)")
+    return header, np.array(rows, dtype=float).reshape(len(rows), len(header)), lines
+
+
+def _spline(t: np.ndarray, y: np.ndarray, rms: float | None):
+    from scipy.interpolate import make_interp_spline, make_splrep
+
+    if rms is None or rms == 0:
+        return make_interp_spline(t, y, k=5)
+    # FITPACK's knot search sometimes stops ~1 % off the requested residual and warns
+    # ("theoretically impossible result"); the fit is still a valid, slightly different
+    # smoothing spline, so the warning is not passed on to the user.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return make_splrep(t, y, k=5, s=t.size * rms**2)
+
+
+def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None = None,
+             smoothing: tuple[float, float] | None = None, elevation: AngleSpec = None,
+             name: str | None = None) -> Motion:
+    """Load a motion from a CSV of poses; derivatives from a quintic spline fit.
+
+    File format: comma-separated, lines starting with ``#`` and blank lines ignored, one
+    header line naming the columns (any order):
+
+    - required ``t_s`` (s, strictly increasing), ``x_m, y_m, z_m`` (m, platform origin in
+      B), ``roll_rad, pitch_rad, yaw_rad`` (rad, ``R = Rz(yaw) Ry(pitch) Rx(roll)``);
+    - optional ``elevation_rad``, ``azimuth_rad`` (rad); without ``elevation_rad`` the
+      ``elevation`` argument is used as in :func:`sinusoid`, without ``azimuth_rad`` it is 0.
+
+    Each column is fitted, as a function of time, by a quintic (k = 5) spline: by default the
+    interpolating spline with not-a-knot ends (``scipy.interpolate.make_interp_spline``),
+    which reproduces the samples and gives C4-continuous derivatives; with ``smoothing`` a
+    smoothing quintic spline (``scipy.interpolate.make_splrep``) whose residual RMS is
+    ``smoothing = (position m, angle rad)`` (FITPACK meets it to about 1 %). Velocities and
+    accelerations are the spline's derivatives; angular velocity and acceleration follow
+    from the rpy rates.
+    Angle columns are unwrapped (``numpy.unwrap``) before fitting, so a +-pi wrap is fine.
+    Derivatives are least accurate within a few samples of either end.
+
+    Parameters
+    ----------
+    params : PlatformParams
+    path : CSV file
+    t : (M,) s, optional sample times within the file's time span (default: the file's)
+    smoothing : (float m, float rad) or None (interpolate)
+    elevation : used when the file has no ``elevation_rad`` column
+    name : motion name (default the file name)
+
+    Raises
+    ------
+    MotionError
+        Naming the file, line and column: missing, duplicate or unknown columns, a
+        non-number or non-finite value, non-increasing time, fewer than 6 rows, a motion
+        leaving the stroke or the mount limits.
+    """
+    path = Path(path)
+    header, data, lines = _read_csv_table(path)
+    known = CSV_POSE_COLUMNS + CSV_BASE_COLUMNS
+    dup = sorted({c for c in header if header.count(c) > 1})
+    if dup:
+        raise MotionError(f"{path}: duplicate column(s) {dup} in the header")
+    unknown = [c for c in header if c not in known]
+    if unknown:
+        raise MotionError(f"{path}: unknown column(s) {unknown} in the header; "
+                          f"known: {list(known)}")
+    missing = [c for c in CSV_POSE_COLUMNS if c not in header]
+    if missing:
+        raise MotionError(f"{path}: missing column(s) {missing}; the header must name "
+                          f"{list(CSV_POSE_COLUMNS)} (optional {list(CSV_BASE_COLUMNS)})")
+    if data.shape[0] < CSV_MIN_ROWS:
+        raise MotionError(f"{path}: {data.shape[0]} data rows, need at least {CSV_MIN_ROWS} "
+                          "for the quintic spline fit")
+    col = {c: data[:, header.index(c)] for c in header}
+    tt = col["t_s"]
+    bad = np.flatnonzero(np.diff(tt) <= 0)
+    if bad.size:
+        k = bad[0] + 1
+        raise MotionError(f"{path}: line {lines[k]}, column t_s: time {tt[k]:.9g} s does not "
+                          f"increase (previous row {tt[k - 1]:.9g} s)")
+    if smoothing is not None:
+        try:
+            sm = np.asarray(smoothing, dtype=float)
+        except (TypeError, ValueError):
+            sm = np.empty(0)
+        if sm.shape != (2,) or not np.all(np.isfinite(sm)) or np.any(sm < 0):
+            raise MotionError(f"smoothing must be (position RMS m, angle RMS rad) >= 0, "
+                              f"got {smoothing!r}")
+        rms_p, rms_a = float(sm[0]), float(sm[1])
+    else:
+        rms_p = rms_a = None
+    if t is None:
+        ts = tt
+    else:
+        ts = as_times(t)
+        if ts[0] < tt[0] - 1e-12 or ts[-1] > tt[-1] + 1e-12:
+            raise MotionError(f"{path}: requested times [{ts[0]:.6g}, {ts[-1]:.6g}] s leave "
+                              f"the file's span [{tt[0]:.6g}, {tt[-1]:.6g}] s")
+
+    def fit(c: str, rms: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        y = col[c] if c.endswith("_m") else np.unwrap(col[c])
+        if np.all(y == y[0]):
+            # A constant column is at rest: exactly zero derivatives (the spline's are
+            # round-off, ~1e-13, which would make a resting base count as moving).
+            z = np.zeros(ts.size)
+            return np.full(ts.size, y[0]), z, z.copy()
+        sp = _spline(tt, y, rms)
+        return sp(ts), sp(ts, 1), sp(ts, 2)
+
+    fits = [fit(c, rms_p if c.endswith("_m") else rms_a) for c in CSV_POSE_COLUMNS[1:]]
+    pose = np.stack([f[0] for f in fits], -1)
+    pose_d = np.stack([f[1] for f in fits], -1)
+    pose_dd = np.stack([f[2] for f in fits], -1)
+    if params.fixed_mount:
+        for c in CSV_BASE_COLUMNS:
+            if c in col and np.any(col[c] != 0):
+                k = int(np.flatnonzero(col[c] != 0)[0])
+                raise MotionError(f"{path}: line {lines[k]}: the file's {c} column is nonzero "
+                                  f"({col[c][k]:.6g} rad) but parameter set {params.name} "
+                                  "has a fixed mount")
+    if "elevation_rad" in col:
+        if elevation is not None:
+            raise MotionError(f"{path}: the file has an elevation_rad column; give no "
+                              "elevation argument")
+        el = fit("elevation_rad", rms_a)
+    else:
+        el = elevation_profile(params, ts, elevation)
+    az = fit("azimuth_rad", rms_a) if "azimuth_rad" in col else None
+    # Checked under a label naming the file (once) and the motion name if one was given.
+    label = str(path) if name is None else f"{path} ({name})"
+    m = from_rpy(params, ts, pose, pose_d, pose_dd, el, label, azimuth=az)
+    return renamed(m, name or path.name)
+
+
+def to_csv(motion: Motion, path: str | Path, *, base: bool = True) -> Path:
+    """Write the motion's poses as a CSV that :func:`from_csv` reads back.
+
+    Columns ``t_s, x_m, y_m, z_m, roll_rad, pitch_rad, yaw_rad`` (rpy from the rotation,
+    ``R = Rz Ry Rx``) and, if ``base``, ``elevation_rad, azimuth_rad``; 17 significant
+    digits, so the samples round-trip exactly. Derivatives are not written: from_csv refits
+    them. Raises :class:`MotionError` if a pitch is within 1e-6 rad of +-pi/2 (rpy singular).
+
+    Returns the path written.
+    """
+    from .rotations import matrix_to_rpy
+
+    path = Path(path)
+    rpy = matrix_to_rpy(motion.rotation)
+    near = np.abs(np.abs(rpy[:, 1]) - np.pi / 2) < 1e-6
+    if np.any(near):
+        k = int(np.argmax(near))
+        raise MotionError(f"{motion.name}: pitch at t = {motion.t[k]:.6g} s is at +-90 deg, "
+                          "where roll-pitch-yaw is singular; cannot write it as rpy")
+    cols = [motion.t[:, None], motion.position, rpy]
+    names = list(CSV_POSE_COLUMNS)
+    if base:
+        cols += [motion.elevation[:, None], motion.azimuth[:, None]]
+        names += list(CSV_BASE_COLUMNS)
+    np.savetxt(path, np.hstack(cols), delimiter=",", fmt="%.17g", header=",".join(names),
+               comments="")
+    return path
