@@ -58,6 +58,22 @@ def _imports(name: str, path: Path, known: set[str]) -> set[str]:
     return out
 
 
+def _unresolved_relative_imports() -> list[str]:
+    """Relative imports naming no module of the packages (e.g. ``.x`` meant as ``..x``)."""
+    src = _sources()
+    known = set(src)
+    bad = []
+    for name, path in src.items():
+        base = name.split(".")[:len(name.split(".")) - (path.name != "__init__.py")]
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.ImportFrom) and node.level:
+                parts = base[:len(base) - node.level + 1]
+                mod = ".".join(parts + ([node.module] if node.module else []))
+                if mod not in known:
+                    bad.append(f"{name}: from {'.' * node.level}{node.module or ''} ({mod})")
+    return bad
+
+
 def _graph() -> dict[str, set[str]]:
     src = _sources()
     known = set(src)
@@ -95,6 +111,11 @@ def test_graph_sees_the_packages():
             "validation.suite", "nsrt_sim.cli"} <= set(g)
     assert "nsrt_sim.multibody.inverse" in g["nsrt_sim.multibody.forward"]
     assert "validation.suite" in g["nsrt_sim.cli"]  # an import inside a function
+
+
+def test_relative_imports_resolve():
+    bad = _unresolved_relative_imports()
+    assert not bad, bad
 
 
 def test_no_upward_or_cross_engine_imports():

@@ -287,7 +287,7 @@ def min_jerk(params: PlatformParams, t: np.ndarray, start: np.ndarray, end: np.n
     -------
     Motion
     """
-    from .rotations import matrix_to_rotvec, rotvec_to_matrix
+    from ..rotations import matrix_to_rotvec, rotvec_to_matrix
 
     t = as_times(t)
     p0, R0 = _pose_pR(start, "start")

@@ -202,7 +202,7 @@ def to_csv(motion: Motion, path: str | Path, *, base: bool = True) -> Path:
 
     Returns the path written.
     """
-    from .rotations import matrix_to_rpy
+    from ..rotations import matrix_to_rpy
 
     path = Path(path)
     rpy = matrix_to_rpy(motion.rotation)
