@@ -1,9 +1,10 @@
 """nsrt-sim: inverse dynamics of the NSRT 6-UPU subreflector hexapod.
 
 Shared, pure-numpy modules: :mod:`nsrt_sim.params`, :mod:`nsrt_sim.rotations`,
-:mod:`nsrt_sim.trajectory`, :mod:`nsrt_sim.results`. The MuJoCo side lives in
-:mod:`nsrt_sim.mjcf` and :mod:`nsrt_sim.driver`; the analytic model in the separate
-package :mod:`analytic`. Neither side imports the other.
+:mod:`nsrt_sim.trajectory`, :mod:`nsrt_sim.results`, :mod:`nsrt_sim.result_io`,
+:mod:`nsrt_sim.plots`. The MuJoCo engine lives in :mod:`nsrt_sim.multibody` (public entry
+points :mod:`nsrt_sim.driver` and :mod:`nsrt_sim.mjcf`); the analytic model in the separate
+package :mod:`analytic`. Neither side imports the other (docs/architecture.md).
 """
 
 __version__ = "0.1.0"

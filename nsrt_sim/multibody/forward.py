@@ -161,7 +161,7 @@ def simulate(
     params : PlatformParams
     motion : Motion; its samples are the record times, the first one the initial state
         (assembled exactly by :func:`nsrt_sim.driver.inverse`)
-    variant : "upu" or "ups" (see :mod:`nsrt_sim.mjcf`)
+    variant : "upu" or "ups" (see :mod:`nsrt_sim.multibody.mjcf`)
     timestep : s, integration step; must divide every sample interval (default 1 ms)
     integrator : "discrete" (default), "implicitfast", "implicit", "euler" or "rk4" (see the
         module docstring: only "discrete" is stable with the default gains)

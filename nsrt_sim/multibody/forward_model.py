@@ -78,7 +78,7 @@ def build_model(params: PlatformParams, variant: str, *, timestep: float = DEFAU
     Motors become ``pid`` actuators with inputs ``pos vel ff`` (gains zero until
     :func:`servo_gains` sets them); closures get the given solref/solimp.
 
-    A massless yoke (``upu``; Tsai's set: yoke mass 0, :mod:`nsrt_sim.mjcf` stand-in
+    A massless yoke (``upu``; Tsai's set: yoke mass 0, :mod:`.mjcf` stand-in
     1e-10 kg and 1e-10 kg m^2) gets the isotropic rotational inertia
     :data:`YOKE_INERTIA_FLOOR` x the piston's axial inertia (Tsai: 6.25e-6 kg m^2). MuJoCo
     scales a constraint's regulariser ``R = (1 - d)/d A_ii`` with the inverse inertia of
