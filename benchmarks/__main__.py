@@ -1,0 +1,239 @@
+"""Every speed figure of nsrt-sim in one run: ``python -m benchmarks [--only GROUP] [--json PATH]``.
+
+Measured as users run the library: one process, no thread settings (the benchmark sets no
+``OMP_NUM_THREADS`` and no thread-pool limit), each figure the median of
+:data:`benchmarks.REPEAT` runs, the 1-minute load average taken beside it (the machine may
+be shared: a high load average lowers the figures). All motions are the NSRT parameter
+file's default sinusoid at 45 deg elevation, at the sample rate stated in each figure.
+
+Groups (in this order):
+
+- ``simulate``: :func:`nsrt_sim.driver.simulate` end to end (exact feed-forward, setup, C
+  rollout with the PD servo in the loop at a 1 ms step, recording) on 10 s of motion
+  sampled at 1 kHz and at 100 Hz, ``upu``; figures in x real time, the recording cost per
+  sample (ms), and the rollout alone (steps/s). ``ups`` at 100 Hz beside it.
+- ``inverse``: the exact closed-chain inverse, 1e4 samples at 1 kHz, samples/s:
+  :meth:`nsrt_sim.driver.InverseDriver.run` on a driver built once (``upu`` and ``ups``),
+  and :func:`nsrt_sim.driver.inverse` as called once (model compilation included).
+- ``calls``: one ``mj_fwdPosition`` and one ``mj_inverse`` on the ``upu`` model (us).
+- ``analytic``: :func:`analytic.inverse_dynamics` on 1e5 samples at 100 Hz, samples/s, for
+  every variant in three configurations (``full``: all defaults; ``+cond``: forces, drive
+  torques and condition number; ``forces``: forces and drive torques only), and the
+  per-sample Python loop of :mod:`analytic.reference` (a few hundred samples).
+
+Prints one table and writes a JSON file (machine, versions, BLAS thread pools as found,
+load averages, every figure with its runs) to ``--json`` (default
+``benchmarks/results.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import mujoco
+
+from analytic import VARIANTS, inverse_dynamics
+from analytic.reference import inverse_dynamics_loop
+from nsrt_sim import driver, mjcf
+from nsrt_sim import trajectory as tr
+from nsrt_sim.params import load_params
+
+from . import REPEAT, Figure, load_average, load_averages, machine, median, timed_runs
+
+#: Targets (this project's 2-core machine, no thread settings).
+TARGET_SIMULATE_1KHZ_RTF = 10.0  # x real time
+TARGET_SIMULATE_100HZ_RTF = 25.0  # x real time
+TARGET_RECORD_MS = 0.02  # ms per recorded sample
+TARGET_INVERSE_RATE = 4e4  # samples/s
+TARGET_ANALYTIC_FULL = 4e5  # samples/s, exact, all defaults
+TARGET_ANALYTIC_FORCES = 7e5  # samples/s, exact, forces and drive torques only
+
+#: Motion durations and sample rates of the figures.
+SIMULATE_DURATION = 10.0  # s
+INVERSE_SAMPLES = 10_000
+INVERSE_RATE = 1000.0  # Hz
+ANALYTIC_SAMPLES = 100_000
+ANALYTIC_RATE = 100.0  # Hz (the parameter file's default)
+LOOP_SAMPLES = 300
+MJ_CALLS = 20_000
+
+#: Analytic configurations: (name, keyword arguments of inverse_dynamics, description).
+ANALYTIC_CONFIGS: tuple[tuple[str, dict, str], ...] = (
+    ("full", {}, "all defaults: forces, drive torques, condition (fro), reactions, extras"),
+    ("+cond", {"reactions": False, "extras": False},
+     "forces, drive torques and condition number (fro)"),
+    ("forces", {"reactions": False, "extras": False, "condition_norm": None},
+     "forces and drive torques only"),
+)
+
+
+def _motion(params, samples: int, rate: float):
+    """The default sinusoid (45 deg) with ``samples`` samples at ``rate`` Hz."""
+    return tr.default_motion(params, duration=(samples - 1) / rate, sample_rate=rate)
+
+
+def _figure(name: str, description: str, unit: str, value, secs: list[float],
+            cpus: list[float], target: float | None = None, *, higher_is_better: bool = True,
+            load: float, details: dict | None = None) -> Figure:
+    """A figure whose runs are ``value(seconds)`` of the wall and CPU seconds."""
+    runs = tuple(value(s) for s in secs)
+    return Figure(name, description, unit, median(list(runs)), runs,
+                  median([value(c) for c in cpus]), target, higher_is_better,
+                  load, details or {})
+
+
+def bench_simulate() -> list[Figure]:
+    params = load_params("nsrt")
+    figs = []
+    for variant, rate in (("upu", 1000.0), ("upu", 100.0), ("ups", 100.0)):
+        motion = tr.default_motion(params, duration=SIMULATE_DURATION, sample_rate=rate)
+        driver.simulate(params, motion.select(slice(0, 11)), variant)  # warm-up
+        load = load_average()
+        secs, cpus, res = timed_runs(lambda m=motion, v=variant: driver.simulate(params, m, v))
+        sim_time = float(motion.t[-1] - motion.t[0])
+        timing = {k: median([r.meta["timing_s"][k] for r in res]) for k in res[0].meta["timing_s"]}
+        steps = res[0].meta["steps"]
+        tag = f"{variant}_{rate:g}hz"
+        head = f"simulate end to end, {variant}, {sim_time:g} s at {rate:g} Hz samples, 1 ms step"
+        target = None
+        if variant == "upu":
+            target = TARGET_SIMULATE_1KHZ_RTF if rate == 1000.0 else TARGET_SIMULATE_100HZ_RTF
+        figs.append(_figure(
+            f"simulate_{tag}", head, "x real time", lambda s, T=sim_time: T / s, secs, cpus,
+            target, load=load,
+            details={"wall_s": median(secs), **{f"{k}_s": v for k, v in timing.items()},
+                     "samples": len(motion), "steps": steps,
+                     "rollout_steps_per_s": steps / timing["rollout"],
+                     "rollout_x_real_time": sim_time / timing["rollout"]}))
+        # Recording: from the runs' own timing split (wall time only).
+        rec = tuple(1e3 * r.meta["timing_s"]["record"] / len(motion) for r in res)
+        figs.append(Figure(
+            f"record_{tag}", f"recording cost per sample, {variant}, {rate:g} Hz samples",
+            "ms", median(list(rec)), rec, None, TARGET_RECORD_MS if variant == "upu" else None,
+            higher_is_better=False, load_average=load))
+    return figs
+
+
+def bench_inverse() -> list[Figure]:
+    params = load_params("nsrt")
+    motion = _motion(params, INVERSE_SAMPLES, INVERSE_RATE)
+    n = len(motion)
+    figs = []
+    for variant in ("upu", "ups"):
+        drv = driver.InverseDriver(params, variant)
+        drv.run(motion.select(slice(0, 50)))  # warm-up
+        load = load_average()
+        secs, cpus, _ = timed_runs(lambda d=drv: d.run(motion))
+        figs.append(_figure(
+            f"inverse_{variant}", f"exact inverse, {variant}, InverseDriver.run (driver built "
+            f"once), {n} samples at {INVERSE_RATE:g} Hz", "samples/s", lambda s: n / s,
+            secs, cpus, TARGET_INVERSE_RATE if variant == "upu" else None, load=load))
+    load = load_average()
+    secs, cpus, _ = timed_runs(lambda: driver.inverse(params, motion, "upu"))
+    figs.append(_figure(
+        "inverse_upu_call", f"exact inverse, upu, driver.inverse (model compilation "
+        f"included), {n} samples at {INVERSE_RATE:g} Hz", "samples/s", lambda s: n / s,
+        secs, cpus, load=load))
+    return figs
+
+
+def bench_calls() -> list[Figure]:
+    m = mjcf.compile_model(load_params("nsrt"), "upu")
+    d = mujoco.MjData(m)
+    figs = []
+    for name, fn in (("mj_fwdPosition", mujoco.mj_fwdPosition), ("mj_inverse", mujoco.mj_inverse)):
+        load = load_average()
+        secs, cpus, _ = timed_runs(lambda f=fn: [f(m, d) for _ in range(MJ_CALLS)])
+        figs.append(_figure(f"call_{name}", f"one {name} on the NSRT upu model", "us",
+                            lambda s: 1e6 * s / MJ_CALLS, secs, cpus, higher_is_better=False,
+                            load=load))
+    return figs
+
+
+def bench_analytic() -> list[Figure]:
+    params = load_params("nsrt")
+    motion = _motion(params, ANALYTIC_SAMPLES, ANALYTIC_RATE)
+    n = len(motion)
+    figs = []
+    for variant in VARIANTS:
+        for name, kw, desc in ANALYTIC_CONFIGS:
+            inverse_dynamics(params, motion.select(slice(0, 100)), variant, **kw)  # warm-up
+            load = load_average()
+            secs, cpus, _ = timed_runs(
+                lambda v=variant, kw=kw: inverse_dynamics(params, motion, v, **kw))
+            target = None
+            if variant == "exact":
+                target = {"full": TARGET_ANALYTIC_FULL, "forces": TARGET_ANALYTIC_FORCES}.get(name)
+            figs.append(_figure(
+                f"analytic_{variant}_{name}", f"analytic {variant}, {desc}, {n} samples at "
+                f"{ANALYTIC_RATE:g} Hz", "samples/s", lambda s: n / s, secs, cpus, target,
+                load=load))
+    sub = motion.select(slice(0, LOOP_SAMPLES))
+    load = load_average()
+    secs, cpus, _ = timed_runs(lambda: inverse_dynamics_loop(params, sub, "exact"))
+    figs.append(_figure(
+        "analytic_loop_exact", f"analytic.reference per-sample Python loop, exact, forces and "
+        f"drive torques, {LOOP_SAMPLES} samples at {ANALYTIC_RATE:g} Hz", "samples/s",
+        lambda s: LOOP_SAMPLES / s, secs, cpus, load=load))
+    return figs
+
+
+GROUPS = {"simulate": bench_simulate, "inverse": bench_inverse, "calls": bench_calls,
+          "analytic": bench_analytic}
+
+
+def _fmt(x: float | None) -> str:
+    if x is None:
+        return "-"
+    return f"{x:.3g}" if abs(x) < 1e4 else f"{x:.2e}"
+
+
+def print_table(figs: list[Figure]) -> None:
+    print(f"\n{'figure':<28} {'median':>10} {'(CPU)':>10} {'unit':<12} {'target':>8} "
+          f"{'met':>4} {'load':>5}  runs")
+    for f in figs:
+        met = {None: "", True: "yes", False: "NO"}[f.met]
+        runs = " ".join(_fmt(r) for r in f.runs)
+        print(f"{f.name:<28} {_fmt(f.median):>10} {_fmt(f.cpu_median):>10} {f.unit:<12} "
+              f"{_fmt(f.target):>8} {met:>4} {f.load_average:>5.2f}  {runs}")
+    print()
+    for f in figs:
+        print(f"  {f.name}: {f.description}")
+        if f.details:
+            print("    " + ", ".join(f"{k} {_fmt(v)}" for k, v in f.details.items()))
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("--only", choices=list(GROUPS), action="append",
+                    help="run only this group (repeatable; default: all)")
+    ap.add_argument("--json", type=Path, default=Path(__file__).with_name("results.json"),
+                    help="where to write the results (default benchmarks/results.json)")
+    a = ap.parse_args(argv)
+    info = machine()
+    load_start = [round(float(x), 2) for x in load_averages()]
+    print(f"python {info['python']}, numpy {info['numpy']}, scipy {info['scipy']}, mujoco "
+          f"{info['mujoco']}, {info['cpu_count']} cpus; load average {load_start} "
+          f"(1, 5, 15 min); median of {REPEAT}; no thread settings "
+          f"(environment: {info['thread_environment']})")
+    t0 = time.perf_counter()
+    figs = []
+    for g in a.only or list(GROUPS):
+        figs += GROUPS[g]()
+    print_table(figs)
+    out = {"machine": info, "repeat": REPEAT, "load_average_start": load_start,
+           "load_average_end": [round(float(x), 2) for x in load_averages()],
+           "wall_s": time.perf_counter() - t0,
+           "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+           "figures": {f.name: f.as_dict() for f in figs}}
+    a.json.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"load average at the end {out['load_average_end']}; wrote {a.json}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
