@@ -34,10 +34,10 @@ The rollout runs one step past the last sample. The recorded state of sample j i
 integrator's position at ``t_j`` with its velocity synchronised to ``t_j`` (for leapfrog the
 mean of the half-step velocities before and after ``t_j``, second order; recorded
 ``leg_rate`` is that velocity), re-evaluated in continuous time (``mj_forward`` on a copy of
-the model with "implicitfast"; see :class:`_Recorder`) with the setpoints at ``t_j``, so the
+the model with "implicitfast"; see :class:`.record.Recorder`) with the setpoints at ``t_j``, so the
 recorded actuator forces are feed-forward plus the PD response to the actual tracking
 errors. The closure forces are those of rigid closures at that state under those
-actuator forces (``J qacc = -Jdot qvel``; :func:`.rollout.rigid_closure_forces`), which match the
+actuator forces (``J qacc = -Jdot qvel``, :mod:`.record`), which match the
 momentum change the integrator realises over the step; MuJoCo's soft ``efc_force`` at a
 state is not that force (its Baumgarte terms supply ``Jdot qvel`` only on average over the
 steps: 0.6 % of peak off on the Tsai set at every timestep).
@@ -241,7 +241,6 @@ def simulate(
     m.actuator_biasprm[:, 2] = -gains.kv
     ix = model_index(m)
     check_closure_rows_only(m, d)
-    closure_rows = ix.closure_rows(m, d)
 
     # Controls per step (see TIMING) and, for recording, at the sample states' own times.
     # One step beyond the last sample gives its synchronised velocity.
@@ -252,7 +251,7 @@ def simulate(
                                      tau + ff_at * h))
     ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t))
 
-    rec = Recorder(m, ix, closure_rows, n)
+    rec = Recorder(m, ix, n)
     d.ctrl[:] = ctrl_sample[0]
     mujoco.mj_forward(m, d)
     t_rollout_call = clock()

@@ -52,9 +52,9 @@ kinematics + com (position stage) and kinematics + com + velocities +
 ``mj_rnePostConstraint`` (forces); everything else is numpy, batched over chunks of
 :data:`CHUNK` samples so that the temporaries stay in cache.
 
-Speed (benchmarks/mujoco_speed.py, best of 5, one BLAS thread, 2-core machine shared with
-other jobs): ~3.4e4 samples/s CPU on the NSRT ``upu`` model, ~5e4 on ``ups``; reuse an
-:class:`InverseDriver` for many motions to skip the model compilation (~10 ms).
+The batched numpy work runs with one BLAS thread (:func:`.linalg.blas_one_thread`), whatever
+the caller's thread settings. Speed: ``python -m benchmarks`` (README, Performance); reuse an
+:class:`InverseDriver` for many motions to skip the model compilation.
 """
 
 from __future__ import annotations
@@ -70,7 +70,16 @@ from . import mjcf
 from .errors import DriverError
 from .index import ModelIndex, model_index
 from .leg_start import leg_joint_start
-from .linalg import cross, cross_motion_sum, dot, inv3, inv_leg, norm_inf, quat_mul
+from .linalg import (
+    blas_one_thread,
+    cross,
+    cross_motion_sum,
+    dot,
+    inv3,
+    inv_leg,
+    norm_inf,
+    quat_mul,
+)
 from .names import DEFAULT_VARIANT, VARIANTS
 
 __all__ = ["ASSEMBLY_TOL", "ASSEMBLY_MAX_ITER", "MAX_CONDITION", "STROKE_TOL", "CHUNK",
@@ -352,8 +361,9 @@ class InverseDriver:
         # temporaries then stay in cache and below malloc's mmap threshold (whole-motion
         # temporaries cost a page-fault storm per operation, ~30 % of the run time).
         qpos = self._qpos_independent(motion)  # once: scipy's quaternion call has overhead
-        parts = [self._run_chunk(motion.select(slice(k, k + CHUNK)), qpos[k:k + CHUNK])
-                 for k in range(0, max(n, 1), CHUNK)]
+        with blas_one_thread():  # speed independent of the caller's thread settings
+            parts = [self._run_chunk(motion.select(slice(k, k + CHUNK)), qpos[k:k + CHUNK])
+                     for k in range(0, max(n, 1), CHUNK)]
         out = {k: (np.concatenate([q[k] for q in parts])
                    if len(parts) > 1 and parts[0][k] is not None else parts[0][k])
                for k in parts[0]}

@@ -2,14 +2,14 @@
 
 The rollout runs one step past the last sample. The recorded state of sample j is the
 integrator's position at ``t_j`` with its velocity synchronised to ``t_j``, re-evaluated in
-continuous time with the setpoints at ``t_j`` (:class:`Recorder`); the closure forces are
-those of rigid closures at that state (:func:`rigid_closure_forces`). MuJoCo warnings,
+continuous time with the setpoints at ``t_j`` (:class:`.record.Recorder`, batched over the
+samples of each rollout chunk); the closure forces are those of rigid closures at that
+state. MuJoCo warnings,
 non-finite states and tracking errors above the limits raise :class:`SimulationError`.
 """
 
 from __future__ import annotations
 
-import copy
 import time
 
 import mujoco
@@ -19,8 +19,7 @@ from mujoco import batch as mjbatch
 from ..rotations import orientation_error
 from ..trajectory import Motion
 from .errors import SimulationError, SimulationOptionError
-from .forward_model import equality_jacobian
-from .index import ModelIndex
+from .record import Recorder
 
 #: Steps per rollout call: bounds the memory of the recorded states.
 _CHUNK_STEPS = 2000
@@ -28,82 +27,15 @@ _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
 def check_closure_rows_only(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-    """Raise unless every active constraint is a closure row (rigid_closure_forces assumes it)."""
+    """Raise unless every active constraint is a closure row (the recorder assumes it)."""
     mujoco.mj_fwdPosition(m, d)
     if not np.all(d.efc_type[:d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY):
         raise SimulationOptionError("simulate: the model has active constraints other than "
                                     "the closures (contacts or limits)")
 
 
-class Recorder:
-    """Per-sample outputs, filled by :meth:`record` from a state and its controls.
-
-    The recorded state of sample j is the integrator's position ``q_j`` at ``t_j`` with the
-    velocity synchronised to ``t_j`` (:func:`synchronised_velocity`), evaluated in
-    continuous time on a copy of the model with "implicitfast" (under "discrete" MuJoCo's
-    constraint forces are those of the implicit step, solved in the metric
-    ``M + hD + h^2 K``, which with stiff servos on light pistons differs from the physical
-    forces by ~10 %). The closure forces are those of rigid closures at that state
-    (:func:`rigid_closure_forces`), not MuJoCo's soft-constraint ``efc_force`` of the
-    state: that one lacks the ``Jdot qvel`` term and gets it, during stepping, from its
-    Baumgarte spring ``-b J qvel - k r``, whose value at one state is not the constraint
-    acceleration the steps realised (measured on the Tsai set: 0.6 % of peak off at every
-    sample, for any timestep).
-    """
-
-    def __init__(self, m: mujoco.MjModel, ix: ModelIndex, closure_rows: np.ndarray, n: int):
-        m = copy.deepcopy(m)
-        m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-        self.m, self.d, self.ix, self.rows = m, mujoco.MjData(m), ix, closure_rows
-        self.d_probe = mujoco.MjData(m)  # for Jdot qvel (see _closure_jdot_qvel)
-        z3 = np.zeros((n, 6, 3))
-        self.out = {
-            "actuator": np.zeros((n, m.nactuator)), "leg_length": np.zeros((n, 6)),
-            "leg_rate": np.zeros((n, 6)), "position": np.zeros((n, 3)),
-            "rotation": np.zeros((n, 3, 3)), "top_f": z3.copy(), "top_m": z3.copy(),
-            "base_f": z3.copy(), "base_m": z3.copy(), "residual": np.zeros(n),
-            "spin": np.zeros((n, 6)), "mount": np.zeros((n, 2)),
-        }
-
-    def record(self, j: int, state: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray) -> None:
-        m, d, ix, o, rows = self.m, self.d, self.ix, self.out, self.rows
-        mujoco.mj_setState(m, d, state, _FULLPHYSICS)
-        d.qvel[:] = qvel
-        d.ctrl[:] = ctrl
-        mujoco.mj_forward(m, d)
-        rigid_closure_forces(m, d, self.d_probe)
-        mujoco.mj_rnePostConstraint(m, d)
-        Rb = d.xmat[ix.base].reshape(3, 3)
-        xb = d.xpos[ix.base]
-        o["actuator"][j] = d.actuator_force
-        o["leg_length"][j] = d.qpos[ix.slide_qpos]
-        o["leg_rate"][j] = d.qvel[ix.slide_dofs]
-        o["position"][j] = (d.xpos[ix.platform] - xb) @ Rb
-        o["rotation"][j] = Rb.T @ d.xmat[ix.platform].reshape(3, 3)
-        if ix.spin_dofs is not None:
-            o["spin"][j] = d.qvel[ix.spin_dofs]
-        if ix.mount_qpos.size:
-            o["mount"][j] = d.qpos[ix.mount_qpos]
-        # cfrc_int: [moment about the subtree com c of the tree root; force], world axes,
-        # of the parent on the body, closure forces included (mj_rnePostConstraint).
-        c = d.subtree_com[m.body_rootid[ix.base]]
-        cyl = d.cfrc_int[ix.cylinders]
-        xc = d.xpos[ix.cylinders]
-        o["base_f"][j] = cyl[:, 3:] @ Rb
-        o["base_m"][j] = (cyl[:, :3] + np.cross(c - xc, cyl[:, 3:])) @ Rb
-        if ix.weld:
-            yk = d.cfrc_int[ix.yokes]  # piston on yoke through the top U-joint
-            xy = d.xpos[ix.yokes]
-            o["top_f"][j] = yk[:, 3:] @ Rb
-            o["top_m"][j] = (yk[:, :3] + np.cross(c - xy, yk[:, 3:])) @ Rb
-        else:
-            # connect rows: world force on body1 (the piston) from the platform.
-            o["top_f"][j] = -d.efc_force[rows] @ Rb
-        o["residual"][j] = np.abs(d.efc_pos[rows]).max()
-
-
 def synchronised_velocity(v_k: np.ndarray, v_next: np.ndarray, v_at: float) -> np.ndarray:
-    """Velocity at the sample time from two consecutive velocity states, (nv,).
+    """Velocity at the sample time from two consecutive velocity states, (..., nv).
 
     A state velocity belongs to ``t + v_at h`` (``_TIMING``: -1/2 for the leapfrog-type
     integrators, 0 for RK4), the next one to a step later; linear interpolation to ``t``
@@ -111,52 +43,6 @@ def synchronised_velocity(v_k: np.ndarray, v_next: np.ndarray, v_at: float) -> n
     """
     return v_k - v_at * (v_next - v_k)
 
-
-def _closure_jdot_qvel(m: mujoco.MjModel, d: mujoco.MjData, probe: mujoco.MjData,
-                       rows: np.ndarray) -> np.ndarray:
-    """``Jdot qvel`` (nc,) of the closure rows at the state of ``d``.
-
-    The second central difference of the residuals ``efc_pos`` along the constant-velocity
-    path ``q(s) = q (+) s qvel`` (``mj_integratePos``): ``d2r/ds2 = Jdot qvel`` exactly since
-    the path has zero acceleration. The step ``s`` moves the fastest coordinate by 1e-4
-    (m or rad): truncation ~1e-8 relative, round-off ~1e-16 m / (1e-4 / |qvel|)^2.
-    """
-    vmax = float(np.max(np.abs(d.qvel)))
-    if vmax == 0.0:
-        return np.zeros(rows.size)
-    s = 1e-4 / vmax
-    r = []
-    for sign in (1.0, -1.0):
-        probe.qpos[:] = d.qpos
-        mujoco.mj_integratePos(m, probe.qpos, d.qvel, sign * s)
-        mujoco.mj_kinematics(m, probe)
-        mujoco.mj_comPos(m, probe)
-        mujoco.mj_makeConstraint(m, probe)
-        r.append(probe.efc_pos[rows])
-    return (r[0] - 2.0 * d.efc_pos[rows] + r[1]) / (s * s)
-
-
-def rigid_closure_forces(m: mujoco.MjModel, d: mujoco.MjData, probe: mujoco.MjData) -> None:
-    """Replace the soft closure forces of ``d`` (after ``mj_forward``) by rigid ones.
-
-    With the state's applied forces (``qacc_smooth``: actuators, gravity, bias) the closure
-    multipliers ``f`` are those that keep the closures' acceleration at that of rigid
-    joints, ``J qacc = -Jdot qvel``: ``(J M^-1 J^T) f = -Jdot qvel - J qacc_smooth``;
-    ``efc_force`` and ``qacc = qacc_smooth + M^-1 J^T f`` are overwritten so that
-    ``mj_rnePostConstraint`` gives the matching body wrenches. These are the forces the
-    simulation transmits: they agree with the momentum change the integrator realises over
-    a step (central difference of the velocity states) to ~1e-5 of peak at 1 ms on the
-    Tsai set (tests/test_simulate.py), falling with timestep^2; MuJoCo's soft ``efc_force``
-    of the same state stays 0.6 % off.
-    """
-    rows = np.arange(d.nefc)  # closures only: no contacts or limits in the mechanism
-    J = equality_jacobian(m, d)
-    MiJt = np.zeros((rows.size, m.nv))
-    mujoco.mj_solveM(m, d, MiJt, J)  # rows of (M^-1 J^T)^T
-    rhs = -_closure_jdot_qvel(m, d, probe, rows) - J @ d.qacc_smooth
-    f = np.linalg.solve(J @ MiJt.T, rhs)
-    d.efc_force[:d.nefc] = f
-    d.qacc[:] = d.qacc_smooth + f @ MiJt
 
 def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
             ctrl: np.ndarray, ctrl_sample: np.ndarray, first: np.ndarray, h: np.ndarray,
@@ -202,11 +88,11 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
         st = np.concatenate([prev, st])  # states after steps c0 .. c1
         # sample j is the state after step first[j]; its velocity needs the next state.
         j_end = int(np.searchsorted(first, c1 - 1, side="right"))
-        for j in range(j_done, j_end):
-            k = first[j] - c0
-            qv = synchronised_velocity(st[k, 1 + nq:1 + nq + m.nv],
-                                       st[k + 1, 1 + nq:1 + nq + m.nv], v_at)
-            rec.record(j, st[k], qv, ctrl_sample[j])
+        if j_end > j_done:
+            k = first[j_done:j_end] - c0
+            vel = slice(1 + nq, 1 + nq + m.nv)
+            qv = synchronised_velocity(st[k, vel], st[k + 1, vel], v_at)
+            rec.record(j_done, st[k], qv, ctrl_sample[j_done:j_end])
         _check_tracking(rec, motion, j_done, j_end, max_position_error,
                         max_orientation_error)
         j_done = j_end
