@@ -4,7 +4,7 @@ The same physics as :mod:`analytic.dynamics`, written literally from physics-not
 with explicit 3x3 inertia tensors and the explicit 6x6 body Jacobians
 ``J_c1 = (e1/l)(1 - s s^T) J_b``, ``J_c2 = ((l-e2)/l)(1 - s s^T) J_b + s s^T J_b``,
 ``J_wc = (1/l)[s]x J_b + s k_c^T`` ..., one sample and one leg at a time with small numpy
-arrays. It is the "straightforward Python loop" that ``benchmarks/analytic_speed.py`` compares
+arrays. It is the "straightforward Python loop" that ``python -m benchmarks`` compares
 against, and an independent arrangement of the equations that the tests compare with.
 
 With a drive table (docs/drivetrain-notes.md) the loop adds the rotor and screw groups as
