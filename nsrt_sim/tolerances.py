@@ -38,6 +38,14 @@ Schema (SI units; every key is checked, unknown keys are errors naming them):
     load studies do); ``vertex`` (3,) m in P, the point whose error is budgeted (default
     the origin of P); ``passive_rotation_compensation`` (bool, default true; false adds
     the passive-rotation length error of a screw drive, which the caller must supply).
+``[loads]`` (optional; without it no load study runs)
+    The load study: per draw the platform's mass properties are perturbed (mass factor
+    ``1 + platform_mass``, CoM ``com + platform_com`` in P, inertia about the CoM times
+    ``1 + platform_inertia``) and the inverse dynamics runs along ``motion`` at each of
+    ``elevations_deg``. ``motion``: ``"default"`` (the parameter set's default sinusoid) or
+    ``"static"`` (at rest at home); ``duration`` (s, > 0) and ``sample_rate`` (Hz, > 0)
+    default to the parameter set's default motion. ``ujoint_axis`` is not applied to loads
+    (the engines take the U-joint axes from the compiled geometry).
 ``[requirement]``
     ``vertex_position_um`` (um, > 0) and ``orientation_urad`` (urad, > 0): limits on the
     vertex displacement and the orientation error magnitude at the ``percentile``
@@ -73,6 +81,8 @@ SOURCE_UNITS = {"leg_length": "m", "homing": "m", "base_joint": "m", "platform_j
 LEG_AXIS = {"leg_length": 0, "homing": 0, "base_joint": 0, "platform_joint": 0,
             "ujoint_axis": 1}
 POSE_KINDS = ("home", "corners", "offsets", "motion")
+#: Motions of the load study (the names of validation.motions that hold an elevation).
+LOAD_MOTIONS = ("default", "static")
 _AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
@@ -121,6 +131,7 @@ class ToleranceSpec:
     passive_rotation_compensation : bool
     requirement_position_um : um; requirement_orientation_urad : urad
     requirement_percentile : percent
+    loads : LoadStudy or None, the ``[loads]`` table
     """
 
     name: str
@@ -139,6 +150,23 @@ class ToleranceSpec:
     requirement_position_um: float
     requirement_orientation_urad: float
     requirement_percentile: float
+    loads: LoadStudy | None = None
+
+
+@dataclass(frozen=True)
+class LoadStudy:
+    """The ``[loads]`` table: the motion run at each elevation of the load study.
+
+    Attributes
+    ----------
+    motion : ``"default"`` or ``"static"`` (:data:`LOAD_MOTIONS`)
+    duration : s or None (the parameter set's default-motion duration)
+    sample_rate : Hz or None (the parameter set's default-motion sample rate)
+    """
+
+    motion: str
+    duration: float | None
+    sample_rate: float | None
 
 
 class _R:
@@ -316,6 +344,16 @@ def spec_from_dict(doc: dict[str, Any], path: str) -> ToleranceSpec:
             sources[key] = _distribution(src.sub(key), key)
         src.done()
     ev = _evaluation(top.sub("evaluation"))
+    ld = top.sub("loads", required=False)
+    loads = None
+    if ld is not None:
+        loads = LoadStudy(
+            motion=ld.string("motion", "default", LOAD_MOTIONS),
+            duration=None if not ld.has("duration")
+            else ld.number("duration", low=0.0, low_open=True),
+            sample_rate=None if not ld.has("sample_rate")
+            else ld.number("sample_rate", low=0.0, low_open=True))
+        ld.done()
     req = top.sub("requirement")
     spec = ToleranceSpec(
         name=name, description=description, source=path, estimate=estimate, params=params,
@@ -324,6 +362,7 @@ def spec_from_dict(doc: dict[str, Any], path: str) -> ToleranceSpec:
         requirement_orientation_urad=req.number("orientation_urad", low=0.0, low_open=True),
         requirement_percentile=req.number("percentile", 95.0, low=0.0, low_open=True,
                                           high=100.0),
+        loads=loads,
     )
     req.done()
     top.done()

@@ -62,7 +62,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from ..params import PlatformParams
+from ..params import PlatformParams, RigidBody
 from ..results import Result
 from ..rotations import matrix_to_quat_wxyz
 from ..trajectory import Motion
@@ -140,6 +140,33 @@ class InverseDriver:
                 self.data.efc_type != mujoco.mjtConstraint.mjCNSTR_EQUALITY):
             raise RuntimeError("expected only the closure equality rows in the model")
         self._check_closure_residual()
+
+    def set_platform(self, body: RigidBody) -> None:
+        """Give the platform other mass properties without recompiling the model.
+
+        Writes the platform body's mass (kg), CoM (m, in P) and principal inertia (kg m^2,
+        about the CoM; axes from the eigenvectors of ``body.inertia``) into both compiled
+        models and refreshes their derived constants (``mj_setConst``); the next
+        :meth:`run` then equals a driver built from params with this platform (tested).
+        Used by Monte-Carlo studies of mass-property uncertainty.
+        """
+        inertia = np.asarray(body.inertia, dtype=float)
+        if not (body.mass > 0 and np.all(np.isfinite(inertia))
+                and np.all(np.isfinite(body.com))):
+            raise DriverError("platform mass must be > 0 kg and CoM and inertia finite")
+        w, v = np.linalg.eigh(0.5 * (inertia + inertia.T))
+        if w[0] <= 0:
+            raise DriverError(f"platform inertia must be positive definite (eigenvalues {w})")
+        if np.linalg.det(v) < 0:  # a proper rotation for the quaternion
+            v[:, 0] = -v[:, 0]
+        quat = matrix_to_quat_wxyz(v[None])[0]
+        b = self.ix.platform
+        for m, d in ((self.model, self.data), (self.model_free, self.data_free)):
+            m.body_mass[b] = body.mass
+            m.body_ipos[b] = body.com
+            m.body_iquat[b] = quat
+            m.body_inertia[b] = w
+            mujoco.mj_setConst(m, d)
 
     def _check_closure_residual(self) -> None:
         """:meth:`_closure_residual` equals MuJoCo's efc_pos (at a deformed configuration)."""

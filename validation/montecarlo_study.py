@@ -1,0 +1,326 @@
+"""The Monte-Carlo study: draws in chunks on any executor, each chunk written at once,
+resumable, with the error budget, the load percentiles and their plots.
+
+:func:`run_montecarlo` splits draws ``0 .. N-1`` into chunks of ``chunk_size`` draws and
+runs them on an executor (:mod:`validation.executors`: this process, local processes or
+a Dask cluster). A worker computes a chunk's kinematic table
+(:func:`validation.montecarlo.run_draws`) and, with a ``[loads]`` table in the spec, its
+load table (:func:`validation.montecarlo_loads.run_load_draws`); this process writes them
+as each chunk completes (:mod:`validation.montecarlo_store`; workers need no shared
+filesystem). With ``resume=True`` the valid chunk files on disk are kept and only the
+draws they do not cover run; damaged files, and files of draws beyond N, are removed so
+the folder always reads as the study's table.
+
+Determinism: a draw's values depend on ``(seed, draw)`` alone and every summary is
+computed from the full tables read back sorted by draw, so the tables and the summary
+files (``summary.json``, ``budget.csv``, ``loads.csv``, ``convergence.csv``) are
+bit-identical for any executor, worker count or chunk size. What is not (timings, workers,
+chunks computed) goes to ``run.json``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nsrt_sim import result_io
+from nsrt_sim.params import load_params
+from nsrt_sim.tolerances import KINEMATIC_SOURCES, load_tolerances
+
+from . import executors
+from . import montecarlo as mc
+from . import montecarlo_loads as mcl
+from . import montecarlo_store as store
+
+#: Default draws per chunk (a few seconds of work per chunk with the analytic loads).
+DEFAULT_CHUNK = 100
+#: Draw counts of the convergence table (those below N, and N).
+CONVERGENCE_STEPS = (10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 20000, 50000,
+                     100000, 200000, 500000, 1000000)
+
+
+class MonteCarloError(ValueError):
+    """Bad study settings (draws, chunk size, seed, engine)."""
+
+
+@dataclass(frozen=True)
+class Study:
+    """What the workers compute (sent to them whole: no shared filesystem needed).
+
+    Attributes
+    ----------
+    spec : ToleranceSpec; params : PlatformParams
+    seed : int, root seed
+    engine : load engine (:data:`validation.montecarlo_loads.LOAD_ENGINES`)
+    key : dict, the settings a resumed study must match (stored in every chunk file)
+    """
+
+    spec: Any
+    params: Any
+    seed: int
+    engine: str
+    key: dict
+
+    @property
+    def loads(self) -> bool:
+        """True if the spec has a load study."""
+        return self.spec.loads is not None
+
+
+_LOCAL = threading.local()
+
+
+def _prepared(study: Study):
+    """Evaluation poses and load case, once per worker thread and study."""
+    digest = study.key["digest"]
+    cache = getattr(_LOCAL, "cache", None)
+    if cache is None or cache[0] != digest:
+        poses = mc.evaluation_poses(study.spec, study.params)
+        case = (mcl.load_case(study.spec, study.params, study.engine) if study.loads
+                else None)
+        cache = _LOCAL.cache = (digest, poses, case)
+    return cache[1], cache[2]
+
+
+def compute_chunk(study: Study, bounds: tuple[int, int]) -> dict[str, dict[str, np.ndarray]]:
+    """Tables of draws ``lo .. hi-1`` (runs on a worker): ``{"kinematic": cols[, "loads":
+    cols]}``, and ``"cpu_s"``: the worker's CPU time for the chunk (s)."""
+    t0 = time.process_time()
+    lo, hi = bounds
+    poses, case = _prepared(study)
+    draws = np.arange(lo, hi, dtype=np.int64)
+    out: dict[str, Any] = {"kinematic": mc.run_draws(study.spec, study.params, study.seed,
+                                                     draws, poses)}
+    if case is not None:
+        out["loads"] = mcl.run_load_draws(study.spec, study.params, case, study.seed, draws)
+    out["cpu_s"] = time.process_time() - t0
+    return out
+
+
+def _file_sha256(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def make_study(spec_path: str | Path, *, seed: int = 0, engine: str = "analytic") -> Study:
+    """Load the spec and its parameter set; the study key for resume and chunk files.
+
+    Raises ParameterError (spec, parameters), MonteCarloError (seed), LoadStudyError
+    (engine, no mount), MotionError / ValueError (poses or elevations the mechanism
+    cannot take) before any worker starts.
+    """
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise MonteCarloError(f"--seed must be an integer >= 0, got {seed!r}")
+    if engine not in mcl.LOAD_ENGINES:
+        raise MonteCarloError(f"--engine must be one of {list(mcl.LOAD_ENGINES)}, "
+                              f"got {engine!r}")
+    spec = load_tolerances(spec_path)
+    params = load_params(spec.params)
+    key = {"spec": Path(spec.source).name, "spec_sha256": _file_sha256(spec.source),
+           "params": params.name, "params_sha256": params.sha256, "seed": seed,
+           "engine": engine if spec.loads is not None else None}
+    key["digest"] = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    study = Study(spec, params, seed, engine, key)
+    _prepared(study)  # checks poses and elevations here, with named errors
+    return study
+
+
+def _chunks(draws: int, size: int, covered: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """Chunks of at most ``size`` draws over 0..draws-1 outside the ``covered`` ranges."""
+    todo, start = [], 0
+    for lo, hi in sorted(covered) + [(draws, draws)]:
+        for a in range(start, lo, size):
+            todo.append((a, min(a + size, lo)))
+        start = max(start, hi)
+    return todo
+
+
+def _columns(study: Study) -> dict[str, tuple[tuple[str, ...], int]]:
+    poses, case = _prepared(study)
+    cols = {"kinematic": (tuple(mc.run_draws(study.spec, study.params, study.seed,
+                                             np.zeros(0, np.int64), poses)),
+                          len(poses.labels))}
+    if case is not None:
+        cols["loads"] = (("draw", "elevation_deg") + mcl.LOAD_COLUMNS, len(case.motions))
+    return cols
+
+
+@dataclass
+class Outcome:
+    """What :func:`run_montecarlo` did."""
+
+    summary: dict[str, Any]
+    computed: list[tuple[int, int]]
+    resumed: list[tuple[int, int]]
+    out: Path
+    run: dict[str, Any]
+
+
+def _reuse(out: Path, study: Study, draws: int, resume: bool, log: Callable[[str], None]
+           ) -> list[tuple[int, int]]:
+    """Valid chunks to keep (resume) after removing every other chunk file of ours."""
+    keep: list[tuple[int, int]] | None = None
+    files: dict[tuple[int, int], list[Path]] = {}
+    for table, (cols, rows) in _columns(study).items():
+        good, bad = store.scan(out, table, study.key, cols, rows)
+        for p, why in bad.items():
+            if resume:
+                log(f"recomputing: damaged chunk {why}")
+            p.unlink()
+        ok = {b for b in good if b[1] <= draws} if resume else set()
+        keep = ok if keep is None else keep & ok  # a chunk is done when all its tables are
+        for b, p in good.items():
+            files.setdefault(b, []).append(p)
+    kept: list[tuple[int, int]] = []
+    for b in sorted(keep or ()):
+        if not kept or b[0] >= kept[-1][1]:  # overlapping ranges: keep the first
+            kept.append(b)
+    for b, ps in files.items():
+        if b not in kept:
+            for p in ps:
+                p.unlink()
+    return kept
+
+
+def run_montecarlo(study: Study, out: str | Path, draws: int, *,
+                   chunk_size: int = DEFAULT_CHUNK, jobs: int = 1,
+                   scheduler: str | None = None, local_processes: bool = True,
+                   resume: bool = False, plot: bool = True, progress: bool = True,
+                   log: Callable[[str], None] | None = None) -> Outcome:
+    """Run (or resume) a Monte-Carlo study; write the tables, summaries and plots.
+
+    Parameters
+    ----------
+    study : Study (:func:`make_study`)
+    out : output folder
+    draws : int >= 1, number of draws (indices 0 .. draws-1)
+    chunk_size : int >= 1, draws per work item and per Parquet file
+    jobs, scheduler, local_processes : the executor (:func:`validation.executors.make_executor`)
+    resume : keep the valid chunk files on disk (same settings) and compute the rest
+    plot : write the plots; progress : tqdm progress bar on stderr
+    log : where resume notes go (default stderr)
+
+    Returns
+    -------
+    Outcome; ``summary`` as written to ``summary.json``.
+    """
+    if log is None:
+        def log(msg: str) -> None:
+            print(msg, file=sys.stderr)
+
+    for name, v in (("--draws", draws), ("--chunk-size", chunk_size)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise MonteCarloError(f"{name} must be an integer >= 1, got {v!r}")
+    out = Path(out)
+    ex = executors.make_executor(jobs, scheduler, processes=local_processes)  # checks options
+    t0, cpu = time.perf_counter(), [0.0]
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        kept = _reuse(out, study, draws, resume, log)
+        todo = _chunks(draws, chunk_size, kept)
+        from tqdm import tqdm
+
+        bar = tqdm(total=draws, initial=sum(b - a for a, b in kept), unit="draw",
+                   disable=not progress, desc="montecarlo")
+
+        def done(bounds: tuple[int, int], tables: dict) -> None:
+            lo, hi = bounds
+            cpu[0] += tables.pop("cpu_s")
+            for table, cols in tables.items():
+                store.write_chunk(store.chunk_path(out, table, lo, hi), cols, study.key)
+            bar.update(hi - lo)
+
+        try:
+            with ex:
+                ex.run(compute_chunk, todo, done, study)
+        finally:
+            bar.close()
+    finally:
+        ex.close()
+    wall = time.perf_counter() - t0
+    summary = summarize(study, out, draws)
+    from .montecarlo_report import write_summaries
+
+    write_summaries(out, summary)
+    if plot:
+        from .montecarlo_plots import write_plots
+
+        summary_plots = write_plots(out, study, summary)
+    else:
+        summary_plots = []
+    run = {"executor": ex.kind, "workers": ex.workers, "chunk_size": chunk_size,
+           "chunks_computed": len(todo), "chunks_resumed": len(kept),
+           "draws_computed": sum(b - a for a, b in todo), "wall_time_s": wall,
+           "worker_cpu_time_s": cpu[0], "plots": summary_plots}
+    result_io.write_json(out / "run.json", run)
+    return Outcome(summary, todo, kept, out, run)
+
+
+def read_tables(study: Study, out: str | Path, draws: int) -> dict[str, dict[str, np.ndarray]]:
+    """The study's per-draw tables on disk, sorted by draw (raises if a draw is missing)."""
+    tables = {}
+    for table, (cols, rows) in _columns(study).items():
+        good, _ = store.scan(Path(out), table, study.key, cols, rows)
+        ranges = sorted(b for b in good if b[1] <= draws)
+        covered = sum(b - a for a, b in ranges)
+        gaps = any(x[1] != y[0] for x, y in zip(ranges[:-1], ranges[1:], strict=True))
+        if covered != draws or gaps:
+            raise MonteCarloError(f"{out}: the {table} table covers {covered} of {draws} "
+                                  "draws")
+        tables[table] = store.read_table([good[b] for b in ranges])
+    return tables
+
+
+def _convergence(x: np.ndarray, pcts: tuple[float, ...]) -> dict[str, list]:
+    steps = [n for n in CONVERGENCE_STEPS if n < x.size] + [x.size]
+    return {"draws": steps,
+            **{f"p{p:g}": [float(np.percentile(x[:n], p)) for n in steps] for p in pcts}}
+
+
+def summarize(study: Study, out: str | Path, draws: int) -> dict[str, Any]:
+    """The budget (every pose and the worst), load percentiles and convergence, from the
+    tables on disk (pure function of the tables: bit-identical for any chunking)."""
+    spec = study.spec
+    tables = read_tables(study, out, draws)
+    poses, case = _prepared(study)
+    kin = tables["kinematic"]
+    budgets = mc.budget(spec, poses, kin)
+    q = spec.requirement_percentile
+    worst = max(range(len(budgets)), key=lambda j: budgets[j].vertex_percentiles_um[q])
+    worst_o = max(range(len(budgets)),
+                  key=lambda j: budgets[j].orientation_percentiles_urad[q])
+    pcts = tuple(sorted(set(mc.PERCENTILES) | {q}))
+    rows = kin["pose"] == worst
+    summary: dict[str, Any] = {
+        "spec": spec.name, "key": study.key, "draws": draws,
+        "sources": {k: {"distribution": d.kind, "scale": d.scale, "per_leg": d.per_leg,
+                        "kinematic": k in KINEMATIC_SOURCES}
+                    for k, d in spec.sources.items()},
+        "requirement": {"percentile": q, "vertex_position_um": spec.requirement_position_um,
+                        "orientation_urad": spec.requirement_orientation_urad},
+        "poses": budgets,
+        "worst_vertex_pose": worst, "worst_orientation_pose": worst_o,
+        "pass": bool(all(b.vertex_pass and b.orientation_pass for b in budgets)),
+        "convergence": {
+            "vertex_um": _convergence(kin["vertex_um"][rows], pcts),
+            "orientation_urad": _convergence(
+                kin["orientation_urad"][kin["pose"] == worst_o], pcts)},
+    }
+    if case is not None:
+        lt = tables["loads"]
+        nominal = mcl.nominal_loads(study.params, case)
+        summary["loads"] = {"engine": study.engine,
+                            "motion": spec.loads.motion,
+                            "samples": len(case.motions[0]),
+                            "rows": mcl.load_summary(case, lt, nominal)}
+        env = lt["peak_force_N"].reshape(draws, len(case.motions)).max(axis=1)
+        summary["convergence"]["peak_force_N"] = _convergence(env, pcts)
+    return summary
