@@ -47,6 +47,15 @@ exit code: 0 if every check passes, 1 if any fails or errors, 2 for bad argument
   nsrt-sim simulate --engine mujoco-inverse --variant upu --motion slew -o slew.csv
   nsrt-sim simulate --engine mujoco-forward --duration 2 --params models/tsai2000.toml
   nsrt-sim simulate --motion-file poses.csv -o forces.csv   # your motion (CSV of poses)""",
+    "montecarlo": """examples:
+  nsrt-sim montecarlo models/nsrt_tolerances.toml --draws 2000      # local, one process
+  nsrt-sim montecarlo nsrt_tolerances --draws 20000 --jobs 2 --out out/mc
+  nsrt-sim montecarlo nsrt_tolerances --draws 20000 --scheduler local --jobs 4
+  nsrt-sim montecarlo nsrt_tolerances --draws 1000000 --scheduler tcp://head:8786 --engine mujoco
+  nsrt-sim montecarlo nsrt_tolerances --draws 20000 --resume --out out/mc   # continue
+the per-draw tables are out/mc/draws/{kinematic,loads}/*.parquet (one file per chunk;
+pandas.read_parquet or dask.dataframe.read_parquet read a folder as one table).
+exit code: 0 if the requirement holds at every pose, 1 if not, 2 for bad arguments.""",
     "model": """examples:
   nsrt-sim model --variant upu -o models/nsrt_upu.xml
   nsrt-sim model --variant ups --out out/models     # writes out/models/nsrt_ups.xml
@@ -136,14 +145,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mujoco-variant", default=engines.DEFAULT_VARIANT["mujoco-inverse"],
                    metavar="VARIANT",
                    help=f"{_or(engines.MUJOCO_VARIANTS)} (default: %(default)s)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N",
-                   help="worker processes (default: %(default)s)")
+    _add_executor(p)
     p.add_argument("--rating", type=float, default=None, metavar="N",
                    help="actuator force rating in N: report the margin")
     p.add_argument("--resume", action="store_true",
                    help="skip the elevations already completed in --out")
     p.add_argument("--plot-elevations", default=None, metavar="LIST",
                    help="elevations (deg) for the force-vs-time plot (default: 5 spread out)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    p = cmd("montecarlo", "Monte-Carlo tolerance and load-uncertainty study: the error "
+                          "budget and the load percentiles")
+    p.add_argument("spec", metavar="SPEC",
+                   help="tolerance spec TOML (or a shipped spec's name: nsrt_tolerances)")
+    p.add_argument("--draws", type=int, default=1000, metavar="N",
+                   help="number of draws (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="root seed; draw i's values depend on (S, i) only (default: 0)")
+    p.add_argument("--chunk-size", type=int, default=100, metavar="N",
+                   help="draws per work item and per Parquet file (default: %(default)s)")
+    p.add_argument("--engine", default="analytic", choices=("analytic", "mujoco"),
+                   help="load-study engine (default: %(default)s)")
+    p.add_argument("--out", default="out/montecarlo", metavar="DIR",
+                   help="output folder (default: %(default)s)")
+    _add_executor(p)
+    p.add_argument("--resume", action="store_true",
+                   help="keep the chunks already completed in --out and run the rest")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -241,6 +269,36 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return EXIT_OK if rep.ok else EXIT_FAIL
 
 
+def _add_executor(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="local worker processes, or a LocalCluster's workers with "
+                        "--scheduler local (default: %(default)s)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on a dask.distributed cluster: 'local' starts a LocalCluster "
+                        "of --jobs workers; an address (tcp://host:8786) uses an existing "
+                        "scheduler")
+
+
+def cmd_montecarlo(args: argparse.Namespace) -> int:
+    from validation import montecarlo_study as ms
+    from validation.montecarlo_report import format_budget
+
+    study = ms.make_study(args.spec, seed=args.seed, engine=args.engine)
+    outcome = ms.run_montecarlo(study, args.out, args.draws, chunk_size=args.chunk_size,
+                                jobs=args.jobs, scheduler=args.scheduler,
+                                resume=args.resume, plot=not args.no_plots,
+                                progress=not args.no_progress)
+    print(format_budget(outcome.summary))
+    r = outcome.run
+    print(f"{r['draws_computed']} draws computed in {r['chunks_computed']} chunks "
+          f"({r['chunks_resumed']} resumed) on {r['executor']}: {r['wall_time_s']:.3g} s wall, "
+          f"{r['worker_cpu_time_s']:.3g} s worker CPU")
+    print(f"files in {outcome.out}: summary.json, budget.csv, convergence.csv"
+          + (", loads.csv" if "loads" in outcome.summary else "") + ", run.json, draws/"
+          + ("" if args.no_plots else ", plots/"))
+    return EXIT_OK if outcome.summary["pass"] else EXIT_FAIL
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     from nsrt_sim.params import load_params
     from validation import sweep
@@ -266,7 +324,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     # Fail on a bad motion (e.g. outside the stroke) before starting any work.
     for e in (elev[0], elev[-1]):
         cfg.motion_at(params, math.radians(float(e)))
-    outcome = sweep.run_sweep(cfg, elev, args.out, jobs=args.jobs, resume=args.resume,
+    outcome = sweep.run_sweep(cfg, elev, args.out, jobs=args.jobs, scheduler=args.scheduler,
+                              resume=args.resume,
                               rating=args.rating, plot=not args.no_plots,
                               plot_elevations=plot_el, progress=not args.no_progress)
     print(sweep.format_summary(outcome.summary))
@@ -321,7 +380,7 @@ def cmd_model(args: argparse.Namespace) -> int:
 
 
 _COMMANDS = {"validate": cmd_validate, "sweep": cmd_sweep, "inspect": cmd_inspect,
-             "simulate": cmd_simulate, "model": cmd_model}
+             "simulate": cmd_simulate, "model": cmd_model, "montecarlo": cmd_montecarlo}
 #: Modules whose ValueError subclasses are user mistakes (reported in one line).
 _USER_ERROR_MODULES = ("nsrt_sim", "analytic", "validation")
 

@@ -46,9 +46,12 @@ class ExecutorError(ValueError):
     """Bad executor options (``--jobs``, ``--scheduler``) or an unreachable scheduler."""
 
 
-def _check_options(jobs: object, scheduler: object) -> None:
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise ExecutorError(f"--jobs must be an integer >= 1, got {jobs!r}")
+def check_options(jobs: object, scheduler: object) -> None:
+    """Raise ExecutorError naming ``--jobs`` or ``--scheduler`` if they are bad."""
+    if isinstance(jobs, bool) or not isinstance(jobs, int):
+        raise ExecutorError(f"--jobs must be an integer, got {jobs!r}")
+    if jobs < 1:
+        raise ExecutorError(f"--jobs must be >= 1, got {jobs}")
     if scheduler is not None:
         if not isinstance(scheduler, str) or not scheduler.strip():
             raise ExecutorError(f"--scheduler must be 'local' or a scheduler address such "
@@ -201,7 +204,7 @@ def make_executor(jobs: int = 1, scheduler: str | None = None, *,
     ExecutorError
         Naming the bad option, or the scheduler that does not answer.
     """
-    _check_options(jobs, scheduler)
+    check_options(jobs, scheduler)
     if scheduler is not None:
         return _Dask(scheduler, jobs, processes)
     return _Serial() if jobs == 1 else _Processes(jobs)

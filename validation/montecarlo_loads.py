@@ -22,6 +22,8 @@ Engines
 
 from __future__ import annotations
 
+import hashlib
+import pickle
 import threading
 from dataclasses import dataclass, replace
 
@@ -123,7 +125,9 @@ def _evaluator(params: PlatformParams, engine: str) -> _Evaluator:
     cache = getattr(_LOCAL, "cache", None)
     if cache is None:
         cache = _LOCAL.cache = {}
-    key = (params.sha256, params.source, engine)
+    # By content: a file's hash does not tell a parameter set from its without_drive
+    # copy, and the workers receive a new (unpickled) object with every chunk.
+    key = (hashlib.sha256(pickle.dumps(params)).hexdigest(), engine)
     if key not in cache:
         cache[key] = _Evaluator(params, engine)
     return cache[key]

@@ -129,7 +129,12 @@ def make_study(spec_path: str | Path, *, seed: int = 0, engine: str = "analytic"
            "engine": engine if spec.loads is not None else None}
     key["digest"] = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
     study = Study(spec, params, seed, engine, key)
-    _prepared(study)  # checks poses and elevations here, with named errors
+    try:
+        _prepared(study)  # checks poses and elevations here, with named errors
+    except ValueError as e:
+        if type(e) is not ValueError:  # ParameterError, MotionError, LoadStudyError
+            raise
+        raise MonteCarloError(str(e)) from None  # a pose outside the stroke
     return study
 
 

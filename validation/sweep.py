@@ -14,7 +14,6 @@ static forces are linear in gravity, physics-notes section 5), with the fit resi
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -28,7 +27,7 @@ from nsrt_sim import plots, result_io, trajectory
 from nsrt_sim.params import PlatformParams, load_params
 from nsrt_sim.trajectory import Motion, MotionError
 
-from . import engines, motions
+from . import engines, executors, motions
 
 #: --engine choices -> engines run
 ENGINE_CHOICES = {"analytic": ("analytic",), "mujoco": ("mujoco-inverse",),
@@ -330,7 +329,7 @@ def elevation_stats(result_force: np.ndarray, t: np.ndarray, top: np.ndarray | N
     }
 
 
-def run_elevation(config: SweepConfig, elevation_deg: float, out: str | Path) -> dict[str, Any]:
+def run_elevation(config: SweepConfig, out: str | Path, elevation_deg: float) -> dict[str, Any]:
     """Compute one elevation and write its files; returns its JSON record."""
     params = load_params(config.params)
     el = float(np.radians(elevation_deg))
@@ -457,7 +456,8 @@ class SweepOutcome:
 
 
 def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | Path, *,
-              jobs: int = 1, resume: bool = False, rating: float | None = None,
+              jobs: int = 1, scheduler: str | None = None, resume: bool = False,
+              rating: float | None = None,
               plot: bool = True, plot_elevations: Sequence[float] | None = None,
               progress: bool = True,
               log: Callable[[str], None] | None = None) -> SweepOutcome:
@@ -468,7 +468,9 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
     config : SweepConfig
     elevations_deg : elevations, deg (already checked: :func:`parse_elevations`)
     out : output folder
-    jobs : worker processes (1: in this process)
+    jobs : worker processes (1: in this process); a LocalCluster's workers with scheduler
+    scheduler : None, ``"local"`` or a dask.distributed scheduler address
+        (:func:`validation.executors.make_executor`)
     resume : skip elevations already on disk (same config)
     rating : actuator rating, N (margin = rating - worst |force|)
     plot_elevations : elevations for the time-series plot (default: up to 5 spread out)
@@ -479,8 +481,7 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
         def log(msg: str) -> None:
             print(msg, file=sys.stderr)
 
-    if jobs < 1:
-        raise SweepError(f"--jobs must be >= 1, got {jobs}")
+    executors.check_options(jobs, scheduler)
     if rating is not None and not rating > 0:
         raise SweepError(f"--rating must be > 0 N, got {rating}")
     config.runs()  # validate engine and variants before starting workers
@@ -511,17 +512,18 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
 
     bar = tqdm(total=len(elev), initial=len(skipped), unit="elevation", disable=not progress,
                desc="sweep")
-    if jobs == 1 or len(todo) <= 1:
-        for e in todo:
-            records[e] = run_elevation(config, e, out)
-            bar.update(1)
-    else:
-        with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-            futs = {pool.submit(run_elevation, config, e, out): e for e in todo}
-            for fut in cf.as_completed(futs):
-                records[futs[fut]] = fut.result()
-                bar.update(1)
-    bar.close()
+    def done(e: float, record: dict) -> None:
+        records[e] = record
+        bar.update(1)
+
+    # Local processes or a Dask cluster (validation.executors); the workers write each
+    # elevation's files, so a cluster's workers need the output folder (shared filesystem).
+    try:
+        with executors.make_executor(1 if len(todo) <= 1 and scheduler is None else jobs,
+                                     scheduler) as ex:
+            ex.run(run_elevation, todo, done, config, out)
+    finally:
+        bar.close()
     summary = summarize(records, rating)
     summary["config"] = config
     summary["computed_deg"], summary["skipped_deg"] = todo, skipped
