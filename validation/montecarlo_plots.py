@@ -13,8 +13,6 @@ import numpy as np  # noqa: E402
 
 from nsrt_sim.tolerances import KINEMATIC_SOURCES  # noqa: E402
 
-from .montecarlo_study import read_tables  # noqa: E402
-
 _DPI = 110
 
 
@@ -25,11 +23,12 @@ def _save(fig, path: Path) -> str:
     return str(path)
 
 
-def write_plots(out: Path, study, summary: dict) -> list[str]:
+def write_plots(out: Path, summary: dict, tables: dict[str, dict[str, np.ndarray]]
+                ) -> list[str]:
     """Write ``plots/histograms.png``, ``plots/budget_shares.png``,
-    ``plots/convergence.png``; returns the paths relative to ``out``."""
+    ``plots/convergence.png`` from a summary and its per-draw tables; returns the paths
+    relative to ``out``."""
     out = Path(out)
-    tables = read_tables(study, out, summary["draws"])
     kin = tables["kinematic"]
     req = summary["requirement"]
     q = req["percentile"]

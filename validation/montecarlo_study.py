@@ -40,6 +40,8 @@ from . import executors
 from . import montecarlo as mc
 from . import montecarlo_loads as mcl
 from . import montecarlo_store as store
+from .montecarlo_plots import write_plots
+from .montecarlo_report import write_summaries
 
 #: Default draws per chunk (a few seconds of work per chunk with the analytic loads).
 DEFAULT_CHUNK = 100
@@ -251,16 +253,10 @@ def run_montecarlo(study: Study, out: str | Path, draws: int, *,
     finally:
         ex.close()
     wall = time.perf_counter() - t0
-    summary = summarize(study, out, draws)
-    from .montecarlo_report import write_summaries
-
+    tables = read_tables(study, out, draws)
+    summary = summarize(study, tables)
     write_summaries(out, summary)
-    if plot:
-        from .montecarlo_plots import write_plots
-
-        summary_plots = write_plots(out, study, summary)
-    else:
-        summary_plots = []
+    summary_plots = write_plots(out, summary, tables) if plot else []
     run = {"executor": ex.kind, "workers": ex.workers, "chunk_size": chunk_size,
            "chunks_computed": len(todo), "chunks_resumed": len(kept),
            "draws_computed": sum(b - a for a, b in todo), "wall_time_s": wall,
@@ -290,12 +286,13 @@ def _convergence(x: np.ndarray, pcts: tuple[float, ...]) -> dict[str, list]:
             **{f"p{p:g}": [float(np.percentile(x[:n], p)) for n in steps] for p in pcts}}
 
 
-def summarize(study: Study, out: str | Path, draws: int) -> dict[str, Any]:
-    """The budget (every pose and the worst), load percentiles and convergence, from the
-    tables on disk (pure function of the tables: bit-identical for any chunking)."""
+def summarize(study: Study, tables: dict[str, dict[str, np.ndarray]]) -> dict[str, Any]:
+    """The budget (every pose and the worst), load percentiles and convergence from the
+    per-draw tables (:func:`read_tables`; a pure function of them: bit-identical for any
+    chunking)."""
     spec = study.spec
-    tables = read_tables(study, out, draws)
     poses, case = _prepared(study)
+    draws = tables["kinematic"]["draw"].size // len(poses.labels)
     kin = tables["kinematic"]
     budgets = mc.budget(spec, poses, kin)
     q = spec.requirement_percentile
