@@ -21,6 +21,15 @@ Groups (in this order):
   torques and condition number; ``forces``: forces and drive torques only), and the
   per-sample Python loop of :mod:`analytic.reference` (a few hundred samples).
 
+Opt-in group (``--only montecarlo``; slow, minutes):
+
+- ``montecarlo``: :func:`validation.montecarlo_study.run_montecarlo` on the shipped
+  tolerance spec with 18 elevations (5..90 deg step 5; the load motion its 10 s default
+  sinusoid at 20 Hz, 201 samples; 64 corner poses), both load engines, 1 and 2 local
+  worker processes: draws/s from wall time and, beside it, from the workers' CPU time
+  (the CPU figure is per worker: divide by it for the workers a throughput needs). One
+  run per figure (not a median).
+
 Prints one table and writes a JSON file (machine, versions, BLAS thread pools as found,
 load averages, every figure with its runs) to ``--json`` (default
 ``benchmarks/results.json``).
@@ -181,8 +190,49 @@ def bench_analytic() -> list[Figure]:
     return figs
 
 
+#: Draws per Monte-Carlo figure (per engine) and the elevations of its load study.
+MC_DRAWS = {"analytic": 80, "mujoco": 24}
+MC_ELEVATIONS = [5.0 * k for k in range(1, 19)]
+
+
+def bench_montecarlo() -> list[Figure]:
+    import re
+    import tempfile
+
+    from nsrt_sim.params import MODELS_DIR
+    from validation import montecarlo_study as ms
+
+    text = (MODELS_DIR / "nsrt_tolerances.toml").read_text()
+    text, n = re.subn(r"(?m)^elevations_deg = .*$",
+                      f"elevations_deg = {MC_ELEVATIONS}", text)
+    assert n == 1, "elevations_deg line not found in the shipped spec"
+    figs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "nsrt_tolerances_18el.toml"
+        spec.write_text(text)
+        for engine, draws in MC_DRAWS.items():
+            study = ms.make_study(spec, seed=0, engine=engine)
+            for jobs in (1, 2):
+                load = load_average()
+                o = ms.run_montecarlo(study, Path(tmp) / f"{engine}{jobs}", draws,
+                                      chunk_size=max(1, draws // (2 * jobs)), jobs=jobs,
+                                      plot=False, progress=False)
+                r = o.run
+                figs.append(Figure(
+                    f"montecarlo_{engine}_{jobs}w",
+                    f"Monte-Carlo draws, {engine} loads at 18 elevations x 201 samples + 64 "
+                    f"corner poses, {jobs} local worker process(es), {draws} draws",
+                    "draws/s", draws / r["wall_time_s"], (draws / r["wall_time_s"],),
+                    draws / r["worker_cpu_time_s"], None, True, load,
+                    {"wall_s": r["wall_time_s"], "worker_cpu_s": r["worker_cpu_time_s"],
+                     "cpu_s_per_draw": r["worker_cpu_time_s"] / draws}))
+    return figs
+
+
 GROUPS = {"simulate": bench_simulate, "inverse": bench_inverse, "calls": bench_calls,
           "analytic": bench_analytic}
+#: Groups run only when named with --only (slow).
+OPT_IN = {"montecarlo": bench_montecarlo}
 
 
 def _fmt(x: float | None) -> str:
@@ -209,8 +259,9 @@ def print_table(figs: list[Figure]) -> None:
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(prog="python -m benchmarks",
                                  description=__doc__.splitlines()[0])
-    ap.add_argument("--only", choices=list(GROUPS), action="append",
-                    help="run only this group (repeatable; default: all)")
+    ap.add_argument("--only", choices=list(GROUPS) + list(OPT_IN), action="append",
+                    help="run only this group (repeatable; default: all but the opt-in "
+                         f"{', '.join(OPT_IN)})")
     ap.add_argument("--json", type=Path, default=Path(__file__).with_name("results.json"),
                     help="where to write the results (default benchmarks/results.json)")
     a = ap.parse_args(argv)
@@ -223,7 +274,7 @@ def main(argv: list[str] | None = None) -> dict:
     t0 = time.perf_counter()
     figs = []
     for g in a.only or list(GROUPS):
-        figs += GROUPS[g]()
+        figs += {**GROUPS, **OPT_IN}[g]()
     print_table(figs)
     out = {"machine": info, "repeat": REPEAT, "load_average_start": load_start,
            "load_average_end": [round(float(x), 2) for x in load_averages()],

@@ -105,9 +105,16 @@ def perturbed_platform(nominal: RigidBody, mass: float, com: np.ndarray, inertia
 _LOCAL = threading.local()
 
 
+#: Analytic settings of the load study: the forces, motor and drive torques only (no joint
+#: reactions, extras or condition number: half the run time; the forces then differ from
+#: the full run's in the last digits, 6e-16 relative measured).
+ANALYTIC_OPTIONS = {"reactions": False, "extras": False, "condition_norm": None}
+
+
 class _Evaluator:
     def __init__(self, params: PlatformParams, engine: str):
         self.params, self.engine = params, engine
+        self._platform = None
         if engine == "mujoco":
             from nsrt_sim.driver import InverseDriver
 
@@ -115,10 +122,13 @@ class _Evaluator:
 
     def run(self, platform: RigidBody, motion) -> Result:
         if self.engine == "mujoco":
-            self.driver.set_platform(platform)
+            if platform is not self._platform:  # once per draw, not per elevation
+                self.driver.set_platform(platform)
+                self._platform = platform
             return self.driver.run(motion)
         p = replace(self.params, platform=platform)
-        return engines.engine_function("analytic")(p, motion, variant="exact")
+        return engines.engine_function("analytic")(p, motion, variant="exact",
+                                                   **ANALYTIC_OPTIONS)
 
 
 def _evaluator(params: PlatformParams, engine: str) -> _Evaluator:

@@ -94,10 +94,11 @@ def scan(folder: Path, table: str, key: dict, columns: tuple[str, ...], rows_per
     return good, bad
 
 
-def read_table(paths: list[Path]) -> dict[str, np.ndarray]:
-    """The columns of the given chunk files (in the order given) as numpy arrays."""
+def read_table(paths: list[Path], columns: list[str] | None = None) -> dict[str, np.ndarray]:
+    """The columns (default all) of the given chunk files, in the order given, as numpy
+    arrays."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    t = pa.concat_tables([pq.read_table(p) for p in paths])
+    t = pa.concat_tables([pq.read_table(p, columns=columns) for p in paths])
     return {k: t.column(k).to_numpy() for k in t.column_names}

@@ -253,7 +253,7 @@ def run_montecarlo(study: Study, out: str | Path, draws: int, *,
     finally:
         ex.close()
     wall = time.perf_counter() - t0
-    tables = read_tables(study, out, draws)
+    tables = read_tables(study, out, draws, SUMMARY_COLUMNS)
     summary = summarize(study, tables)
     write_summaries(out, summary)
     summary_plots = write_plots(out, summary, tables) if plot else []
@@ -265,8 +265,17 @@ def run_montecarlo(study: Study, out: str | Path, draws: int, *,
     return Outcome(summary, todo, kept, out, run)
 
 
-def read_tables(study: Study, out: str | Path, draws: int) -> dict[str, dict[str, np.ndarray]]:
-    """The study's per-draw tables on disk, sorted by draw (raises if a draw is missing)."""
+#: The columns the summaries and plots read (a fraction of the tables: 1e6 draws x 64
+#: poses read as these three columns take 1.5 GB, the whole kinematic table 16 GB).
+SUMMARY_COLUMNS = {"kinematic": ["pose", "vertex_um", "orientation_urad"],
+                   "loads": ["draw", "elevation_deg", *mcl.LOAD_QUANTITIES]}
+
+
+def read_tables(study: Study, out: str | Path, draws: int,
+                columns: dict[str, list[str]] | None = None
+                ) -> dict[str, dict[str, np.ndarray]]:
+    """The study's per-draw tables on disk, sorted by draw (raises if a draw is missing);
+    ``columns``: table -> the columns to read (default all)."""
     tables = {}
     for table, (cols, rows) in _columns(study).items():
         good, _ = store.scan(Path(out), table, study.key, cols, rows)
@@ -276,7 +285,8 @@ def read_tables(study: Study, out: str | Path, draws: int) -> dict[str, dict[str
         if covered != draws or gaps:
             raise MonteCarloError(f"{out}: the {table} table covers {covered} of {draws} "
                                   "draws")
-        tables[table] = store.read_table([good[b] for b in ranges])
+        tables[table] = store.read_table([good[b] for b in ranges],
+                                         None if columns is None else columns[table])
     return tables
 
 
@@ -292,7 +302,7 @@ def summarize(study: Study, tables: dict[str, dict[str, np.ndarray]]) -> dict[st
     chunking)."""
     spec = study.spec
     poses, case = _prepared(study)
-    draws = tables["kinematic"]["draw"].size // len(poses.labels)
+    draws = tables["kinematic"]["pose"].size // len(poses.labels)
     kin = tables["kinematic"]
     budgets = mc.budget(spec, poses, kin)
     q = spec.requirement_percentile
