@@ -40,6 +40,13 @@ exit code: 0 if every check passes, 1 if any fails or errors, 2 for bad argument
   nsrt-sim simulate --engine mujoco-inverse --variant upu --motion slew -o slew.csv
   nsrt-sim simulate --engine mujoco-forward --duration 2 --params models/tsai2000.toml
   nsrt-sim simulate --motion-file poses.csv -o forces.csv   # your motion (CSV of poses)""",
+    "render": """examples:
+  nsrt-sim render                                  # out/render/nsrt.png, first sample
+  nsrt-sim render --time 3.2 --elevation 80 -o e80.png
+  nsrt-sim render -o default.mp4 --fps 25          # the whole default motion (H.264)
+  nsrt-sim render --motion slew --sample-rate 2 --fps 2 -o slew.gif
+  nsrt-sim render --engine mujoco-inverse --variant ups -o ups.png
+headless: MUJOCO_GL as set, else egl, else osmesa.""",
     "model": """examples:
   nsrt-sim model --variant upu -o models/nsrt_upu.xml
   nsrt-sim model --variant ups --out out/models     # writes out/models/nsrt_ups.xml
@@ -163,6 +170,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default=None, metavar="FILE",
                    help="CSV file to write instead of a file in --out")
 
+    p = cmd("render", "picture (PNG) or video (MP4, GIF) of the hexapod, legs coloured by "
+                      "force")
+    _add_params(p)
+    _add_motion(p)
+    p.add_argument("--engine", default="analytic", choices=("analytic", "mujoco-inverse"),
+                   help="source of the forces: analytic (variant exact / exact_ups) or the "
+                        "MuJoCo exact inverse (default: %(default)s)")
+    p.add_argument("--variant", default="upu", choices=("upu", "ups"),
+                   help="MuJoCo model drawn (analytic twin: exact / exact_ups) "
+                        "(default: %(default)s)")
+    p.add_argument("-o", "--output", default=None, metavar="FILE",
+                   help="FILE.png (one frame), FILE.mp4 or FILE.gif (the motion) "
+                        "(default: out/render/SET.png)")
+    p.add_argument("--time", type=float, default=None, metavar="S",
+                   help="time of the PNG frame in s (nearest sample; default the first)")
+    p.add_argument("--fps", type=float, default=25.0, metavar="N",
+                   help="video frames per second of motion time (default: %(default)s)")
+    p.add_argument("--size", default="960x720", metavar="WxH",
+                   help="picture size in px, even numbers (default: %(default)s)")
+    p.add_argument("--force-limit", type=float, default=None, metavar="N",
+                   help="colour-scale end in N (default: the motion's largest |force|)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
     p = cmd("model", "write the MuJoCo model (MJCF) of a parameter set")
     _add_params(p)
     p.add_argument("--variant", default="upu", choices=("upu", "ups"),
@@ -226,6 +256,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
     rep = run_validation(args.params, args.out, quick=args.quick, plot=not args.no_plots,
                          log=lambda s: print(s, file=sys.stderr), cases=cases)
     print_report(rep)
+    if not args.no_plots:
+        _model_picture(args.params, args.out)
     return EXIT_OK if rep.ok else EXIT_FAIL
 
 
@@ -258,6 +290,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                               rating=args.rating, plot=not args.no_plots,
                               plot_elevations=plot_el, progress=not args.no_progress)
     print(sweep.format_summary(outcome.summary))
+    if not args.no_plots:
+        _model_picture(args.params, str(outcome.out))
     print(f"files in {outcome.out}: sweep.json, sweep.csv, static_fit.csv, elevations/"
           + ("" if args.no_plots else ", plots/"))
     return EXIT_OK
@@ -298,6 +332,54 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise CLIError(f"--size must be WIDTHxHEIGHT in px (e.g. 960x720), got {text!r}") \
+            from None
+    return w, h
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from nsrt_sim import glbackend
+
+    glbackend.select_backend()  # before mujoco is imported: one error line if none works
+    from nsrt_sim import render
+    from nsrt_sim.params import load_params
+    from validation import engines
+
+    size = _size(args.size)
+    params = load_params(args.params)
+    motion = _motion(params, args)
+    twin = {m: a for a, m in engines.MUJOCO_EQUIVALENT.items()}  # upu -> exact, ups -> exact_ups
+    forces = twin[args.variant] if args.engine == "analytic" else args.variant
+    res = engines.run(args.engine, forces, params, motion)
+    label = (f"analytic {forces}" if args.engine == "analytic"
+             else f"MuJoCo exact inverse {forces}")
+    path = Path(args.output) if args.output else Path("out/render") / f"{params.name}.png"
+    path = render.render(params, motion, res.actuator_force, path, engine=label,
+                         variant=args.variant, time=args.time, fps=args.fps, size=size,
+                         force_limit=args.force_limit, progress=not args.no_progress)
+    print(f"wrote {path} ({motion.name}, forces: {label})")
+    return EXIT_OK
+
+
+def _model_picture(params_path: str, out: str) -> None:
+    """``out/model.png`` of the model used; a one-line note instead when GL does not work."""
+    from nsrt_sim import glbackend
+
+    try:
+        glbackend.select_backend()
+        from nsrt_sim import render
+        from nsrt_sim.params import load_params
+
+        path = render.write_model_picture(load_params(params_path), out)
+        print(f"model picture: {path}", file=sys.stderr)
+    except glbackend.GLBackendError as e:
+        print(f"nsrt-sim: note: model picture skipped ({e})", file=sys.stderr)
+
+
 def cmd_model(args: argparse.Namespace) -> int:
     from nsrt_sim.params import load_params
     from validation import engines
@@ -311,7 +393,7 @@ def cmd_model(args: argparse.Namespace) -> int:
 
 
 _COMMANDS = {"validate": cmd_validate, "sweep": cmd_sweep, "inspect": cmd_inspect,
-             "simulate": cmd_simulate, "model": cmd_model}
+             "simulate": cmd_simulate, "render": cmd_render, "model": cmd_model}
 #: Modules whose ValueError subclasses are user mistakes (reported in one line).
 _USER_ERROR_MODULES = ("nsrt_sim", "analytic", "validation")
 

@@ -26,7 +26,8 @@ def nsrt_sim(*args, cwd, timeout=TIMEOUT):
                           capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.mark.parametrize("cmd", ["validate", "sweep", "inspect", "simulate", "model"])
+@pytest.mark.parametrize("cmd", ["validate", "sweep", "inspect", "simulate", "render",
+                                 "model"])
 def test_help_has_examples(cmd, tmp_path):
     r = nsrt_sim(cmd, "--help", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -64,6 +65,15 @@ BAD = {
                                          "invalid choice"),
     "no command": ([], "required"),
     "validate: no case matches": (["validate", "--case", "no-such-case"], "no case matches"),
+    "render: unknown file type": (["render", "-o", "f.jpg"], "unknown type '.jpg'"),
+    "render: odd size": (["render", "--size", "161x120"], "two even integers"),
+    "render: bad size": (["render", "--size", "big"], "--size must be WIDTHxHEIGHT"),
+    "render: time outside the motion": (["render", "--time", "99"], "outside the motion"),
+    "render: time with a video": (["render", "--time", "1", "-o", "f.mp4"], "--time selects"),
+    "render: fps above the sample rate": (["render", "--fps", "500", "-o", "f.gif"],
+                                          "above the motion's sample rate"),
+    "render: force beyond the scale": (["render", "--force-limit", "100"],
+                                       "beyond the colour scale"),
 }
 
 
@@ -121,7 +131,7 @@ def test_sweep_end_to_end(tmp_path):
     assert s["elevations_deg"] == [10.0, 50.0, 90.0]
     assert len(s["engines"]["analytic"]["max_N"]) == 3
     for f in ("sweep.csv", "static_fit.csv", "plots/envelope_analytic.png",
-              "plots/forces_vs_time_analytic.png"):
+              "plots/forces_vs_time_analytic.png", "model.png"):
         assert (tmp_path / "sw" / f).stat().st_size > 0, f
     assert r.stdout.rstrip().endswith("elevations/, plots/")
 
@@ -190,6 +200,7 @@ def test_validate_quick(tmp_path):
     assert r.returncode == 0, r.stdout[-3000:]
     assert s["counts"]["pass"] > 0 and s["counts"]["fail"] == 0
     assert Path(tmp_path / "v" / "model_nsrt_upu.xml").is_file()
+    assert Path(tmp_path / "v" / "model.png").stat().st_size > 0  # picture of the model
     assert_numeric_csv(tmp_path / "v" / "checks.csv",
                        ("case", "check", "metric", "unit", "status", "reason"),
                        ("value", "tolerance"))

@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-MUJOCO_SIDE = ["nsrt_sim.mjcf", "nsrt_sim.driver", "nsrt_sim.simulate"]
+MUJOCO_SIDE = ["nsrt_sim.mjcf", "nsrt_sim.driver", "nsrt_sim.simulate", "nsrt_sim.render"]
 
 
 def _loaded_after(stmt: str) -> set[str]:
