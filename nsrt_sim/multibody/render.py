@@ -18,7 +18,7 @@ imports ``analytic``.
   engine and the largest force, composited with matplotlib (Agg).
 - Output: PNG (one frame), MP4 (H.264 via imageio-ffmpeg) or GIF (one frame per 1/fps s).
 
-The OpenGL backend is chosen by :func:`nsrt_sim.multibody.glbackend.select_backend` (MUJOCO_GL as set,
+The OpenGL backend is chosen by :func:`.glbackend.select_backend` (MUJOCO_GL as set,
 else egl, else osmesa); :class:`Renderer` frees its contexts in :meth:`Renderer.close`
 (also on ``with`` exit).
 """
