@@ -79,6 +79,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -94,39 +95,44 @@ from .forward_model import (
     DEFAULT_CLOSURE_SOLIMP,
     DEFAULT_DAMPING_RATIO,
     DEFAULT_INTEGRATOR,
+    DEFAULT_MAX_DEFLECTION,
     DEFAULT_MAX_ORIENTATION_ERROR,
     DEFAULT_MAX_POSITION_ERROR,
     DEFAULT_SERVO_FREQUENCY,
     DEFAULT_TIMESTEP,
     INTEGRATORS,
+    ServoGains,
     build_model,
     servo_gains,
 )
-from .index import model_index
+from .index import ModelIndex, model_index
 from .inverse import inverse
 from .names import DEFAULT_VARIANT, VARIANTS
 from .rollout import Recorder, check_closure_rows_only, rollout
+from .settle import StartState, deflection_timestep, settled_start
 
 __all__ = ["SimulationError", "SimulationOptionError", "simulate"]
 
 
-def _check_options(timestep: float, integrator: str, servo_frequency: float,
+def _check_options(timestep: float | None, integrator: str, servo_frequency: float,
                    damping_ratio: float, closure_timeconst: float | None,
                    closure_dampratio: float, closure_solimp: tuple[float, ...]) -> None:
     def positive(name: str, v: float) -> None:
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise SimulationOptionError(f"simulate: {name} must be a positive number, got {v!r}")
 
-    positive("timestep", timestep)
+    if timestep is not None:
+        positive("timestep", timestep)
     positive("servo_frequency", servo_frequency)
     positive("damping_ratio", damping_ratio)
     positive("closure_dampratio", closure_dampratio)
     if closure_timeconst is not None:
         positive("closure_timeconst", closure_timeconst)
-        if closure_timeconst < 2 * timestep * (1 - 1e-12):
+        h = DEFAULT_TIMESTEP if timestep is None else timestep
+        if closure_timeconst < 2 * h * (1 - 1e-12):
             raise SimulationOptionError(
                 f"simulate: closure_timeconst {closure_timeconst:.6g} s is below twice the "
-                f"timestep ({2 * timestep:.6g} s); MuJoCo would silently clamp it")
+                f"timestep ({2 * h:.6g} s); MuJoCo would silently clamp it")
     if integrator not in INTEGRATORS:
         raise SimulationOptionError(f"simulate: unknown integrator {integrator!r} "
                                     f"(known: {', '.join(INTEGRATORS)})")
@@ -141,7 +147,7 @@ def simulate(
     motion: Motion,
     variant: str = DEFAULT_VARIANT,
     *,
-    timestep: float = DEFAULT_TIMESTEP,
+    timestep: float | None = None,
     integrator: str = DEFAULT_INTEGRATOR,
     servo_frequency: float = DEFAULT_SERVO_FREQUENCY,
     damping_ratio: float = DEFAULT_DAMPING_RATIO,
@@ -216,7 +222,8 @@ def simulate(
                                     f"(known: {', '.join(VARIANTS)})")
     t = motion.t
     n = len(motion)
-    nsub = step_grid(t, timestep) if n > 1 else np.zeros(0, int)
+    if timestep is not None and n > 1:
+        step_grid(t, timestep)  # a timestep that does not divide fails before the inverse
 
     clock = time.perf_counter
     t_start = clock()
@@ -225,33 +232,21 @@ def simulate(
     if inv.t.shape != t.shape or not np.allclose(inv.t, t, rtol=0, atol=1e-12):
         raise SimulationOptionError("simulate: feedforward was computed for other sample times")
     fixed = params.fixed_mount
-
-    m = build_model(params, variant, timestep=timestep, integrator=integrator,
-                    closure_timeconst=closure_timeconst, closure_dampratio=closure_dampratio,
-                    closure_solimp=closure_solimp)
-    d = mujoco.MjData(m)
-    d.qpos[:] = inv.extras["qpos"][0]
-    pos_at, vel_at, ff_at, v_at = TIMING[integrator]
-    # Leapfrog start: the state velocity of a single-step integrator is v(t0 - h/2).
-    d.qvel[:] = inv.extras["qvel"][0] + v_at * timestep * inv.extras["qacc"][0]
-    d.time = float(t[0])
-    gains = servo_gains(m, d, servo_frequency=servo_frequency, damping_ratio=damping_ratio,
-                        kp=kp, kv=kv)
-    m.actuator_biasprm[:, 1] = -gains.kp
-    m.actuator_biasprm[:, 2] = -gains.kv
-    ix = model_index(m)
-    check_closure_rows_only(m, d)
-    closure_rows = ix.closure_rows(m, d)
-
-    # Controls per step (see TIMING) and, for recording, at the sample states' own times.
-    # One step beyond the last sample gives its synchronised velocity.
-    first, h, tau = step_times(t, nsub, timestep)
+    v_at = TIMING[integrator][3]
+    options = (params, motion, variant, inv, integrator, servo_frequency, damping_ratio, kp,
+               kv, closure_timeconst, closure_dampratio, closure_solimp)
+    prep = _prepare(DEFAULT_TIMESTEP if timestep is None else timestep, *options)
+    if timestep is None and closure_timeconst is None and n > 2:
+        # the deflection under the motion's peak load decides the default step (.settle)
+        h_auto = deflection_timestep(prep.m, prep.ix, inv, prep.ctrl, prep.first, v_at, t,
+                                     DEFAULT_MAX_DEFLECTION)
+        if h_auto < prep.m.opt.timestep:
+            prep = _prepare(h_auto, *options)
+    m, d, gains, ix, closure_rows = prep.m, prep.d, prep.gains, prep.ix, prep.closure_rows
+    first, h, ctrl, ctrl_sample, start = (prep.first, prep.h, prep.ctrl, prep.ctrl_sample,
+                                          prep.start)
+    timestep = m.opt.timestep
     nstep = int(first[-1])
-    # (Up to 1.5 steps beyond the last sample the interpolants extrapolate.)
-    ctrl = ctrl_table(m, *references(motion, inv, fixed, tau + pos_at * h, tau + vel_at * h,
-                                     tau + ff_at * h))
-    ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t))
-
     rec = Recorder(m, ix, closure_rows, n)
     d.ctrl[:] = ctrl_sample[0]
     mujoco.mj_forward(m, d)
@@ -280,6 +275,11 @@ def simulate(
         "closure_solref": [2 * timestep if closure_timeconst is None else closure_timeconst,
                            closure_dampratio],
         "closure_solimp": list(closure_solimp), "steps": nstep,
+        # the settled start (.settle): one-step spectral radius, platform offset m, rad
+        "start": None if start is None else {
+            "spectral_radius": start.spectral_radius,
+            "platform_offset": start.platform_offset.tolist(),
+            "iterations": start.iterations},
         # wall times: feed-forward (inverse), model/controls setup, C stepping, recording
         "timing_s": {"feedforward": t_ff - t_start, "setup": t_setup_end - t_ff,
                      "rollout": t_roll, "record": clock() - t_setup_end - t_roll},
@@ -297,3 +297,57 @@ def simulate(
                 **({} if fixed else {"mount_error": o["mount"] - mount_ref})},
         meta=meta,
     )
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """A forward model at one timestep, ready to run: gains, controls, settled start."""
+
+    m: mujoco.MjModel
+    d: mujoco.MjData
+    gains: ServoGains
+    ix: ModelIndex
+    closure_rows: np.ndarray
+    first: np.ndarray
+    h: np.ndarray
+    ctrl: np.ndarray
+    ctrl_sample: np.ndarray
+    start: StartState | None
+
+
+def _prepare(timestep: float, params: PlatformParams, motion: Motion, variant: str,
+             inv: Result, integrator: str, servo_frequency: float, damping_ratio: float,
+             kp: np.ndarray | float | None, kv: np.ndarray | float | None,
+             closure_timeconst: float | None, closure_dampratio: float,
+             closure_solimp: tuple[float, ...]) -> _Prepared:
+    """Model, gains, control tables and settled initial state at ``timestep`` (s)."""
+    t, n, fixed = motion.t, len(motion), params.fixed_mount
+    nsub = step_grid(t, timestep) if n > 1 else np.zeros(0, int)
+    m = build_model(params, variant, timestep=timestep, integrator=integrator,
+                    closure_timeconst=closure_timeconst, closure_dampratio=closure_dampratio,
+                    closure_solimp=closure_solimp)
+    d = mujoco.MjData(m)
+    d.qpos[:] = inv.extras["qpos"][0]
+    pos_at, vel_at, ff_at, v_at = TIMING[integrator]
+    # Leapfrog start: the state velocity of a single-step integrator is v(t0 - h/2).
+    d.qvel[:] = inv.extras["qvel"][0] + v_at * timestep * inv.extras["qacc"][0]
+    d.time = float(t[0])
+    gains = servo_gains(m, d, servo_frequency=servo_frequency, damping_ratio=damping_ratio,
+                        kp=kp, kv=kv)
+    m.actuator_biasprm[:, 1] = -gains.kp
+    m.actuator_biasprm[:, 2] = -gains.kv
+    ix = model_index(m)
+    check_closure_rows_only(m, d)
+    closure_rows = ix.closure_rows(m, d)
+
+    # Controls per step (see TIMING) and, for recording, at the sample states' own times.
+    # One step beyond the last sample gives its synchronised velocity.
+    first, h, tau = step_times(t, nsub, timestep)
+    # (Up to 1.5 steps beyond the last sample the interpolants extrapolate.)
+    ctrl = ctrl_table(m, *references(motion, inv, fixed, tau + pos_at * h, tau + vel_at * h,
+                                     tau + ff_at * h))
+    ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t))
+    start = settled_start(m, ix, inv, ctrl, first, v_at, t) if n > 1 else None
+    if start is not None:  # the soft closures' settled state (see .settle)
+        d.qpos[:], d.qvel[:] = start.qpos, start.qvel
+    return _Prepared(m, d, gains, ix, closure_rows, first, h, ctrl, ctrl_sample, start)

@@ -35,6 +35,13 @@ DEFAULT_CLOSURE_DAMPRATIO = mjcf.CLOSURE_DAMPRATIO
 DEFAULT_MAX_POSITION_ERROR = 1e-3
 #: Platform orientation error (rad) taken as instability.
 DEFAULT_MAX_ORIENTATION_ERROR = 1e-3
+#: Largest platform offset (m and rad) the closures' soft deflection may hold under the
+#: motion's peak load before the default timestep is divided (deflection ~ timestep^2;
+#: half the forward simulation's tracking targets, 1e-5 m and 1e-5 rad, leaving the other
+#: half to the servo's tracking error; see :func:`.settle.deflection_timestep`).
+DEFAULT_MAX_DEFLECTION = 5e-6
+#: The default timestep is divided by at most this (64x less deflection).
+MAX_TIMESTEP_DIVISOR = 8
 #: Constraint solver tolerance.
 DEFAULT_SOLVER_TOLERANCE = 1e-12
 #: Rotational inertia of a massless yoke in the forward model, as a fraction of the piston's
