@@ -136,18 +136,25 @@ def test_driver_reexport():
     assert driver.simulate is simulate
 
 
-@pytest.mark.parametrize("kw", [
-    # Explicit position feedback: w h = sqrt(1e13 / 370 kg) * 1 ms ~ 160 >> 2 (unstable).
-    {"integrator": "implicitfast", "kp": 1e13, "kv": 0.0},
-    # Explicit servo damping on 7 kg pistons: kv h / m ~ 13 >> 2 (unstable).
-    {"integrator": "euler"},
+@pytest.mark.parametrize("kw, setting", [
+    # Explicit position feedback: w h = sqrt(1e13 / 370 kg) * 1 ms ~ 160 >> 2 (unstable);
+    # the scalar kp is every actuator's, so only all gains 1e6x lower make it stable.
+    ({"integrator": "implicitfast", "kp": 1e13, "kv": 0.0},
+     r"servo gains are too high.*lower servo_frequency \(or kp, kv\) ~1e\+06x"),
+    # Explicit servo damping: the default gains go unstable under "euler"; the drives'
+    # gains 100x lower make the step stable.
+    ({"integrator": "euler"}, r"mount drives' gains are too high"),
+    # "implicitfast" is implicit in the velocity feedback only: the leg servos go unstable.
+    ({"integrator": "implicitfast"}, r"leg servos' gains are too high"),
 ])
-def test_instability_raises_with_time(nsrt, kw):
+def test_instability_raises_naming_the_setting(nsrt, kw, setting):
+    """The one-step transition matrix at the start has an eigenvalue beyond 1: the error
+    comes before any stepping, at t0, and names the change that makes the step stable."""
     motion = trajectory.default_motion(nsrt, duration=0.5)
-    with pytest.raises(SimulationError, match=r"unstable.*|t = [0-9.]+ s") as e:
+    with pytest.raises(SimulationError, match=r"unstable at t = 0 s.*multiplies a mode by .*"
+                       + setting) as e:
         simulate(nsrt, motion, **kw)
-    assert "t = " in str(e.value)
-    assert motion.t[0] < e.value.time <= motion.t[-1]
+    assert e.value.time == motion.t[0]
 
 
 def test_discrete_integrator_is_stable_with_stiff_gains(nsrt):

@@ -279,7 +279,7 @@ def simulate(
         "start": None if start is None else {
             "spectral_radius": start.spectral_radius,
             "platform_offset": start.platform_offset.tolist(),
-            "iterations": start.iterations},
+            "iterations": start.iterations, "settled": start.settled},
         # wall times: feed-forward (inverse), model/controls setup, C stepping, recording
         "timing_s": {"feedforward": t_ff - t_start, "setup": t_setup_end - t_ff,
                      "rollout": t_roll, "record": clock() - t_setup_end - t_roll},

@@ -33,6 +33,7 @@ mode grows and the settings that change it.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -44,8 +45,9 @@ from .errors import SimulationError
 from .forward_model import MAX_TIMESTEP_DIVISOR
 from .index import ModelIndex
 
-#: Relative step of the finite-difference transition matrix (``mjd_transitionFD``).
-TRANSITION_EPS = 1e-7
+#: Step of the finite-difference transition matrix (m, rad, m/s, rad/s): truncation
+#: ~eps^2, solver round-off ~1e-13 / eps ~1e-7 in the matrix.
+TRANSITION_EPS = 1e-6
 #: Newton iterations of the fixed point, at most; it stops when the step residual is below
 #: SETTLE_TOLERANCE (m, rad, m/s, rad/s): measured convergence 2e-5 -> 5e-9 -> 2e-12, then
 #: the constraint solver's round-off floor ~2e-13; 1e-11 m/s of velocity is < 1e-5 N of
@@ -55,6 +57,14 @@ SETTLE_TOLERANCE = 1e-11
 #: A one-step amplification above this is an instability (the finite-difference transition
 #: matrix is accurate to ~1e-7; a stable model has ~0.95 at the default gains).
 MAX_SPECTRAL_RADIUS = 1.0 + 1e-6
+#: Growth of the unstable mode over the whole motion (rho^steps) above which the start
+#: raises; below it the tracking limits of the run decide.
+MAX_GROWTH = 1e3
+#: Changes tried to find the setting behind an instability (:func:`_unstable_message`):
+#: (part, factor on its gains; for the closures: on the inverse time constant).
+UNSTABLE_PROBES = (("legs", 1e-2), ("drives", 1e-2), ("servos", 1e-2), ("servos", 1e-4),
+                   ("servos", 1e-6),
+                   ("closures", 1e-2), ("timestep", 0.1))
 
 
 @dataclass(frozen=True)
@@ -67,7 +77,9 @@ class StartState:
     spectral_radius : largest |eigenvalue| of the one-step transition matrix at t0
     platform_offset : (2,) m, rad; platform position and orientation of the settled state
         against the motion's (the deflection the run starts in)
-    iterations : Newton iterations used
+    iterations : Newton iterations of the last solve
+    settled : False when the start is the rigid state instead: the model has a (slowly)
+        growing mode, which has no settled state, or the Newton iterations did not converge
     """
 
     qpos: np.ndarray
@@ -75,6 +87,7 @@ class StartState:
     spectral_radius: float
     platform_offset: np.ndarray
     iterations: int
+    settled: bool
 
 
 def settled_start(m: mujoco.MjModel, ix: ModelIndex, inv: Result, ctrl: np.ndarray,
@@ -109,27 +122,25 @@ def settled_start(m: mujoco.MjModel, ix: ModelIndex, inv: Result, ctrl: np.ndarr
     d.qpos[:], d.qvel[:] = x0
     d.ctrl[:] = ctrl[first[j]]
     d.time = float(t[j])
-    ns = 2 * m.nv + m.na
-    A = np.zeros((ns, ns))
-    mujoco.mjd_transitionFD(m, d, TRANSITION_EPS, True, A, None, None, None)
-    A = A[:2 * m.nv, :2 * m.nv]
-    ev, vec = np.linalg.eig(A)
-    k = int(np.argmax(np.abs(ev)))
-    rho = float(np.abs(ev[k]))
-    if not rho <= MAX_SPECTRAL_RADIUS:
-        raise SimulationError(_unstable_message(m, ix, rho, vec[:, k], float(t[j])),
-                              float(t[j]))
+    rho, A = _spectral_radius(m, d)
+    # a slow growth over a short motion is left to the run's tracking check (it names the
+    # time); one that would multiply an error by MAX_GROWTH within the motion stops here
+    growth = max(int(first[-1]), 1) * math.log(max(rho, 1e-300))  # ln(rho^steps)
+    if not (rho <= MAX_SPECTRAL_RADIUS or growth <= math.log(MAX_GROWTH)):
+        raise SimulationError(_unstable_message(m, d, rho, float(t[j])), float(t[j]))
+    if rho > MAX_SPECTRAL_RADIUS:  # a growing mode has no settled state: start rigid
+        return StartState(x0[0], x0[1], rho, np.zeros(2), 0, False)
     n = int(first[j + 1] - first[j])
     step_inv = np.linalg.inv(np.linalg.matrix_power(A, n) - np.eye(2 * m.nv))
-    has_next = j + 2 < t.size
-    delta, _ = _fixed_point(m, d, inv, ctrl, first, v_at, t, j, 0.0, step_inv)
-    it = 0
-    if has_next:  # the offset's drift over the interval, from the next sample's offset
-        delta1, _ = _fixed_point(m, d, inv, ctrl, first, v_at, t, j + 1, 0.0, step_inv)
+    delta, it = _fixed_point(m, d, inv, ctrl, first, v_at, t, j, 0.0, step_inv)
+    if j + 2 < t.size and it:  # the offset's drift over the interval, from the next sample
+        delta1, it1 = _fixed_point(m, d, inv, ctrl, first, v_at, t, j + 1, 0.0, step_inv)
         delta, it = _fixed_point(m, d, inv, ctrl, first, v_at, t, j, delta1 - delta,
-                                 step_inv, start=delta)
+                                 step_inv, start=delta) if it1 else (delta, 0)
+    if not it:  # not converged (never seen on a stable model): start rigid
+        return StartState(x0[0], x0[1], rho, np.zeros(2), 0, False)
     qpos, qvel = _plus(m, x0, delta)
-    return StartState(qpos, qvel, rho, _platform_offset(m, ix, qpos, x0[0]), it)
+    return StartState(qpos, qvel, rho, _platform_offset(m, ix, qpos, x0[0]), it, True)
 
 
 def _platform_offset(m: mujoco.MjModel, ix: ModelIndex, q: np.ndarray,
@@ -174,13 +185,15 @@ def _fixed_point(m: mujoco.MjModel, d: mujoco.MjData, inv: Result, ctrl: np.ndar
                  first: np.ndarray, v_at: float, t: np.ndarray, j: int,
                  drift: np.ndarray | float, step_inv: np.ndarray,
                  start: np.ndarray | None = None) -> tuple[np.ndarray, int]:
-    """``delta`` with ``Phi_j(x_j + delta) = x_{j+1} + delta + drift`` (Newton)."""
+    """``delta`` with ``Phi_j(x_j + delta) = x_{j+1} + delta + drift`` (Newton), and the
+    iterations used (0: not converged)."""
     xj, xn = _exact_state(m, inv, j, v_at), _exact_state(m, inv, j + 1, v_at)
     delta = np.zeros(2 * m.nv) if start is None else start.copy()
     rows = ctrl[first[j]:first[j + 1]]
+    warm = d.qacc_warmstart.copy()
     for it in range(1, SETTLE_ITERATIONS + 1):
         d.qpos[:], d.qvel[:] = _plus(m, xj, delta)
-        d.time = float(t[j])
+        d.qacc_warmstart[:], d.time = warm, float(t[j])
         for c in rows:
             d.ctrl[:] = c
             mujoco.mj_step(m, d)
@@ -188,27 +201,95 @@ def _fixed_point(m: mujoco.MjModel, d: mujoco.MjData, inv: Result, ctrl: np.ndar
         if np.abs(G).max() < SETTLE_TOLERANCE:
             return delta, it
         delta = delta - step_inv @ G
-    return delta, SETTLE_ITERATIONS
+    return delta, 0  # not converged
 
 
-def _unstable_message(m: mujoco.MjModel, ix: ModelIndex, rho: float, mode: np.ndarray,
-                      t0: float) -> str:
-    """Which part of the model the growing mode lives in, and what to change."""
-    w = np.abs(mode[:m.nv]) + np.abs(mode[m.nv:]) * m.opt.timestep
-    legs = float(w[ix.slide_dofs].sum())
-    drives = float(w[ix.mount_dofs].sum()) if ix.mount_dofs.size else 0.0
-    if drives > max(legs, 0.5 * w.sum()):
-        where, fix = "the mount drives", "lower servo_frequency (or the drives' kp, kv)"
-    elif legs >= 0.2 * w.sum():
-        where, fix = "the leg servos", ("lower servo_frequency (or kp, kv) or timestep, or "
-                                        "use integrator 'discrete' (implicit in the servo)")
-    else:
-        where, fix = "the closures and passive joints", ("raise closure_timeconst or lower "
-                                                         "timestep")
-    return (f"simulate: unstable at t = {t0:.6g} s: one step multiplies a mode of {where} "
-            f"by {rho:.6g} (> 1) with integrator "
-            f"{mujoco.mjtIntegrator(m.opt.integrator).name.removeprefix('mjINT_').lower()}, "
-            f"timestep {m.opt.timestep:.6g} s: {fix}")
+def _transition(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
+    """One-step transition matrix (2 nv, 2 nv) at the state and ctrl of ``d``.
+
+    Central differences of ``mj_step`` in the tangent space (``mj_integratePos``), step
+    TRANSITION_EPS (m, rad, m/s, rad/s), the constraint solver warm-started alike for every
+    column (MuJoCo's ``mjd_transitionFD`` does the same but not for RK4). ``d`` is left
+    unchanged.
+    """
+    nv = m.nv
+    x = (d.qpos.copy(), d.qvel.copy())
+    warm, ctrl, t = d.qacc_warmstart.copy(), d.ctrl.copy(), d.time
+    A = np.zeros((2 * nv, 2 * nv))
+    e = np.zeros(2 * nv)
+    for i in range(2 * nv):
+        out = []
+        for sign in (1.0, -1.0):
+            e[i] = sign * TRANSITION_EPS
+            d.qpos[:], d.qvel[:] = _plus(m, x, e)
+            d.qacc_warmstart[:], d.ctrl[:], d.time = warm, ctrl, t
+            mujoco.mj_step(m, d)
+            out.append((d.qpos.copy(), d.qvel.copy()))
+        e[i] = 0.0
+        A[:, i] = _minus(m, out[0], out[1]) / (2 * TRANSITION_EPS)
+    d.qpos[:], d.qvel[:] = x
+    d.qacc_warmstart[:], d.ctrl[:], d.time = warm, ctrl, t
+    return A
+
+
+def _spectral_radius(m: mujoco.MjModel, d: mujoco.MjData) -> tuple[float, np.ndarray]:
+    """Largest |eigenvalue| of the one-step transition matrix at the state of ``d``, and
+    the matrix (2 nv, 2 nv)."""
+    A = _transition(m, d)
+    return float(np.abs(np.linalg.eigvals(A)).max()), A
+
+
+def _unstable_message(m: mujoco.MjModel, d: mujoco.MjData, rho: float, t0: float) -> str:
+    """The setting that makes the growing mode stable, found by trying each at the state.
+
+    Tried in order (UNSTABLE_PROBES): the leg servos' gains, the drives', all servo gains
+    scaled down, the closures' time constant raised, the timestep shortened; the first
+    change that brings the spectral radius to <= 1 names the setting; none of them: the
+    servo does not hold the mechanism (its gains are too low).
+    """
+    legs, drives = np.arange(6), np.arange(6, m.nactuator)
+    advice = ("no change of gains, closures or timestep tried makes it stable: the servo "
+              "does not hold the mechanism (open-loop drift); raise servo_frequency or kp, kv")
+    for what, scale in UNSTABLE_PROBES:
+        mm = copy.deepcopy(m)
+        if what == "closures":
+            mm.eq_solref[:, 0] /= scale
+        elif what == "timestep":
+            mm.opt.timestep *= scale
+        else:
+            acts = {"legs": legs, "drives": drives, "servos": np.arange(m.nactuator)}[what]
+            if acts.size == 0:
+                continue
+            mm.actuator_biasprm[acts, 1:3] *= scale  # -kp, -kv of the pid actuators
+        if _spectral_radius(mm, _copy_state(mm, d))[0] \
+                <= MAX_SPECTRAL_RADIUS:
+            advice = {
+                "legs": f"the leg servos' gains are too high for this step: lower "
+                        f"servo_frequency (or kp, kv of leg1..leg6) ~{1 / scale:g}x in gain, "
+                        "or timestep, or use integrator 'discrete' (implicit in the servo)",
+                "drives": f"the mount drives' gains are too high for this step: lower "
+                          f"servo_frequency (or kp, kv of the drives) ~{1 / scale:g}x in "
+                          "gain, or timestep, or use integrator 'discrete'",
+                "servos": f"the servo gains are too high for this step: lower servo_frequency "
+                          f"(or kp, kv) ~{1 / scale:g}x in gain, or timestep, or use "
+                          "integrator 'discrete'",
+                "closures": "the closures are too stiff for this step: raise "
+                            "closure_timeconst or lower timestep",
+                "timestep": f"the timestep is too long for this model: lower timestep "
+                            f"(stable at {mm.opt.timestep:.3g} s)",
+            }[what]
+            break
+    integ = mujoco.mjtIntegrator(m.opt.integrator).name.removeprefix("mjINT_").lower()
+    return (f"simulate: unstable at t = {t0:.6g} s: one step of {m.opt.timestep:.6g} s "
+            f"(integrator {integ}) multiplies a mode by {rho:.6g} (> 1): {advice}")
+
+
+def _copy_state(m: mujoco.MjModel, d: mujoco.MjData) -> mujoco.MjData:
+    """A new MjData of ``m`` with the state and ctrl of ``d``."""
+    dd = mujoco.MjData(m)
+    dd.qpos[:], dd.qvel[:], dd.ctrl[:], dd.time = d.qpos, d.qvel, d.ctrl, d.time
+    dd.qacc_warmstart[:] = d.qacc_warmstart
+    return dd
 
 
 def deflection_timestep(m: mujoco.MjModel, ix: ModelIndex, inv: Result, ctrl: np.ndarray,
@@ -230,10 +311,10 @@ def deflection_timestep(m: mujoco.MjModel, ix: ModelIndex, inv: Result, ctrl: np
     """
     force = np.linalg.norm(inv.top_joint_force, axis=-1).max(axis=1)  # (N,) N
     j = int(np.argmax(force[:-1]))
-    offset = float(settled_start(m, ix, inv, ctrl, first, v_at, t, sample=j)
-                   .platform_offset.max())
+    peak = settled_start(m, ix, inv, ctrl, first, v_at, t, sample=j)
+    offset = float(peak.platform_offset.max())
     h = float(m.opt.timestep)
-    if offset <= max_offset:
+    if not peak.settled or offset <= max_offset:
         return h
     need = h * math.sqrt(max_offset / offset)
     for k in range(2, MAX_TIMESTEP_DIVISOR + 1):
