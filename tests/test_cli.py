@@ -221,7 +221,7 @@ def test_inspect_inverse_only(tmp_path):
     s = json.loads((tmp_path / "ins" / "inspect.json").read_text())
     assert set(s["comparisons"]) == {"mujoco-inverse"}
     # Two exact inverse dynamics of one mechanism: top-joint forces agree to round-off
-    # (issue 4's 1e-8 of peak).
+    # (the suite's 1e-8 of peak).
     assert s["worst"]["relative"] < 1e-8
     tab = result_io.read_csv_table(tmp_path / "ins" / "joint_discrepancy.csv")
     assert "mujoco-inverse_top_joint_force_6_discrepancy_N" in tab

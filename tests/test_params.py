@@ -55,7 +55,7 @@ def test_nsrt_joints_are_the_toml_circles():
 
 
 def test_tsai_set_is_the_published_one():
-    # Tsai (2000), as quoted in issue 2.
+    # Tsai (2000), the published example.
     p = load_params(TSAI_TOML)
     assert_allclose(p.base_joints, [[-2.12, 1.374, 0], [-2.38, 1.224, 0], [-2.38, -1.224, 0],
                                     [-2.12, -1.374, 0], [0, -0.15, 0], [0, 0.15, 0]], atol=0)

@@ -1,4 +1,4 @@
-"""Forward simulation under feed-forward + PD (nsrt_sim/simulate.py), issue 3 section 3.
+"""Forward simulation under feed-forward + PD (nsrt_sim/multibody/forward.py).
 
 Reference values come from the exact closed-chain inverse (driver.inverse, an independent
 computation without soft constraints), from Newton's law for the platform at rest, and from

@@ -161,12 +161,14 @@ def test_run_options_reach_the_engine_and_catalog_wiring(fakes):
     assert seen == [{"timestep": 5e-4}]
     assert opt.test.label == "mujoco-forward upu (timestep=0.0005)"
     full = {c.name: c for c in catalog(DEFAULT_PARAMS)}
-    for v in ("upu", "ups"):  # Tsai forward cases at 0.5 ms, NSRT at the engine default
-        assert dict(full[f"tsai2000/forward-{v}/default"].test.options) == {"timestep": 5e-4}
-        assert "timestep 0.5 ms" in full[f"tsai2000/forward-{v}/default"].reason
+    for v in ("upu", "ups"):  # every forward case at the engine's default timestep
+        assert full[f"tsai2000/forward-{v}/default"].test.options == ()
         assert full[f"nsrt/forward-{v}/default-E45"].test.options == ()
+        assert dict(full[f"nsrt/forward-{v}/default-E45"].fields)["actuator_force"] == 1e-4
+        assert "deflection" in full[f"nsrt/forward-{v}/default-E45"].reason
     slew = full["nsrt/forward-upu/slew-E5to90"]
     assert slew.motion.refine_corners == 1e-3 and "1 ms" in slew.reason
+    assert dict(slew.fields)["actuator_force"] == 1e-3 and "acceleration steps" in slew.reason
     assert full["nsrt/inverse-upu/slew-E5to90"].motion.refine_corners is None
 
 

@@ -20,27 +20,35 @@ from . import motions
 
 TSAI_PARAMS = MODELS_DIR / "tsai2000.toml"
 
-#: Two exact closed-chain inverse dynamics of one mechanism differ by round-off only; issue 4
-#: asks for <= 1e-8 of the peak (leaves ~1e6 x eps for the closure solve and assembly).
+#: Two exact closed-chain inverse dynamics of one mechanism differ by round-off only: 1e-8
+#: of the peak leaves ~1e6 x eps for the closure solve and the assembly.
 TOL_INVERSE = 1e-8
-#: Forward simulation with soft closures (solimp 0.9999) and PD tracking: issue 3/4 target.
-TOL_FORWARD = 1e-3
-#: Tracking targets of the forward simulation (issue 3), m and rad.
+#: Forward simulation of a smooth motion. Started in the soft closures' settled state
+#: (nsrt_sim.multibody.settle), it differs from the exact inverse by the closures'
+#: soft-constraint deflection (~(1 - solimp) (2 h)^2 f / m: h the timestep, f the closure
+#: force, m the lightest body at the joint) and the timestep's O(h^2) error: measured
+#: <= 3e-5 of the peak on the shipped sets, the user platforms of tests/data and generated
+#: platforms at the default 1 ms step.
+TOL_FORWARD = 1e-4
+#: Forward simulation of a slew, whose elevation acceleration steps; the servo answers each
+#: step with a transient of ~0.07 % of the peak (measured on NSRT) however fine the step.
+TOL_FORWARD_STEP = 1e-3
+#: Tracking targets of the forward simulation, m and rad: the closures' deflection (the
+#: default timestep keeps it <= 5e-6 m and rad under the peak load) plus the servo's error.
 TOL_TRACK_POSITION = 1e-5
 TOL_TRACK_ORIENTATION = 1e-5
 
 REASON_INVERSE = ("independent exact inverse dynamics of the same mechanism: only round-off "
-                  "may differ (issue 4: <= 1e-8 of peak)")
-REASON_FORWARD = ("forward simulation under PD + feed-forward with stiff soft closures "
-                  "(issue 3/4: forces within 0.1 % of peak)")
-REASON_TRACK = "tracking target of the forward simulation (issue 3)"
+                  "differs (1e-8 of peak leaves ~1e6 x eps for the closure solve)")
+REASON_FORWARD = ("forward simulation under PD + feed-forward, started in the soft closures' "
+                  "settled state: differs by the soft-constraint deflection "
+                  "(~(1 - solimp) (2 h)^2 f / m) and the timestep's O(h^2) error, measured "
+                  "<= 3e-5 of peak")
+REASON_FORWARD_STEP = ("; a slew: its elevation acceleration steps, which the servo answers "
+                       "with a transient of ~0.07 % of peak (hence 1e-3)")
+REASON_TRACK = ("tracking target of the forward simulation: soft-closure deflection "
+                "(<= 5e-6 m and rad by the default timestep) plus the servo's error")
 
-#: Forward-simulation timestep (s) per parameter set, where it differs from the engine's
-#: default (1 ms). Tsai's motion (3 rad/s, 0.2 m amplitude: ~20x NSRT's accelerations) on
-#: light bodies makes the closures' start-up settling 0.14-0.15 % of the peak force in the
-#: first samples at 1 ms; the soft-closure deflection scales with timestep^2 (solref = 2 h),
-#: and at 0.5 ms the start-up error is ~8e-4 of the peak.
-FORWARD_TIMESTEP = {"tsai2000": 5e-4}
 #: Sample step (s) near the corners of the forward slew's rate profile: the forward engine's
 #: default timestep, so every step near a corner starts at a feed-forward knot.
 SLEW_REFINE_STEP = 1e-3
@@ -183,11 +191,12 @@ def _inverse_fields(variant: str, elevation: bool) -> tuple[tuple[str, float], .
     return tuple(f)
 
 
-def _forward_fields(elevation: bool) -> tuple[tuple[str, float], ...]:
-    f = [("actuator_force", TOL_FORWARD)]
+def _forward_fields(elevation: bool, tol: float = TOL_FORWARD
+                    ) -> tuple[tuple[str, float], ...]:
+    f = [("actuator_force", tol)]
     if elevation:
-        f += [("elevation_torque", TOL_FORWARD), ("azimuth_torque", TOL_FORWARD)]
-    f.append(("top_joint_force", TOL_FORWARD))
+        f += [("elevation_torque", tol), ("azimuth_torque", tol)]
+    f.append(("top_joint_force", tol))
     return tuple(f)
 
 
@@ -230,20 +239,11 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
     fwd_specs = [(fwd_quick, True), (default, False)]
     if params.default_motion.duration <= 2.0:  # the default motion is already short
         fwd_specs = [(default, True)]
-    fwd_opts: tuple[tuple[str, object], ...] = ()
-    fwd_reason = REASON_FORWARD
-    if tag in FORWARD_TIMESTEP:
-        h = FORWARD_TIMESTEP[tag]
-        fwd_opts = (("timestep", h),)
-        fwd_reason += (f"; run at timestep {h * 1e3:g} ms (default 1 ms): this set's fast "
-                       "motion on light bodies needs the finer step for the closures' "
-                       "start-up settling, whose soft deflection scales with timestep^2")
     for a_var, m_var in _PAIRS:
         for spec, quick in fwd_specs:
             out.append(Case(f"{tag}/forward-{m_var}/{spec.label}", path, spec, "forward",
-                            Run("analytic", a_var), Run("mujoco-forward", m_var, False,
-                                                         fwd_opts),
-                            _forward_fields(el), _BOUNDS, fwd_reason,
+                            Run("analytic", a_var), Run("mujoco-forward", m_var),
+                            _forward_fields(el), _BOUNDS, REASON_FORWARD,
                             quick=quick and m_var == "upu"))
     if el:
         # The elevation acceleration steps at the slew's corners; the simulation's
@@ -252,7 +252,8 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
         fwd_slew = MotionSpec("slew", lo, end_deg=hi, refine_corners=SLEW_REFINE_STEP)
         out.append(Case(f"{tag}/forward-upu/{fwd_slew.label}", path, fwd_slew, "forward",
                         Run("analytic", "exact"), Run("mujoco-forward", "upu"),
-                        _forward_fields(True), _BOUNDS, REASON_FORWARD + REASON_SLEW_GRID))
+                        _forward_fields(True, TOL_FORWARD_STEP), _BOUNDS,
+                        REASON_FORWARD + REASON_FORWARD_STEP + REASON_SLEW_GRID))
 
     effects = [("passive-rotation", "simplified", "complete"),
                ("cylinder-spin", "complete", "exact")]

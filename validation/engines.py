@@ -45,7 +45,7 @@ class EngineError(ValueError):
 
 
 # engine -> (module, function name). The forward simulation is public as
-# nsrt_sim.driver.simulate (issue 3).
+# nsrt_sim.driver.simulate.
 _TARGETS = {
     "analytic": ("analytic", "inverse_dynamics"),
     "mujoco-inverse": ("nsrt_sim.driver", "inverse"),

@@ -20,7 +20,7 @@ from nsrt_sim.trajectory import Motion
 
 from . import checks as ck
 from . import engines, motions
-from .cases import Case, Run, catalog
+from .cases import REASON_TRACK, Case, Run, catalog
 from .compare import CompareError, get_field, same_samples
 from .report import environment, print_table
 
@@ -97,8 +97,7 @@ def evaluate(case: Case, reference: Result, test: Result,
     out = ck.compare_checks(case.name, reference, test, dict(case.fields), case.reason, rl, tl)
     for name, tol, unit in case.bounds:
         out.append(ck.bound_check(case.name, test, name, tol, unit, case.reason
-                                  if case.kind != "forward" else "tracking target (issue 3)",
-                                  tl))
+                                  if case.kind != "forward" else REASON_TRACK, tl))
     if case.kind == "forward" and motion is not None:
         info = ck.away_from_steps_check(case.name, reference, test,
                                         motions.acceleration_steps(motion), STEP_WINDOW, rl, tl)
