@@ -31,7 +31,7 @@ TOL_INVERSE = 1e-8
 #: platforms at the default 1 ms step.
 TOL_FORWARD = 1e-4
 #: Forward simulation of a slew, whose elevation acceleration steps; the servo answers each
-#: step with a transient of ~0.07 % of the peak (measured on NSRT) however fine the step.
+#: step with a transient of ~0.06 % of the peak (measured on NSRT) however fine the step.
 TOL_FORWARD_STEP = 1e-3
 #: Tracking targets of the forward simulation, m and rad: the closures' deflection (the
 #: default timestep keeps it <= 5e-6 m and rad under the peak load) plus the servo's error.
@@ -45,7 +45,7 @@ REASON_FORWARD = ("forward simulation under PD + feed-forward, started in the so
                   "(~(1 - solimp) (2 h)^2 f / m) and the timestep's O(h^2) error, measured "
                   "<= 3e-5 of peak")
 REASON_FORWARD_STEP = ("; a slew: its elevation acceleration steps, which the servo answers "
-                       "with a transient of ~0.07 % of peak (hence 1e-3)")
+                       "with a transient of ~0.06 % of peak (hence 1e-3)")
 REASON_TRACK = ("tracking target of the forward simulation: soft-closure deflection "
                 "(<= 5e-6 m and rad by the default timestep) plus the servo's error")
 

@@ -44,7 +44,16 @@ steps: 0.6 % of peak off on the Tsai set at every timestep).
 
 Defaults (they meet the targets of tests/test_simulate.py)
 ----------------------------------------------------------
-- ``timestep`` 1 ms, ``integrator`` "discrete": MuJoCo's velocity-stepping integrator,
+- ``timestep`` 1 ms, divided by 2..8 (:data:`.forward_model.MAX_TIMESTEP_DIVISOR`) where
+  the closures' deflection under the motion's peak load would hold the platform more than
+  :data:`.forward_model.DEFAULT_MAX_DEFLECTION` (5e-6 m or rad) off: the deflection scales
+  with timestep^2 (:func:`.settle.deflection_timestep`; an explicit timestep, or an
+  explicit ``closure_timeconst``, is taken as given);
+- the start: the closures' settled state at t0 (:func:`.settle.settled_start`), not the
+  rigid assembly, so the recorded forces agree from the first sample; the one-step
+  transition matrix there must have no eigenvalue above 1 (else :class:`SimulationError`
+  naming the setting to change);
+- ``integrator`` "discrete": MuJoCo's velocity-stepping integrator,
   whose constraint solve uses the metric ``M + hD + h^2 K`` that also performs the update.
   With "implicitfast", "implicit" or "euler" the stiff leg servo acts on the light pistons
   (7 kg against 370 kg of effective leg inertia) through soft closures that the constraint
@@ -62,10 +71,10 @@ Defaults (they meet the targets of tests/test_simulate.py)
   change nothing; the closure deflection scales with timestep^2 through the solref);
 - Newton solver, tolerance 1e-12.
 
-Measured (default NSRT sinusoid at 45 deg, 10 s, 1 ms): platform position error 2.7e-7 m,
-orientation error 1.9e-7 rad, leg length error 3.5e-8 m, closure residual 1.9e-7 m,
-actuator forces within 1.5e-4 of the peak exact force (max 0.5 N during the first 10 ms
-while the closures settle to their soft-constraint deflection, then ~1e-3 N).
+Measured (default NSRT sinusoid at 45 deg, 10 s, 1 ms): platform position error 2.5e-7 m,
+orientation error 1.9e-7 rad, actuator forces within 3.5e-6 of the peak exact force from the
+first sample on (a rigid start cost 0.87 N = 2.6e-4 of peak in the first ~100 ms; on a
+2000 kg platform 197 N); Tsai's set 1.9e-5 of peak at 1 ms.
 
 Failures
 --------
