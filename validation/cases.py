@@ -208,7 +208,7 @@ _PAIRS = (("exact", "upu"), ("exact_ups", "ups"))
 def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case]:
     """Cases for one parameter set (elevation cases only for an elevation mount)."""
     tag = params.name
-    el = motions.has_elevation(params)
+    el = not params.fixed_mount
     out: list[Case] = []
     e_def = None if not el else float(np.degrees(params.default_motion.elevation))
     default = MotionSpec("default", e_def)

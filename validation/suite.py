@@ -97,7 +97,8 @@ def evaluate(case: Case, reference: Result, test: Result,
     out = ck.compare_checks(case.name, reference, test, dict(case.fields), case.reason, rl, tl)
     for name, tol, unit in case.bounds:
         out.append(ck.bound_check(case.name, test, name, tol, unit, case.reason
-                                  if case.kind != "forward" else REASON_TRACK, tl))
+                                  if case.kind != "forward" else REASON_TRACK,
+                                  tl))
     if case.kind == "forward" and motion is not None:
         info = ck.away_from_steps_check(case.name, reference, test,
                                         motions.acceleration_steps(motion), STEP_WINDOW, rl, tl)

@@ -34,10 +34,10 @@ The rollout runs one step past the last sample. The recorded state of sample j i
 integrator's position at ``t_j`` with its velocity synchronised to ``t_j`` (for leapfrog the
 mean of the half-step velocities before and after ``t_j``, second order; recorded
 ``leg_rate`` is that velocity), re-evaluated in continuous time (``mj_forward`` on a copy of
-the model with "implicitfast"; see :class:`_Recorder`) with the setpoints at ``t_j``, so the
+the model with "implicitfast"; see :class:`.record.Recorder`) with the setpoints at ``t_j``, so the
 recorded actuator forces are feed-forward plus the PD response to the actual tracking
 errors. The closure forces are those of rigid closures at that state under those
-actuator forces (``J qacc = -Jdot qvel``; :func:`.rollout.rigid_closure_forces`), which match the
+actuator forces (``J qacc = -Jdot qvel``, :mod:`.record`), which match the
 momentum change the integrator realises over the step; MuJoCo's soft ``efc_force`` at a
 state is not that force (its Baumgarte terms supply ``Jdot qvel`` only on average over the
 steps: 0.6 % of peak off on the Tsai set at every timestep).
@@ -176,7 +176,7 @@ def simulate(
     params : PlatformParams
     motion : Motion; its samples are the record times, the first one the initial state
         (assembled exactly by :func:`nsrt_sim.driver.inverse`)
-    variant : "upu" or "ups" (see :mod:`nsrt_sim.mjcf`)
+    variant : "upu" or "ups" (see :mod:`nsrt_sim.multibody.mjcf`)
     timestep : s, integration step; must divide every sample interval (default 1 ms)
     integrator : "discrete" (default), "implicitfast", "implicit", "euler" or "rk4" (see the
         module docstring: only "discrete" is stable with the default gains)
@@ -251,12 +251,12 @@ def simulate(
                                      DEFAULT_MAX_DEFLECTION)
         if h_auto < prep.m.opt.timestep:
             prep = _prepare(h_auto, *options)
-    m, d, gains, ix, closure_rows = prep.m, prep.d, prep.gains, prep.ix, prep.closure_rows
+    m, d, gains, ix = prep.m, prep.d, prep.gains, prep.ix
     first, h, ctrl, ctrl_sample, start = (prep.first, prep.h, prep.ctrl, prep.ctrl_sample,
                                           prep.start)
     timestep = m.opt.timestep
     nstep = int(first[-1])
-    rec = Recorder(m, ix, closure_rows, n)
+    rec = Recorder(m, ix, n)
     d.ctrl[:] = ctrl_sample[0]
     mujoco.mj_forward(m, d)
     t_rollout_call = clock()
@@ -316,7 +316,6 @@ class _Prepared:
     d: mujoco.MjData
     gains: ServoGains
     ix: ModelIndex
-    closure_rows: np.ndarray
     first: np.ndarray
     h: np.ndarray
     ctrl: np.ndarray
@@ -347,7 +346,6 @@ def _prepare(timestep: float, params: PlatformParams, motion: Motion, variant: s
     m.actuator_biasprm[:, 2] = -gains.kv
     ix = model_index(m)
     check_closure_rows_only(m, d)
-    closure_rows = ix.closure_rows(m, d)
 
     # Controls per step (see TIMING) and, for recording, at the sample states' own times.
     # One step beyond the last sample gives its synchronised velocity.
@@ -359,4 +357,4 @@ def _prepare(timestep: float, params: PlatformParams, motion: Motion, variant: s
     start = settled_start(m, ix, inv, ctrl, first, v_at, t) if n > 1 else None
     if start is not None:  # the soft closures' settled state (see .settle)
         d.qpos[:], d.qvel[:] = start.qpos, start.qvel
-    return _Prepared(m, d, gains, ix, closure_rows, first, h, ctrl, ctrl_sample, start)
+    return _Prepared(m, d, gains, ix, first, h, ctrl, ctrl_sample, start)
