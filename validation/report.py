@@ -50,5 +50,5 @@ def print_table(checks: Sequence[Check], echo: Callable[[str], None] = print,
             val += f" = {c.detail['percent_of_peak']:.2g} %"
         tol = format_value(c.tolerance)
         echo(f"{name:<{width}} {c.metric:<15} {val:>22} {tol:>10} {c.status:>6}")
-        if c.status in ("n/a", "error"):
+        if c.status in ("n/a", "error", "fail"):  # what the tolerance rests on, or why
             echo(f"{'':<4}-> {c.reason}")
