@@ -34,12 +34,16 @@ exit code: 0 if every check passes, 1 if any fails or errors, 2 for bad argument
   nsrt-sim inspect                                 # default motion at its elevation
   nsrt-sim inspect --elevation 30 --duration 2 --out out/inspect30
   nsrt-sim inspect --variant exact_ups --no-forward
-  nsrt-sim inspect --motion-file poses.csv --elevation 45""",
+  nsrt-sim inspect --motion-file poses.csv --elevation 45
+  nsrt-sim inspect --motion track --ra 24.422 --dec 33.160 --start 2026-10-15T18:08:22 \
+      --duration 600 --sample-rate 10 --no-forward   # 3C 48 transiting at 80 deg""",
     "simulate": """examples:
   nsrt-sim simulate --engine analytic --variant complete --elevation 60
   nsrt-sim simulate --engine mujoco-inverse --variant upu --motion slew -o slew.csv
   nsrt-sim simulate --engine mujoco-forward --duration 2 --params models/tsai2000.toml
-  nsrt-sim simulate --motion-file poses.csv -o forces.csv   # your motion (CSV of poses)""",
+  nsrt-sim simulate --motion-file poses.csv -o forces.csv   # your motion (CSV of poses)
+  nsrt-sim simulate --motion track --ra 24.422 --dec 33.160 --start 2026-10-15T18:08:22 \
+      --duration 600 --sample-rate 10                      # a sky source from the site""",
     "model": """examples:
   nsrt-sim model --variant upu -o models/nsrt_upu.xml
   nsrt-sim model --variant ups --out out/models     # writes out/models/nsrt_ups.xml
@@ -61,7 +65,9 @@ def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
     g = p.add_mutually_exclusive_group()
     what = {"default": "default: the parameter file's sinusoid",
             "static": "static: at rest at home",
-            "slew": "slew: elevation slew over the mount range"}
+            "slew": "slew: elevation slew over the mount range",
+            "track": "track: a sky source (--ra, --dec, --start) from the file's [site], "
+                     "platform on the focus look-up table"}
     g.add_argument("--motion", default="default", choices=choices,
                    help="; ".join(what[c] for c in choices) + " (default: %(default)s)")
     cols = "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad"
@@ -79,6 +85,14 @@ def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
                    help="duration in s (default the file's default-motion duration)")
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
                    help="sample rate in Hz (default the file's)")
+    if "track" in choices:
+        p.add_argument("--ra", type=float, default=None, metavar="DEG",
+                       help="--motion track: ICRS right ascension in degrees")
+        p.add_argument("--dec", type=float, default=None, metavar="DEG",
+                       help="--motion track: ICRS declination in degrees")
+        p.add_argument("--start", default=None, metavar="ISO8601",
+                       help="--motion track: UTC start time, e.g. 2026-10-15T18:08:22 "
+                            "(an offset such as +08:00 is honoured); the run needs no network")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -142,7 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params(p)
     p.add_argument("--out", default="out/inspect", metavar="DIR",
                    help="output folder (default: %(default)s)")
-    _add_motion(p)
+    _add_motion(p, choices=("default", "static", "slew", "track"))
     p.add_argument("--variant", default="exact", choices=("exact", "exact_ups"),
                    help="analytic variant; compared with MuJoCo upu / ups (default: %(default)s)")
     p.add_argument("--no-forward", action="store_true", help="skip the forward simulation")
@@ -156,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--variant", default=None,
                    help="analytic: simplified, complete, exact, exact_ups; MuJoCo: upu, ups "
                         "(default: exact / upu)")
-    _add_motion(p)
+    _add_motion(p, choices=("default", "static", "slew", "track"))
     p.add_argument("--out", default="out/simulate", metavar="DIR",
                    help="output folder for SET-ENGINE-VARIANT.csv, SET the parameter set's "
                         "name (default: %(default)s)")
@@ -194,9 +208,35 @@ def _check_motion_file_options(args) -> None:
                            "the sample times)")
 
 
+def _track(params, args):
+    from nsrt_sim.trajectory import track
+
+    for opt, v in (("--ra", args.ra), ("--dec", args.dec), ("--start", args.start)):
+        if v is None:
+            raise CLIError(f"--motion track needs {opt} (and --ra, --dec, --start together)")
+    if args.elevation is not None:
+        raise CLIError("--elevation: not with --motion track (the source sets the elevation)")
+    for opt, v in (("--ra", args.ra), ("--dec", args.dec)):
+        if not math.isfinite(v):
+            raise CLIError(f"{opt} must be finite degrees, got {v}")
+    if not 0.0 <= args.ra < 360.0:
+        raise CLIError(f"--ra must be within [0, 360) deg, got {args.ra}")
+    if not -90.0 <= args.dec <= 90.0:
+        raise CLIError(f"--dec must be within [-90, 90] deg, got {args.dec}")
+    dur = params.default_motion.duration if args.duration is None else args.duration
+    return track(params, math.radians(args.ra), math.radians(args.dec), args.start, dur,
+                 args.sample_rate)
+
+
 def _motion(params, args):
     from validation.motions import check_elevation, make_motion
 
+    if getattr(args, "motion", None) == "track" and args.motion_file is None:
+        return _track(params, args)
+    given = [o for o, k in (("--ra", "ra"), ("--dec", "dec"), ("--start", "start"))
+             if getattr(args, k, None) is not None]
+    if given:
+        raise CLIError(f"{', '.join(given)}: only with --motion track")
     el = _rad(getattr(args, "elevation", None))
     if args.motion_file is not None:
         from nsrt_sim.trajectory import from_csv

@@ -119,6 +119,8 @@ class ElevationMount:
     elevation_rate_max : float, rad/s
     elevation_acc_max : float, rad/s^2
     gravity : float, m/s^2, magnitude (world gravity is (0, 0, -gravity))
+    azimuth_rate_max : float, rad/s (TOML ``azimuth_rate_max_deg``; inf when not given)
+    azimuth_acc_max : float, rad/s^2 (TOML ``azimuth_acc_max_deg``; inf when not given)
     """
 
     axis_offset: float
@@ -127,12 +129,32 @@ class ElevationMount:
     elevation_rate_max: float
     elevation_acc_max: float
     gravity: float
+    azimuth_rate_max: float = math.inf
+    azimuth_acc_max: float = math.inf
     type: str = field(default="elevation", init=False)
 
     def gravity_in_base(self, elevation: np.ndarray) -> np.ndarray:
         """g_B = g (0, -cos E, sin E) at azimuth-independent elevation E (rad): (N,) -> (N, 3)."""
         e = np.asarray(elevation, dtype=float)
         return self.gravity * np.stack([np.zeros_like(e), -np.cos(e), np.sin(e)], -1)
+
+
+@dataclass(frozen=True)
+class Site:
+    """Geodetic position of the telescope (TOML ``[site]``, WGS84).
+
+    Attributes
+    ----------
+    latitude : float, rad, north positive
+    longitude : float, rad, east positive
+    height : float, m above the WGS84 ellipsoid
+    note : str, where the numbers come from (e.g. "approximate")
+    """
+
+    latitude: float
+    longitude: float
+    height: float
+    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -170,7 +192,13 @@ class PlatformParams:
     leg_length_min, leg_length_max : (6,) m, actuator stroke limits
     mount : FixedMount | ElevationMount
     default_motion : SinusoidSpec
-    focus_sin, focus_cos : (3,) m, focus-correction coefficients for slews
+    focus_sin, focus_cos : (3,) m, focus-correction coefficients of sin E and cos E
+    focus_poly : (K, 3) m, coefficients of E^0 .. E^(K-1) (E in rad) added to the
+        focus-correction position (K = 0: none); see :mod:`nsrt_sim.focus`
+    focus_az_sin, focus_az_cos : (3,) m, coefficients of sin A and cos A (A the mount's
+        azimuth angle, physics-notes section 1) added to the focus-correction position
+    site : Site or None, the telescope's geodetic position (TOML ``[site]``), needed by
+        sky tracks (:func:`nsrt_sim.trajectory.track`)
     """
 
     name: str
@@ -195,6 +223,10 @@ class PlatformParams:
     default_motion: SinusoidSpec
     focus_sin: np.ndarray
     focus_cos: np.ndarray
+    focus_poly: np.ndarray = field(default_factory=lambda: _ro(np.zeros((0, 3))))
+    focus_az_sin: np.ndarray = field(default_factory=lambda: _ro(np.zeros(3)))
+    focus_az_cos: np.ndarray = field(default_factory=lambda: _ro(np.zeros(3)))
+    site: Site | None = None
 
     @property
     def home_leg_vectors(self) -> np.ndarray:
@@ -548,6 +580,10 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
             elevation_rate_max=math.radians(mt.number("elevation_rate_max_deg", positive=True)),
             elevation_acc_max=math.radians(mt.number("elevation_acc_max_deg", positive=True)),
             gravity=mt.number("gravity", positive=True),
+            azimuth_rate_max=(math.radians(mt.number("azimuth_rate_max_deg", positive=True))
+                              if mt.has("azimuth_rate_max_deg") else math.inf),
+            azimuth_acc_max=(math.radians(mt.number("azimuth_acc_max_deg", positive=True))
+                             if mt.has("azimuth_acc_max_deg") else math.inf),
         )
     else:
         raise mt.err("type", f"must be \"fixed\" or \"elevation\", got {mtype!r}")
@@ -573,11 +609,23 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     default_motion = SinusoidSpec(_ro(amp), _ro(freq), _ro(phase), dur, rate, el)
 
     fc = top.sub("focus_correction", required=False)
+    fpoly, faz_s, faz_c = np.zeros((0, 3)), np.zeros(3), np.zeros(3)
     if fc is not None:
         fs, fcos = fc.array("sin_coeff", (3,)), fc.array("cos_coeff", (3,))
+        if fc.has("poly_coeff"):
+            raw = fc.raw("poly_coeff")
+            if not isinstance(raw, list) or not raw:
+                raise fc.err("poly_coeff", "must be a non-empty list of [x, y, z] rows (m), "
+                             f"one per power of E, got {raw!r}")
+            fpoly = fc.array("poly_coeff", (len(raw), 3))
+        faz_s = fc.array("azimuth_sin_coeff", (3,), default=[0.0] * 3)
+        faz_c = fc.array("azimuth_cos_coeff", (3,), default=[0.0] * 3)
         fc.check_unknown()
     else:
         fs, fcos = np.zeros(3), np.zeros(3)
+    site = _site(top.sub("site", required=False))
+    if site is not None and mtype != "elevation":
+        raise top.err("site", "a fixed mount does not track the sky: give no [site]")
     top.check_unknown()
 
     return PlatformParams(
@@ -589,4 +637,23 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         home_position=_ro(p0), home_rpy=_ro(rpy0), home_rotation=_ro(R0),
         leg_length_min=_ro(lmin), leg_length_max=_ro(lmax), mount=mount,
         default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos),
+        focus_poly=_ro(fpoly), focus_az_sin=_ro(faz_s), focus_az_cos=_ro(faz_c), site=site,
     )
+
+
+def _site(r: _Reader | None) -> Site | None:
+    """The ``[site]`` table: geodetic latitude, longitude (deg) and height (m)."""
+    if r is None:
+        return None
+    lat = r.number("latitude_deg")
+    if not -90.0 <= lat <= 90.0:
+        raise r.err("latitude_deg", f"must be within -90..90 deg, got {lat}")
+    lon = r.number("longitude_deg")
+    if not -180.0 <= lon <= 360.0:
+        raise r.err("longitude_deg", f"must be within -180..360 deg, got {lon}")
+    height = r.number("height_m")
+    if not -1000.0 <= height <= 10000.0:
+        raise r.err("height_m", f"must be within -1000..10000 m, got {height}")
+    note = r.string("note", "")
+    r.check_unknown()
+    return Site(math.radians(lat), math.radians(lon), height, note)

@@ -13,7 +13,9 @@ Constructors (all return a checked :class:`Motion`):
 - :func:`default_motion` — the parameter file's ``[default_motion]`` sinusoid;
 - :func:`min_jerk` — point-to-point, quintic blend, rotation about one fixed axis;
 - :func:`slew` — trapezoidal elevation slew, platform on the focus-correction curve;
-- :func:`from_csv` / :func:`to_csv` — poses from/to CSV, derivatives by a quintic spline.
+- :func:`track` — a sky source tracked from the site, platform on the focus look-up table;
+- :func:`from_csv` / :func:`to_csv` — poses from/to CSV, derivatives by a quintic spline
+  (or a mount log of time, elevation and azimuth only, platform on the look-up table).
 
 Poses given as 6-vectors are x, y, z (m) and roll, pitch, yaw (rad) with
 ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (rotations about the fixed base axes x, then y, then z).
@@ -27,8 +29,9 @@ Constructors check the motion against the parameter set (leg stroke, mount limit
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -53,6 +56,7 @@ class Motion:
     elevation, elevation_rate, elevation_acc : (N,) rad, rad/s, rad/s^2 (zero: fixed mount)
     azimuth, azimuth_rate, azimuth_acc : (N,) rad, rad/s, rad/s^2
     name : str, a short description
+    meta : dict, provenance (e.g. a sky track's IERS table and expected precision)
     """
 
     t: np.ndarray
@@ -69,6 +73,7 @@ class Motion:
     azimuth_rate: np.ndarray
     azimuth_acc: np.ndarray
     name: str = "motion"
+    meta: dict[str, Any] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t)
@@ -106,7 +111,7 @@ class Motion:
     def select(self, index: np.ndarray | slice) -> Motion:
         """A motion with the samples ``index`` (a slice or index array)."""
         kw = {k: getattr(self, k)[index] for k in _ARRAY_FIELDS}
-        return Motion(**kw, name=self.name)
+        return Motion(**kw, name=self.name, meta=self.meta)
 
 
 _ARRAY_FIELDS = ("t", "position", "rotation", "velocity", "angular_velocity", "acceleration",
@@ -130,9 +135,10 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
 
     Checks, in this order: rotation matrices orthonormal (to 1e-8), every leg length within
     ``[leg_length_min, leg_length_max]`` (to 1e-9 m), no base motion for a fixed mount,
-    elevation within the mount's limits, |elevation rate| and |elevation acceleration| within
-    the mount's maxima (to 1e-9 relative). The message names the motion, the first offending
-    time and, for the stroke, the leg (1-based).
+    elevation within the mount's limits, |elevation rate| and |elevation acceleration|, then
+    |azimuth rate| and |azimuth acceleration| within the mount's maxima (to 1e-9 relative).
+    The message names the motion, the first offending time, the quantity, its value and the
+    limit and, for the stroke, the leg (1-based).
 
     Returns the motion unchanged, so constructors can ``return check_motion(...)``.
     """
@@ -176,6 +182,11 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
          "deg/s"),
         (np.abs(motion.elevation_acc) > m.elevation_acc_max * (1 + 1e-9),
          "elevation acceleration above the limit", motion.elevation_acc, m.elevation_acc_max,
+         "deg/s^2"),
+        (np.abs(motion.azimuth_rate) > m.azimuth_rate_max * (1 + 1e-9),
+         "azimuth rate above the limit", motion.azimuth_rate, m.azimuth_rate_max, "deg/s"),
+        (np.abs(motion.azimuth_acc) > m.azimuth_acc_max * (1 + 1e-9),
+         "azimuth acceleration above the limit", motion.azimuth_acc, m.azimuth_acc_max,
          "deg/s^2"),
     ]
     for bad, what, val, lim, unit in checks:
@@ -306,7 +317,7 @@ def _home6(params: PlatformParams) -> np.ndarray:
 
 
 def _renamed(m: Motion, name: str) -> Motion:
-    return Motion(**{k: getattr(m, k) for k in _ARRAY_FIELDS}, name=name)
+    return Motion(**{k: getattr(m, k) for k in _ARRAY_FIELDS}, name=name, meta=m.meta)
 
 
 # --------------------------------------------------------------------------- constructors
@@ -666,7 +677,8 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
     The elevation goes rest-to-rest from ``e_start`` at ``t0`` to ``e_end`` (see
     :func:`trapezoid_profile`; triangular if too short to reach ``rate``), E, Edot, Eddot
     analytic and piecewise. The platform position is the focus-correction curve
-    ``p(E) = home + focus_sin sin E + focus_cos cos E`` (``params.focus_sin/focus_cos``) with
+    ``p(E) = home + focus_sin sin E + focus_cos cos E`` (``params.focus_sin/focus_cos``; plus
+    the table's optional polynomial and azimuth terms, :mod:`nsrt_sim.focus`) with
     ``v = p'(E) Edot`` and ``a = p'(E) Eddot + p''(E) Edot^2``; orientation at home.
 
     Parameters
@@ -753,24 +765,152 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
     if azimuth is not None and np.ndim(azimuth) != 0:
         raise MotionError("slew: azimuth must be a constant angle (rad)")
     A, Ad, Add = _angle_profile(t, azimuth, "azimuth")
-    fs, fc = params.focus_sin, params.focus_cos
-    sE, cE = np.sin(E)[:, None], np.cos(E)[:, None]
-    dp = fs * cE - fc * sE  # dp/dE
-    ddp = -(fs * sE + fc * cE)  # d2p/dE2
+    from .focus import focus_position
+
+    pos, vel, acc_p = focus_position(params, (E, Ed, Edd), (A, Ad, Add))
     n = t.size
     mo = Motion(
         t=t,
-        position=params.home_position + fs * sE + fc * cE,
+        position=pos,
         rotation=np.broadcast_to(params.home_rotation, (n, 3, 3)),
-        velocity=dp * Ed[:, None],
+        velocity=vel,
         angular_velocity=np.zeros((n, 3)),
-        acceleration=dp * Edd[:, None] + ddp * Ed[:, None] ** 2,
+        acceleration=acc_p,
         angular_acceleration=np.zeros((n, 3)),
         elevation=E, elevation_rate=Ed, elevation_acc=Edd,
         azimuth=A, azimuth_rate=Ad, azimuth_acc=Add,
         name=f"slew {np.degrees(e0):.6g}->{np.degrees(e1):.6g} deg",
     )
     return check_motion(params, mo)
+
+
+# --------------------------------------------------------------------------- sky track
+
+def track(params: PlatformParams, ra: float, dec: float, start: object, duration: float,
+          sample_rate: float | None = None, *, refraction: object = None,
+          platform: Motion | None = None, name: str | None = None) -> Motion:
+    """Track an ICRS source from the parameter set's site; platform on the look-up table.
+
+    The dish follows the source (:func:`nsrt_sim.sky.altaz_track`: astropy ICRS -> AltAz,
+    offline, refraction off unless given) with the mount angles
+
+        E = elevation,   A = -(astronomical azimuth, from north through east), unwrapped,
+
+    since A turns the mount about world +Z and the world frame is east-north-up
+    (docs/physics-notes.md section 1); their rates and accelerations are analytic. The
+    platform sits on the focus-correction look-up table p(E, A) (:mod:`nsrt_sim.focus`,
+    chain-rule derivatives), orientation at home, or, with ``platform``, that motion's
+    offset from home added on top.
+
+    Parameters
+    ----------
+    params : PlatformParams, an elevation mount with a ``[site]``
+    ra, dec : float, rad, ICRS right ascension and declination
+    start : ISO 8601 string (UTC unless it carries an offset), timezone-aware datetime or
+        astropy Time: the time of the first sample
+    duration : float, s, > 0
+    sample_rate : float, Hz; default the default motion's. Samples ``k / sample_rate``,
+        k = 0 .. round(duration sample_rate)
+    refraction : nsrt_sim.sky.Refraction or None (no refraction)
+    platform : Motion or None; a platform motion at the same sample times whose
+        ``position - home``, velocity and acceleration add to the look-up table's and whose
+        rotation and angular rates are used (its base angles are ignored)
+    name : str, default ``track RA .. deg, Dec .. deg from START``
+
+    Returns
+    -------
+    Motion
+        ``meta`` holds the sky track's provenance (IERS table, span, expected precision in
+        arcsec, degraded flag, site, refraction, start in UTC).
+
+    Raises
+    ------
+    MotionError
+        For a fixed mount or no ``[site]``, bad arguments, or a track outside the mount
+        limits: the message names the time (s and UTC), the quantity, its value and the
+        limit; for the azimuth near the zenith it names the keyhole and the source's least
+        zenith distance. Nothing is clipped.
+    """
+    from . import sky
+    from .focus import focus_position
+
+    m = params.mount
+    if not isinstance(m, ElevationMount):
+        raise MotionError(f"track: parameter set {params.name} has a fixed mount")
+    if params.site is None:
+        raise MotionError(f"track: parameter set {params.name} ({params.source}) has no "
+                          "[site] table (latitude_deg, longitude_deg, height_m)")
+    sr = params.default_motion.sample_rate if sample_rate is None else sample_rate
+    if not (isinstance(duration, int | float) and np.isfinite(duration) and duration > 0):
+        raise MotionError(f"track: duration must be > 0 s, got {duration!r}")
+    if not (isinstance(sr, int | float) and np.isfinite(sr) and sr > 0):
+        raise MotionError(f"track: sample_rate must be > 0 Hz, got {sr!r}")
+    t = np.arange(int(round(duration * sr)) + 1) / sr
+    st = sky.altaz_track(params.site, ra, dec, start, t, refraction=refraction)
+    label = name or (f"track RA {np.degrees(float(ra)):.6g} deg, Dec "
+                     f"{np.degrees(float(dec)):.6g} deg from {st.meta['start_utc']} UTC")
+    E, Ed, Edd = st.elevation, st.elevation_rate, st.elevation_acc
+    A, Ad, Add = (sky.mount_azimuth(x) for x in (st.azimuth, st.azimuth_rate, st.azimuth_acc))
+    _check_track_limits(m, st, label)
+    p, v, a = focus_position(params, (E, Ed, Edd), (A, Ad, Add))
+    n = t.size
+    R = np.broadcast_to(params.home_rotation, (n, 3, 3))
+    w = wd = np.zeros((n, 3))
+    if platform is not None:
+        if not isinstance(platform, Motion):
+            raise MotionError(f"track: platform must be a Motion, got {type(platform).__name__}")
+        if len(platform) != n or np.abs(platform.t - t).max() > 1e-9:
+            raise MotionError(f"track: platform motion {platform.name!r} must have the "
+                              f"track's {n} sample times (0 .. {t[-1]:.6g} s every "
+                              f"{1 / sr:.6g} s)")
+        p = p + platform.position - params.home_position
+        v, a = v + platform.velocity, a + platform.acceleration
+        R, w, wd = platform.rotation, platform.angular_velocity, platform.angular_acceleration
+    mo = Motion(t=t, position=p, rotation=R, velocity=v, angular_velocity=w, acceleration=a,
+                angular_acceleration=wd, elevation=E, elevation_rate=Ed, elevation_acc=Edd,
+                azimuth=A, azimuth_rate=Ad, azimuth_acc=Add, name=label,
+                meta={"sky_track": st.meta})
+    return check_motion(params, mo)
+
+
+def _check_track_limits(m: ElevationMount, st: object, label: str) -> None:
+    """MotionError naming time (s, UTC), quantity, value and limit of a track's first
+    excursion beyond the mount limits; a keyhole hint for the azimuth."""
+    from astropy.time import TimeDelta
+
+    from .sky import parse_start
+
+    t = st.t
+    tol = 1e-9
+    checks = [
+        ("elevation", st.elevation < m.elevation_min - tol, st.elevation, m.elevation_min,
+         "deg", "minimum"),
+        ("elevation", st.elevation > m.elevation_max + tol, st.elevation, m.elevation_max,
+         "deg", "maximum"),
+        ("elevation rate", np.abs(st.elevation_rate) > m.elevation_rate_max * (1 + tol),
+         st.elevation_rate, m.elevation_rate_max, "deg/s", "limit"),
+        ("elevation acceleration", np.abs(st.elevation_acc) > m.elevation_acc_max * (1 + tol),
+         st.elevation_acc, m.elevation_acc_max, "deg/s^2", "limit"),
+        ("azimuth rate", np.abs(st.azimuth_rate) > m.azimuth_rate_max * (1 + tol),
+         -st.azimuth_rate, m.azimuth_rate_max, "deg/s", "limit"),
+        ("azimuth acceleration", np.abs(st.azimuth_acc) > m.azimuth_acc_max * (1 + tol),
+         -st.azimuth_acc, m.azimuth_acc_max, "deg/s^2", "limit"),
+    ]
+    for what, bad, val, lim, unit, kind in checks:
+        if not np.any(bad):
+            continue
+        k = int(np.argmax(bad))
+        when = (parse_start(st.meta["start_utc"]) + TimeDelta(float(t[k]), format="sec")).isot
+        msg = (f"{label}: {what} {np.degrees(val[k]):.6g} {unit} at t = {t[k]:.6g} s "
+               f"({when} UTC) exceeds the mount's {kind} {np.degrees(lim):.6g} {unit}")
+        if what.startswith("azimuth"):
+            j = int(np.argmax(st.elevation))
+            msg += (f" (keyhole: the source passes {90 - np.degrees(st.elevation[j]):.3g} deg "
+                    f"from the zenith at t = {t[j]:.6g} s; near the zenith the azimuth rate "
+                    "grows as ~ Earth rate cos(dec) / zenith distance)")
+        elif what == "elevation" and kind == "minimum":
+            msg += " (the source is too low)"
+        raise MotionError(msg)
 
 
 # --------------------------------------------------------------------------- CSV
@@ -820,23 +960,10 @@ def _read_csv_table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
     return header, np.array(rows, dtype=float).reshape(len(rows), len(header)), lines
 
 
-def _spline(t: np.ndarray, y: np.ndarray, rms: float | None):
-    from scipy.interpolate import make_interp_spline, make_splrep
-
-    if rms is None or rms == 0:
-        return make_interp_spline(t, y, k=5)
-    # FITPACK's knot search sometimes stops ~1 % off the requested residual and warns
-    # ("theoretically impossible result"); the fit is still a valid, slightly different
-    # smoothing spline, so the warning is not passed on to the user.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return make_splrep(t, y, k=5, s=t.size * rms**2)
-
-
 def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None = None,
              smoothing: tuple[float, float] | None = None, elevation: AngleSpec = None,
-             name: str | None = None) -> Motion:
-    """Load a motion from a CSV of poses; derivatives from a quintic spline fit.
+             name: str | None = None, cutoff: float | None = None) -> Motion:
+    """Load a motion from a CSV of poses or a mount log; derivatives from a spline fit.
 
     File format: comma-separated, lines starting with ``#`` and blank lines ignored, one
     header line naming the columns (any order):
@@ -845,12 +972,24 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
       B), ``roll_rad, pitch_rad, yaw_rad`` (rad, ``R = Rz(yaw) Ry(pitch) Rx(roll)``);
     - optional ``elevation_rad``, ``azimuth_rad`` (rad); without ``elevation_rad`` the
       ``elevation`` argument is used as in :func:`sinusoid`, without ``azimuth_rad`` it is 0.
+      ``azimuth_rad`` is the mount angle A about world +Z, ``A = -(astronomical azimuth)``
+      (docs/physics-notes.md section 1), as :func:`to_csv` writes it.
+
+    A mount log: only ``t_s``, ``elevation_rad`` and optionally ``azimuth_rad``, no pose
+    columns. The platform then follows the focus-correction look-up table
+    (:func:`nsrt_sim.focus.focus_position`, orientation at home) with the fitted angles and
+    their derivatives.
 
     Each column is fitted, as a function of time, by a quintic (k = 5) spline: by default the
     interpolating spline with not-a-knot ends (``scipy.interpolate.make_interp_spline``),
     which reproduces the samples and gives C4-continuous derivatives; with ``smoothing`` a
     smoothing quintic spline (``scipy.interpolate.make_splrep``) whose residual RMS is
-    ``smoothing = (position m, angle rad)`` (FITPACK meets it to about 1 %). Velocities and
+    ``smoothing = (position m, angle rad)`` (FITPACK meets it to about 1 %); with ``cutoff``
+    (Hz) the cubic smoothing spline that acts as the low-pass ``1 / (1 + (f / cutoff)^4)``
+    (:mod:`nsrt_sim.smoothing`). With either, ``meta["smoothing"]`` reports the method and
+    the RMS residual (sample - fit) per column. Unsmoothed, a :class:`NoiseWarning
+    <nsrt_sim.smoothing.NoiseWarning>` names the columns whose second differences look
+    noise-dominated (:func:`nsrt_sim.smoothing.noise_share`). Velocities and
     accelerations are the spline's derivatives; angular velocity and acceleration follow
     from the rpy rates.
     Angle columns are unwrapped (``numpy.unwrap``) before fitting, so a +-pi wrap is fine.
@@ -864,6 +1003,8 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
     smoothing : (float m, float rad) or None (interpolate)
     elevation : used when the file has no ``elevation_rad`` column
     name : motion name (default the file name)
+    cutoff : float, Hz, or None; the smoothing fit's cut-off frequency (not with
+        ``smoothing``)
 
     Raises
     ------
@@ -883,9 +1024,14 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
         raise MotionError(f"{path}: unknown column(s) {unknown} in the header; "
                           f"known: {list(known)}")
     missing = [c for c in CSV_POSE_COLUMNS if c not in header]
+    mount_log = ("t_s" in header and "elevation_rad" in header
+                 and not any(c in header for c in CSV_POSE_COLUMNS[1:]))
+    if mount_log:
+        missing = []
     if missing:
         raise MotionError(f"{path}: missing column(s) {missing}; the header must name "
-                          f"{list(CSV_POSE_COLUMNS)} (optional {list(CSV_BASE_COLUMNS)})")
+                          f"{list(CSV_POSE_COLUMNS)} (optional {list(CSV_BASE_COLUMNS)}), or, "
+                          "for a mount log, t_s, elevation_rad[, azimuth_rad] only")
     if data.shape[0] < CSV_MIN_ROWS:
         raise MotionError(f"{path}: {data.shape[0]} data rows, need at least {CSV_MIN_ROWS} "
                           "for the quintic spline fit")
@@ -907,6 +1053,15 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
         rms_p, rms_a = float(sm[0]), float(sm[1])
     else:
         rms_p = rms_a = None
+    if cutoff is not None:
+        if smoothing is not None:
+            raise MotionError("give smoothing (noise RMS) or cutoff (Hz), not both")
+        if not (isinstance(cutoff, int | float) and np.isfinite(cutoff) and cutoff > 0):
+            raise MotionError(f"cutoff must be a frequency > 0 Hz, got {cutoff!r}")
+        nyquist = 0.5 * (tt.size - 1) / (tt[-1] - tt[0])
+        if cutoff >= nyquist:
+            raise MotionError(f"cutoff {cutoff:.6g} Hz is not below the file's Nyquist "
+                              f"frequency {nyquist:.6g} Hz")
     if t is None:
         ts = tt
     else:
@@ -915,20 +1070,36 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
             raise MotionError(f"{path}: requested times [{ts[0]:.6g}, {ts[-1]:.6g}] s leave "
                               f"the file's span [{tt[0]:.6g}, {tt[-1]:.6g}] s")
 
+    from .smoothing import NOISE_WARN_SHARE, NoiseWarning, fit_column, noise_share
+
+    residual: dict[str, float] = {}
+    noisy: list[str] = []
+
     def fit(c: str, rms: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         y = col[c] if c.endswith("_m") else np.unwrap(col[c])
         if np.all(y == y[0]):
             # A constant column is at rest: exactly zero derivatives (the spline's are
             # round-off, ~1e-13, which would make a resting base count as moving).
             z = np.zeros(ts.size)
+            residual[c] = 0.0
             return np.full(ts.size, y[0]), z, z.copy()
-        sp = _spline(tt, y, rms)
-        return sp(ts), sp(ts, 1), sp(ts, 2)
+        f = fit_column(tt, y, ts, noise_rms=rms, cutoff_hz=cutoff)
+        residual[c] = f.residual_rms
+        if f.method == "interpolate":
+            sigma, share = noise_share(y)
+            if share >= NOISE_WARN_SHARE:
+                unit = "m" if c.endswith("_m") else "rad"
+                noisy.append(f"{c} (noise ~{sigma:.2g} {unit}, {100 * share:.0f} % of its "
+                             "second differences)")
+        return f.value, f.rate, f.acc
 
-    fits = [fit(c, rms_p if c.endswith("_m") else rms_a) for c in CSV_POSE_COLUMNS[1:]]
-    pose = np.stack([f[0] for f in fits], -1)
-    pose_d = np.stack([f[1] for f in fits], -1)
-    pose_dd = np.stack([f[2] for f in fits], -1)
+    if mount_log:
+        pose = pose_d = pose_dd = None
+    else:
+        fits = [fit(c, rms_p if c.endswith("_m") else rms_a) for c in CSV_POSE_COLUMNS[1:]]
+        pose = np.stack([f[0] for f in fits], -1)
+        pose_d = np.stack([f[1] for f in fits], -1)
+        pose_dd = np.stack([f[2] for f in fits], -1)
     if isinstance(params.mount, FixedMount):
         for c in CSV_BASE_COLUMNS:
             if c in col and np.any(col[c] != 0):
@@ -944,10 +1115,30 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
     else:
         el = elevation_profile(params, ts, elevation)
     az = fit("azimuth_rad", rms_a) if "azimuth_rad" in col else None
+    if noisy:
+        warnings.warn(f"{path}: the derivatives look noise-dominated in {', '.join(noisy)}: "
+                      "the interpolating spline turns noise into "
+                      "acceleration; consider a smoothing fit (cutoff=HZ or smoothing=(m, "
+                      "rad))", NoiseWarning, stacklevel=2)
+    if mount_log:
+        from .focus import focus_position
+
+        p, v, a = focus_position(params, el, az)
+        z = np.zeros((ts.size, 3))
+        pose = np.hstack([p, np.broadcast_to(params.home_rpy, (ts.size, 3))])
+        pose_d, pose_dd = np.hstack([v, z]), np.hstack([a, z])
     # Checked under a label naming the file (once) and the motion name if one was given.
     label = str(path) if name is None else f"{path} ({name})"
     m = from_rpy(params, ts, pose, pose_d, pose_dd, el, label, azimuth=az)
-    return _renamed(m, name or path.name)
+    meta: dict[str, Any] = {"source_file": str(path),
+                            "platform": "focus look-up table" if mount_log else "file"}
+    if smoothing is not None or cutoff is not None:
+        meta["smoothing"] = {
+            "method": (f"cutoff {cutoff:g} Hz" if cutoff is not None
+                       else f"noise RMS {rms_p:g} m, {rms_a:g} rad"),
+            "residual_rms": dict(residual)}
+    return Motion(**{k: getattr(m, k) for k in _ARRAY_FIELDS}, name=name or path.name,
+                  meta=meta)
 
 
 def to_csv(motion: Motion, path: str | Path, *, base: bool = True) -> Path:

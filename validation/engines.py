@@ -107,7 +107,8 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
 
     Returns
     -------
-    Result, with ``meta["engine"]``, ``meta["variant"]``, ``meta["wall_time_s"]``.
+    Result, with ``meta["engine"]``, ``meta["variant"]``, ``meta["wall_time_s"]`` and, if
+    the motion has any, its provenance ``meta["motion"]`` (e.g. a sky track's IERS table).
     """
     v = check_variant(engine, variant)
     fn = engine_function(engine)
@@ -116,7 +117,8 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     dt = time.perf_counter() - t0
     if not isinstance(res, Result):
         raise TypeError(f"engine {engine} returned {type(res).__name__}, not a Result")
-    return res.with_meta(engine=engine, variant=v, wall_time_s=dt)
+    extra = {"motion": dict(motion.meta)} if motion.meta else {}
+    return res.with_meta(engine=engine, variant=v, wall_time_s=dt, **extra)
 
 
 def write_mjcf(params: PlatformParams, variant: str, path: str | Path) -> Path:
