@@ -286,18 +286,19 @@ def altaz_track(site: Site, ra: float, dec: float, start: object, t: np.ndarray,
     t = np.atleast_1d(np.asarray(t, dtype=float))
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise MotionError("t must be a non-empty, finite, strictly increasing 1-D array (s)")
-    t0 = parse_start(start)
     n_nodes = max(int(math.ceil((t[-1] - t[0]) / NODE_STEP)) + 1 + 2 * NODE_PAD, 6)
     nodes = t[0] - NODE_PAD * NODE_STEP + NODE_STEP * np.arange(n_nodes)
     with offline_iers() as table, warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        t0 = parse_start(start)  # ERFA warns here already for a year beyond its leap seconds
+        start_iso = t0.isot
         times = t0 + nodes * u.s
         alt, az = astropy_altaz(site, ra, dec, times, refraction)
         mjd = np.asarray(times.utc.mjd)
     info = _precision(table, mjd, refraction)
     if info["degraded"]:
         warnings.warn(
-            f"sky track from {t0.isot} UTC: times beyond the bundled IERS table "
+            f"sky track from {start_iso} UTC: times beyond the bundled IERS table "
             f"({info['iers_span_utc'][0]} .. {info['iers_span_utc'][1]} UTC, astropy-iers-data "
             f"{info['iers_data_version']}): degraded accuracy, about "
             f"{info['expected_precision_arcsec']:.3g} arcsec ({len(caught)} astropy/ERFA "
@@ -327,7 +328,7 @@ def altaz_track(site: Site, ra: float, dec: float, start: object, t: np.ndarray,
     rho1 = (e * e1 + n_ * n1) / rho
     rho2 = (e * e2 + n_ * n2 + e1**2 + n1**2) / rho - rho1**2 / rho
     el, eld, eldd = _atan2_derivs(z, rho, z1, rho1, z2, rho2)
-    meta = {**info, "start_utc": t0.isot, "ra_deg": math.degrees(ra),
+    meta = {**info, "start_utc": start_iso, "ra_deg": math.degrees(ra),
             "dec_deg": math.degrees(dec),
             "site": {"latitude_deg": math.degrees(site.latitude),
                      "longitude_deg": math.degrees(site.longitude), "height_m": site.height,

@@ -900,7 +900,10 @@ def _check_track_limits(m: ElevationMount, st: object, label: str) -> None:
         if not np.any(bad):
             continue
         k = int(np.argmax(bad))
-        when = (parse_start(st.meta["start_utc"]) + TimeDelta(float(t[k]), format="sec")).isot
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # ERFA's dubious-year notes: the track warned
+            when = (parse_start(st.meta["start_utc"])
+                    + TimeDelta(float(t[k]), format="sec")).isot
         msg = (f"{label}: {what} {np.degrees(val[k]):.6g} {unit} at t = {t[k]:.6g} s "
                f"({when} UTC) exceeds the mount's {kind} {np.degrees(lim):.6g} {unit}")
         if what.startswith("azimuth"):

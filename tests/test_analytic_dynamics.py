@@ -29,7 +29,8 @@ AZIM = (0.3, 0.8, 0.2)
 def nsrt_fast(nsrt):
     """NSRT set whose mount accepts fast slews (the test motions exceed the real limits)."""
     return replace(nsrt, mount=replace(nsrt.mount, elevation_rate_max=10.0,
-                                       elevation_acc_max=10.0))
+                                       elevation_acc_max=10.0, azimuth_rate_max=10.0,
+                                       azimuth_acc_max=10.0))
 
 
 def moving_motion(params, t, elevation=ELEV, azimuth=AZIM):

@@ -27,7 +27,8 @@ def fast():
     """NSRT with tilted U-joint axes (large spins) and a mount that accepts fast slews."""
     p = load_params("nsrt")
     return tilted(replace(p, mount=replace(p.mount, elevation_rate_max=10.0,
-                                           elevation_acc_max=10.0)))
+                                           elevation_acc_max=10.0, azimuth_rate_max=10.0,
+                                           azimuth_acc_max=10.0)))
 
 
 def moving(params, t):

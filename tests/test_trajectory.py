@@ -92,7 +92,7 @@ def test_sinusoid_derivatives_with_moving_base():
     m = assert_fd_derivatives(
         lambda s: tr.sinusoid(NSRT, s, amp, freq, phase=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
                               elevation=(45 * DEG, 10 * DEG, 0.005),
-                              azimuth=(0.3, 0.2, 0.02)), T_SAMPLES)
+                              azimuth=(0.3, 0.1, 0.02)), T_SAMPLES)  # 0.72 deg/s
     assert m.moving_base
     # E(t) = mean + amp sin(2 pi f t): value check against the closed form.
     assert_allclose(m.elevation, 45 * DEG + 10 * DEG * np.sin(2 * np.pi * 0.005 * m.t),
@@ -458,8 +458,13 @@ def test_csv_smoothing_reduces_noise(tmp_path):
     path = tmp_path / "noisy.csv"
     np.savetxt(path, data, delimiter=",", fmt="%.17g", comments="",
                header="t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,elevation_rad")
-    raw = tr.from_csv(NSRT, path)
+    from nsrt_sim.smoothing import NoiseWarning
+
+    with pytest.warns(NoiseWarning, match="noise-dominated"):
+        raw = tr.from_csv(NSRT, path)
     smooth = tr.from_csv(NSRT, path, smoothing=(noise, noise))
+    assert set(smooth.meta["smoothing"]["residual_rms"]) == set(tr.CSV_POSE_COLUMNS[1:]) | {
+        "elevation_rad"}
     # The smoothing spline meets its residual RMS; FITPACK's knot search may stop ~1 % off
     # (seen: 0.76 % on pitch), hence 2 %.
     res_p = np.sqrt(np.mean((smooth.position - data[:, 1:4]) ** 2, axis=0))

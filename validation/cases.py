@@ -44,6 +44,14 @@ FORWARD_TIMESTEP = {"tsai2000": 5e-4}
 #: Sample step (s) near the corners of the forward slew's rate profile: the forward engine's
 #: default timestep, so every step near a corner starts at a feed-forward knot.
 SLEW_REFINE_STEP = 1e-3
+#: The catalog's sky track: 3C 48 (J0137+3309, ICRS RA 01h37m41.30s, Dec +33d09m35.1s, the
+#: VLA calibrator position), which transits at 79.8 deg elevation at the NSRT site (of date:
+#: 90 - 43.47 + 33.16 + 0.14 deg of precession since J2000); 10 min centred on the transit
+#: (2026-10-15 18:13:22 UTC, within the bundled IERS table's measured span). 10 Hz keeps the
+#: case at 6001 samples: the track's rates change on a time scale of minutes.
+TRACK_SOURCE = ("3C48", 24.422083, 33.159760, "2026-10-15T18:08:22")
+TRACK_DURATION = 600.0
+TRACK_SAMPLE_RATE = 10.0
 REASON_SLEW_GRID = ("; slew sampled every 1 ms within 0.05 s of the rate profile's corners "
                     "(corners are samples), so the spline feed-forward resolves the force "
                     "step of the elevation acceleration")
@@ -63,6 +71,8 @@ class MotionSpec:
     end_deg : float or None, end elevation of a slew (None: far end of the mount range)
     refine_corners : float or None, s; a slew sampled every that step near the corners of
         its rate profile (for forward simulation at that timestep; same label)
+    source : str, "track": the source's name (label); ra_deg, dec_deg: ICRS position (deg);
+        start : ISO 8601 UTC time of the first sample
     """
 
     name: str
@@ -72,6 +82,10 @@ class MotionSpec:
     sample_rate: float | None = None
     end_deg: float | None = None
     refine_corners: float | None = None
+    source: str = ""
+    ra_deg: float | None = None
+    dec_deg: float | None = None
+    start: str | None = None
 
     @property
     def label(self) -> str:
@@ -80,6 +94,8 @@ class MotionSpec:
             e = self.elevations_deg
             return f"static-E{e[0]:g}to{e[-1]:g}" if e else "static"
         s = self.name
+        if self.name == "track":
+            return f"track-{self.source}-{self.duration:g}s"
         if self.elevation_deg is not None:
             s += f"-E{self.elevation_deg:g}"
         if self.end_deg is not None:
@@ -93,6 +109,12 @@ class MotionSpec:
         el = None if self.elevation_deg is None else np.radians(self.elevation_deg)
         if self.name == "static-elevations":
             return motions.static_elevations(params, np.radians(self.elevations_deg))
+        if self.name == "track":
+            from nsrt_sim.trajectory import track
+
+            return track(params, np.radians(self.ra_deg), np.radians(self.dec_deg), self.start,
+                         self.duration, self.sample_rate, name=f"track {self.source} from "
+                         f"{self.start} UTC, {self.duration:g} s")
         if self.name == "slew" and self.end_deg is not None:
             return motions.slew(params, el if el is not None else params.mount.elevation_min,
                                 np.radians(self.end_deg), sample_rate=self.sample_rate,
@@ -264,6 +286,16 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
             out.append(Case(f"{tag}/effect-moving-base/{sl.label}", path, sl, "effect",
                             Run("analytic", "exact", hold_base=True), Run("analytic", "exact"),
                             effect="moving-base", quick=quick))
+    if el and params.site is not None:
+        src, ra, dec, start = TRACK_SOURCE
+        trk = MotionSpec("track", duration=TRACK_DURATION, sample_rate=TRACK_SAMPLE_RATE,
+                         source=src, ra_deg=ra, dec_deg=dec, start=start)
+        out.append(Case(f"{tag}/inverse-upu/{trk.label}", path, trk, "agreement",
+                        Run("analytic", "exact"), Run("mujoco-inverse", "upu"),
+                        _inverse_fields("upu", True), reason=REASON_INVERSE))
+        out.append(Case(f"{tag}/effect-moving-base/{trk.label}", path, trk, "effect",
+                        Run("analytic", "exact", hold_base=True), Run("analytic", "exact"),
+                        effect="moving-base"))
     return [c for c in out if c.quick] if quick_only else out
 
 
