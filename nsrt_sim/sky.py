@@ -64,6 +64,11 @@ MODEL_PRECISION_ARCSEC = 0.01
 _ARCSEC = math.pi / (180.0 * 3600.0)
 
 
+class SkyError(ValueError):
+    """A bad argument of a sky track (:func:`nsrt_sim.trajectory.track` re-raises it as a
+    MotionError)."""
+
+
 class SkyAccuracyWarning(UserWarning):
     """A track leaves the span of the bundled IERS table: degraded accuracy."""
 
@@ -156,11 +161,9 @@ def parse_start(start: object) -> Any:
 
     Raises
     ------
-    ValueError (from :mod:`nsrt_sim.trajectory`: MotionError) naming ``start``.
+    SkyError naming ``start``.
     """
     from astropy.time import Time
-
-    from .trajectory import MotionError
 
     if isinstance(start, Time):
         return start.utc
@@ -168,32 +171,30 @@ def parse_start(start: object) -> Any:
         try:
             d = _dt.datetime.fromisoformat(start.strip())
         except ValueError:
-            raise MotionError(f"start: not an ISO 8601 time: {start!r} (e.g. "
+            raise SkyError(f"start: not an ISO 8601 time: {start!r} (e.g. "
                               "2026-06-21T18:00:00 for UTC, or with an offset +08:00)") from None
         if d.tzinfo is None:
             d = d.replace(tzinfo=_dt.UTC)
         start = d
     if isinstance(start, _dt.datetime):
         if start.tzinfo is None or start.utcoffset() is None:
-            raise MotionError(f"start: the datetime {start.isoformat()} has no time zone; "
+            raise SkyError(f"start: the datetime {start.isoformat()} has no time zone; "
                               "give a timezone-aware datetime (e.g. tzinfo=datetime.UTC)")
         d = start.astimezone(_dt.UTC).replace(tzinfo=None)
         return Time(d, scale="utc")
-    raise MotionError(f"start must be an ISO 8601 string, a timezone-aware datetime or an "
+    raise SkyError(f"start must be an ISO 8601 string, a timezone-aware datetime or an "
                       f"astropy Time, got {type(start).__name__}")
 
 
 def _check_radec(ra: float, dec: float) -> tuple[float, float]:
-    from .trajectory import MotionError
-
     try:
         r, d = float(ra), float(dec)
     except (TypeError, ValueError):
-        raise MotionError(f"ra and dec must be angles in rad, got {ra!r}, {dec!r}") from None
+        raise SkyError(f"ra and dec must be angles in rad, got {ra!r}, {dec!r}") from None
     if not (math.isfinite(r) and 0.0 <= r < 2.0 * math.pi):
-        raise MotionError(f"ra must be within [0, 2 pi) rad, got {ra!r}")
+        raise SkyError(f"ra must be within [0, 2 pi) rad, got {ra!r}")
     if not (math.isfinite(d) and -math.pi / 2 <= d <= math.pi / 2):
-        raise MotionError(f"dec must be within [-pi/2, pi/2] rad, got {dec!r}")
+        raise SkyError(f"dec must be within [-pi/2, pi/2] rad, got {dec!r}")
     return r, d
 
 
@@ -269,7 +270,7 @@ def altaz_track(site: Site, ra: float, dec: float, start: object, t: np.ndarray,
 
     Raises
     ------
-    MotionError
+    SkyError
         For a bad ``ra``, ``dec``, ``start`` or ``t``.
 
     Warns
@@ -280,12 +281,10 @@ def altaz_track(site: Site, ra: float, dec: float, start: object, t: np.ndarray,
     import astropy.units as u
     from scipy.interpolate import make_interp_spline
 
-    from .trajectory import MotionError
-
     ra, dec = _check_radec(ra, dec)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-        raise MotionError("t must be a non-empty, finite, strictly increasing 1-D array (s)")
+        raise SkyError("t must be a non-empty, finite, strictly increasing 1-D array (s)")
     n_nodes = max(int(math.ceil((t[-1] - t[0]) / NODE_STEP)) + 1 + 2 * NODE_PAD, 6)
     nodes = t[0] - NODE_PAD * NODE_STEP + NODE_STEP * np.arange(n_nodes)
     with offline_iers() as table, warnings.catch_warnings(record=True) as caught:

@@ -846,7 +846,10 @@ def track(params: PlatformParams, ra: float, dec: float, start: object, duration
     if not (isinstance(sr, int | float) and np.isfinite(sr) and sr > 0):
         raise MotionError(f"track: sample_rate must be > 0 Hz, got {sr!r}")
     t = np.arange(int(round(duration * sr)) + 1) / sr
-    st = sky.altaz_track(params.site, ra, dec, start, t, refraction=refraction)
+    try:
+        st = sky.altaz_track(params.site, ra, dec, start, t, refraction=refraction)
+    except sky.SkyError as e:
+        raise MotionError(f"track: {e}") from None
     label = name or (f"track RA {np.degrees(float(ra)):.6g} deg, Dec "
                      f"{np.degrees(float(dec)):.6g} deg from {st.meta['start_utc']} UTC")
     E, Ed, Edd = st.elevation, st.elevation_rate, st.elevation_acc

@@ -64,6 +64,13 @@ BAD = {
                                          "invalid choice"),
     "no command": ([], "required"),
     "validate: no case matches": (["validate", "--case", "no-such-case"], "no case matches"),
+    "track without --start": (["simulate", "--motion", "track", "--ra", "24", "--dec", "33"],
+                              "--motion track needs --start"),
+    "--ra without track": (["simulate", "--ra", "24"], "--ra: only with --motion track"),
+    "track through the keyhole": (
+        ["simulate", "--motion", "track", "--ra", "24.422083", "--dec", "43.37", "--start",
+         "2026-10-15T18:08:22", "--duration", "600", "--sample-rate", "10"],
+        "exceeds the mount's limit 1 deg/s (keyhole"),
 }
 
 
@@ -110,6 +117,21 @@ def test_simulate_analytic_csv(tmp_path):
               "drive_torque_elevation_N_m", "top_joint_force_1_x_N", "position_z_m",
               "roll_rad"):
         assert h in tab, h
+
+
+def test_simulate_track(tmp_path):
+    """3C 48 for a minute at 1 Hz: the CSV has the track's angles and the meta its IERS
+    provenance (no network needed; see tests/test_sky.py)."""
+    r = nsrt_sim("simulate", "--motion", "track", "--ra", "24.422083", "--dec", "33.15976",
+                 "--start", "2026-10-15T18:08:22", "--duration", "60", "--sample-rate", "1",
+                 "-o", "trk.csv", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    tab = result_io.read_csv_table(tmp_path / "trk.csv")
+    assert tab["t_s"].shape == (61,)
+    # 3C 48 near its 79.8 deg transit (tests/test_sky.py checks the angles themselves).
+    assert np.all(np.abs(np.degrees(tab["elevation_rad"]) - 79.8) < 0.1)
+    meta = json.loads((tmp_path / "trk.meta.json").read_text())["meta"]
+    assert meta["motion"]["sky_track"]["iers_table"] == "finals2000A.all"
 
 
 def test_sweep_end_to_end(tmp_path):

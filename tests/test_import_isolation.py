@@ -38,7 +38,7 @@ def test_mujoco_side_does_not_load_analytic(module):
 
 def test_shared_modules_are_pure_numpy():
     mods = _loaded_after("import nsrt_sim.params, nsrt_sim.trajectory, nsrt_sim.results, "
-                         "nsrt_sim.rotations")
+                         "nsrt_sim.rotations, nsrt_sim.focus, nsrt_sim.smoothing, nsrt_sim.sky")
     leaked = sorted(m for m in mods if m.split(".")[0] in {"mujoco", "analytic"}
                     or m in MUJOCO_SIDE)
     assert not leaked, leaked

@@ -113,6 +113,21 @@ def test_nsrt_mount_in_si_units_and_gravity_in_base():
     assert_allclose(load_params(NSRT_TOML).gravity_in_base(E), axes @ g, atol=1e-14)
 
 
+def test_nsrt_site_azimuth_limits_and_focus_table():
+    doc = tomllib.loads(NSRT_TOML.read_text())
+    p = load_params(NSRT_TOML)
+    assert_allclose([p.site.latitude, p.site.longitude],
+                    np.deg2rad([doc["site"]["latitude_deg"], doc["site"]["longitude_deg"]]),
+                    rtol=1e-15)
+    assert p.site.height == doc["site"]["height_m"] and "approximate" in p.site.note
+    assert_allclose([p.mount.azimuth_rate_max, p.mount.azimuth_acc_max],
+                    np.deg2rad([doc["mount"]["azimuth_rate_max_deg"],
+                                doc["mount"]["azimuth_acc_max_deg"]]), rtol=1e-15)
+    assert p.focus_poly.shape == (0, 3) and not np.any(p.focus_az_sin)
+    tsai = load_params("tsai2000")
+    assert tsai.site is None
+
+
 # --------------------------------------------------------------------------- bad input
 
 def _write(tmp_path, src, old, new, count=1):
@@ -207,6 +222,15 @@ BAD = [
     ("CoM beyond the leg", NSRT_TOML, "com_from_base_joint = 0.32",
      "com_from_base_joint = 3.2", "cylinder.com_from_base_joint",
      "beyond the longest leg"),
+    ("site latitude", NSRT_TOML, "latitude_deg = 43.47", "latitude_deg = 143.47",
+     "site.latitude_deg", "must be within -90..90 deg"),
+    ("site missing height", NSRT_TOML, "height_m = 2080.0", "", "site.height_m",
+     "is missing"),
+    ("azimuth rate", NSRT_TOML, "azimuth_rate_max_deg = 1.0", "azimuth_rate_max_deg = 0",
+     "mount.azimuth_rate_max_deg", "must be > 0"),
+    ("focus polynomial", NSRT_TOML, "sin_coeff = [0.0, 0.0, 0.010]",
+     "sin_coeff = [0.0, 0.0, 0.010]\npoly_coeff = [[0.0, 0.0]]", "focus_correction.poly_coeff",
+     "must have shape (1, 3)"),
 ]
 
 

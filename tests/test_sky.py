@@ -331,3 +331,21 @@ def test_works_with_the_network_unavailable(tmp_path):
                          env=env, timeout=300, check=False)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["61", "False", "True", "1", "0"]
+
+
+def test_refraction_only_when_asked():
+    """Off by default; on, the radio refraction at z = 10 deg is the flat-atmosphere law
+    R = N tan z, N = 77.6 P/T + 3.73e5 e/T^2 (ppm; P, e in hPa, T in K; Smith-Weintraub)."""
+    t = np.array([300.0])
+    off = sky.altaz_track(SITE, RA48, DEC48, START48, t)
+    atm = sky.Refraction(pressure_hpa=790.0, temperature_c=10.0, relative_humidity=0.5,
+                         wavelength_m=0.06)
+    on = sky.altaz_track(SITE, RA48, DEC48, START48, t, refraction=atm)
+    T = 283.15
+    e = 0.5 * 6.1078 * math.exp(17.27 * 10.0 / (10.0 + 237.3))  # hPa, Tetens
+    N = 77.6 * 790.0 / T + 3.73e5 * e / T**2
+    expect = N * 1e-6 * math.tan(math.pi / 2 - off.elevation[0])
+    # Flat-atmosphere law exact to < 1 % at z = 10 deg; ERFA's humidity model differs from
+    # Tetens + Smith-Weintraub by a few %: 10 %.
+    assert on.elevation[0] - off.elevation[0] == pytest.approx(expect, rel=0.1)
+    assert on.meta["refraction"]["pressure_hpa"] == 790.0 and off.meta["refraction"] is None
