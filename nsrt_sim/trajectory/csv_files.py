@@ -1,19 +1,24 @@
-"""CSV motion files: poses from/to CSV, derivatives by a quintic smoothing spline.
+"""CSV motion files: poses or mount logs from CSV, poses to CSV; derivatives by spline fits.
 
 See :func:`from_csv` for the columns (``t_s``, ``x_m`` ... ``yaw_rad``, optionally
-``elevation_rad``, ``azimuth_rad``) and :func:`to_csv` for the file it writes.
+``elevation_rad``, ``azimuth_rad``; or a mount log of ``t_s``, ``elevation_rad`` and
+optionally ``azimuth_rad``) and :func:`to_csv` for the file it writes. The fits are
+:mod:`nsrt_sim.smoothing`'s.
 """
 
 from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from ..focus import focus_position
 from ..params import PlatformParams
-from .constructors import AngleSpec, as_times, elevation_profile, from_rpy, renamed
-from .motion import Motion, MotionError
+from ..smoothing import NOISE_WARN_SHARE, NoiseWarning, fit_column, noise_share
+from .constructors import AngleSpec, as_times, elevation_profile, from_rpy
+from .motion import ARRAY_FIELDS, Motion, MotionError
 
 # --------------------------------------------------------------------------- CSV
 
@@ -62,23 +67,10 @@ def _read_csv_table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
     return header, np.array(rows, dtype=float).reshape(len(rows), len(header)), lines
 
 
-def _spline(t: np.ndarray, y: np.ndarray, rms: float | None):
-    from scipy.interpolate import make_interp_spline, make_splrep
-
-    if rms is None or rms == 0:
-        return make_interp_spline(t, y, k=5)
-    # FITPACK's knot search sometimes stops ~1 % off the requested residual and warns
-    # ("theoretically impossible result"); the fit is still a valid, slightly different
-    # smoothing spline, so the warning is not passed on to the user.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return make_splrep(t, y, k=5, s=t.size * rms**2)
-
-
 def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None = None,
              smoothing: tuple[float, float] | None = None, elevation: AngleSpec = None,
-             name: str | None = None) -> Motion:
-    """Load a motion from a CSV of poses; derivatives from a quintic spline fit.
+             name: str | None = None, cutoff: float | None = None) -> Motion:
+    """Load a motion from a CSV of poses or a mount log; derivatives from a spline fit.
 
     File format: comma-separated, lines starting with ``#`` and blank lines ignored, one
     header line naming the columns (any order):
@@ -87,12 +79,24 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
       B), ``roll_rad, pitch_rad, yaw_rad`` (rad, ``R = Rz(yaw) Ry(pitch) Rx(roll)``);
     - optional ``elevation_rad``, ``azimuth_rad`` (rad); without ``elevation_rad`` the
       ``elevation`` argument is used as in :func:`sinusoid`, without ``azimuth_rad`` it is 0.
+      ``azimuth_rad`` is the mount angle A about world +Z, ``A = -(astronomical azimuth)``
+      (docs/physics-notes.md section 1), as :func:`to_csv` writes it.
+
+    A mount log: only ``t_s``, ``elevation_rad`` and optionally ``azimuth_rad``, no pose
+    columns. The platform then follows the focus-correction look-up table
+    (:func:`nsrt_sim.focus.focus_position`, orientation at home) with the fitted angles and
+    their derivatives.
 
     Each column is fitted, as a function of time, by a quintic (k = 5) spline: by default the
     interpolating spline with not-a-knot ends (``scipy.interpolate.make_interp_spline``),
     which reproduces the samples and gives C4-continuous derivatives; with ``smoothing`` a
     smoothing quintic spline (``scipy.interpolate.make_splrep``) whose residual RMS is
-    ``smoothing = (position m, angle rad)`` (FITPACK meets it to about 1 %). Velocities and
+    ``smoothing = (position m, angle rad)`` (FITPACK meets it to about 1 %); with ``cutoff``
+    (Hz) the cubic smoothing spline that acts as the low-pass ``1 / (1 + (f / cutoff)^4)``
+    (:mod:`nsrt_sim.smoothing`). With either, ``meta["smoothing"]`` reports the method and
+    the RMS residual (sample - fit) per column. Unsmoothed, a :class:`NoiseWarning
+    <nsrt_sim.smoothing.NoiseWarning>` names the columns whose second differences look
+    noise-dominated (:func:`nsrt_sim.smoothing.noise_share`). Velocities and
     accelerations are the spline's derivatives; angular velocity and acceleration follow
     from the rpy rates.
     Angle columns are unwrapped (``numpy.unwrap``) before fitting, so a +-pi wrap is fine.
@@ -106,6 +110,8 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
     smoothing : (float m, float rad) or None (interpolate)
     elevation : used when the file has no ``elevation_rad`` column
     name : motion name (default the file name)
+    cutoff : float, Hz, or None; the smoothing fit's cut-off frequency (not with
+        ``smoothing``)
 
     Raises
     ------
@@ -125,9 +131,14 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
         raise MotionError(f"{path}: unknown column(s) {unknown} in the header; "
                           f"known: {list(known)}")
     missing = [c for c in CSV_POSE_COLUMNS if c not in header]
+    mount_log = ("t_s" in header and "elevation_rad" in header
+                 and not any(c in header for c in CSV_POSE_COLUMNS[1:]))
+    if mount_log:
+        missing = []
     if missing:
         raise MotionError(f"{path}: missing column(s) {missing}; the header must name "
-                          f"{list(CSV_POSE_COLUMNS)} (optional {list(CSV_BASE_COLUMNS)})")
+                          f"{list(CSV_POSE_COLUMNS)} (optional {list(CSV_BASE_COLUMNS)}), or, "
+                          "for a mount log, t_s, elevation_rad[, azimuth_rad] only")
     if data.shape[0] < CSV_MIN_ROWS:
         raise MotionError(f"{path}: {data.shape[0]} data rows, need at least {CSV_MIN_ROWS} "
                           "for the quintic spline fit")
@@ -149,6 +160,15 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
         rms_p, rms_a = float(sm[0]), float(sm[1])
     else:
         rms_p = rms_a = None
+    if cutoff is not None:
+        if smoothing is not None:
+            raise MotionError("give smoothing (noise RMS) or cutoff (Hz), not both")
+        if not (isinstance(cutoff, int | float) and np.isfinite(cutoff) and cutoff > 0):
+            raise MotionError(f"cutoff must be a frequency > 0 Hz, got {cutoff!r}")
+        nyquist = 0.5 * (tt.size - 1) / (tt[-1] - tt[0])
+        if cutoff >= nyquist:
+            raise MotionError(f"cutoff {cutoff:.6g} Hz is not below the file's Nyquist "
+                              f"frequency {nyquist:.6g} Hz")
     if t is None:
         ts = tt
     else:
@@ -157,20 +177,34 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
             raise MotionError(f"{path}: requested times [{ts[0]:.6g}, {ts[-1]:.6g}] s leave "
                               f"the file's span [{tt[0]:.6g}, {tt[-1]:.6g}] s")
 
+    residual: dict[str, float] = {}
+    noisy: list[str] = []
+
     def fit(c: str, rms: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         y = col[c] if c.endswith("_m") else np.unwrap(col[c])
         if np.all(y == y[0]):
             # A constant column is at rest: exactly zero derivatives (the spline's are
             # round-off, ~1e-13, which would make a resting base count as moving).
             z = np.zeros(ts.size)
+            residual[c] = 0.0
             return np.full(ts.size, y[0]), z, z.copy()
-        sp = _spline(tt, y, rms)
-        return sp(ts), sp(ts, 1), sp(ts, 2)
+        f = fit_column(tt, y, ts, noise_rms=rms, cutoff_hz=cutoff)
+        residual[c] = f.residual_rms
+        if f.method == "interpolate":
+            sigma, share = noise_share(y)
+            if share >= NOISE_WARN_SHARE:
+                unit = "m" if c.endswith("_m") else "rad"
+                noisy.append(f"{c} (noise ~{sigma:.2g} {unit}, {100 * share:.0f} % of its "
+                             "second differences)")
+        return f.value, f.rate, f.acc
 
-    fits = [fit(c, rms_p if c.endswith("_m") else rms_a) for c in CSV_POSE_COLUMNS[1:]]
-    pose = np.stack([f[0] for f in fits], -1)
-    pose_d = np.stack([f[1] for f in fits], -1)
-    pose_dd = np.stack([f[2] for f in fits], -1)
+    if mount_log:
+        pose = pose_d = pose_dd = None
+    else:
+        fits = [fit(c, rms_p if c.endswith("_m") else rms_a) for c in CSV_POSE_COLUMNS[1:]]
+        pose = np.stack([f[0] for f in fits], -1)
+        pose_d = np.stack([f[1] for f in fits], -1)
+        pose_dd = np.stack([f[2] for f in fits], -1)
     if params.fixed_mount:
         for c in CSV_BASE_COLUMNS:
             if c in col and np.any(col[c] != 0):
@@ -186,10 +220,28 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
     else:
         el = elevation_profile(params, ts, elevation)
     az = fit("azimuth_rad", rms_a) if "azimuth_rad" in col else None
+    if noisy:
+        warnings.warn(f"{path}: the derivatives look noise-dominated in {', '.join(noisy)}: "
+                      "the interpolating spline turns noise into "
+                      "acceleration; consider a smoothing fit (cutoff=HZ or smoothing=(m, "
+                      "rad))", NoiseWarning, stacklevel=2)
+    if mount_log:
+        p, v, a = focus_position(params, el, az)
+        z = np.zeros((ts.size, 3))
+        pose = np.hstack([p, np.broadcast_to(params.home_rpy, (ts.size, 3))])
+        pose_d, pose_dd = np.hstack([v, z]), np.hstack([a, z])
     # Checked under a label naming the file (once) and the motion name if one was given.
     label = str(path) if name is None else f"{path} ({name})"
     m = from_rpy(params, ts, pose, pose_d, pose_dd, el, label, azimuth=az)
-    return renamed(m, name or path.name)
+    meta: dict[str, Any] = {"source_file": str(path),
+                            "platform": "focus look-up table" if mount_log else "file"}
+    if smoothing is not None or cutoff is not None:
+        meta["smoothing"] = {
+            "method": (f"cutoff {cutoff:g} Hz" if cutoff is not None
+                       else f"noise RMS {rms_p:g} m, {rms_a:g} rad"),
+            "residual_rms": dict(residual)}
+    return Motion(**{k: getattr(m, k) for k in ARRAY_FIELDS}, name=name or path.name,
+                  meta=meta)
 
 
 def to_csv(motion: Motion, path: str | Path, *, base: bool = True) -> Path:
