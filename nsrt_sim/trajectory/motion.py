@@ -10,7 +10,8 @@ leg stroke and the mount limits and raises :class:`MotionError` naming the time 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -34,6 +35,7 @@ class Motion:
     elevation, elevation_rate, elevation_acc : (N,) rad, rad/s, rad/s^2 (zero: fixed mount)
     azimuth, azimuth_rate, azimuth_acc : (N,) rad, rad/s, rad/s^2
     name : str, a short description
+    meta : dict, provenance (e.g. a sky track's IERS table and expected precision)
     """
 
     t: np.ndarray
@@ -50,6 +52,7 @@ class Motion:
     azimuth_rate: np.ndarray
     azimuth_acc: np.ndarray
     name: str = "motion"
+    meta: dict[str, Any] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t)
@@ -87,7 +90,7 @@ class Motion:
     def select(self, index: np.ndarray | slice) -> Motion:
         """A motion with the samples ``index`` (a slice or index array)."""
         kw = {k: getattr(self, k)[index] for k in ARRAY_FIELDS}
-        return Motion(**kw, name=self.name)
+        return Motion(**kw, name=self.name, meta=self.meta)
 
 
 #: Names of the array fields of :class:`Motion`, in constructor order.
@@ -110,9 +113,10 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
 
     Checks, in this order: rotation matrices orthonormal (to 1e-8), every leg length within
     ``[leg_length_min, leg_length_max]`` (to 1e-9 m), no base motion for a fixed mount,
-    elevation within the mount's limits, |elevation rate| and |elevation acceleration| within
-    the mount's maxima (to 1e-9 relative). The message names the motion, the first offending
-    time and, for the stroke, the leg (1-based).
+    elevation within the mount's limits, |elevation rate| and |elevation acceleration|, then
+    |azimuth rate| and |azimuth acceleration| within the mount's maxima (to 1e-9 relative).
+    The message names the motion, the first offending time, the quantity, its value and the
+    limit and, for the stroke, the leg (1-based).
 
     Returns the motion unchanged, so constructors can ``return check_motion(...)``.
     """
@@ -155,6 +159,11 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
          "deg/s"),
         (np.abs(motion.elevation_acc) > m.elevation_acc_max * (1 + 1e-9),
          "elevation acceleration above the limit", motion.elevation_acc, m.elevation_acc_max,
+         "deg/s^2"),
+        (np.abs(motion.azimuth_rate) > m.azimuth_rate_max * (1 + 1e-9),
+         "azimuth rate above the limit", motion.azimuth_rate, m.azimuth_rate_max, "deg/s"),
+        (np.abs(motion.azimuth_acc) > m.azimuth_acc_max * (1 + 1e-9),
+         "azimuth acceleration above the limit", motion.azimuth_acc, m.azimuth_acc_max,
          "deg/s^2"),
     ]
     for bad, what, val, lim, unit in checks:
