@@ -12,6 +12,7 @@ import math
 import sys
 from pathlib import Path
 
+from . import limits
 from .params import DEFAULT_PARAMS
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
@@ -75,10 +76,14 @@ def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
                        help="elevation in degrees (slew: start); default: the parameter "
                             "file's default-motion elevation (a motion file's elevation_rad "
                             "column, if any, takes precedence)")
-    p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="duration in s (default the file's default-motion duration)")
-    p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
-                   help="sample rate in Hz (default the file's)")
+    p.add_argument("--duration", type=limits.bounded("--duration"), default=None, metavar="S",
+                   help="duration in s, up to 1e6 (default the file's default-motion "
+                        "duration)")
+    p.add_argument("--sample-rate", type=limits.bounded("--sample-rate"), default=None,
+                   metavar="HZ", help="sample rate in Hz, up to 1e6 (default the file's)")
+    p.add_argument("--force", action="store_true",
+                   help=f"allow motions above {limits.MAX_SAMPLES} samples and forward "
+                        f"simulations above {limits.MAX_FORWARD_DURATION_S:g} s")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -86,6 +91,21 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         self.exit(2, f"nsrt-sim: error: {message} (see '{self.prog} --help')\n")
+
+
+def _version_text() -> str:
+    """``nsrt-sim 0.1.0 (MuJoCo 4.0.1, numpy 2.1.0, Python 3.11.7)``, without importing them."""
+    import platform
+    from importlib import metadata
+
+    def v(pkg: str) -> str:
+        try:
+            return metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            return "not installed"
+
+    return (f"nsrt-sim {v('nsrt-sim')} (MuJoCo {v('mujoco')}, numpy {v('numpy')}, "
+            f"Python {platform.python_version()})")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -96,6 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "virtual-work model vs MuJoCo, validation, sweeps and inspection.",
         epilog="run 'nsrt-sim COMMAND --help' for the options and examples of a command",
         formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--version", action="version", version=_version_text())
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND",
                             parser_class=_Parser)
 
@@ -129,8 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="upu or ups (default: %(default)s)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="worker processes (default: %(default)s)")
-    p.add_argument("--rating", type=float, default=None, metavar="N",
-                   help="actuator force rating in N: report the margin")
+    p.add_argument("--rating", type=limits.bounded("--rating"), default=None, metavar="N",
+                   help="actuator force rating in N: report the margin; an actuator above "
+                        "it is reported EXCEEDED and the exit code is 1")
     p.add_argument("--resume", action="store_true",
                    help="skip the elevations already completed in --out")
     p.add_argument("--plot-elevations", default=None, metavar="LIST",
@@ -194,20 +216,44 @@ def _check_motion_file_options(args) -> None:
                            "the sample times)")
 
 
-def _motion(params, args):
-    from validation.motions import check_elevation, make_motion
+def _motion(params, args, forward: bool = False):
+    """The motion of the options; sizes checked (``forward``: a forward simulation runs)."""
+    from validation.motions import check_elevation, make_motion, motion_file_columns
 
     el = _rad(getattr(args, "elevation", None))
     if args.motion_file is not None:
         from nsrt_sim.trajectory import from_csv
 
         _check_motion_file_options(args)
-        if el is None:  # a file of poses only: the dish at the default-motion elevation
-            el = params.default_motion.elevation
-        check_elevation(params, el)
-        return from_csv(params, args.motion_file, elevation=el)
-    return make_motion(params, args.motion, el, duration=args.duration,
-                       sample_rate=args.sample_rate)
+        if "elevation_rad" in motion_file_columns(args.motion_file):
+            if el is not None:  # the file's elevation column is the elevation
+                raise CLIError(f"--elevation: not with motion file {args.motion_file}, which "
+                               "has an elevation_rad column")
+        else:
+            if el is None:  # a file of poses only: the dish at the default-motion elevation
+                el = params.default_motion.elevation
+            check_elevation(params, el)
+        motion = from_csv(params, args.motion_file, elevation=el)
+        limits.check_samples(len(motion), f"motion file {args.motion_file}", args.force)
+    else:
+        n, what = limits.motion_samples(params, args.motion, args.duration, args.sample_rate)
+        limits.check_samples(n, what, args.force)
+        motion = make_motion(params, args.motion, el, duration=args.duration,
+                             sample_rate=args.sample_rate)
+    if forward:
+        limits.check_forward_duration(float(motion.t[-1] - motion.t[0]), args.force)
+    return motion
+
+
+def _err(msg: str) -> None:
+    print(msg, file=sys.stderr)
+
+
+def _output_folder(out: str, command: str):
+    """The lock on ``out`` for this run; stale files of its earlier run go at the end."""
+    from nsrt_sim.outputs import OutputFolder
+
+    return OutputFolder(out, command, log=_err)
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -223,8 +269,10 @@ def cmd_validate(args: argparse.Namespace) -> int:
         for c in cases:
             print(f"{c.name:<48} {c.kind:<10} {c.reference.label} vs {c.test.label}")
         return EXIT_OK
-    rep = run_validation(args.params, args.out, quick=args.quick, plot=not args.no_plots,
-                         log=lambda s: print(s, file=sys.stderr), cases=cases)
+    with _output_folder(args.out, "validate") as folder:
+        rep = run_validation(args.params, args.out, quick=args.quick, plot=not args.no_plots,
+                             log=_err, cases=cases)
+        folder.finish()
     print_report(rep)
     return EXIT_OK if rep.ok else EXIT_FAIL
 
@@ -251,16 +299,23 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     cfg = sweep.SweepConfig(params.source, params.sha256, motion, args.duration,
                             args.sample_rate, args.engine, args.analytic_variant,
                             args.mujoco_variant, mfile, msha)
+    if mfile is None:
+        n, what = limits.motion_samples(params, args.motion, args.duration, args.sample_rate)
+        limits.check_samples(n, what, args.force)
     # Fail on a bad motion (e.g. outside the stroke) before starting any work.
     for e in (elev[0], elev[-1]):
-        cfg.motion_at(params, math.radians(float(e)))
-    outcome = sweep.run_sweep(cfg, elev, args.out, jobs=args.jobs, resume=args.resume,
-                              rating=args.rating, plot=not args.no_plots,
-                              plot_elevations=plot_el, progress=not args.no_progress)
+        m = cfg.motion_at(params, math.radians(float(e)))
+    limits.check_samples(len(m), f"motion {motion}", args.force)
+    with _output_folder(args.out, "sweep") as folder:
+        outcome = sweep.run_sweep(cfg, elev, args.out, jobs=args.jobs, resume=args.resume,
+                                  rating=args.rating, plot=not args.no_plots,
+                                  plot_elevations=plot_el, progress=not args.no_progress)
+        # Resumed elevations are this sweep's files too, though not rewritten.
+        folder.finish(keep=sweep.elevation_files(elev))
     print(sweep.format_summary(outcome.summary))
     print(f"files in {outcome.out}: sweep.json, sweep.csv, static_fit.csv, elevations/"
           + ("" if args.no_plots else ", plots/"))
-    return EXIT_OK
+    return EXIT_FAIL if outcome.exceeded else EXIT_OK
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
@@ -268,9 +323,11 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     from validation.inspection import inspect_case
 
     params = load_params(args.params)
-    motion = _motion(params, args)
-    ins = inspect_case(params, motion, args.out, analytic_variant=args.variant,
-                       forward=not args.no_forward, plot=not args.no_plots)
+    motion = _motion(params, args, forward=not args.no_forward)
+    with _output_folder(args.out, "inspect") as folder:
+        ins = inspect_case(params, motion, args.out, analytic_variant=args.variant,
+                           forward=not args.no_forward, plot=not args.no_plots)
+        folder.finish()
     print(ins.text)
     print(f"files in {args.out}: " + ", ".join(ins.files[:4]) + (", ..." if len(ins.files) > 4
                                                                  else ""))
@@ -279,16 +336,22 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from nsrt_sim import result_io
+    from nsrt_sim.outputs import check_output_file
     from nsrt_sim.params import load_params
     from validation import engines
 
     variant = engines.check_variant(args.engine, args.variant)
     params = load_params(args.params)
-    motion = _motion(params, args)
-    res = engines.run(args.engine, variant, params, motion)
-    # The set's name keeps the files of different parameter sets apart.
+    # The set's name (a safe file name, checked on load) keeps the sets' files apart.
     path = (Path(args.output) if args.output
             else Path(args.out) / f"{params.name}-{args.engine}-{variant}.csv")
+    option = "-o" if args.output else "--out"
+    check_output_file(path, option, [("--params", params.source),
+                                     ("--motion-file", args.motion_file)])
+    check_output_file(result_io.meta_path(path), option + " (its .meta.json)",
+                      [("--params", params.source), ("--motion-file", args.motion_file)])
+    motion = _motion(params, args, forward=args.engine == "mujoco-forward")
+    res = engines.run(args.engine, variant, params, motion)
     same = len(res.t) == len(motion) and bool(abs(res.t - motion.t).max() < 1e-9)
     result_io.write_csv(path, res, motion if same else None)
     f = res.actuator_force
@@ -299,12 +362,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_model(args: argparse.Namespace) -> int:
+    from nsrt_sim.outputs import check_output_file
     from nsrt_sim.params import load_params
     from validation import engines
 
     params = load_params(args.params)
     path = (Path(args.output) if args.output
             else Path(args.out or "out/model") / f"{params.name}_{args.variant}.xml")
+    check_output_file(path, "-o" if args.output else "--out", [("--params", params.source)])
     path = engines.write_mjcf(params, args.variant, path)
     print(f"wrote {path} ({params.name}, variant {args.variant})")
     return EXIT_OK
@@ -318,10 +383,13 @@ _USER_ERROR_MODULES = ("nsrt_sim", "analytic", "validation")
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``nsrt-sim`` console script; returns the exit code."""
+    from .interrupts import exit_code, handle_signals
+
     ap = build_parser()
     args = ap.parse_args(argv)
     try:
-        return _COMMANDS[args.command](args)
+        with handle_signals():  # SIGTERM like Ctrl-C; numpy warnings silenced
+            return _COMMANDS[args.command](args)
     except ValueError as e:
         # Our own ValueError subclasses (ParameterError, MotionError, the engines' errors)
         # are user mistakes; anything else (a bare numpy ValueError) is a bug: re-raise.
@@ -333,9 +401,16 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as e:
         print(f"nsrt-sim: error: {e}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("nsrt-sim: interrupted", file=sys.stderr)
-        return 130
+    except MemoryError:
+        print("nsrt-sim: error: out of memory; shorten the motion or lower its sample rate",
+              file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt as e:
+        # Completed work stays on disk (a sweep continues with --resume); temporaries and
+        # workers are gone.
+        print("nsrt-sim: interrupted" + (" (SIGTERM)" if exit_code(e) != 130 else ""),
+              file=sys.stderr)
+        return exit_code(e)
 
 
 if __name__ == "__main__":

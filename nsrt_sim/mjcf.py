@@ -298,9 +298,9 @@ def to_xml(params: PlatformParams, variant: str = "upu") -> str:
 
 def write_xml(params: PlatformParams, variant: str, path: str | Path) -> Path:
     """Write the MJCF of ``params``/``variant`` to ``path``; returns the path."""
-    path = Path(path)
-    path.write_text(to_xml(params, variant))
-    return path
+    from .outputs import write_text
+
+    return write_text(path, to_xml(params, variant))
 
 
 #: Committed model files: file name -> (parameter set name, variant).

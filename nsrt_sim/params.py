@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from .outputs import OutputError, check_safe_name
+from .param_keys import KNOWN_KEYS
 from .rotations import rpy_to_matrix
 
 #: Folder of the shipped parameter sets.
@@ -256,8 +258,10 @@ class _Reader:
         return self.table[key]
 
     def _misspelt_hint(self, key: str) -> str:
-        # A missing key is most often a typo of a key that is present: name it.
-        unused = [k for k in self.table if k not in self.used]
+        # A missing key is most often a typo of a key that is present: name it. Keys valid
+        # in this table (read later) are not candidates.
+        known = KNOWN_KEYS.get(self.prefix, frozenset())
+        unused = [k for k in self.table if k not in self.used and k not in known]
         close = difflib.get_close_matches(key, unused, n=1, cutoff=0.6)
         if close:
             return f" (found unknown key {close[0]!r}: a misspelling of {key!r}?)"
@@ -306,6 +310,10 @@ class _Reader:
         return a
 
     def check_unknown(self) -> None:
+        unlisted = self.used - KNOWN_KEYS.get(self.prefix, frozenset())
+        if unlisted:  # a loader change without its param_keys entry: a bug, not the user's
+            raise RuntimeError(f"nsrt_sim.param_keys.KNOWN_KEYS[{self.prefix!r}] lacks "
+                               f"{sorted(unlisted)}")
         unknown = sorted(set(self.table) - self.used)
         if unknown:
             raise self.err(unknown[0], f"unknown key (known here: {sorted(self.used)})")
@@ -434,6 +442,9 @@ def load_params(path: str | Path = DEFAULT_PARAMS) -> PlatformParams:
     p = Path(path)
     if not p.exists() and not p.suffix and (MODELS_DIR / f"{p.name}.toml").exists():
         p = MODELS_DIR / f"{p.name}.toml"
+    if p.is_dir():
+        raise ParameterError(f"{path}: is a folder, not a parameter file (give a .toml file "
+                             "or a shipped set name)")
     if not p.is_file():
         raise ParameterError(f"{path}: parameter file not found")
     data = p.read_bytes()
@@ -448,6 +459,10 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     top = _Reader(path, doc, "")
     meta = top.sub("meta")
     name = meta.string("name")
+    try:  # the name becomes part of output file names
+        check_safe_name(name, "name")
+    except OutputError as e:
+        raise meta.err("name", str(e)) from None
     description = meta.string("description", "")
     estimate = meta.raw("estimate", False)
     if not isinstance(estimate, bool):

@@ -15,6 +15,8 @@ matplotlib.use("Agg")  # headless: no display on CI or servers
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .outputs import atomic_path  # noqa: E402
+
 _DPI = 110
 
 
@@ -34,9 +36,11 @@ def _six_panels(title: str, xlabel: str, ylabel: str, sharey: bool = False):
 
 def _save(fig, path: str | Path) -> Path:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:  # no half-written PNG on a failure or interrupt
+            fig.savefig(tmp, dpi=_DPI, format=path.suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -107,16 +111,21 @@ def force_envelope(path: str | Path, elevation_deg: np.ndarray, fmax: np.ndarray
     rating : optional actuator rating (N), drawn as +-rating
     """
     fig, axes = _six_panels(title, "elevation E (deg)", "actuator force (N)", sharey=True)
+    # A single elevation has no area to fill and no line to draw: markers show its values.
+    mk = "o" if len(elevation_deg) < 2 else None
     for i, ax in enumerate(axes):
         ax.fill_between(elevation_deg, fmin[:, i], fmax[:, i], alpha=0.25,
                         label=f"{model}: min..max")
-        ax.plot(elevation_deg, fmax[:, i], "-", lw=1, label=f"{model}: max")
-        ax.plot(elevation_deg, fmin[:, i], "-", lw=1, label=f"{model}: min")
-        ax.plot(elevation_deg, frms[:, i], "k--", lw=1, label=f"{model}: RMS")
+        ax.plot(elevation_deg, fmax[:, i], "-", lw=1, marker=mk, label=f"{model}: max")
+        ax.plot(elevation_deg, fmin[:, i], "-", lw=1, marker=mk, label=f"{model}: min")
+        ax.plot(elevation_deg, frms[:, i], "k--", lw=1, marker=mk, label=f"{model}: RMS")
         ax.axhline(0.0, color="0.5", lw=0.6)
         if rating is not None:
             ax.axhline(rating, color="r", lw=0.8, ls=":", label=f"rating +-{rating:g} N")
             ax.axhline(-rating, color="r", lw=0.8, ls=":")
+    if mk:
+        fig.text(0.5, 0.005, f"one elevation swept ({elevation_deg[0]:g} deg): values as "
+                 "markers, no envelope", ha="center", va="bottom", fontsize=9)
     _legend(axes, 5)
     return _save(fig, path)
 

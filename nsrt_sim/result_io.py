@@ -14,12 +14,12 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .outputs import atomic_path, write_text
 from .results import FIELD_UNITS, Result
 from .rotations import matrix_to_rpy
 from .trajectory import Motion
@@ -175,16 +175,15 @@ def write_csv(path: str | Path, result: Result, motion: Motion | None = None,
     """
     headers, table = result_columns(result, motion)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    np.savetxt(tmp, table, delimiter=",", header=",".join(headers), comments="",
-               fmt=f"%.{int(digits)}g")
-    meta, as_text = _jsonable_meta(dict(result.meta))
-    extras = [{"name": str(k), "shape": list(np.shape(v)), "dtype": str(np.asarray(v).dtype)}
-              for k, v in result.extras.items()]
-    write_json(meta_path(path), {"csv": path.name, "meta": meta, "meta_as_text": as_text,
-                                 "extras_not_written": extras})
-    os.replace(tmp, path)
+    # A temporary file beside the target, removed on any failure or interrupt.
+    with atomic_path(path) as tmp:
+        np.savetxt(tmp, table, delimiter=",", header=",".join(headers), comments="",
+                   fmt=f"%.{int(digits)}g")
+        meta, as_text = _jsonable_meta(dict(result.meta))
+        extras = [{"name": str(k), "shape": list(np.shape(v)),
+                   "dtype": str(np.asarray(v).dtype)} for k, v in result.extras.items()]
+        write_json(meta_path(path), {"csv": path.name, "meta": meta, "meta_as_text": as_text,
+                                     "extras_not_written": extras})
     return path
 
 
@@ -262,12 +261,7 @@ def to_jsonable(x: Any) -> Any:
 
 def write_json(path: str | Path, data: Any) -> Path:
     """Write ``data`` as indented JSON atomically (a killed writer leaves no partial file)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n")
-    os.replace(tmp, path)
-    return path
+    return write_text(path, json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n")
 
 
 def read_json(path: str | Path) -> Any:

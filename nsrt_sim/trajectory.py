@@ -783,6 +783,14 @@ CSV_BASE_COLUMNS = ("elevation_rad", "azimuth_rad")
 CSV_MIN_ROWS = 6
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _read_csv_table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
     """Header, (rows, cols) values and the 1-based file line of each row."""
     import csv
@@ -792,12 +800,18 @@ def _read_csv_table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
     header: list[str] | None = None
     rows: list[list[float]] = []
     lines: list[int] = []
-    with path.open(newline="") as fh:
+    # utf-8-sig: a byte-order mark (Excel's "CSV UTF-8") is not part of the first column name.
+    with path.open(newline="", encoding="utf-8-sig") as fh:
         for lineno, rec in enumerate(csv.reader(fh), start=1):
             if not rec or all(not c.strip() for c in rec) or rec[0].lstrip().startswith("#"):
                 continue
             if header is None:
                 header = [c.strip() for c in rec]
+                if all(_is_number(c) for c in header):
+                    raise MotionError(f"{path}: line {lineno} is numbers, not a header: the "
+                                      f"first line must name the columns "
+                                      f"{','.join(CSV_POSE_COLUMNS)}[,elevation_rad,"
+                                      "azimuth_rad]")
                 continue
             if len(rec) != len(header):
                 raise MotionError(f"{path}: line {lineno} has {len(rec)} fields, the header "

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from nsrt_sim.params import PlatformParams
+from nsrt_sim.result_checks import check_finite
 from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
@@ -108,6 +109,11 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     Returns
     -------
     Result, with ``meta["engine"]``, ``meta["variant"]``, ``meta["wall_time_s"]``.
+
+    Raises
+    ------
+    NonFiniteResult
+        If any array field of the result is inf or NaN (naming field, time and leg).
     """
     v = check_variant(engine, variant)
     fn = engine_function(engine)
@@ -116,6 +122,8 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     dt = time.perf_counter() - t0
     if not isinstance(res, Result):
         raise TypeError(f"engine {engine} returned {type(res).__name__}, not a Result")
+    # inf/NaN (inputs beyond the model's range) end here, before anything is written.
+    check_finite(res, f"engine {engine} {v}")
     return res.with_meta(engine=engine, variant=v, wall_time_s=dt)
 
 

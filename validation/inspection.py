@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from nsrt_sim import plots, result_io
+from nsrt_sim import outputs, plots, result_io
 from nsrt_sim.params import PlatformParams
 from nsrt_sim.results import FIELD_UNITS, Result
 from nsrt_sim.trajectory import Motion
@@ -156,7 +156,8 @@ def _write(out: Path, motion: Motion, ref: Result, runs: dict[str, Result], comp
                 cols += list(d["norm_series"].T)
     table = np.stack(cols, 1)
     p = out / "joint_discrepancy.csv"
-    np.savetxt(p, table, delimiter=",", header=",".join(heads), comments="", fmt="%.17g")
+    with outputs.atomic_path(p) as tmp:
+        np.savetxt(tmp, table, delimiter=",", header=",".join(heads), comments="", fmt="%.17g")
     files.append(p)
     # Per joint/component maxima, one CSV.
     lines = ["comparison,field,joint,component,max_abs,unit"]
@@ -169,7 +170,7 @@ def _write(out: Path, motion: Motion, ref: Result, runs: dict[str, Result], comp
                                      f"{result_io.csv_number(d['max_abs'][j, c])},"
                                      f"{d['unit']}")
     p = out / "joint_max_discrepancy.csv"
-    p.write_text("\n".join(lines) + "\n")
+    outputs.write_text(p, "\n".join(lines) + "\n")
     files.append(p)
     summary = {"comparisons": {e: {f: (d if isinstance(d, str) else
                                        {k: v for k, v in d.items() if k != "norm_series"})

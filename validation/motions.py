@@ -44,6 +44,23 @@ def check_elevation(params: PlatformParams, elevation: float | None, where: str 
                           f"{np.degrees(m.elevation_max):.6g} deg of {params.name}")
 
 
+def motion_file_columns(path) -> list[str]:
+    """The column names of a motion CSV's header line ([] if it has none or is unreadable).
+
+    Read as :func:`nsrt_sim.trajectory.from_csv` reads it (``#`` lines and blank lines
+    skipped, a UTF-8 byte-order mark dropped); for choosing options before the full read,
+    which reports every problem of the file.
+    """
+    try:
+        with open(path, encoding="utf-8-sig") as f:
+            for line in f:
+                if line.strip() and not line.lstrip().startswith("#"):
+                    return [h.strip() for h in line.split(",")]
+    except (OSError, UnicodeDecodeError):
+        pass
+    return []
+
+
 def make_motion(params: PlatformParams, name: str, elevation: float | None = None, *,
                 duration: float | None = None, sample_rate: float | None = None,
                 refine_corners: float | None = None) -> Motion:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nsrt_sim import plots, result_io
+from nsrt_sim import outputs, plots, result_io
 from nsrt_sim.params import PlatformParams, load_params
 from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
@@ -227,13 +227,13 @@ def _write_outputs(out: Path, runner: _Runner, main: PlatformParams, checks: lis
         # A loaded parameter set and a known variant always compile: a failure is a bug.
         for variant in engines.MUJOCO_VARIANTS:
             engines.write_mjcf(p, variant, out / f"model_{p.name}_{variant}.xml")
-    with (out / "checks.csv").open("w") as f:
-        f.write("case,check,metric,value,tolerance,unit,status,reason\n")
-        for c in checks:
-            num = result_io.csv_number  # repr of a numpy scalar is "np.float64(...)"
-            row = [c.case, c.check, c.metric, "" if c.value is None else num(c.value),
-                   "" if c.tolerance is None else num(c.tolerance), c.unit, c.status, c.reason]
-            f.write(",".join('"' + str(x).replace('"', "'") + '"' for x in row) + "\n")
+    lines = ["case,check,metric,value,tolerance,unit,status,reason"]
+    for c in checks:
+        num = result_io.csv_number  # repr of a numpy scalar is "np.float64(...)"
+        row = [c.case, c.check, c.metric, "" if c.value is None else num(c.value),
+               "" if c.tolerance is None else num(c.tolerance), c.unit, c.status, c.reason]
+        lines.append(",".join('"' + str(x).replace('"', "'") + '"' for x in row))
+    outputs.write_text(out / "checks.csv", "\n".join(lines) + "\n")
 
 
 def print_report(report: ValidationReport, echo: Callable[[str], None] = print) -> None:

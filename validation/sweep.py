@@ -14,7 +14,6 @@ static forces are linear in gravity, physics-notes section 5), with the fit resi
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -24,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from nsrt_sim import plots, result_io, trajectory
+from nsrt_sim import interrupts, limits, outputs, plots, result_io, trajectory
 from nsrt_sim.params import FixedMount, PlatformParams, load_params
 from nsrt_sim.trajectory import Motion, MotionError
 
@@ -102,16 +101,7 @@ def motion_from_file(params: PlatformParams, path: str | Path, elevation: float)
     elevation) and MotionError for anything ``trajectory.from_csv`` rejects.
     """
     path = Path(path)
-    header: list[str] = []
-    try:
-        with path.open() as f:
-            for line in f:
-                if line.strip() and not line.lstrip().startswith("#"):
-                    header = [h.strip() for h in line.split(",")]
-                    break
-    except OSError as e:
-        raise MotionError(f"motion file {path}: cannot read it ({e.strerror or e})") from None
-    if "elevation_rad" in header:
+    if "elevation_rad" in motions.motion_file_columns(path):
         raise SweepError(f"motion file {path}: has an elevation_rad column, but the sweep "
                          "sets the elevation; write the platform poses only "
                          "(trajectory.to_csv(..., base=False)) or drop that column")
@@ -188,6 +178,12 @@ def _stem(elevation_deg: float) -> str:
     """
     whole, frac = f"{elevation_deg:.9f}".split(".")
     return f"E{int(whole):03d}.{frac.rstrip('0').ljust(2, '0')}"
+
+
+def elevation_files(elevations_deg: Sequence[float]) -> list[str]:
+    """The files of these elevations relative to the sweep folder (JSON and .npz)."""
+    return [f"elevations/{_stem(float(e))}{x}" for e in elevations_deg for x in (".json",
+                                                                                 ".npz")]
 
 
 class DamagedRecord(ValueError):
@@ -358,11 +354,14 @@ def run_elevation(config: SweepConfig, elevation_deg: float, out: str | Path) ->
     record["wall_time_s"] = time.perf_counter() - t0
     out = Path(out) / "elevations"
     out.mkdir(parents=True, exist_ok=True)
-    tmp = out / (_stem(elevation_deg) + ".tmp.npz")
-    np.savez(tmp, **arrays)
-    tmp.replace(out / (_stem(elevation_deg) + ".npz"))
+    with outputs.atomic_path(out / (_stem(elevation_deg) + ".npz"), suffix=".npz") as tmp:
+        np.savez(tmp, **arrays)
     result_io.write_json(out / (_stem(elevation_deg) + ".json"), record)  # completion marker
     return result_io.to_jsonable(record)
+
+
+def _run_one(config: SweepConfig, out: str | Path, elevation_deg: float) -> dict[str, Any]:
+    return run_elevation(config, elevation_deg, out)
 
 
 def completed(out: str | Path, config: SweepConfig) -> dict[float, dict]:
@@ -385,7 +384,10 @@ def static_fit(elevation_deg: np.ndarray, force: np.ndarray) -> dict[str, Any]:
     -------
     dict: "sin_cos" and "sin_cos_const", each with coefficients a, b (and c) (6,) N, and the
     residual max and RMS (6,) N; "force_scale" N (max |force|); None entries if there are
-    too few elevations.
+    fewer elevations than coefficients. With exactly as many elevations as coefficients the
+    fit passes through every point: its residual is zero by construction, not evidence, so
+    it is None (``exactly_determined`` True); a residual needs at least one more elevation
+    (3 for a sin E + b cos E).
     """
     e = np.radians(np.asarray(elevation_deg, float))
     f = np.asarray(force, float)
@@ -399,10 +401,13 @@ def static_fit(elevation_deg: np.ndarray, force: np.ndarray) -> dict[str, Any]:
             continue
         coef, *_ = np.linalg.lstsq(A, f, rcond=None)
         r = A @ coef - f
-        fit = {"a_N": coef[0], "b_N": coef[1], "residual_max_N": np.abs(r).max(0),
-               "residual_rms_N": np.sqrt(np.mean(r**2, 0)),
-               "residual_relative": float(np.abs(r).max() / scale) if scale > 0 else 0.0,
-               "exactly_determined": bool(e.size == A.shape[1])}
+        exact = bool(e.size == A.shape[1])
+        fit = {"a_N": coef[0], "b_N": coef[1],
+               "residual_max_N": None if exact else np.abs(r).max(0),
+               "residual_rms_N": None if exact else np.sqrt(np.mean(r**2, 0)),
+               "residual_relative": None if exact else
+               (float(np.abs(r).max() / scale) if scale > 0 else 0.0),
+               "exactly_determined": exact}
         if A.shape[1] == 3:
             fit["c_N"] = coef[2]
         out[name] = fit
@@ -435,10 +440,14 @@ def summarize(records: dict[float, dict], rating: float | None) -> dict[str, Any
             "static_force_N": arr["static_force"],
             "static_fit": static_fit(elev, arr["static_force"]),
         }
+        # Per actuator, the largest |force| over all swept elevations.
+        eng["peak_abs_N"] = np.maximum(np.abs(arr["max"]), np.abs(arr["min"])).max(0)
         if rating is not None:
             eng["rating_N"] = rating
             eng["margin_N"] = rating - abs(worst["force_N"])
             eng["utilisation"] = abs(worst["force_N"]) / rating
+            eng["exceeded_actuators"] = [int(i) + 1 for i in
+                                         np.flatnonzero(eng["peak_abs_N"] > rating)]
         summary["engines"][name] = eng
     if all("max_abs_difference_N" in records[e] for e in elev):
         summary["max_abs_difference_N"] = np.array([records[e]["max_abs_difference_N"]
@@ -454,6 +463,11 @@ class SweepOutcome:
     computed: list[float]
     skipped: list[float]
     out: Path
+
+    @property
+    def exceeded(self) -> bool:
+        """True if some actuator's peak |force| exceeds the rating (of any engine)."""
+        return any(eng.get("exceeded_actuators") for eng in self.summary["engines"].values())
 
 
 def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | Path, *,
@@ -481,6 +495,8 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
 
     if jobs < 1:
         raise SweepError(f"--jobs must be >= 1, got {jobs}")
+    if rating is not None and not np.isfinite(rating):
+        raise SweepError(f"--rating must be finite, got {rating}")
     if rating is not None and not rating > 0:
         raise SweepError(f"--rating must be > 0 N, got {rating}")
     config.runs()  # validate engine and variants before starting workers
@@ -511,17 +527,23 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
 
     bar = tqdm(total=len(elev), initial=len(skipped), unit="elevation", disable=not progress,
                desc="sweep")
-    if jobs == 1 or len(todo) <= 1:
-        for e in todo:
-            records[e] = run_elevation(config, e, out)
-            bar.update(1)
-    else:
-        with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-            futs = {pool.submit(run_elevation, config, e, out): e for e in todo}
-            for fut in cf.as_completed(futs):
-                records[futs[fut]] = fut.result()
-                bar.update(1)
-    bar.close()
+    workers, note = limits.cap_jobs(jobs, max(1, len(todo)))
+    if note:
+        log(note)
+
+    def done_one(e: float, rec: dict) -> None:
+        records[e] = rec
+        bar.update(1)
+
+    try:
+        if workers == 1:
+            for e in todo:
+                done_one(e, run_elevation(config, e, out))
+        else:
+            # Interrupts cancel the pending elevations and end the workers (interrupts).
+            interrupts.run_parallel(_run_one, todo, workers, done_one, config, out)
+    finally:
+        bar.close()
     summary = summarize(records, rating)
     summary["config"] = config
     summary["computed_deg"], summary["skipped_deg"] = todo, skipped
@@ -558,7 +580,7 @@ def _write_tables(out: Path, summary: dict) -> None:
                              f"{num(eng['min_N'][j, i])},{num(eng['rms_N'][j, i])},"
                              f"{int(eng['tension'][j, i])},{int(eng['compression'][j, i])},"
                              f"{top},{drv},{num(eng['static_force_N'][j, i])}")
-    (out / "sweep.csv").write_text("\n".join(lines) + "\n")
+    outputs.write_text(out / "sweep.csv", "\n".join(lines) + "\n")
     fit_lines = ["engine,actuator,model,a_N,b_N,c_N,residual_max_N,residual_rms_N"]
     for name, eng in summary["engines"].items():
         for model, fit in eng["static_fit"].items():
@@ -566,10 +588,12 @@ def _write_tables(out: Path, summary: dict) -> None:
                 continue
             for i in range(6):
                 c = num(fit["c_N"][i]) if "c_N" in fit else ""
+                # An exactly determined fit has no residual: empty cells, not zeros.
+                rmax, rrms = (("", "") if fit["residual_max_N"] is None else
+                              (num(fit["residual_max_N"][i]), num(fit["residual_rms_N"][i])))
                 fit_lines.append(f"{name},{i + 1},{model},{num(fit['a_N'][i])},"
-                                 f"{num(fit['b_N'][i])},{c},{num(fit['residual_max_N'][i])},"
-                                 f"{num(fit['residual_rms_N'][i])}")
-    (out / "static_fit.csv").write_text("\n".join(fit_lines) + "\n")
+                                 f"{num(fit['b_N'][i])},{c},{rmax},{rrms}")
+    outputs.write_text(out / "static_fit.csv", "\n".join(fit_lines) + "\n")
 
 
 def _plots(out: Path, summary: dict, plot_elevations: Sequence[float] | None) -> list[str]:
@@ -617,12 +641,24 @@ def format_summary(summary: dict) -> str:
         if "margin_N" in eng:
             lines.append(f"  rating {eng['rating_N']:g} N: margin {eng['margin_N']:.4g} N "
                          f"({100 * eng['utilisation']:.1f} % used)")
+            for i in eng["exceeded_actuators"]:
+                lines.append(f"  EXCEEDED: actuator {i} peak |force| "
+                             f"{eng['peak_abs_N'][i - 1]:.4g} N > rating {eng['rating_N']:g} N")
         if eng["peak_elevation_torque_N_m"] is not None:
             pk = np.asarray(eng["peak_elevation_torque_N_m"])
             lines.append(f"  peak elevation-drive torque {pk.max():.4g} N m at E = "
                          f"{elev[int(np.argmax(pk))]:g} deg")
         fit = eng["static_fit"]["sin_cos"]
-        if fit is not None:
+        if fit is None:
+            lines.append(f"  static fit f = a sin E + b cos E: skipped, {len(elev)} elevation "
+                         "swept (needs at least 2, and 3 for a residual)")
+        elif fit["exactly_determined"]:
+            lines.append("  static fit f = a sin E + b cos E: 2 elevations determine a, b "
+                         "exactly; no residual (needs at least 3 elevations)")
+        if fit is not None and fit["exactly_determined"]:
+            lines.append("    a (N): " + ", ".join(f"{x:.4g}" for x in fit["a_N"]))
+            lines.append("    b (N): " + ", ".join(f"{x:.4g}" for x in fit["b_N"]))
+        elif fit is not None:
             lines.append(f"  static fit f = a sin E + b cos E: max residual "
                          f"{np.max(fit['residual_max_N']):.3g} N "
                          f"({fit['residual_relative']:.2g} of "

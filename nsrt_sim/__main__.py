@@ -1,0 +1,7 @@
+"""``python -m nsrt_sim``: the ``nsrt-sim`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

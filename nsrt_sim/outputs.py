@@ -1,0 +1,230 @@
+"""Safe output files: atomic writes, one run per output folder, safe names, stale files.
+
+- :func:`atomic_path`: write to a unique temporary file in the target's own folder (so the
+  final ``os.replace`` is atomic) and remove it on any failure, ``KeyboardInterrupt`` or
+  SIGTERM (the CLI turns SIGTERM into an exception, :mod:`nsrt_sim.interrupts`).
+- :class:`OutputFolder`: a lock file per output folder (:data:`LOCK_NAME`, holding the pid,
+  host, command and start time) so a second concurrent run fails naming the first; a lock
+  left by a dead process is taken over. At the end of a run the files an earlier run of the
+  same command wrote there (its manifest, :data:`MANIFEST_NAME`) and this run did not
+  rewrite are removed: only files the command itself wrote, never anything else.
+- :func:`check_safe_name`: names that become file names (a parameter set's ``[meta] name``).
+- :func:`check_output_file`: refuse an output path that is a folder or one of the inputs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import socket
+import tempfile
+import time
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+
+class OutputError(ValueError):
+    """An output path that cannot be used (a folder, an input file, a locked folder)."""
+
+
+#: A safe file-name part: starts with a letter or digit, then letters, digits, '.', '_', '-'.
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
+#: The lock file in an output folder.
+LOCK_NAME = ".nsrt-sim.lock"
+#: Per command, the list of files its last completed run wrote into the folder.
+MANIFEST_NAME = ".nsrt-sim-{command}.files.json"
+#: Slack (ns) for file-system timestamps, which lag the clock by up to a scheduler tick.
+_MTIME_SLACK_NS = 50_000_000
+
+
+def check_safe_name(name: str, what: str) -> str:
+    """Return ``name`` if it is a safe file-name part, else raise OutputError.
+
+    Safe: 1..64 characters, letters, digits, ``.``, ``_``, ``-``, starting with a letter or
+    digit (so no ``..``, no path separators, no hidden files, never empty).
+    """
+    if not isinstance(name, str) or not SAFE_NAME.fullmatch(name):
+        suggestion = re.sub(r"[^A-Za-z0-9._-]+", "_", str(name)).strip("._-")[:64]
+        hint = f" (e.g. {suggestion!r})" if suggestion else ""
+        raise OutputError(f"{what} {name!r} is not a safe file name: use 1 to 64 letters, "
+                          f"digits, '.', '_' or '-', starting with a letter or digit{hint}")
+    return name
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path, suffix: str = "") -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically.
+
+    The temporary file (``.NAME.XXXX.tmp`` + ``suffix``, in ``path``'s folder, unique per
+    writer) is removed if the block raises anything, ``KeyboardInterrupt`` included.
+    ``suffix`` is for writers that insist on an extension (``numpy.savez``: ``.npz``).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + suffix,
+                               dir=path.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp_path.unlink()
+        raise
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_path`)."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def check_output_file(path: str | Path, option: str,
+                      inputs: Iterable[tuple[str, str | Path | None]] = ()) -> Path:
+    """Refuse an output file that is a folder or one of the ``inputs`` ((option, path)).
+
+    Returns ``path``. Raises OutputError naming ``option``.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{option} {path}: is a folder; give a file name")
+    for name, p in inputs:
+        if p is not None and (_same_file(path, Path(p))
+                              or path.resolve() == Path(p).resolve()):
+            raise OutputError(f"{option} {path}: is the input file of {name}; writing it "
+                              "would overwrite your input")
+    return path
+
+
+# --------------------------------------------------------------------------- lock
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def _read_lock(lock: Path) -> dict:
+    try:
+        d = json.loads(lock.read_text())
+        return d if isinstance(d, dict) else {}
+    except (OSError, ValueError):
+        return {}
+
+
+class OutputFolder:
+    """One run's hold on an output folder: the lock, then stale-file cleanup at the end.
+
+    Use as a context manager; call :meth:`finish` after the run has written its files.
+
+    Parameters
+    ----------
+    folder : the output folder (created)
+    command : the command's name (``"sweep"``): whose manifest this is
+    log : where the notes go (stale lock taken over, stale files removed)
+    """
+
+    def __init__(self, folder: str | Path, command: str, log=print) -> None:
+        self.folder, self.command, self.log = Path(folder), command, log
+        self.lock = self.folder / LOCK_NAME
+        self.manifest = self.folder / MANIFEST_NAME.format(command=command)
+        self.start_ns = 0
+        self._held = False
+
+    def __enter__(self) -> OutputFolder:
+        if self.folder.exists() and not self.folder.is_dir():
+            raise OutputError(f"--out {self.folder}: is a file, not a folder")
+        self.folder.mkdir(parents=True, exist_ok=True)
+        info = {"pid": os.getpid(), "host": socket.gethostname(), "command": self.command,
+                "started": time.strftime("%Y-%m-%d %H:%M:%S %z")}
+        for _ in range(2):
+            try:
+                fd = os.open(self.lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+            except FileExistsError:
+                other = _read_lock(self.lock)
+                pid = other.get("pid")
+                same_host = other.get("host") in (None, info["host"])
+                if isinstance(pid, int) and (not same_host or _pid_alive(pid)):
+                    raise OutputError(
+                        f"--out {self.folder}: another nsrt-sim run is writing there "
+                        f"({other.get('command', '?')}, pid {pid} on {other.get('host')}, "
+                        f"started {other.get('started', '?')}); wait for it or use another "
+                        f"--out (if that run is gone, delete {self.lock})") from None
+                self.log(f"nsrt-sim: taking over the stale lock {self.lock} "
+                         f"(pid {pid}, started {other.get('started', '?')}, no longer running)")
+                with contextlib.suppress(FileNotFoundError):
+                    self.lock.unlink()
+                continue
+            with os.fdopen(fd, "w") as f:
+                json.dump(info, f)
+            self._held = True
+            break
+        else:
+            raise OutputError(f"--out {self.folder}: cannot take the lock {self.lock}")
+        self.start_ns = time.time_ns() - _MTIME_SLACK_NS
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._held:
+            with contextlib.suppress(OSError):
+                if _read_lock(self.lock).get("pid") == os.getpid():
+                    self.lock.unlink()
+            self._held = False
+
+    def _written(self) -> set[str]:
+        """Files under the folder modified since this run started (relative paths)."""
+        out = set()
+        for root, _dirs, files in os.walk(self.folder):
+            for f in files:
+                p = Path(root) / f
+                try:
+                    if p.stat().st_mtime_ns >= self.start_ns:
+                        out.add(p.relative_to(self.folder).as_posix())
+                except OSError:
+                    continue
+        return out - {LOCK_NAME, self.manifest.name}
+
+    def finish(self, keep: Iterable[str | Path] = ()) -> list[str]:
+        """Remove the earlier run's stale files; record this run's. Returns the removed.
+
+        ``keep``: files (relative to the folder) this run uses without rewriting them (a
+        resumed sweep's elevations). Files the earlier run's manifest lists that this run
+        neither wrote nor keeps are deleted (and folders left empty by that).
+        """
+        mine = self._written() | {Path(k).as_posix() for k in keep}
+        old = _read_lock(self.manifest).get("files", []) if self.manifest.exists() else []
+        removed = []
+        for rel in old:
+            if not isinstance(rel, str) or rel in mine or ".." in Path(rel).parts:
+                continue
+            p = self.folder / rel
+            if p.is_file():
+                p.unlink()
+                removed.append(rel)
+                with contextlib.suppress(OSError):  # only if now empty
+                    for parent in p.relative_to(self.folder).parents:
+                        if parent != Path("."):
+                            (self.folder / parent).rmdir()
+        with atomic_path(self.manifest) as tmp:
+            tmp.write_text(json.dumps({"command": self.command,
+                                       "files": sorted(mine)}, indent=1) + "\n")
+        if removed:
+            shown = ", ".join(removed[:5]) + (", ..." if len(removed) > 5 else "")
+            self.log(f"nsrt-sim: removed {len(removed)} stale file(s) of an earlier "
+                     f"{self.command} run in {self.folder}: {shown}")
+        return removed
