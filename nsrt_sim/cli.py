@@ -44,6 +44,7 @@ exit code: 0 if every check passes, 1 if any fails or errors, 2 for bad argument
     "model": """examples:
   nsrt-sim model --variant upu -o models/nsrt_upu.xml
   nsrt-sim model --variant ups --out out/models     # writes out/models/nsrt_ups.xml
+  nsrt-sim model --for forward -o nsrt_forward.xml  # the model mujoco-forward steps
   nsrt-sim model --params models/tsai2000.toml --variant ups -o tsai_ups.xml""",
 }
 
@@ -190,9 +191,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--variant", default="upu", choices=("upu", "ups"),
                    help="upu: U-joints at both ends + piston spin; ups: ball top joint "
                         "(default: %(default)s)")
+    p.add_argument("--for", dest="kind", default="inverse", choices=("inverse", "forward"),
+                   help="inverse: the generator's model as the inverse dynamics uses it "
+                        "(motors, implicitfast; not for stepping); forward: the model "
+                        "'simulate --engine mujoco-forward' steps (discrete integrator, pid "
+                        "servos with the gains at home) (default: %(default)s)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--out", default=None, metavar="DIR",
-                   help="output folder for SET_VARIANT.xml (default: out/model)")
+                   help="output folder for SET_VARIANT.xml (--for forward: "
+                        "SET_VARIANT_forward.xml) (default: out/model)")
     g.add_argument("-o", "--output", default=None, metavar="FILE", help="MJCF file to write")
     return ap
 
@@ -367,11 +374,13 @@ def cmd_model(args: argparse.Namespace) -> int:
     from validation import engines
 
     params = load_params(args.params)
+    suffix = "_forward" if args.kind == "forward" else ""
     path = (Path(args.output) if args.output
-            else Path(args.out or "out/model") / f"{params.name}_{args.variant}.xml")
+            else Path(args.out or "out/model") / f"{params.name}_{args.variant}{suffix}.xml")
     check_output_file(path, "-o" if args.output else "--out", [("--params", params.source)])
-    path = engines.write_mjcf(params, args.variant, path)
-    print(f"wrote {path} ({params.name}, variant {args.variant})")
+    path = engines.write_mjcf(params, args.variant, path, kind=args.kind)
+    print(f"wrote {path} ({params.name}, variant {args.variant}: "
+          f"{engines.MODEL_KINDS[args.kind]})")
     return EXIT_OK
 
 
@@ -383,7 +392,7 @@ _USER_ERROR_MODULES = ("nsrt_sim", "analytic", "validation")
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``nsrt-sim`` console script; returns the exit code."""
-    from .interrupts import exit_code, handle_signals
+    from .interrupts import exit_code, handle_signals, ignore_signals
 
     ap = build_parser()
     args = ap.parse_args(argv)
@@ -407,7 +416,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     except KeyboardInterrupt as e:
         # Completed work stays on disk (a sweep continues with --resume); temporaries and
-        # workers are gone.
+        # workers are gone. We are on the way out: a further signal must not cut that short.
+        ignore_signals()
         print("nsrt-sim: interrupted" + (" (SIGTERM)" if exit_code(e) != 130 else ""),
               file=sys.stderr)
         return exit_code(e)

@@ -58,6 +58,11 @@ def handle_signals() -> Iterator[None]:
         signal.signal(signal.SIGTERM, old)
 
 
+def ignore_signals() -> dict:
+    """Ignore SIGINT and SIGTERM from now on; returns the previous handlers."""
+    return {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+
+
 def exit_code(interrupt: KeyboardInterrupt) -> int:
     """130 for Ctrl-C, 143 for SIGTERM."""
     return EXIT_SIGTERM if isinstance(interrupt, Terminated) else EXIT_SIGINT
@@ -104,7 +109,7 @@ def run_parallel(fn: Callable[..., Any], items: Iterable[Any], jobs: int,
             on_result(futs[fut], fut.result())
     except BaseException:
         # No second signal may interrupt the clean-up (that is what hung the old exit).
-        old = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+        old = ignore_signals()
         try:
             _end_workers(pool)
         finally:

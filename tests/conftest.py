@@ -13,3 +13,16 @@ def nsrt():
 @pytest.fixture(scope="session")
 def tsai():
     return load_params("tsai2000")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _cwd_outside_the_repository(tmp_path_factory):
+    # MuJoCo writes MUJOCO_LOG.TXT into the working directory on a warning, and the CLI's
+    # default --out folders are relative: run every test from a scratch folder (no test
+    # uses a path relative to the working directory).
+    import os
+
+    old = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("cwd"))
+    yield
+    os.chdir(old)

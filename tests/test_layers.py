@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("nsrt_sim", "analytic", "validation")
 #: The MuJoCo engine: the subpackage and its thin public modules.
 MUJOCO_PUBLIC = {"nsrt_sim.driver", "nsrt_sim.mjcf"}
-CLI = {"nsrt_sim.cli"}
+CLI = {"nsrt_sim.cli", "nsrt_sim.__main__"}  # python -m nsrt_sim is the command line too
 
 
 def _module_name(path: Path) -> str:

@@ -127,15 +127,35 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     return res.with_meta(engine=engine, variant=v, wall_time_s=dt)
 
 
-def write_mjcf(params: PlatformParams, variant: str, path: str | Path) -> Path:
-    """Write the MuJoCo model (MJCF) of ``variant`` ("upu" or "ups") to ``path``."""
-    from nsrt_sim import mjcf
+#: The models ``write_mjcf`` can write: kind -> what it is.
+MODEL_KINDS = {
+    "inverse": "the generator's model, as mujoco-inverse uses it (motors; not for stepping)",
+    "forward": "the model mujoco-forward steps (integrator discrete, pid servos with the "
+               "gains at the home pose)",
+}
+
+
+def write_mjcf(params: PlatformParams, variant: str, path: str | Path,
+               kind: str = "inverse") -> Path:
+    """Write a MuJoCo model (MJCF) of ``variant`` ("upu" or "ups") to ``path``.
+
+    ``kind``: "inverse", the generator's model (:func:`nsrt_sim.mjcf.build`: plain motors,
+    integrator implicitfast; it is what the inverse dynamics evaluates, and stepping it with
+    a stiff servo goes unstable), or "forward", the model the forward simulation steps
+    (``nsrt_sim.multibody.forward_model.forward_xml``).
+    """
+    from nsrt_sim import mjcf, outputs
 
     v = check_variant("mujoco-inverse", variant)
+    if kind not in MODEL_KINDS:
+        raise EngineError(f"unknown model kind {kind!r} (known: {', '.join(MODEL_KINDS)})")
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mjcf.write_xml(params, v, path)
-    return path
+    if kind == "inverse":
+        mjcf.write_xml(params, v, path)
+        return path
+    from nsrt_sim.multibody.forward_model import forward_xml
+
+    return outputs.write_text(path, forward_xml(params, v))
 
 
 def versions() -> dict[str, str | None]:

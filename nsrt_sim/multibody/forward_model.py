@@ -68,12 +68,37 @@ class ServoGains:
     effective_inertia: np.ndarray
 
 
-def build_model(params: PlatformParams, variant: str, *, timestep: float = DEFAULT_TIMESTEP,
-                integrator: str = DEFAULT_INTEGRATOR, closure_timeconst: float | None = None,
-                closure_dampratio: float = DEFAULT_CLOSURE_DAMPRATIO,
-                closure_solimp: tuple[float, ...] = DEFAULT_CLOSURE_SOLIMP,
-                solver_tolerance: float = DEFAULT_SOLVER_TOLERANCE) -> mujoco.MjModel:
-    """The model of :func:`nsrt_sim.mjcf.build` set up for forward simulation.
+def build_model(params: PlatformParams, variant: str, **options) -> mujoco.MjModel:
+    """The compiled :func:`forward_spec` (same keyword options)."""
+    return forward_spec(params, variant, **options).compile()
+
+
+def forward_xml(params: PlatformParams, variant: str) -> str:
+    """MJCF text of the model the forward simulation steps, with its default settings.
+
+    :func:`forward_spec` with the defaults (integrator "discrete", timestep, closure
+    softness, Newton solver) and PD gains from :func:`servo_gains` at the model's
+    reference pose (the assembled home at azimuth = elevation = 0) with the default servo
+    bandwidth and damping. ``simulate`` derives its gains at the motion's first state, so
+    its gains differ from these by the change of the effective inertias over the motion.
+    """
+    spec = forward_spec(params, variant)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    gains = servo_gains(m, d, servo_frequency=DEFAULT_SERVO_FREQUENCY,
+                        damping_ratio=DEFAULT_DAMPING_RATIO)
+    for act, kp, kv in zip(spec.actuators, gains.kp, gains.kv, strict=True):
+        act.set_to_pid(kp=float(kp), kv=float(kv), ctrlspec=_PID_POS_VEL_FF)
+    spec.compile()
+    return spec.to_xml()
+
+
+def forward_spec(params: PlatformParams, variant: str, *, timestep: float = DEFAULT_TIMESTEP,
+                 integrator: str = DEFAULT_INTEGRATOR, closure_timeconst: float | None = None,
+                 closure_dampratio: float = DEFAULT_CLOSURE_DAMPRATIO,
+                 closure_solimp: tuple[float, ...] = DEFAULT_CLOSURE_SOLIMP,
+                 solver_tolerance: float = DEFAULT_SOLVER_TOLERANCE) -> mujoco.MjSpec:
+    """The spec of :func:`nsrt_sim.mjcf.build` set up for forward simulation.
 
     Motors become ``pid`` actuators with inputs ``pos vel ff`` (gains zero until
     :func:`servo_gains` sets them); closures get the given solref/solimp.
@@ -107,7 +132,7 @@ def build_model(params: PlatformParams, variant: str, *, timestep: float = DEFAU
     for act in spec.actuators:
         # kp, kv are written into the compiled model's biasprm later.
         act.set_to_pid(kp=1.0, kv=0.0, ctrlspec=_PID_POS_VEL_FF)
-    return spec.compile()
+    return spec
 
 
 def servo_gains(m: mujoco.MjModel, d: mujoco.MjData, *, servo_frequency: float,
