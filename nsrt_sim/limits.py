@@ -47,7 +47,8 @@ def bounded(option: str):
         if not math.isfinite(v):
             raise argparse.ArgumentTypeError(f"{text!r} is not finite")
         if not lo < v <= hi:
-            raise argparse.ArgumentTypeError(f"{v:g} {unit} is outside ({lo:g}, {hi:g}] {unit}")
+            raise argparse.ArgumentTypeError(f"must be > {lo:g} {unit} and at most {hi:g} "
+                                             f"{unit}, got {v:g}")
         return v
 
     return parse

@@ -168,8 +168,8 @@ def test_motion_file_with_elevation_column(tmp_path, capsys, nsrt):
     (["--duration", "inf"], ["--duration", "not finite"]),
     (["--sample-rate", "inf"], ["--sample-rate", "not finite"]),
     (["--duration", "nan"], ["--duration", "not finite"]),
-    (["--duration", "1e7"], ["--duration", "outside"]),
-    (["--duration", "-1"], ["--duration", "outside"]),
+    (["--duration", "1e7"], ["--duration", "at most 1e+06 s, got 1e+07"]),
+    (["--duration", "-1"], ["--duration", "must be > 0 s"]),
     (["--sample-rate", "1e6", "--duration", "1"], ["samples", "--force"]),
 ])
 def test_numeric_options_bounded(argv, words, tmp_path, capsys):

@@ -84,8 +84,12 @@ def test_resume_rejects_other_settings(tmp_path, nsrt):
 def test_sweep_tables_are_numeric(tmp_path, nsrt):
     cfg = sweep.SweepConfig(nsrt.source, nsrt.sha256, "static", 1.0, 2.0, "analytic")
     sweep.run_sweep(cfg, [20.0, 40.0, 60.0], tmp_path, progress=False, plot=False)
+    # With 3 elevations the 3-coefficient fit is exactly determined: no residual (empty).
     for name in ("sweep.csv", "static_fit.csv"):
-        assert_numeric_csv(tmp_path / name, ("engine", "model"), ("c_N",))
+        assert_numeric_csv(tmp_path / name, ("engine", "model"),
+                           ("c_N", "residual_max_N", "residual_rms_N"))
+    fit = (tmp_path / "static_fit.csv").read_text().splitlines()[1:]
+    assert all(r.endswith(",,") == (",sin_cos_const," in r) for r in fit)
     tab = np.genfromtxt(tmp_path / "sweep.csv", delimiter=",", names=True, dtype=None,
                         encoding=None)
     assert_allclose(np.unique(tab["elevation_deg"]), [20.0, 40.0, 60.0], rtol=0, atol=0)
