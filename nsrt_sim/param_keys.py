@@ -10,7 +10,7 @@ from __future__ import annotations
 
 KNOWN_KEYS: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in {
     "": ("meta", "geometry", "home", "stroke", "platform", "cylinder", "piston", "yoke",
-         "mount", "default_motion", "focus_correction"),
+         "mount", "default_motion", "focus_correction", "drive"),
     "meta": ("name", "description", "estimate"),
     "geometry": ("base_joints", "base_radius", "base_angles_deg", "platform_joints",
                  "platform_radius", "platform_angles_deg", "base_joint_axes",
@@ -27,4 +27,5 @@ KNOWN_KEYS: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in {
     "default_motion": ("amplitude", "frequency", "phase", "duration", "sample_rate",
                        "elevation_deg"),
     "focus_correction": ("sin_coeff", "cos_coeff"),
+    "drive": ("screw_lead", "gear_ratio", "rotor_inertia", "screw_inertia"),
 }.items()}

@@ -221,7 +221,7 @@ def test_inspect_inverse_only(tmp_path):
     s = json.loads((tmp_path / "ins" / "inspect.json").read_text())
     assert set(s["comparisons"]) == {"mujoco-inverse"}
     # Two exact inverse dynamics of one mechanism: top-joint forces agree to round-off
-    # (issue 4's 1e-8 of peak).
+    # (1e-8 of peak, validation.cases.TOL_INVERSE).
     assert s["worst"]["relative"] < 1e-8
     tab = result_io.read_csv_table(tmp_path / "ins" / "joint_discrepancy.csv")
     assert "mujoco-inverse_top_joint_force_6_discrepancy_N" in tab
@@ -264,9 +264,9 @@ def test_sweep_csvs_numeric_environment_plot_elevations(tmp_path):
 def test_motion_file_end_to_end(tmp_path):
     import analytic
     from nsrt_sim import trajectory
-    from nsrt_sim.params import load_params
+    from nsrt_sim.params import load_params, without_drive
 
-    nsrt = load_params("nsrt")
+    nsrt = without_drive(load_params("nsrt"))  # the CLI's engines run prismatic legs
     m = trajectory.default_motion(nsrt, duration=0.5)
     trajectory.to_csv(m, tmp_path / "poses.csv", base=False)
     trajectory.to_csv(m, tmp_path / "with_base.csv")
