@@ -68,9 +68,16 @@ class ServoGains:
     effective_inertia: np.ndarray
 
 
-def build_model(params: PlatformParams, variant: str, **options) -> mujoco.MjModel:
-    """The compiled :func:`forward_spec` (same keyword options)."""
-    return forward_spec(params, variant, **options).compile()
+def build_model(params: PlatformParams, variant: str, *, timestep: float = DEFAULT_TIMESTEP,
+                integrator: str = DEFAULT_INTEGRATOR, closure_timeconst: float | None = None,
+                closure_dampratio: float = DEFAULT_CLOSURE_DAMPRATIO,
+                closure_solimp: tuple[float, ...] = DEFAULT_CLOSURE_SOLIMP,
+                solver_tolerance: float = DEFAULT_SOLVER_TOLERANCE) -> mujoco.MjModel:
+    """The compiled :func:`forward_spec` (same options)."""
+    return forward_spec(params, variant, timestep=timestep, integrator=integrator,
+                        closure_timeconst=closure_timeconst,
+                        closure_dampratio=closure_dampratio, closure_solimp=closure_solimp,
+                        solver_tolerance=solver_tolerance).compile()
 
 
 def forward_xml(params: PlatformParams, variant: str) -> str:
