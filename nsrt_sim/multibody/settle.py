@@ -1,0 +1,329 @@
+"""The forward simulation's initial state: the closures' settled deflection, and stability.
+
+The exact inverse assembles rigid closures; the forward model's closures are soft (MuJoCo
+solref/solimp), and under load they hold a small deflection: the regulariser
+``R = (1 - d)/d A_ii`` of each closure row needs a residual ``r`` whose Baumgarte spring
+``k r`` supplies ``R f`` (``f``: the closure force), ~``(1 - d) (2 h)^2 f / m`` (m: the
+lightest body at the joint), plus the ``Jdot qvel`` term the soft rows leave to the spring.
+Started from the rigid state, the closures spring to that deflection: on a 2000 kg
+platform 200 N of actuator force at t0, decaying over ~100 ms (the servo's time scale).
+
+:func:`settled_start` removes that transient by starting in the state the discrete
+dynamics themselves hold along the motion. With ``x_j`` the exact state of sample j
+(positions, and velocities shifted to the integrator's velocity time) and ``Phi_j`` the
+model's steps from sample j to j + 1 (the same MuJoCo steps and ctrl rows as the run), the
+settled offset ``delta`` (2 nv, tangent space) solves::
+
+    Phi_0(x_0 + delta) = x_1 + delta + drift
+
+where ``drift`` is the offset's own change over the interval, ``delta_1 - delta_0`` from
+the same equation solved with zero drift at samples 0 and 1 (the offset follows the load,
+which changes on the motion's time scale). Newton's method with the Jacobian
+``A^n - I`` (``A``: MuJoCo's finite-difference one-step transition matrix at x_0, n the
+steps of the interval) converges in two or three iterations: the offsets are ~1e-7 m, where
+the dynamics are linear. The state found holds the closures' deflection, the servo's
+steady tracking error and the integrator's own O(h^2) offsets; all of them stay in place
+during the run instead of ringing from the first sample.
+
+The spectral radius of ``A`` is the stability test of the combination of gains, timestep,
+integrator and closure softness on this platform: above 1 the run would diverge, and
+:func:`settled_start` raises :class:`SimulationError` naming the part of the model whose
+mode grows and the settings that change it.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..results import Result
+from .errors import SimulationError
+from .forward_model import MAX_TIMESTEP_DIVISOR
+from .index import ModelIndex
+
+#: Step of the finite-difference transition matrix (m, rad, m/s, rad/s): truncation
+#: ~eps^2, solver round-off ~1e-13 / eps ~1e-7 in the matrix.
+TRANSITION_EPS = 1e-6
+#: Newton iterations of the fixed point, at most; it stops when the step residual is below
+#: SETTLE_TOLERANCE (m, rad, m/s, rad/s): measured convergence 2e-5 -> 5e-9 -> 2e-12, then
+#: the constraint solver's round-off floor ~2e-13; 1e-11 m/s of velocity is < 1e-5 N of
+#: servo damping force at the default gains.
+SETTLE_ITERATIONS = 8
+SETTLE_TOLERANCE = 1e-11
+#: A one-step amplification above this is an instability (the finite-difference transition
+#: matrix is accurate to ~1e-7; a stable model has ~0.95 at the default gains).
+MAX_SPECTRAL_RADIUS = 1.0 + 1e-6
+#: Growth of the unstable mode over the whole motion (rho^steps) above which the start
+#: raises; below it the tracking limits of the run decide.
+MAX_GROWTH = 1e3
+#: Changes tried to find the setting behind an instability (:func:`_unstable_message`):
+#: (part, factor on its gains; for the closures: on the inverse time constant).
+UNSTABLE_PROBES = (("legs", 1e-2), ("drives", 1e-2), ("servos", 1e-2), ("servos", 1e-4),
+                   ("servos", 1e-6),
+                   ("closures", 1e-2), ("timestep", 0.1))
+
+
+@dataclass(frozen=True)
+class StartState:
+    """The settled initial state of a forward run.
+
+    Attributes
+    ----------
+    qpos : (nq,) generalised positions; qvel : (nv,) the integrator's velocity state
+    spectral_radius : largest |eigenvalue| of the one-step transition matrix at t0
+    platform_offset : (2,) m, rad; platform position and orientation of the settled state
+        against the motion's (the deflection the run starts in)
+    iterations : Newton iterations of the last solve
+    settled : False when the start is the rigid state instead: the model has a (slowly)
+        growing mode, which has no settled state, or the Newton iterations did not converge
+    """
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    spectral_radius: float
+    platform_offset: np.ndarray
+    iterations: int
+    settled: bool
+
+
+def settled_start(m: mujoco.MjModel, ix: ModelIndex, inv: Result, ctrl: np.ndarray,
+                  first: np.ndarray, v_at: float, t: np.ndarray, sample: int = 0
+                  ) -> StartState:
+    """The state the soft closures hold at sample ``sample`` of the motion.
+
+    Parameters
+    ----------
+    m : the forward model with its servo gains set
+    ix : its index (:func:`.index.model_index`)
+    inv : the exact inverse of the motion (``extras`` qpos, qvel, qacc per sample)
+    ctrl : (S + 1, nu) ctrl rows per step; first : (N,) step index of each sample
+        (:func:`.control.step_times`)
+    v_at : the integrator's velocity time within a step (:data:`.control.TIMING`)
+    t : (N,) s, sample times (N >= 2)
+    sample : int, the sample to settle (0 for the start; another one to measure the
+        deflection under other loads)
+
+    Returns
+    -------
+    StartState
+
+    Raises
+    ------
+    SimulationError
+        The one-step transition matrix has an eigenvalue above 1 in magnitude (unstable).
+    """
+    d = mujoco.MjData(m)
+    j = int(sample)
+    x0 = _exact_state(m, inv, j, v_at)
+    d.qpos[:], d.qvel[:] = x0
+    d.ctrl[:] = ctrl[first[j]]
+    d.time = float(t[j])
+    rho, A = _spectral_radius(m, d)
+    # a slow growth over a short motion is left to the run's tracking check (it names the
+    # time); one that would multiply an error by MAX_GROWTH within the motion stops here
+    growth = max(int(first[-1]), 1) * math.log(max(rho, 1e-300))  # ln(rho^steps)
+    if not (rho <= MAX_SPECTRAL_RADIUS or growth <= math.log(MAX_GROWTH)):
+        raise SimulationError(_unstable_message(m, d, rho, float(t[j])), float(t[j]))
+    if rho > MAX_SPECTRAL_RADIUS:  # a growing mode has no settled state: start rigid
+        return StartState(x0[0], x0[1], rho, np.zeros(2), 0, False)
+    n = int(first[j + 1] - first[j])
+    step_inv = np.linalg.inv(np.linalg.matrix_power(A, n) - np.eye(2 * m.nv))
+    delta, it = _fixed_point(m, d, inv, ctrl, first, v_at, t, j, 0.0, step_inv)
+    if j + 2 < t.size and it:  # the offset's drift over the interval, from the next sample
+        delta1, it1 = _fixed_point(m, d, inv, ctrl, first, v_at, t, j + 1, 0.0, step_inv)
+        delta, it = _fixed_point(m, d, inv, ctrl, first, v_at, t, j, delta1 - delta,
+                                 step_inv, start=delta) if it1 else (delta, 0)
+    if not it:  # not converged (never seen on a stable model): start rigid
+        return StartState(x0[0], x0[1], rho, np.zeros(2), 0, False)
+    qpos, qvel = _plus(m, x0, delta)
+    return StartState(qpos, qvel, rho, _platform_offset(m, ix, qpos, x0[0]), it, True)
+
+
+def _platform_offset(m: mujoco.MjModel, ix: ModelIndex, q: np.ndarray,
+                     q_ref: np.ndarray) -> np.ndarray:
+    """(2,) m, rad: platform position and orientation of ``q`` against ``q_ref``, base frame."""
+    d = mujoco.MjData(m)
+    out = []
+    for qq in (q, q_ref):
+        d.qpos[:] = qq
+        mujoco.mj_kinematics(m, d)
+        Rb = d.xmat[ix.base].reshape(3, 3)
+        out.append(((d.xpos[ix.platform] - d.xpos[ix.base]) @ Rb,
+                    Rb.T @ d.xmat[ix.platform].reshape(3, 3)))
+    (p, R), (p0, R0) = out
+    c = np.clip((np.trace(R0.T @ R) - 1) / 2, -1.0, 1.0)
+    return np.array([np.linalg.norm(p - p0), float(np.arccos(c))])
+
+
+def _exact_state(m: mujoco.MjModel, inv: Result, j: int,
+                 v_at: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact positions of sample j and velocities at the integrator's velocity time."""
+    h = m.opt.timestep
+    return (np.array(inv.extras["qpos"][j]),
+            inv.extras["qvel"][j] + v_at * h * inv.extras["qacc"][j])
+
+
+def _plus(m: mujoco.MjModel, x: tuple[np.ndarray, np.ndarray],
+          dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    q = x[0].copy()
+    mujoco.mj_integratePos(m, q, dx[:m.nv], 1.0)
+    return q, x[1] + dx[m.nv:]
+
+
+def _minus(m: mujoco.MjModel, a: tuple[np.ndarray, np.ndarray],
+           b: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    dq = np.zeros(m.nv)
+    mujoco.mj_differentiatePos(m, dq, 1.0, b[0], a[0])
+    return np.concatenate([dq, a[1] - b[1]])
+
+
+def _fixed_point(m: mujoco.MjModel, d: mujoco.MjData, inv: Result, ctrl: np.ndarray,
+                 first: np.ndarray, v_at: float, t: np.ndarray, j: int,
+                 drift: np.ndarray | float, step_inv: np.ndarray,
+                 start: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+    """``delta`` with ``Phi_j(x_j + delta) = x_{j+1} + delta + drift`` (Newton), and the
+    iterations used (0: not converged)."""
+    xj, xn = _exact_state(m, inv, j, v_at), _exact_state(m, inv, j + 1, v_at)
+    delta = np.zeros(2 * m.nv) if start is None else start.copy()
+    rows = ctrl[first[j]:first[j + 1]]
+    warm = d.qacc_warmstart.copy()
+    for it in range(1, SETTLE_ITERATIONS + 1):
+        d.qpos[:], d.qvel[:] = _plus(m, xj, delta)
+        d.qacc_warmstart[:], d.time = warm, float(t[j])
+        for c in rows:
+            d.ctrl[:] = c
+            mujoco.mj_step(m, d)
+        G = _minus(m, (d.qpos, d.qvel), _plus(m, xn, delta + drift))
+        if np.abs(G).max() < SETTLE_TOLERANCE:
+            return delta, it
+        delta = delta - step_inv @ G
+    return delta, 0  # not converged
+
+
+def _transition(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
+    """One-step transition matrix (2 nv, 2 nv) at the state and ctrl of ``d``.
+
+    Central differences of ``mj_step`` in the tangent space (``mj_integratePos``), step
+    TRANSITION_EPS (m, rad, m/s, rad/s), the constraint solver warm-started alike for every
+    column (MuJoCo's ``mjd_transitionFD`` does the same but not for RK4). ``d`` is left
+    unchanged.
+    """
+    nv = m.nv
+    x = (d.qpos.copy(), d.qvel.copy())
+    warm, ctrl, t = d.qacc_warmstart.copy(), d.ctrl.copy(), d.time
+    A = np.zeros((2 * nv, 2 * nv))
+    e = np.zeros(2 * nv)
+    for i in range(2 * nv):
+        out = []
+        for sign in (1.0, -1.0):
+            e[i] = sign * TRANSITION_EPS
+            d.qpos[:], d.qvel[:] = _plus(m, x, e)
+            d.qacc_warmstart[:], d.ctrl[:], d.time = warm, ctrl, t
+            mujoco.mj_step(m, d)
+            out.append((d.qpos.copy(), d.qvel.copy()))
+        e[i] = 0.0
+        A[:, i] = _minus(m, out[0], out[1]) / (2 * TRANSITION_EPS)
+    d.qpos[:], d.qvel[:] = x
+    d.qacc_warmstart[:], d.ctrl[:], d.time = warm, ctrl, t
+    return A
+
+
+def _spectral_radius(m: mujoco.MjModel, d: mujoco.MjData) -> tuple[float, np.ndarray]:
+    """Largest |eigenvalue| of the one-step transition matrix at the state of ``d``, and
+    the matrix (2 nv, 2 nv)."""
+    A = _transition(m, d)
+    return float(np.abs(np.linalg.eigvals(A)).max()), A
+
+
+def _unstable_message(m: mujoco.MjModel, d: mujoco.MjData, rho: float, t0: float) -> str:
+    """The setting that makes the growing mode stable, found by trying each at the state.
+
+    Tried in order (UNSTABLE_PROBES): the leg servos' gains, the drives', all servo gains
+    scaled down, the closures' time constant raised, the timestep shortened; the first
+    change that brings the spectral radius to <= 1 names the setting; none of them: the
+    servo does not hold the mechanism (its gains are too low).
+    """
+    legs, drives = np.arange(6), np.arange(6, m.nactuator)
+    advice = ("no change of gains, closures or timestep tried makes it stable: the servo "
+              "does not hold the mechanism (open-loop drift); raise servo_frequency or kp, kv")
+    for what, scale in UNSTABLE_PROBES:
+        mm = copy.deepcopy(m)
+        if what == "closures":
+            mm.eq_solref[:, 0] /= scale
+        elif what == "timestep":
+            mm.opt.timestep *= scale
+        else:
+            acts = {"legs": legs, "drives": drives, "servos": np.arange(m.nactuator)}[what]
+            if acts.size == 0:
+                continue
+            mm.actuator_biasprm[acts, 1:3] *= scale  # -kp, -kv of the pid actuators
+        if _spectral_radius(mm, _copy_state(mm, d))[0] \
+                <= MAX_SPECTRAL_RADIUS:
+            advice = {
+                "legs": f"the leg servos' gains are too high for this step: lower "
+                        f"servo_frequency (or kp, kv of leg1..leg6) ~{1 / scale:g}x in gain, "
+                        "or timestep, or use integrator 'discrete' (implicit in the servo)",
+                "drives": f"the mount drives' gains are too high for this step: lower "
+                          f"servo_frequency (or kp, kv of the drives) ~{1 / scale:g}x in "
+                          "gain, or timestep, or use integrator 'discrete'",
+                "servos": f"the servo gains are too high for this step: lower servo_frequency "
+                          f"(or kp, kv) ~{1 / scale:g}x in gain, or timestep, or use "
+                          "integrator 'discrete'",
+                "closures": "the closures are too stiff for this step: raise "
+                            "closure_timeconst or lower timestep",
+                "timestep": f"the timestep is too long for this model: lower timestep "
+                            f"(stable at {mm.opt.timestep:.3g} s)",
+            }[what]
+            break
+    integ = mujoco.mjtIntegrator(m.opt.integrator).name.removeprefix("mjINT_").lower()
+    return (f"simulate: unstable at t = {t0:.6g} s: one step of {m.opt.timestep:.6g} s "
+            f"(integrator {integ}) multiplies a mode by {rho:.6g} (> 1): {advice}")
+
+
+def _copy_state(m: mujoco.MjModel, d: mujoco.MjData) -> mujoco.MjData:
+    """A new MjData of ``m`` with the state and ctrl of ``d``."""
+    dd = mujoco.MjData(m)
+    dd.qpos[:], dd.qvel[:], dd.ctrl[:], dd.time = d.qpos, d.qvel, d.ctrl, d.time
+    dd.qacc_warmstart[:] = d.qacc_warmstart
+    return dd
+
+
+def deflection_timestep(m: mujoco.MjModel, ix: ModelIndex, inv: Result, ctrl: np.ndarray,
+                        first: np.ndarray, v_at: float, t: np.ndarray,
+                        max_offset: float) -> float:
+    """Timestep (s) at which the closures' deflection under the peak load stays small.
+
+    The settled state (:func:`settled_start`) at the sample of the largest top-joint force
+    gives the platform offset (m, rad) the closures' deflection holds under that load at
+    the model's timestep ``h``. The deflection scales with ``h^2`` (closure solref
+    ``2 h``: spring ``1/(2h)^2``), so the step returned is the largest ``h / k``
+    (k = 1 .. :data:`.forward_model.MAX_TIMESTEP_DIVISOR`) that divides every sample
+    interval and brings the larger offset below ``max_offset``; ``h`` when it already is.
+
+    Parameters
+    ----------
+    m, ix, inv, ctrl, first, v_at, t : as for :func:`settled_start` (N >= 3 samples)
+    max_offset : m and rad, the largest platform offset accepted
+    """
+    force = np.linalg.norm(inv.top_joint_force, axis=-1).max(axis=1)  # (N,) N
+    j = int(np.argmax(force[:-1]))
+    peak = settled_start(m, ix, inv, ctrl, first, v_at, t, sample=j)
+    offset = float(peak.platform_offset.max())
+    h = float(m.opt.timestep)
+    if not peak.settled or offset <= max_offset:
+        return h
+    need = h * math.sqrt(max_offset / offset)
+    for k in range(2, MAX_TIMESTEP_DIVISOR + 1):
+        if h / k <= need and _divides(t, h / k):
+            return h / k
+    # the largest divisor that divides the samples: the most the default step may change
+    return next((h / k for k in range(MAX_TIMESTEP_DIVISOR, 1, -1) if _divides(t, h / k)), h)
+
+
+def _divides(t: np.ndarray, h: float) -> bool:
+    n = np.diff(t) / h
+    return bool(np.all(np.abs(n - np.rint(n)) <= 1e-9 * n))
