@@ -26,6 +26,7 @@ from analytic.dynamics import VARIANTS as ANALYTIC_VARIANTS
 from nsrt_sim.multibody.names import DEFAULT_VARIANT as MUJOCO_DEFAULT_VARIANT
 from nsrt_sim.multibody.names import VARIANTS as MUJOCO_VARIANTS
 from nsrt_sim.params import PlatformParams, without_drive
+from nsrt_sim.result_checks import check_finite
 from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
@@ -113,6 +114,11 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     -------
     Result, with ``meta["engine"]``, ``meta["variant"]``, ``meta["wall_time_s"]`` and, if
     the motion has any, its provenance ``meta["motion"]`` (e.g. a sky track's IERS table).
+
+    Raises
+    ------
+    NonFiniteResult
+        If any array field of the result is inf or NaN (naming field, time and leg).
     """
     v = check_variant(engine, variant)
     fn = engine_function(engine)
@@ -124,19 +130,41 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     dt = time.perf_counter() - t0
     if not isinstance(res, Result):
         raise TypeError(f"engine {engine} returned {type(res).__name__}, not a Result")
+    # inf/NaN (inputs beyond the model's range) end here, before anything is written.
+    check_finite(res, f"engine {engine} {v}")
     extra = {"motion": dict(motion.meta)} if motion.meta else {}
     return res.with_meta(engine=engine, variant=v, wall_time_s=dt, **extra)
 
 
-def write_mjcf(params: PlatformParams, variant: str, path: str | Path) -> Path:
-    """Write the MuJoCo model (MJCF) of ``variant`` ("upu" or "ups") to ``path``."""
-    from nsrt_sim import mjcf
+#: The models ``write_mjcf`` can write: kind -> what it is.
+MODEL_KINDS = {
+    "inverse": "the generator's model, as mujoco-inverse uses it (motors; not for stepping)",
+    "forward": "the model mujoco-forward steps (integrator discrete, pid servos with the "
+               "gains at the home pose)",
+}
+
+
+def write_mjcf(params: PlatformParams, variant: str, path: str | Path,
+               kind: str = "inverse") -> Path:
+    """Write a MuJoCo model (MJCF) of ``variant`` ("upu" or "ups") to ``path``.
+
+    ``kind``: "inverse", the generator's model (:func:`nsrt_sim.mjcf.build`: plain motors,
+    integrator implicitfast; it is what the inverse dynamics evaluates, and stepping it with
+    a stiff servo goes unstable), or "forward", the model the forward simulation steps
+    (``nsrt_sim.multibody.forward_model.forward_xml``).
+    """
+    from nsrt_sim import mjcf, outputs
 
     v = check_variant("mujoco-inverse", variant)
+    if kind not in MODEL_KINDS:
+        raise EngineError(f"unknown model kind {kind!r} (known: {', '.join(MODEL_KINDS)})")
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mjcf.write_xml(params, v, path)
-    return path
+    if kind == "inverse":
+        mjcf.write_xml(params, v, path)
+        return path
+    from nsrt_sim.multibody.forward_model import forward_xml
+
+    return outputs.write_text(path, forward_xml(params, v))
 
 
 def versions() -> dict[str, str | None]:
