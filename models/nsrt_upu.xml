@@ -24,7 +24,7 @@
             <geom size="0.825 0.022" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.4 0.8 1" mass="0"/>
           </body>
           <body name="cylinder1" pos="1.08329 -0.191013 0" quat="0.835147 0.267277 -0.146527 -0.457846">
-            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.549855 0.549855 0.02"/>
             <joint name="base_u1_a" axis="1 0 0"/>
             <joint name="base_u1_b" axis="0 1 0"/>
             <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
@@ -40,9 +40,17 @@
                 <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
               </body>
             </body>
+            <body name="rotor1" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="4e-05 2e-05 2e-05"/>
+              <joint name="rotor1"/>
+            </body>
+            <body name="screw1" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="0.00025 0.000125 0.000125"/>
+              <joint name="screw1"/>
+            </body>
           </body>
           <body name="cylinder2" pos="1.08329 0.191013 0" quat="-0.457846 -0.146527 0.267277 0.835147">
-            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.549855 0.549855 0.02"/>
             <joint name="base_u2_a" axis="1 0 0"/>
             <joint name="base_u2_b" axis="0 1 0"/>
             <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
@@ -58,9 +66,17 @@
                 <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
               </body>
             </body>
+            <body name="rotor2" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="4e-05 2e-05 2e-05"/>
+              <joint name="rotor2"/>
+            </body>
+            <body name="screw2" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="0.00025 0.000125 0.000125"/>
+              <joint name="screw2"/>
+            </body>
           </body>
           <body name="cylinder3" pos="-0.376222 1.03366 0" quat="0.81408 0.260535 0.158205 0.494335">
-            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.549855 0.549855 0.02"/>
             <joint name="base_u3_a" axis="1 0 0"/>
             <joint name="base_u3_b" axis="0 1 0"/>
             <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
@@ -76,9 +92,17 @@
                 <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
               </body>
             </body>
+            <body name="rotor3" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="4e-05 2e-05 2e-05"/>
+              <joint name="rotor3"/>
+            </body>
+            <body name="screw3" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="0.00025 0.000125 0.000125"/>
+              <joint name="screw3"/>
+            </body>
           </body>
           <body name="cylinder4" pos="-0.707066 0.842649 0" quat="0.952181 0.304732 -0.00674214 -0.0210668">
-            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.549855 0.549855 0.02"/>
             <joint name="base_u4_a" axis="1 0 0"/>
             <joint name="base_u4_b" axis="0 1 0"/>
             <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
@@ -94,9 +118,17 @@
                 <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
               </body>
             </body>
+            <body name="rotor4" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="4e-05 2e-05 2e-05"/>
+              <joint name="rotor4"/>
+            </body>
+            <body name="screw4" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="0.00025 0.000125 0.000125"/>
+              <joint name="screw4"/>
+            </body>
           </body>
           <body name="cylinder5" pos="-0.707066 -0.842649 0" quat="-0.0210668 -0.00674214 0.304732 0.952181">
-            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.549855 0.549855 0.02"/>
             <joint name="base_u5_a" axis="1 0 0"/>
             <joint name="base_u5_b" axis="0 1 0"/>
             <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
@@ -112,9 +144,17 @@
                 <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
               </body>
             </body>
+            <body name="rotor5" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="4e-05 2e-05 2e-05"/>
+              <joint name="rotor5"/>
+            </body>
+            <body name="screw5" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="0.00025 0.000125 0.000125"/>
+              <joint name="screw5"/>
+            </body>
           </body>
           <body name="cylinder6" pos="-0.376222 -1.03366 0" quat="0.494335 0.158205 0.260535 0.81408">
-            <inertial pos="0 0 0.32" mass="16" diaginertia="0.55 0.55 0.02"/>
+            <inertial pos="0 0 0.32" mass="16" diaginertia="0.549855 0.549855 0.02"/>
             <joint name="base_u6_a" axis="1 0 0"/>
             <joint name="base_u6_b" axis="0 1 0"/>
             <geom size="0.033 0.337761" pos="0 0 0.337761" quat="0 1 0 0" type="capsule" contype="0" conaffinity="0" rgba="0.25 0.25 0.28 1" mass="0"/>
@@ -130,11 +170,52 @@
                 <geom size="0.0429" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1" mass="0"/>
               </body>
             </body>
+            <body name="rotor6" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="4e-05 2e-05 2e-05"/>
+              <joint name="rotor6"/>
+            </body>
+            <body name="screw6" pos="0 0 0.32">
+              <inertial pos="0 0 0" quat="0.5 0.5 -0.5 0.5" mass="1e-10" diaginertia="0.00025 0.000125 0.000125"/>
+              <joint name="screw6"/>
+            </body>
           </body>
         </body>
       </body>
     </body>
   </worldbody>
+
+  <tendon>
+    <fixed name="screw_relation1" springlength="0">
+      <joint joint="slide1" coef="1"/>
+      <joint joint="screw1" coef="-0.000795775"/>
+      <joint joint="spin1" coef="0.000795775"/>
+    </fixed>
+    <fixed name="screw_relation2" springlength="0">
+      <joint joint="slide2" coef="1"/>
+      <joint joint="screw2" coef="-0.000795775"/>
+      <joint joint="spin2" coef="0.000795775"/>
+    </fixed>
+    <fixed name="screw_relation3" springlength="0">
+      <joint joint="slide3" coef="1"/>
+      <joint joint="screw3" coef="-0.000795775"/>
+      <joint joint="spin3" coef="0.000795775"/>
+    </fixed>
+    <fixed name="screw_relation4" springlength="0">
+      <joint joint="slide4" coef="1"/>
+      <joint joint="screw4" coef="-0.000795775"/>
+      <joint joint="spin4" coef="0.000795775"/>
+    </fixed>
+    <fixed name="screw_relation5" springlength="0">
+      <joint joint="slide5" coef="1"/>
+      <joint joint="screw5" coef="-0.000795775"/>
+      <joint joint="spin5" coef="0.000795775"/>
+    </fixed>
+    <fixed name="screw_relation6" springlength="0">
+      <joint joint="slide6" coef="1"/>
+      <joint joint="screw6" coef="-0.000795775"/>
+      <joint joint="spin6" coef="0.000795775"/>
+    </fixed>
+  </tendon>
 
   <equality>
     <weld name="closure1" body1="yoke1" body2="platform" anchor="0.482091 -0.574533 0" relpose="0 0 0 0.835147 -0.267277 0.146527 0.457846" solref="0.002" solimp="0.9999 0.9999"/>
@@ -143,15 +224,33 @@
     <weld name="closure4" body1="yoke4" body2="platform" anchor="-0.738606 0.130236 0" relpose="0 0 0 0.952181 -0.304732 0.00674214 0.0210668" solref="0.002" solimp="0.9999 0.9999"/>
     <weld name="closure5" body1="yoke5" body2="platform" anchor="-0.738606 -0.130236 0" relpose="0 0 0 0.0210668 -0.00674214 0.304732 0.952181" solref="0.002" solimp="0.9999 0.9999"/>
     <weld name="closure6" body1="yoke6" body2="platform" anchor="0.256515 -0.704769 0" relpose="0 0 0 -0.494335 0.158205 0.260535 0.81408" solref="0.002" solimp="0.9999 0.9999"/>
+    <joint name="gear1" joint1="rotor1" joint2="screw1" polycoef="0 10 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+
+    <tendon name="nut1" tendon1="screw_relation1" polycoef="0 0 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <joint name="gear2" joint1="rotor2" joint2="screw2" polycoef="0 10 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+
+    <tendon name="nut2" tendon1="screw_relation2" polycoef="0 0 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <joint name="gear3" joint1="rotor3" joint2="screw3" polycoef="0 10 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+
+    <tendon name="nut3" tendon1="screw_relation3" polycoef="0 0 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <joint name="gear4" joint1="rotor4" joint2="screw4" polycoef="0 10 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+
+    <tendon name="nut4" tendon1="screw_relation4" polycoef="0 0 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <joint name="gear5" joint1="rotor5" joint2="screw5" polycoef="0 10 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+
+    <tendon name="nut5" tendon1="screw_relation5" polycoef="0 0 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+    <joint name="gear6" joint1="rotor6" joint2="screw6" polycoef="0 10 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
+
+    <tendon name="nut6" tendon1="screw_relation6" polycoef="0 0 0 0 0" solref="0.002" solimp="0.9999 0.9999"/>
   </equality>
 
   <actuator>
-    <general name="leg1" joint="slide1" ctrllimited="false" forcelimited="false"/>
-    <general name="leg2" joint="slide2" ctrllimited="false" forcelimited="false"/>
-    <general name="leg3" joint="slide3" ctrllimited="false" forcelimited="false"/>
-    <general name="leg4" joint="slide4" ctrllimited="false" forcelimited="false"/>
-    <general name="leg5" joint="slide5" ctrllimited="false" forcelimited="false"/>
-    <general name="leg6" joint="slide6" ctrllimited="false" forcelimited="false"/>
+    <general name="leg1" joint="rotor1" ctrllimited="false" forcelimited="false"/>
+    <general name="leg2" joint="rotor2" ctrllimited="false" forcelimited="false"/>
+    <general name="leg3" joint="rotor3" ctrllimited="false" forcelimited="false"/>
+    <general name="leg4" joint="rotor4" ctrllimited="false" forcelimited="false"/>
+    <general name="leg5" joint="rotor5" ctrllimited="false" forcelimited="false"/>
+    <general name="leg6" joint="rotor6" ctrllimited="false" forcelimited="false"/>
     <general name="elevation_drive" joint="elevation" ctrllimited="false" forcelimited="false"/>
     <general name="azimuth_drive" joint="azimuth" ctrllimited="false" forcelimited="false"/>
   </actuator>

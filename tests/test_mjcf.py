@@ -46,7 +46,8 @@ def test_structure_names_and_home_assembly(params, pname, variant):
     d = mujoco.MjData(m)
     fixed = p.mount.type == "fixed"
     per_leg = 6 if variant == "upu" else 3
-    assert m.nv == (0 if fixed else 2) + 6 + 6 * per_leg
+    drive = 2 if p.drive is not None else 0  # rotor and screw hinges per leg
+    assert m.nv == (0 if fixed else 2) + 6 + 6 * (per_leg + drive)
     names = [m.actuator(a).name for a in range(m.nu)]
     assert names == [f"leg{i}" for i in range(1, 7)] + ([] if fixed else
                                                         ["elevation_drive", "azimuth_drive"])
@@ -65,7 +66,7 @@ def test_structure_names_and_home_assembly(params, pname, variant):
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     # qpos0 is the assembled home pose: closures satisfied to round-off (lengths ~1 m).
     mujoco.mj_fwdPosition(m, d)
-    assert d.nefc == 6 * per_leg
+    assert d.nefc == 6 * per_leg + 6 * drive  # closures, then gear and nut rows
     assert np.abs(d.efc_pos).max() < 1e-14
     # Slide qpos = leg length; slide axis from base joint to platform joint (force sign).
     a_home = p.home_position + p.platform_joints @ p.home_rotation.T

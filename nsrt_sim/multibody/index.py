@@ -6,7 +6,7 @@ and the forward simulation both read their addresses from it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -31,6 +31,10 @@ class ModelIndex:
         MuJoCo's reference point of the com-based quantities)
     cylinders, pistons, yokes : (6,) body ids
     neq_rows : equality rows per closure (6 weld, 3 connect)
+    drive : True if the legs have the screw drive train (rotor and screw hinges, gear and
+        nut equalities; docs/drivetrain-notes.md section 7)
+    rotor_qpos, rotor_dofs, screw_qpos, screw_dofs : (6,) hinge addresses of the rotor and
+        screw groups (empty without a drive train)
     """
 
     variant: str
@@ -53,6 +57,11 @@ class ModelIndex:
     pistons: np.ndarray
     yokes: np.ndarray
     neq_rows: int
+    drive: bool = False
+    rotor_qpos: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    rotor_dofs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    screw_qpos: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    screw_dofs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
     @property
     def weld(self) -> bool:
@@ -85,6 +94,20 @@ class ModelIndex:
         return np.array([np.flatnonzero(eq & (ids == m.equality(names.closure(i)).id))[:3]
                          for i in range(6)])
 
+    def drive_rows(self, m: mujoco.MjModel, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """(6,) efc rows of the gear equalities and (6,) of the nut (screw tendon) equalities.
+
+        Needs a position stage on ``d`` and a model with a drive train.
+        """
+        ids = d.efc_id[:d.nefc]
+        eq = d.efc_type[:d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+
+        def rows(name: object) -> np.ndarray:
+            return np.array([int(np.flatnonzero(eq & (ids == m.equality(name(i)).id))[0])
+                             for i in range(6)])
+
+        return rows(names.gear), rows(names.nut)
+
 
 def _has_joint(m: mujoco.MjModel, name: str) -> bool:
     return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0
@@ -111,6 +134,13 @@ def model_index(m: mujoco.MjModel) -> ModelIndex:
     pq = [jq(n) for n in names.PLATFORM_SLIDES] + list(range(ball_q, ball_q + 4))
     pd = [jd(n) for n in names.PLATFORM_SLIDES] + list(range(ball_d, ball_d + 3))
     base = m.body(names.BASE).id
+    drive = _has_joint(m, names.rotor(0))
+    hinges = {}
+    for what, name in (("rotor", names.rotor), ("screw", names.screw)):
+        hinges[f"{what}_qpos"] = np.array([jq(name(i)) for i in range(6)] if drive else [],
+                                          dtype=int)
+        hinges[f"{what}_dofs"] = np.array([jd(name(i)) for i in range(6)] if drive else [],
+                                          dtype=int)
     return ModelIndex(
         variant=variant, fixed=fixed, nq=m.nq, nv=m.nv, k=len(legs[0]),
         mount_qpos=np.array([jq(n) for n in mount], dtype=int),
@@ -124,5 +154,5 @@ def model_index(m: mujoco.MjModel) -> ModelIndex:
         cylinders=np.array([m.body(names.cylinder(i)).id for i in range(6)]),
         pistons=np.array([m.body(names.piston(i)).id for i in range(6)]),
         yokes=np.array([m.body(names.yoke(i)).id for i in range(6)]),
-        neq_rows=6 if variant == "upu" else 3,
+        neq_rows=6 if variant == "upu" else 3, drive=drive, **hinges,
     )

@@ -88,11 +88,16 @@ STROKE_TOL = 1e-9
 CHUNK = 512
 
 
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angles (rad) wrapped to (-pi, pi]."""
+    return np.arctan2(np.sin(a), np.cos(a))
+
 
 def _actuator_map(m: mujoco.MjModel, d: mujoco.MjData, ix: ModelIndex) -> None:
     """Check that G (from the sparse actuator_moment) selects the slide and mount dofs."""
     mujoco.mj_fwdPosition(m, d)
-    want = list(ix.leg_dofs[:, ix.slide]) + list(ix.mount_dofs)
+    legs = ix.rotor_dofs if ix.drive else ix.leg_dofs[:, ix.slide]
+    want = list(legs) + list(ix.mount_dofs)
     for a in range(m.nu):
         adr, nnz = d.moment_rowadr[a], d.moment_rownnz[a]
         cols = d.moment_colind[adr:adr + nnz]
@@ -127,9 +132,14 @@ class InverseDriver:
                                "friction loss or gravity compensation in the model")
         _actuator_map(self.model, self.data, self.ix)
         mujoco.mj_fwdPosition(self.model, self.data)
-        if self.data.nefc != 6 * self.ix.neq_rows or np.any(
+        # closures first, then (drive train) the gear and nut rows
+        if self.data.nefc != 6 * self.ix.neq_rows + (12 if self.ix.drive else 0) or np.any(
                 self.data.efc_type != mujoco.mjtConstraint.mjCNSTR_EQUALITY):
-            raise RuntimeError("expected only the closure equality rows in the model")
+            raise RuntimeError("expected only the closure (and drive-train) equality rows")
+        if self.ix.drive:
+            gear, nut = self.ix.drive_rows(self.model, self.data)
+            if gear.min() < 6 * self.ix.neq_rows or nut.min() < 6 * self.ix.neq_rows:
+                raise RuntimeError("expected the drive-train rows after the closure rows")
         self._check_closure_residual()
 
     def _check_closure_residual(self) -> None:
@@ -141,7 +151,7 @@ class InverseDriver:
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_makeConstraint(m, d)
-        want = d.efc_pos[:d.nefc].copy()
+        want = d.efc_pos[:6 * self.ix.neq_rows].copy()  # closure rows (drive rows follow)
         got = self._closure_residual(d.xpos[None].copy(), d.xmat[None].copy(),
                                      d.xquat[None].copy())[0]
         if got.shape != want.shape or np.abs(got - want).max() > 1e-12 * np.abs(want).max():
@@ -223,7 +233,8 @@ class InverseDriver:
         ``mj_makeConstraint`` at construction.
         """
         m = self.model
-        b1, b2, D = m.eq_obj1id, m.eq_obj2id, m.eq_data
+        # the six closures are the first equalities (drive-train rows follow)
+        b1, b2, D = m.eq_obj1id[:6], m.eq_obj2id[:6], m.eq_data[:6]
         weld = self.ix.neq_rows == 6
         a1, a2 = (D[:, 3:6], D[:, 0:3]) if weld else (D[:, 0:3], D[:, 3:6])
         n = xpos.shape[0]
@@ -317,6 +328,44 @@ class InverseDriver:
         F = np.einsum("njc,njc->nj", cdof, cfrc[:, m.dof_bodyid])
         return F, cfrc
 
+    def _drive_states(self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> None:
+        """Rotor and screw hinge coordinates from the assembled leg joints (in place).
+
+        The nut equality ``l - l_0 = (p / 2 pi)(theta_s - phi)`` and the gear
+        ``theta_m = N theta_s`` are linear with constant coefficients, so
+        ``theta_s = (2 pi / p)(l - l_0) + phi`` and its rates follow term by term (phi: the
+        spin hinge, zero for ``ups``). The hinges are leaves of the tree on the leg axis:
+        their angles change neither the closures nor the motion subspaces (``cdof``).
+        """
+        ix, dp = self.ix, self.params.drive
+        k = 2 * np.pi / dp.screw_lead
+        l0 = self.model.qpos0[ix.slide_qpos]
+        for arr, off in ((qpos, l0), (qvel, 0.0), (qacc, 0.0)):
+            adr = ix.slide_qpos if arr is qpos else ix.slide_dofs
+            th = k * (arr[:, adr] - off)
+            if ix.spin >= 0:
+                th = th + arr[:, (ix.leg_qpos if arr is qpos else ix.leg_dofs)[:, ix.spin]]
+            arr[:, ix.screw_qpos if arr is qpos else ix.screw_dofs] = th
+            arr[:, ix.rotor_qpos if arr is qpos else ix.rotor_dofs] = dp.gear_ratio * th
+
+    def _drive_outputs(self, F: np.ndarray, force: np.ndarray,
+                       qvel: np.ndarray) -> dict[str, np.ndarray | None]:
+        """motor_torque (n, 6) N m and motor_speed (n, 6) rad/s (None without a drive).
+
+        The rotor and screw rows of ``[G J^T][tau; lam] = F`` with the gear row
+        [rotor 1, screw -N] (multiplier g) and the nut row [slide 1, screw -p/2pi,
+        spin p/2pi] (multiplier ``force``, the nut's axial force on the piston):
+        ``F_R = T + g`` and ``F_S = -N g - (p / 2 pi) force``, so
+        ``T = F_R + (F_S + (p / 2 pi) force) / N``.
+        """
+        ix = self.ix
+        if not ix.drive:
+            return {"motor_torque": None, "motor_speed": None}
+        dp = self.params.drive
+        torque = F[:, ix.rotor_dofs] + (F[:, ix.screw_dofs]
+                                        + dp.screw_lead / (2 * np.pi) * force) / dp.gear_ratio
+        return {"motor_torque": torque, "motor_speed": qvel[:, ix.rotor_dofs].copy()}
+
     def tree_forces_mj_inverse(self, qpos: np.ndarray, qvel: np.ndarray,
                                qacc: np.ndarray) -> np.ndarray:
         """Reference F: ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` -> qfrc_inverse (N, nv)."""
@@ -369,7 +418,15 @@ class InverseDriver:
             t=np.array(t), condition=cond, **out, extras=extras,
             meta={"engine": "mujoco", "variant": self.variant, "mujoco": mujoco.__version__,
                   "params": p.name, "params_sha256": p.sha256, "motion": motion.name,
-                  "condition_kind": "inf_max_closure_blocks"},
+                  "condition_kind": "inf_max_closure_blocks",
+                  "passive_rotation": (
+                      "spin hinge angle relative to home (the U-joints' closed form), wrapped "
+                      "to (-pi, pi]" if self.ix.spin >= 0 else
+                      "0 by assumption (no spin of the piston relative to the cylinder)"),
+                  "drive": None if p.drive is None else {
+                      "screw_lead": p.drive.screw_lead, "gear_ratio": p.drive.gear_ratio,
+                      "rotor_inertia": p.drive.rotor_inertia,
+                      "screw_inertia": p.drive.screw_inertia}},
         )
 
     def _run_chunk(self, motion: Motion, qpos: np.ndarray) -> dict[str, np.ndarray]:
@@ -442,14 +499,20 @@ class InverseDriver:
             v_x = vb[:, None, 3:] + cross(vb[:, None, :3], r)
             rhs = rhs - cross(wl - vplat[:, None, :3], v_x)
         qacc[:, ix.leg_dofs] = (Cinv @ rhs[..., None])[..., 0]
+        if ix.drive:
+            self._drive_states(qpos, qvel, qacc)
 
         F, cfrc = self._inverse_pass(qpos, qvel, qacc, cdof)
 
         # Solve [G J^T][tau; lam] = F by blocks. Leg rows: C^T lam + e_slide tau = F_leg,
-        # so lam_i = u_i - tau_i w_i (about x_i).
+        # so lam_i = u_i - tau_i w_i (about x_i). With the drive train tau is the nut
+        # multiplier (axial force of the nut on the piston) and acts through the tendon row
+        # [slide 1, spin p/2pi] on the leg dofs (see _drive_outputs).
         CinvT = np.swapaxes(Cinv, -1, -2)
         u = (CinvT @ F[:, ix.leg_dofs][..., None])[..., 0]  # (n, 6, nr)
         w = CinvT[..., ix.slide]  # (n, 6, nr)
+        if ix.drive and ix.spin >= 0:
+            w = w + (self.params.drive.screw_lead / (2 * np.pi)) * CinvT[..., ix.spin]
 
         def about_c(wr: np.ndarray) -> np.ndarray:
             """Wrenches about x_i ([m; f], ups: f) -> about c ([m + r x f; f])."""
@@ -493,8 +556,11 @@ class InverseDriver:
             extras["closure_rotation_residual"] = np.abs(
                 pos["res"].reshape(n, 6, nr)[..., 3:]).max(axis=(1, 2))
         spin = (qvel[:, ix.leg_dofs[:, ix.spin]] if ix.spin >= 0 else np.zeros((n, 6)))
+        phi = (wrap_angle(qpos[:, ix.leg_qpos[:, ix.spin]]) if ix.spin >= 0
+               else np.zeros((n, 6)))
         return dict(
-            actuator_force=tau, leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
+            actuator_force=tau, passive_rotation=phi,
+            **self._drive_outputs(F, tau, qvel), leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
             leg_rate=qvel[:, ix.leg_dofs[:, ix.slide]], drive_torque=drive,
             top_joint_force=to_base(top_f), top_joint_moment=to_base(top_m),
             base_joint_force=to_base(base_f), base_joint_moment=to_base(base_m),
@@ -521,6 +587,11 @@ def inverse(params: PlatformParams, motion: Motion, variant: str = DEFAULT_VARIA
     (N, 6, 3) N m (base on cylinder about b_i), all in base coordinates; leg_length (N, 6) m
     between the joint centres and leg_rate (N, 6) m/s (positive extending);
     passive_rotation_rate (N, 6) rad/s (spin hinge rate; zero for ``ups``, which has none);
+    passive_rotation (N, 6) rad (spin hinge angle relative to home, wrapped to (-pi, pi];
+    zero for ``ups``), with or without a drive train. With a drive train
+    (``params.drive``, docs/drivetrain-notes.md): actuator_force is the axial force of the
+    nut on the piston (N), motor_torque (N, 6) N m (lossless, stator on rotor about +s) and
+    motor_speed (N, 6) rad/s (rotor relative to the cylinder); without one both are None.
     closure_residual (N,) m; condition (N,) dimensionless: the largest infinity-norm
     condition number among the per-leg closure blocks and the 6x6 actuator system (module
     docstring), ``meta["condition_kind"] == "inf_max_closure_blocks"``. ``extras`` holds the

@@ -41,6 +41,21 @@ Actuators: motors (gear 1, no force or control limit) ``leg1``..``leg6`` on the 
 (positive force pushes the platform away from the base), ``elevation_drive`` and
 ``azimuth_drive`` on the mount hinges (none for a fixed mount).
 
+Screw drive train (only with ``params.drive``; docs/drivetrain-notes.md section 7): per leg
+two more children of the cylinder, ``rotor{i}`` and ``screw{i}``, each with a hinge of the
+same name about the leg axis (qpos: theta_m and theta_s relative to the cylinder, rad, zero
+at home), axial inertia J_R resp. J_S and normal inertia J/2 (MuJoCo requires A + B >= C;
+the same amount is taken off the cylinder's normal inertia, which changes nothing
+physically: a normal inertia contributes ``I_n wdot_perp`` whatever the spin, the same on
+the cylinder as on a body spinning about s). They are massless stand-ins
+(:data:`MASSLESS_MASS`) centred on the axis: their masses stay in the cylinder. The joint
+equality ``gear{i}`` holds theta_m = N theta_s; the fixed tendon ``screw_relation{i}`` =
+``q_slide - (p / 2 pi) theta_s + (p / 2 pi) phi`` (phi: the ``spin{i}`` hinge, ``upu``
+only) is held at its home length l_0 by the tendon equality ``nut{i}``:
+``l - l_0 = (p / 2 pi)(theta_s - phi)``. The motor ``leg{i}`` then acts on the rotor hinge
+(torque of the stator on the rotor about +s, N m) and the slide is passive. These
+equalities follow the six closures (their efc rows come after the closure rows).
+
 Massless bodies: MuJoCo rejects moving bodies with zero mass. The mount bodies (no mass in
 the parameter file) and a zero-mass yoke (Tsai's set) get :data:`MASSLESS_MASS` kg and an
 isotropic :data:`MASSLESS_INERTIA` kg m^2; tests/test_driver_inverse.py shows that their
@@ -172,6 +187,9 @@ def build(params: PlatformParams, variant: str = names.DEFAULT_VARIANT) -> mujoc
     for i in range(6):
         piston = _add_leg(base, params, variant, geo, i, scale)
         _add_closure(spec, plat, piston, params, variant, geo, i, scale)
+    if params.drive is not None:
+        for i in range(6):
+            _add_drive_train(spec, params, variant, i)
     _add_actuators(spec, params)
     return spec
 
@@ -246,8 +264,8 @@ def _add_leg(base: mujoco.MjsBody, params: PlatformParams, variant: str,
     c = base.add_body(name=names.cylinder(i), pos=_floats(params.base_joints[i]), quat=_quat(Rc))
     c.add_joint(name=names.base_u(i, "a"), type=_HINGE, axis=_floats(loc @ geo["h1"][i]))
     c.add_joint(name=names.base_u(i, "b"), type=_HINGE, axis=_floats(loc @ geo["g2"][i]))
-    _set_inertial(c, cyl.mass, [0, 0, cyl.com_offset],
-                  np.diag([cyl.inertia_normal, cyl.inertia_normal, cyl.inertia_axial]))
+    i_n = cyl.inertia_normal - _drive_normal_inertia(params)
+    _set_inertial(c, cyl.mass, [0, 0, cyl.com_offset], np.diag([i_n, i_n, cyl.inertia_axial]))
     _visual(c, "cylinder", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[r_leg, 0, 0],
             fromto=[0, 0, 0, 0, 0, 0.55 * l0])
     p = c.add_body(name=names.piston(i), pos=[0.0, 0.0, l0])
@@ -258,7 +276,62 @@ def _add_leg(base: mujoco.MjsBody, params: PlatformParams, variant: str,
                   np.diag([pis.inertia_normal, pis.inertia_normal, pis.inertia_axial]))
     _visual(p, "piston", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.6 * r_leg, 0, 0],
             fromto=[0, 0, -0.6 * l0, 0, 0, 0])
+    if params.drive is not None:
+        # Rotor and screw groups: massless stand-ins on the axis, spinning about it.
+        for name, inertia in ((names.rotor(i), params.drive.rotor_inertia),
+                              (names.screw(i), params.drive.screw_inertia)):
+            b = c.add_body(name=name, pos=[0.0, 0.0, float(cyl.com_offset)])
+            b.add_joint(name=name, type=_HINGE, axis=[0, 0, 1])
+            j = max(float(inertia), MASSLESS_INERTIA)  # MuJoCo: no zero inertia
+            _set_inertial(b, MASSLESS_MASS, np.zeros(3), np.diag([j / 2, j / 2, j]))
     return p
+
+
+def _drive_normal_inertia(params: PlatformParams) -> float:
+    """Normal inertia (kg m^2) moved from the cylinder to the rotor and screw stand-ins.
+
+    Raises
+    ------
+    ModelError
+        If the cylinder's remaining inertia would violate MuJoCo's A + B >= C.
+    """
+    dp = params.drive
+    if dp is None:
+        return 0.0
+    moved = 0.5 * (max(dp.rotor_inertia, MASSLESS_INERTIA)
+                   + max(dp.screw_inertia, MASSLESS_INERTIA))
+    cyl = params.cylinder
+    if 2 * (cyl.inertia_normal - moved) < cyl.inertia_axial:
+        raise ModelError(
+            f"{params.name}: cylinder.inertia_normal {cyl.inertia_normal:.6g} kg m^2 is too "
+            f"small for the drive train: the MuJoCo model moves (rotor_inertia + "
+            f"screw_inertia) / 2 = {moved:.6g} kg m^2 of it to the rotor and screw bodies "
+            f"and needs 2 (inertia_normal - that) >= cylinder.inertia_axial "
+            f"{cyl.inertia_axial:.6g} kg m^2")
+    return moved
+
+
+def _add_drive_train(spec: mujoco.MjSpec, params: PlatformParams, variant: str,
+                     i: int) -> None:
+    """Gear (joint equality) and screw relation (fixed tendon + tendon equality) of leg i."""
+    dp = params.drive
+    k = dp.screw_lead / (2 * np.pi)  # m per rad of screw
+    g = spec.add_equality(name=names.gear(i), type=mujoco.mjtEq.mjEQ_JOINT,
+                          objtype=mujoco.mjtObj.mjOBJ_JOINT,
+                          name1=names.rotor(i), name2=names.screw(i))
+    # theta_m - theta_m0 = polycoef(theta_s - theta_s0), polycoef = (0, N, 0, 0, 0).
+    g.data = [0.0, float(dp.gear_ratio)] + [0.0] * 10
+    tendon = spec.add_tendon(name=names.screw_tendon(i))
+    tendon.wrap_joint(names.slide(i), 1.0)
+    tendon.wrap_joint(names.screw(i), -float(k))
+    if variant == "upu":
+        tendon.wrap_joint(names.spin(i), float(k))
+    e = spec.add_equality(name=names.nut(i), type=mujoco.mjtEq.mjEQ_TENDON,
+                          objtype=mujoco.mjtObj.mjOBJ_TENDON, name1=names.screw_tendon(i))
+    e.data = [0.0] * 12  # length - home length = 0
+    for eq in (g, e):
+        eq.solref = list(CLOSURE_SOLREF)
+        eq.solimp = list(CLOSURE_SOLIMP)
 
 
 def _add_closure(spec: mujoco.MjSpec, plat: mujoco.MjsBody, piston: mujoco.MjsBody,
@@ -305,9 +378,11 @@ def _add_closure(spec: mujoco.MjSpec, plat: mujoco.MjsBody, piston: mujoco.MjsBo
 
 
 def _add_actuators(spec: mujoco.MjSpec, params: PlatformParams) -> None:
-    """Motors on the six slides and, for an elevation mount, on the two mount hinges."""
+    """Motors on the six slides (with a drive train: the rotor hinges) and, for an elevation
+    mount, on the two mount hinges."""
+    leg_joint = names.slide if params.drive is None else names.rotor
     for i in range(6):
-        _motor(spec, names.leg_actuator(i), names.slide(i))
+        _motor(spec, names.leg_actuator(i), leg_joint(i))
     if not params.fixed_mount:
         for name, joint in zip(names.DRIVE_ACTUATORS, names.MOUNT_JOINTS, strict=True):
             _motor(spec, name, joint)

@@ -68,8 +68,37 @@ def closure(leg: int) -> str:
 
 
 def leg_actuator(leg: int) -> str:
-    """Motor on the slide of leg ``leg`` (0-based)."""
+    """Motor of leg ``leg`` (0-based): on the slide (prismatic legs) or, with a drive
+    train, on the rotor hinge (:func:`rotor`)."""
     return f"leg{leg + 1}"
+
+
+# Screw drive train (docs/drivetrain-notes.md section 7; only with a ``[drive]`` table).
+def rotor(leg: int) -> str:
+    """Rotor group body (motor rotor + gear input) and its hinge about the leg axis, on the
+    cylinder (hinge angle: the motor angle theta_m, rad)."""
+    return f"rotor{leg + 1}"
+
+
+def screw(leg: int) -> str:
+    """Screw group body (gear output + screw) and its hinge about the leg axis, on the
+    cylinder (hinge angle: theta_s, rad)."""
+    return f"screw{leg + 1}"
+
+
+def gear(leg: int) -> str:
+    """Joint equality of the gearbox: theta_m = N theta_s."""
+    return f"gear{leg + 1}"
+
+
+def screw_tendon(leg: int) -> str:
+    """Fixed tendon of the screw relation: q_slide - (p / 2 pi) theta_s + (p / 2 pi) phi."""
+    return f"screw_relation{leg + 1}"
+
+
+def nut(leg: int) -> str:
+    """Tendon equality holding :func:`screw_tendon` at its home length (the nut)."""
+    return f"nut{leg + 1}"
 
 
 #: Motors of the six slides, in actuator order.
