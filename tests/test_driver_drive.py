@@ -222,3 +222,31 @@ def test_cylinder_too_thin_for_the_drive_train():
                                           rotor_inertia=0.6, screw_inertia=0.6))
     with pytest.raises(mjcf.ModelError, match="inertia_normal"):
         mjcf.compile_model(big, "upu")
+
+
+def test_forward_with_drive_train():
+    """Forward simulation with PD on the motor angle and the exact feed-forward motor torque
+    tracks the motion and reproduces the analytic drive-train outputs within the suite's
+    forward tolerance (1e-3 of peak; measured 7e-4 at the first sample, the start-up of the
+    soft gear and nut rows, ~5e-7 after 50 ms, at 0.5 ms steps). The gains come from the
+    closed chain's effective inertia at the motor, which is the rotor's plus the screw's
+    reflected through the gear plus the leg's effective mass reflected through the screw and
+    gear, J_R + J_S / N^2 + m_leg (p / 2 pi N)^2, up to the screw's coupling to the passive
+    rotation (relative size ~p / (2 pi x 1 m) ~ 1e-3; asserted at 1e-2)."""
+    m = default_motion(NSRT, elevation=np.radians(45.0), duration=0.5)
+    a = analytic.inverse_dynamics(NSRT, m, "exact")
+    r = driver.simulate(NSRT, m, "upu", timestep=5e-4)
+    assert r.position_error.max() < 1e-5 and r.orientation_error.max() < 1e-5
+    for f in ("actuator_force", "motor_torque", "motor_speed", "top_joint_force"):
+        ref = getattr(a, f)
+        assert np.abs(getattr(r, f) - ref).max() < 1e-3 * np.abs(ref).max(), f
+    assert np.abs(r.passive_rotation - a.passive_rotation).max() < 1e-3 * np.abs(
+        a.passive_rotation).max()
+    dp = NSRT.drive
+    pris = driver.simulate(without_drive(NSRT), m.select(slice(0, 3)), "upu")
+    for i in range(6):
+        name = names.leg_actuator(i)
+        want = (dp.rotor_inertia + dp.screw_inertia / dp.gear_ratio**2
+                + pris.meta["effective_inertia"][name]
+                * (dp.screw_lead / (2 * np.pi * dp.gear_ratio)) ** 2)
+        assert r.meta["effective_inertia"][name] == pytest.approx(want, rel=1e-2)

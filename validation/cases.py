@@ -102,6 +102,9 @@ class MotionSpec:
                                    refine_corners=self.refine_corners)
 
 
+_DRIVE_LABEL = {"ignored": "", "table": " (drive train)", "pitch": " (screw pitch only)"}
+
+
 @dataclass(frozen=True)
 class Run:
     """One engine run: engine, variant, whether the base motion is held (gravity only) and
@@ -111,6 +114,8 @@ class Run:
     ----------
     engine, variant : str
     hold_base : bool, zero base rates and accelerations (gravity-only model)
+    drive : how the set's ``[drive]`` table is treated (:data:`validation.engines.DRIVE_MODES`):
+        "ignored" (prismatic legs, the default), "table", "pitch" (zero rotor/screw inertia)
     options : tuple of (name, value), keyword arguments for the engine (e.g.
         ``(("timestep", 5e-4),)`` for the forward simulation); hashable, so runs with
         different options are cached apart
@@ -120,6 +125,7 @@ class Run:
     variant: str
     hold_base: bool = False
     options: tuple[tuple[str, object], ...] = ()
+    drive: str = "ignored"
 
     @property
     def label(self) -> str:
@@ -128,12 +134,13 @@ class Run:
         opts = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
                          for k, v in self.options)
         return (f"{self.engine} {self.variant}" + (" (base held)" if self.hold_base else "")
-                + (f" ({opts})" if opts else ""))
+                + _DRIVE_LABEL[self.drive] + (f" ({opts})" if opts else ""))
 
     @property
     def slug(self) -> str:
         """File-safe label."""
-        return f"{self.engine}-{self.variant}" + ("-held" if self.hold_base else "")
+        return (f"{self.engine}-{self.variant}" + ("-held" if self.hold_base else "")
+                + ("" if self.drive == "ignored" else f"-{self.drive}"))
 
 
 @dataclass(frozen=True)
@@ -152,6 +159,7 @@ class Case:
     reason : str, why these tolerances
     effect : str, the effect's name (kind "effect")
     quick : bool, part of ``validate --quick``
+    effect_fields : tuple of str, the fields an effect case reports (kind "effect")
     """
 
     name: str
@@ -165,6 +173,7 @@ class Case:
     reason: str = ""
     effect: str = ""
     quick: bool = False
+    effect_fields: tuple[str, ...] = ("actuator_force",)
 
     @property
     def slug(self) -> str:
@@ -254,6 +263,9 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
                         Run("analytic", "exact"), Run("mujoco-forward", "upu"),
                         _forward_fields(True), _BOUNDS, REASON_FORWARD + REASON_SLEW_GRID))
 
+    if params.drive is not None:
+        out += _drive_cases(path, params, quick_only)
+
     effects = [("passive-rotation", "simplified", "complete"),
                ("cylinder-spin", "complete", "exact")]
     for eff, ref, test in effects:
@@ -264,6 +276,74 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
             out.append(Case(f"{tag}/effect-moving-base/{sl.label}", path, sl, "effect",
                             Run("analytic", "exact", hold_base=True), Run("analytic", "exact"),
                             effect="moving-base", quick=quick))
+    return [c for c in out if c.quick] if quick_only else out
+
+
+def _drive_fields(variant: str, elevation: bool, tol: float) -> tuple[tuple[str, float], ...]:
+    """Drive-train outputs and every joint reaction (the screw torque and the rotors'
+    gyroscopic moments reach them)."""
+    f = [("actuator_force", tol), ("motor_torque", tol), ("motor_speed", tol),
+         ("passive_rotation", tol)]
+    if elevation:
+        f += [("elevation_torque", tol), ("azimuth_torque", tol)]
+    f.append(("top_joint_force", tol))
+    if variant == "upu":
+        f.append(("top_joint_moment", tol))
+    f += [("base_joint_force", tol), ("base_joint_moment", tol)]
+    return tuple(f)
+
+
+#: Forward-simulation timestep (s) of the drive-train cases: the motor servo's start-up
+#: transient at 1 ms is 1.3e-3 of the peak nut force in the first sample (the soft gear and
+#: nut rows settling to their deflection under ~3 kN), 7e-4 at 0.5 ms.
+DRIVE_FORWARD_TIMESTEP = 5e-4
+REASON_DRIVE = ("screw drive train in both engines: virtual work with the actuation "
+                "Jacobian (analytic) vs rotor/screw hinges, gear and nut equalities (MuJoCo); "
+                "only round-off may differ")
+
+
+def _drive_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case]:
+    """Drive-train cases (a set with a ``[drive]`` table): inverse agreement on the default
+    motion, the static elevation grid and the full slew; forward on the short default
+    motion; effects drive train - prismatic and screw pitch."""
+    tag = params.name
+    el = motions.has_elevation(params)
+    e_def = None if not el else float(np.degrees(params.default_motion.elevation))
+    default = MotionSpec("default", e_def)
+    specs = [(default, True)]
+    if el:
+        lo = float(np.degrees(params.mount.elevation_min))
+        hi = float(np.degrees(params.mount.elevation_max))
+        grid = tuple(float(x) for x in np.arange(np.ceil(lo / 5) * 5, hi + 1e-9, 5.0))
+        specs += [(MotionSpec("static-elevations", elevations_deg=grid), False),
+                  (MotionSpec("slew", lo, end_deg=hi), False)]
+    out: list[Case] = []
+    for a_var, m_var in _PAIRS:
+        for spec, quick in specs:
+            out.append(Case(f"{tag}/inverse-{m_var}-drive/{spec.label}", path, spec,
+                            "agreement", Run("analytic", a_var, drive="table"),
+                            Run("mujoco-inverse", m_var, drive="table"),
+                            _drive_fields(m_var, el, TOL_INVERSE), reason=REASON_DRIVE,
+                            quick=quick and m_var == "upu"))
+    fwd = MotionSpec("default", e_def, duration=min(2.0, params.default_motion.duration))
+    fwd_fields = (("actuator_force", TOL_FORWARD), ("motor_torque", TOL_FORWARD),
+                  ("motor_speed", TOL_FORWARD), ("passive_rotation", TOL_FORWARD),
+                  ("top_joint_force", TOL_FORWARD))
+    h = DRIVE_FORWARD_TIMESTEP
+    out.append(Case(f"{tag}/forward-upu-drive/{fwd.label}", path, fwd, "forward",
+                    Run("analytic", "exact", drive="table"),
+                    Run("mujoco-forward", "upu", options=(("timestep", h),), drive="table"),
+                    fwd_fields, _BOUNDS,
+                    REASON_FORWARD + f"; PD on the motor angle with the exact feed-forward "
+                    f"motor torque, timestep {h * 1e3:g} ms (the start-up transient of the soft "
+                    "gear and nut rows scales with timestep^2)"))
+    out.append(Case(f"{tag}/effect-drive-train/{default.label}", path, default, "effect",
+                    Run("analytic", "exact"), Run("analytic", "exact", drive="table"),
+                    effect="drive-train", quick=True,
+                    effect_fields=("actuator_force", "motor_torque")))
+    out.append(Case(f"{tag}/effect-screw-pitch/{default.label}", path, default, "effect",
+                    Run("analytic", "exact"), Run("analytic", "exact", drive="pitch"),
+                    effect="screw-pitch", quick=True))
     return [c for c in out if c.quick] if quick_only else out
 
 

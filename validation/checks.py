@@ -12,7 +12,7 @@ Only ``fail`` and ``error`` make a validation run fail.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -91,23 +91,41 @@ def bound_check(case: str, result: Result, name: str, tolerance: float, unit: st
     return Check(case, name, "max|value|", v, tolerance, unit, judge(v, tolerance), reason)
 
 
-def effect_checks(case: str, reference: Result, test: Result, effect: str,
-                  ref_label: str, test_label: str) -> list[Check]:
-    """Info lines: per actuator max |test - ref| (N) and in % of that actuator's peak force.
+def prismatic_motor_torque(prismatic: Result, drive: dict) -> np.ndarray:
+    """Motor torque (N, 6) N m that ideal prismatic legs ask of a lossless screw drive:
+    ``p F / (2 pi N)`` (docs/drivetrain-notes.md section 5, static limit), from the
+    prismatic force F and the lead p (m) and gear ratio N of ``drive`` (a result's
+    ``meta["drive"]``)."""
+    return (drive["screw_lead_m"] * prismatic.actuator_force
+            / (2.0 * np.pi * drive["gear_ratio"]))
 
-    The percentage is relative to the peak |force| of that actuator in the reference.
+
+def effect_checks(case: str, reference: Result, test: Result, effect: str,
+                  ref_label: str, test_label: str,
+                  field: str = "actuator_force") -> list[Check]:
+    """Info lines: per actuator max |test - ref| of ``field`` (its unit) and in % of that
+    actuator's peak in the reference.
+
+    ``motor_torque`` against a prismatic reference (which has none) compares with the
+    prismatic legs' :func:`prismatic_motor_torque`, from the test's drive table.
     """
-    d = compare_field(reference, test, "actuator_force", ref_label=ref_label,
-                      test_label=test_label)
+    if (field == "motor_torque" and reference.motor_torque is None
+            and test.motor_torque is not None and test.meta.get("drive")):
+        reference = replace(reference, motor_torque=prismatic_motor_torque(
+            reference, test.meta["drive"]))
+        ref_label = f"{ref_label} (p F / 2 pi N)"
+    d = compare_field(reference, test, field, ref_label=ref_label, test_label=test_label)
+    unit = d.unit
+    label = "" if field == "actuator_force" else f" {field}"
     if not d.available:
-        return [Check(case, effect, "max|diff|", None, None, "N", NA, d.reason)]
+        return [Check(case, f"{effect}{label}", "max|diff|", None, None, unit, NA, d.reason)]
     out = []
     for i in range(6):
         mx, pk = float(d.per_leg_max_abs[i]), float(d.per_leg_peak[i])
         pct = 100.0 * mx / pk if pk > 0 else float("nan")
-        out.append(Check(case, f"actuator {i + 1}", "max|diff|", mx, None, "N", INFO,
+        out.append(Check(case, f"actuator {i + 1}{label}", "max|diff|", mx, None, unit, INFO,
                          f"{effect}: {test_label} minus {ref_label}",
-                         {"percent_of_peak": pct, "peak_N": pk}))
+                         {"percent_of_peak": pct, f"peak_{unit.replace(' ', '_')}": pk}))
     return out
 
 

@@ -16,6 +16,11 @@ from nsrt_sim.results import FIELD_UNITS, Result
 SUBFIELDS = {"elevation_torque": ("drive_torque", 0), "azimuth_torque": ("drive_torque", 1)}
 
 
+#: Floor (rad) of the passive rotation's relative-error denominator: the angle is ~0 on
+#: motions near home (static elevation grid), so its error is judged against 1 rad there.
+PASSIVE_ROTATION_SCALE = 1.0
+
+
 class CompareError(ValueError):
     """Two results cannot be compared (different samples, unknown field)."""
 
@@ -94,9 +99,13 @@ def reference_scale(reference: Result, name: str) -> float | None:
 
     Joint moments: :func:`moment_scale`. Drive torques: the peak of either drive torque (the
     azimuth torque is zero by physics at rest, gravity being parallel to the azimuth axis).
+    Passive rotation: :data:`PASSIVE_ROTATION_SCALE`.
     """
     if name.endswith("_joint_moment"):
         return moment_scale(reference, name)
+    if name == "passive_rotation":
+        # zero by physics at home and at rest on the static grid: judged against 1 rad
+        return PASSIVE_ROTATION_SCALE
     if name in SUBFIELDS and SUBFIELDS[name][0] == "drive_torque":
         if reference.drive_torque is None:  # fixed mount: no drives, nothing to scale
             return None

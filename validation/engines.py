@@ -18,6 +18,7 @@ from __future__ import annotations
 import importlib
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -93,8 +94,35 @@ def engine_function(engine: str) -> EngineFn:
     return getattr(mod, name)
 
 
+#: How a run treats the parameter set's ``[drive]`` table (docs/drivetrain-notes.md):
+#: "ignored" (ideal prismatic legs, :func:`nsrt_sim.params.without_drive`), "table" (the
+#: screw drive train as given), "pitch" (the table's lead and gear ratio with zero rotor and
+#: screw inertia: the screw pitch alone).
+DRIVE_MODES = ("ignored", "table", "pitch")
+
+
+def drive_params(params: PlatformParams, drive: str) -> PlatformParams:
+    """``params`` with its drive table treated as ``drive`` (:data:`DRIVE_MODES`).
+
+    Raises
+    ------
+    EngineError
+        Unknown mode, or "table"/"pitch" for a set without a ``[drive]`` table.
+    """
+    if drive not in DRIVE_MODES:
+        raise EngineError(f"unknown drive mode {drive!r} (known: {', '.join(DRIVE_MODES)})")
+    if drive == "ignored":
+        return without_drive(params)
+    if params.drive is None:
+        raise EngineError(f"drive mode {drive!r}: {params.name} has no [drive] table")
+    if drive == "pitch":
+        return replace(params, drive=replace(params.drive, rotor_inertia=0.0,
+                                             screw_inertia=0.0))
+    return params
+
+
 def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion,
-        **options: Any) -> Result:
+        drive: str = "ignored", **options: Any) -> Result:
     """Run one engine on one motion; the result's meta gains engine, variant and wall time.
 
     Parameters
@@ -103,6 +131,9 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     variant : str or None (engine default)
     params : PlatformParams
     motion : Motion
+    drive : how the set's ``[drive]`` table is treated (:data:`DRIVE_MODES`); default
+        "ignored": ideal prismatic legs, explicitly, so that the prismatic cases run on a set
+        with a drive table
     **options : passed to the engine (e.g. forward-simulation settings)
 
     Returns
@@ -111,15 +142,13 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     """
     v = check_variant(engine, variant)
     fn = engine_function(engine)
-    # The MuJoCo engine does not model the screw drive train yet: every engine runs the
-    # prismatic legs, so the comparisons stay like for like (docs/drivetrain-notes.md).
-    params = without_drive(params)
+    params = drive_params(params, drive)
     t0 = time.perf_counter()
     res = fn(params, motion, variant=v, **options)
     dt = time.perf_counter() - t0
     if not isinstance(res, Result):
         raise TypeError(f"engine {engine} returned {type(res).__name__}, not a Result")
-    return res.with_meta(engine=engine, variant=v, wall_time_s=dt)
+    return res.with_meta(engine=engine, variant=v, wall_time_s=dt, drive_mode=drive)
 
 
 def write_mjcf(params: PlatformParams, variant: str, path: str | Path) -> Path:

@@ -71,7 +71,7 @@ class _Runner:
                 m = motions.hold_base(m)
             try:
                 r = engines.run(run.engine, run.variant, self.load(case.params), m,
-                                **dict(run.options))
+                                drive=run.drive, **dict(run.options))
                 self.engine_time[run.engine] = (self.engine_time.get(run.engine, 0.0)
                                                 + r.meta["wall_time_s"])
                 self.results[key] = r
@@ -93,7 +93,8 @@ def evaluate(case: Case, reference: Result, test: Result,
     """The checks of one case, from its two results (and its motion, for forward cases)."""
     rl, tl = case.reference.label, case.test.label
     if case.kind == "effect":
-        return ck.effect_checks(case.name, reference, test, case.effect, rl, tl)
+        return [c for f in case.effect_fields
+                for c in ck.effect_checks(case.name, reference, test, case.effect, rl, tl, f)]
     out = ck.compare_checks(case.name, reference, test, dict(case.fields), case.reason, rl, tl)
     for name, tol, unit in case.bounds:
         out.append(ck.bound_check(case.name, test, name, tol, unit, case.reason

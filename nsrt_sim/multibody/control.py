@@ -116,12 +116,23 @@ def step_times(t: np.ndarray, nsub: np.ndarray,
 
 
 def references(motion: Motion, inv: Result, fixed: bool, t_pos: np.ndarray,
-                t_vel: np.ndarray, t_ff: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Position and velocity setpoints and feed-forward (K, na) at their own times (K,)."""
+                t_vel: np.ndarray, t_ff: np.ndarray,
+                rotor_qpos: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position and velocity setpoints and feed-forward (K, na) at their own times (K,).
+
+    Legs: leg length (m), rate and force; with a drive train (``rotor_qpos``: the rotor
+    hinges' qpos addresses in ``inv.extras["qpos"]``) the motor angle (rad), motor speed and
+    the exact feed-forward motor torque (N m) instead.
+    """
     t = motion.t
-    pos = hermite(t, inv.leg_length, inv.leg_rate, t_pos)[0]
-    vel = hermite(t, inv.leg_length, inv.leg_rate, t_vel)[1]
-    ff = spline(t, inv.actuator_force, t_ff)
+    if rotor_qpos is None:
+        value, rate, force = inv.leg_length, inv.leg_rate, inv.actuator_force
+    else:
+        value, rate, force = inv.extras["qpos"][:, rotor_qpos], inv.motor_speed, inv.motor_torque
+    pos = hermite(t, value, rate, t_pos)[0]
+    vel = hermite(t, value, rate, t_vel)[1]
+    ff = spline(t, force, t_ff)
     if not fixed:
         ang = np.stack([motion.elevation, motion.azimuth], -1)
         rate = np.stack([motion.elevation_rate, motion.azimuth_rate], -1)

@@ -248,9 +248,10 @@ def simulate(
     first, h, tau = step_times(t, nsub, timestep)
     nstep = int(first[-1])
     # (Up to 1.5 steps beyond the last sample the interpolants extrapolate.)
+    rotor = ix.rotor_qpos if ix.drive else None  # drive train: PD on the motor angle
     ctrl = ctrl_table(m, *references(motion, inv, fixed, tau + pos_at * h, tau + vel_at * h,
-                                     tau + ff_at * h))
-    ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t))
+                                     tau + ff_at * h, rotor))
+    ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t, rotor))
 
     rec = Recorder(m, ix, closure_rows, n)
     d.ctrl[:] = ctrl_sample[0]
@@ -284,16 +285,24 @@ def simulate(
         "timing_s": {"feedforward": t_ff - t_start, "setup": t_setup_end - t_ff,
                      "rollout": t_roll, "record": clock() - t_setup_end - t_roll},
     }
+    legs = o["actuator"][:, :na]
+    drv = {"motor_torque": None, "motor_speed": None}
+    ff_extra = {}
+    if ix.drive:  # the leg actuators are the motors; the leg force is the nut's
+        drv = {"motor_torque": legs, "motor_speed": o["motor_speed"]}
+        legs = o["nut"]
+        ff_extra = {"feedforward_motor_torque": inv.motor_torque}
     return Result(
-        t=np.array(t), actuator_force=o["actuator"][:, :na], leg_length=o["leg_length"],
+        t=np.array(t), actuator_force=legs, **drv, leg_length=o["leg_length"],
         leg_rate=o["leg_rate"], drive_torque=drive, top_joint_force=o["top_f"],
         top_joint_moment=o["top_m"], base_joint_force=o["base_f"],
         base_joint_moment=o["base_m"], passive_rotation_rate=o["spin"],
+        passive_rotation=o["phi"],
         closure_residual=o["residual"], condition=None, position_error=pos_err,
         orientation_error=ori_err,
         leg_length_error=o["leg_length"] - inv.leg_length,
         extras={"feedforward_force": inv.actuator_force, "platform_position": o["position"],
-                "platform_rotation": o["rotation"],
+                "platform_rotation": o["rotation"], **ff_extra,
                 **({} if fixed else {"mount_error": o["mount"] - mount_ref})},
         meta=meta,
     )

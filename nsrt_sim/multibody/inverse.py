@@ -424,9 +424,9 @@ class InverseDriver:
                       "to (-pi, pi]" if self.ix.spin >= 0 else
                       "0 by assumption (no spin of the piston relative to the cylinder)"),
                   "drive": None if p.drive is None else {
-                      "screw_lead": p.drive.screw_lead, "gear_ratio": p.drive.gear_ratio,
-                      "rotor_inertia": p.drive.rotor_inertia,
-                      "screw_inertia": p.drive.screw_inertia}},
+                      "screw_lead_m": p.drive.screw_lead, "gear_ratio": p.drive.gear_ratio,
+                      "rotor_inertia_kg_m2": p.drive.rotor_inertia,
+                      "screw_inertia_kg_m2": p.drive.screw_inertia}},
         )
 
     def _run_chunk(self, motion: Motion, qpos: np.ndarray) -> dict[str, np.ndarray]:
