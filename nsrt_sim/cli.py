@@ -56,6 +56,13 @@ def _add_params(p: argparse.ArgumentParser) -> None:
                    help="parameter file (TOML) or shipped set name (default: models/nsrt.toml)")
 
 
+def _add_drive(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--drive", default="ignored", choices=("ignored", "table", "pitch"),
+                   help="the parameter file's [drive] table: ignored (ideal prismatic legs), "
+                        "table (screw drive train: motor torque and speed), pitch (lead and "
+                        "gear ratio, zero rotor and screw inertia) (default: %(default)s)")
+
+
 def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
                 choices: tuple[str, ...] = ("default", "static", "slew")) -> None:
     g = p.add_mutually_exclusive_group()
@@ -147,6 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="analytic variant; compared with MuJoCo upu / ups (default: %(default)s)")
     p.add_argument("--no-forward", action="store_true", help="skip the forward simulation")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    _add_drive(p)
 
     p = cmd("simulate", "run one motion through one engine; write the time series as CSV")
     _add_params(p)
@@ -162,6 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "name (default: %(default)s)")
     p.add_argument("-o", "--output", default=None, metavar="FILE",
                    help="CSV file to write instead of a file in --out")
+    _add_drive(p)
 
     p = cmd("model", "write the MuJoCo model (MJCF) of a parameter set")
     _add_params(p)
@@ -270,7 +279,7 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     params = load_params(args.params)
     motion = _motion(params, args)
     ins = inspect_case(params, motion, args.out, analytic_variant=args.variant,
-                       forward=not args.no_forward, plot=not args.no_plots)
+                       forward=not args.no_forward, plot=not args.no_plots, drive=args.drive)
     print(ins.text)
     print(f"files in {args.out}: " + ", ".join(ins.files[:4]) + (", ..." if len(ins.files) > 4
                                                                  else ""))
@@ -285,7 +294,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     variant = engines.check_variant(args.engine, args.variant)
     params = load_params(args.params)
     motion = _motion(params, args)
-    res = engines.run(args.engine, variant, params, motion)
+    res = engines.run(args.engine, variant, params, motion, drive=args.drive)
     # The set's name keeps the files of different parameter sets apart.
     path = (Path(args.output) if args.output
             else Path(args.out) / f"{params.name}-{args.engine}-{variant}.csv")

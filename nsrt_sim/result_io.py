@@ -27,7 +27,8 @@ from .trajectory import Motion
 #: Result array fields in CSV order.
 RESULT_FIELDS = ("actuator_force", "leg_length", "leg_rate", "drive_torque",
                  "top_joint_force", "top_joint_moment", "base_joint_force",
-                 "base_joint_moment", "passive_rotation_rate", "closure_residual",
+                 "base_joint_moment", "passive_rotation_rate", "passive_rotation",
+                 "motor_torque", "motor_speed", "closure_residual",
                  "condition", "position_error", "orientation_error", "leg_length_error")
 
 _AXES = ("x", "y", "z")
@@ -214,7 +215,8 @@ def read_csv(path: str | Path) -> Result:
     shapes = {"actuator_force": (6,), "leg_length": (6,), "leg_rate": (6,),
               "drive_torque": (2,), "top_joint_force": (6, 3), "top_joint_moment": (6, 3),
               "base_joint_force": (6, 3), "base_joint_moment": (6, 3),
-              "passive_rotation_rate": (6,), "closure_residual": (), "condition": (),
+              "passive_rotation_rate": (6,), "passive_rotation": (6,), "motor_torque": (6,),
+              "motor_speed": (6,), "closure_residual": (), "condition": (),
               "position_error": (), "orientation_error": (), "leg_length_error": (6,)}
     side = meta_path(path)
     meta: dict[str, Any] = dict(read_json(side).get("meta", {})) if side.exists() else {}

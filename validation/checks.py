@@ -77,7 +77,9 @@ def compare_checks(case: str, reference: Result, test: Result, fields: dict[str,
         d = compare_field(reference, test, name, ref_label=ref_label, test_label=test_label,
                           scale=scale)
         metric = ("max|diff|/peak" if scale is None else
-                  "max|diff|/(F*L)" if name.endswith("_moment") else "max|diff|/T_peak")
+                  "max|diff|/(F*L)" if name.endswith("_moment") else
+                  "max|diff|/max(peak,1rad)" if name == "passive_rotation" else
+                  "max|diff|/T_peak")
         out.append(relative_check(case, d, tol, reason, metric))
     return out
 

@@ -87,7 +87,8 @@ def _stats(v: np.ndarray | None) -> dict[str, float] | None:
 
 def inspect_case(params: PlatformParams, motion: Motion, out: str | Path | None = None, *,
                  analytic_variant: str = "exact", mujoco_variant: str | None = None,
-                 forward: bool = True, plot: bool = True) -> Inspection:
+                 forward: bool = True, plot: bool = True,
+                 drive: str = "ignored") -> Inspection:
     """Compare joint reactions of the analytic model with MuJoCo closure forces.
 
     Parameters
@@ -98,6 +99,9 @@ def inspect_case(params: PlatformParams, motion: Motion, out: str | Path | None 
     mujoco_variant : MuJoCo model; default the one matching ``analytic_variant``
     forward : also run the forward simulation
     plot : write PNG plots
+    drive : the set's ``[drive]`` table in every run: "ignored" (prismatic legs, default),
+        "table" or "pitch" (:data:`validation.engines.DRIVE_MODES`); with a drive train the
+        CSVs carry motor torque, motor speed and passive rotation
 
     Raises
     ------
@@ -108,10 +112,11 @@ def inspect_case(params: PlatformParams, motion: Motion, out: str | Path | None 
     if mv is None:
         raise engines.EngineError(f"analytic variant {analytic_variant!r} has no MuJoCo "
                                   "counterpart (use exact or exact_ups)")
-    ref = engines.run("analytic", analytic_variant, params, motion)
-    runs = {"mujoco-inverse": engines.run("mujoco-inverse", mv, params, motion)}
+    ref = engines.run("analytic", analytic_variant, params, motion, drive=drive)
+    runs = {"mujoco-inverse": engines.run("mujoco-inverse", mv, params, motion, drive=drive)}
     if forward:
-        runs["mujoco-forward"] = engines.run("mujoco-forward", mv, params, motion)
+        runs["mujoco-forward"] = engines.run("mujoco-forward", mv, params, motion,
+                                             drive=drive)
     comparisons: dict[str, Any] = {}
     worst = None
     for eng, res in runs.items():

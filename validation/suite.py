@@ -140,6 +140,12 @@ def _write_case_files(case: Case, motion: Motion, reference: Result, test: Resul
             pdir / f"{case.slug}__forces.png", x,
             [(case.reference.label, reference.actuator_force),
              (case.test.label, test.actuator_force)], title, xlabel=xl).relative_to(out)))
+        if reference.motor_torque is not None and test.motor_torque is not None:
+            files.append(str(plots.actuator_series(
+                pdir / f"{case.slug}__motor_torque.png", x,
+                [(case.reference.label, reference.motor_torque),
+                 (case.test.label, test.motor_torque)], title, xlabel=xl,
+                ylabel="motor torque (N m)").relative_to(out)))
         diff = test.actuator_force - reference.actuator_force
         files.append(str(plots.actuator_differences(
             pdir / f"{case.slug}__difference.png", x, diff, title,

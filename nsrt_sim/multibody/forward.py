@@ -14,6 +14,13 @@ reads the recorded states. Modules: :mod:`.forward_model` (servo model, gains, d
 :mod:`.control` (time grid and control tables), :mod:`.rollout` (stepping and recording);
 this one checks the options and assembles the :class:`~nsrt_sim.results.Result`.
 
+With a drive train (``params.drive``) the leg actuators are the motors on the rotor hinges:
+``torque = kp (theta_m,ref - theta_m) + kv (thetadot_m,ref - thetadot_m) + T_ff`` with the
+exact feed-forward motor torque and the motor angle of the inverse; the gains come from the
+same effective inertia, now at the motor (NSRT: 4.48e-5 kg m^2, J_R + J_S / N^2 + the legs'
+~370 kg through (p / 2 pi N)^2). ``actuator_force`` is then the nut's axial force (the nut
+row's rigid multiplier), ``motor_torque`` the applied motor torque.
+
 Time grid
 ---------
 The motion's samples are the record times. The integration timestep must divide every
@@ -189,7 +196,11 @@ def simulate(
     base_joint_moment (N, 6, 3) N m (base on cylinder, about b_i), all in base coordinates;
     leg_length (N, 6) m and leg_rate (N, 6) m/s of the slides (simulated, between the joint
     centres); condition None (a forward run solves no system: ``meta["condition_kind"]`` is
-    None); passive_rotation_rate (N, 6) rad/s; position_error
+    None); passive_rotation_rate (N, 6) rad/s; passive_rotation (N, 6) rad (spin hinge
+    angle, zero at home; 0 for ``ups``); with a drive train actuator_force is the nut's
+    axial force (N), motor_torque (N, 6) N m the applied motor torque and motor_speed
+    (N, 6) rad/s the rotor's rate (None without one; then kp, kv are N m/rad and
+    N m s/rad for the legs too); position_error
     (N,) m and orientation_error (N,) rad of the platform pose against the motion; leg_length_error
     (N, 6) m (actual - reference); closure_residual (N,) m (largest positional closure violation).
     ``extras``: feedforward_force (N, 6), platform_position (N, 3), platform_rotation (N, 3, 3),

@@ -37,6 +37,13 @@ Method (per sample; MuJoCo calls in two lean passes, linear algebra batched over
    so ``wrench(parent -> body) = cfrc_int (without closures) - closure wrench`` for the
    yoke (top joint: piston on yoke) and the cylinder (base joint: base on cylinder).
 
+Drive train (``params.drive``; docs/drivetrain-notes.md section 7): the rotor and screw
+hinges follow from the leg joints in closed form (the gear and nut equalities are linear
+with constant coefficients), the leg rows become ``C^T lam + (e_slide + (p / 2 pi) e_spin)
+F = F_leg`` with F the nut multiplier (the axial force of the nut on the piston, reported
+as ``actuator_force``), solved by the same blocks, and the rotor and screw rows give the
+motor torque ``T = F_R + (F_S + (p / 2 pi) F) / N``.
+
 All closure quantities are computed about the top joint centre x_i, so ``lam_i`` is the
 wrench (moment about x_i, force) of the platform on the yoke (``ups``: force on the piston).
 
