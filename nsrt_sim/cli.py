@@ -76,6 +76,13 @@ def _add_params(p: argparse.ArgumentParser) -> None:
                    help="parameter file (TOML) or shipped set name (default: models/nsrt.toml)")
 
 
+def _add_drive(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--drive", default="ignored", choices=("ignored", "table", "pitch"),
+                   help="the parameter file's [drive] table: ignored (ideal prismatic legs), "
+                        "table (screw drive train: motor torque and speed), pitch (lead and "
+                        "gear ratio, zero rotor and screw inertia) (default: %(default)s)")
+
+
 def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
                 choices: tuple[str, ...] = ("default", "static", "slew")) -> None:
     g = p.add_mutually_exclusive_group()
@@ -201,6 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="analytic variant; compared with MuJoCo upu / ups (default: %(default)s)")
     p.add_argument("--no-forward", action="store_true", help="skip the forward simulation")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    _add_drive(p)
 
     p = cmd("simulate", "run one motion through one engine; write the time series as CSV")
     _add_params(p)
@@ -217,6 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "name (default: %(default)s)")
     p.add_argument("-o", "--output", default=None, metavar="FILE",
                    help="CSV file to write instead of a file in --out")
+    _add_drive(p)
 
     p = cmd("render", "picture (PNG) or video (MP4, GIF) of the hexapod, legs coloured by "
                       "force")
@@ -428,7 +437,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     motion = _motion(params, args, forward=not args.no_forward)
     with _output_folder(args.out, "inspect") as folder:
         ins = inspect_case(params, motion, args.out, analytic_variant=args.variant,
-                           forward=not args.no_forward, plot=not args.no_plots)
+                           forward=not args.no_forward, plot=not args.no_plots,
+                           drive=args.drive)
         folder.finish()
     print(ins.text)
     print(f"files in {args.out}: " + ", ".join(ins.files[:4]) + (", ..." if len(ins.files) > 4
@@ -452,7 +462,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     check_output_file(result_io.meta_path(path), option + " (its .meta.json)",
                       [("--params", params.source), ("--motion-file", args.motion_file)])
     motion = _motion(params, args, forward=args.engine == "mujoco-forward")
-    res = engines.run(args.engine, variant, params, motion)
+    res = engines.run(args.engine, variant, params, motion, drive=args.drive)
     same = len(res.t) == len(motion) and bool(abs(res.t - motion.t).max() < 1e-9)
     result_io.write_csv(path, res, motion if same else None)
     f = res.actuator_force

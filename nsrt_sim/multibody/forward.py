@@ -14,6 +14,13 @@ reads the recorded states. Modules: :mod:`.forward_model` (servo model, gains, d
 :mod:`.control` (time grid and control tables), :mod:`.rollout` (stepping and recording);
 this one checks the options and assembles the :class:`~nsrt_sim.results.Result`.
 
+With a drive train (``params.drive``) the leg actuators are the motors on the rotor hinges:
+``torque = kp (theta_m,ref - theta_m) + kv (thetadot_m,ref - thetadot_m) + T_ff`` with the
+exact feed-forward motor torque and the motor angle of the inverse; the gains come from the
+same effective inertia, now at the motor (NSRT: 4.48e-5 kg m^2, J_R + J_S / N^2 + the legs'
+~370 kg through (p / 2 pi N)^2). ``actuator_force`` is then the nut's axial force (the nut
+row's rigid multiplier), ``motor_torque`` the applied motor torque.
+
 Time grid
 ---------
 The motion's samples are the record times. The integration timestep must divide every
@@ -117,7 +124,9 @@ from .forward_model import (
 from .index import ModelIndex, model_index
 from .inverse import inverse
 from .names import DEFAULT_VARIANT, VARIANTS
-from .rollout import Recorder, check_closure_rows_only, rollout
+from .record import Recorder
+from .record_drive import DriveRecorder
+from .rollout import check_closure_rows_only, rollout
 from .settle import StartState, deflection_timestep, settled_start
 
 __all__ = ["SimulationError", "SimulationOptionError", "simulate"]
@@ -204,7 +213,11 @@ def simulate(
     base_joint_moment (N, 6, 3) N m (base on cylinder, about b_i), all in base coordinates;
     leg_length (N, 6) m and leg_rate (N, 6) m/s of the slides (simulated, between the joint
     centres); condition None (a forward run solves no system: ``meta["condition_kind"]`` is
-    None); passive_rotation_rate (N, 6) rad/s; position_error
+    None); passive_rotation_rate (N, 6) rad/s; passive_rotation (N, 6) rad (spin hinge
+    angle, zero at home; 0 for ``ups``); with a drive train actuator_force is the nut's
+    axial force (N), motor_torque (N, 6) N m the applied motor torque and motor_speed
+    (N, 6) rad/s the rotor's rate (None without one; then kp, kv are N m/rad and
+    N m s/rad for the legs too); position_error
     (N,) m and orientation_error (N,) rad of the platform pose against the motion; leg_length_error
     (N, 6) m (actual - reference); closure_residual (N,) m (largest positional closure violation).
     ``extras``: feedforward_force (N, 6), platform_position (N, 3), platform_rotation (N, 3, 3),
@@ -256,7 +269,9 @@ def simulate(
                                           prep.start)
     timestep = m.opt.timestep
     nstep = int(first[-1])
-    rec = Recorder(m, ix, n)
+    # Drive train: the per-sample recorder (the batched one covers the prismatic legs).
+    rec = (DriveRecorder(m, ix, ix.closure_rows(m, d), n) if ix.drive
+           else Recorder(m, ix, n))
     d.ctrl[:] = ctrl_sample[0]
     mujoco.mj_forward(m, d)
     t_rollout_call = clock()
@@ -293,16 +308,24 @@ def simulate(
         "timing_s": {"feedforward": t_ff - t_start, "setup": t_setup_end - t_ff,
                      "rollout": t_roll, "record": clock() - t_setup_end - t_roll},
     }
+    legs = o["actuator"][:, :na]
+    drv = {"motor_torque": None, "motor_speed": None}
+    ff_extra = {}
+    if ix.drive:  # the leg actuators are the motors; the leg force is the nut's
+        drv = {"motor_torque": legs, "motor_speed": o["motor_speed"]}
+        legs = o["nut"]
+        ff_extra = {"feedforward_motor_torque": inv.motor_torque}
     return Result(
-        t=np.array(t), actuator_force=o["actuator"][:, :na], leg_length=o["leg_length"],
+        t=np.array(t), actuator_force=legs, **drv, leg_length=o["leg_length"],
         leg_rate=o["leg_rate"], drive_torque=drive, top_joint_force=o["top_f"],
         top_joint_moment=o["top_m"], base_joint_force=o["base_f"],
         base_joint_moment=o["base_m"], passive_rotation_rate=o["spin"],
+        passive_rotation=o["phi"],
         closure_residual=o["residual"], condition=None, position_error=pos_err,
         orientation_error=ori_err,
         leg_length_error=o["leg_length"] - inv.leg_length,
         extras={"feedforward_force": inv.actuator_force, "platform_position": o["position"],
-                "platform_rotation": o["rotation"],
+                "platform_rotation": o["rotation"], **ff_extra,
                 **({} if fixed else {"mount_error": o["mount"] - mount_ref})},
         meta=meta,
     )
@@ -351,9 +374,10 @@ def _prepare(timestep: float, params: PlatformParams, motion: Motion, variant: s
     # One step beyond the last sample gives its synchronised velocity.
     first, h, tau = step_times(t, nsub, timestep)
     # (Up to 1.5 steps beyond the last sample the interpolants extrapolate.)
+    rotor = ix.rotor_qpos if ix.drive else None  # drive train: PD on the motor angle
     ctrl = ctrl_table(m, *references(motion, inv, fixed, tau + pos_at * h, tau + vel_at * h,
-                                     tau + ff_at * h))
-    ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t))
+                                     tau + ff_at * h, rotor))
+    ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t, rotor))
     start = settled_start(m, ix, inv, ctrl, first, v_at, t) if n > 1 else None
     if start is not None:  # the soft closures' settled state (see .settle)
         d.qpos[:], d.qvel[:] = start.qpos, start.qvel
