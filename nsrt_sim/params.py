@@ -23,7 +23,16 @@ from typing import Any
 
 import numpy as np
 
+from .param_errors import ParameterError
 from .rotations import rpy_to_matrix
+from .sizing import MotorSpec, ScrewSpec, motor_from_table, screw_from_table
+from .workspace import (
+    JointLimits,
+    Workspace,
+    joint_bends,
+    joint_limits_from_table,
+    workspace_from_table,
+)
 
 #: Folder of the shipped parameter sets.
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
@@ -41,10 +50,6 @@ MAX_AXIS_LEG_COS = 0.95
 #: ~1e17-1e18, which is round-off of an exactly singular matrix. Above this the loader
 #: raises :class:`ParameterError` instead of letting the engines fail later.
 MAX_HOME_CONDITION = 1e8
-
-
-class ParameterError(ValueError):
-    """A parameter file is malformed or physically inconsistent."""
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
@@ -196,6 +201,16 @@ class PlatformParams:
     focus_sin, focus_cos : (3,) m, focus-correction coefficients for slews
     drive : DriveParams or None, the legs' screw drive train (TOML ``[drive]``); None: ideal
         prismatic force actuators (see :func:`without_drive`)
+    motor : MotorSpec or None, motor limits and drive-train losses (TOML ``[motor]``, see
+        :mod:`nsrt_sim.sizing`), for sizing only
+    screw : ScrewSpec or None, screw buckling data (TOML ``[screw]``), for sizing only
+    max_leg_speed : float or None, m/s, leg-rate limit (``[stroke]``) for move profiles and
+        sizing; motion constructors do not reject faster motions, sizing reports them
+    max_leg_acceleration : float or None, m/s^2, the same for the leg acceleration
+    workspace : Workspace or None, pose ranges about home and the subreflector vertex
+        (TOML ``[workspace]``, :mod:`nsrt_sim.workspace`)
+    joint_limits : JointLimits or None, largest U-joint bends (TOML ``[joint_limits]``),
+        checked by the motion constructors like the stroke
     """
 
     name: str
@@ -221,6 +236,12 @@ class PlatformParams:
     focus_sin: np.ndarray
     focus_cos: np.ndarray
     drive: DriveParams | None = None
+    motor: MotorSpec | None = None
+    screw: ScrewSpec | None = None
+    max_leg_speed: float | None = None
+    max_leg_acceleration: float | None = None
+    workspace: Workspace | None = None
+    joint_limits: JointLimits | None = None
 
     @property
     def fixed_mount(self) -> bool:
@@ -566,6 +587,9 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     else:
         lmin = st.array("min_length", (6,))
         lmax = st.array("max_length", (6,))
+    vmax = st.number("max_leg_speed", None, positive=True) if st.has("max_leg_speed") else None
+    amax = (st.number("max_leg_acceleration", None, positive=True)
+            if st.has("max_leg_acceleration") else None)
     st.check_unknown()
     if np.any(lmin <= 0):
         raise st.err("half_range" if st.has("half_range") else "min_length",
@@ -644,6 +668,16 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     else:
         fs, fcos = np.zeros(3), np.zeros(3)
     drive = _drive(top.sub("drive", required=False))
+    motor = (motor_from_table(top.raw("motor"), path) if top.has("motor") else None)
+    screw = (screw_from_table(top.raw("screw"), path) if top.has("screw") else None)
+    if screw is not None:
+        _check_screw_length(path, screw, lmin)
+    limits = (joint_limits_from_table(top.raw("joint_limits"), path)
+              if top.has("joint_limits") else None)
+    workspace = (workspace_from_table(top.raw("workspace"), path)
+                 if top.has("workspace") else None)
+    if workspace is not None:
+        _check_workspace(path, workspace, b, a, p0, rpy0, R0, lmin, lmax, limits)
     top.check_unknown()
 
     return PlatformParams(
@@ -655,4 +689,45 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         home_position=_ro(p0), home_rpy=_ro(rpy0), home_rotation=_ro(R0),
         leg_length_min=_ro(lmin), leg_length_max=_ro(lmax), mount=mount,
         default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos), drive=drive,
+        motor=motor, screw=screw, max_leg_speed=vmax, max_leg_acceleration=amax,
+        workspace=workspace, joint_limits=limits,
     )
+
+
+def _check_screw_length(path: str, screw: ScrewSpec, lmin: np.ndarray) -> None:
+    """The unsupported screw length must be > 0 over the stroke (it grows with l)."""
+    L = screw.unsupported_length(lmin)
+    if screw.length_factor < 0 or np.any(L <= 0):
+        raise ParameterError(
+            f"{path}: [screw.unsupported_length_offset] the unsupported length "
+            f"{screw.length_factor:g} * l + {screw.length_offset:g} m must be > 0 and grow "
+            f"with the leg length over the stroke (it is {L.min():.6g} m at the shortest "
+            f"leg, {lmin.min():.6g} m)")
+
+
+def _check_workspace(path: str, ws: Workspace, b: np.ndarray, a: np.ndarray,
+                     p0: np.ndarray, rpy0: np.ndarray, R0: np.ndarray, lmin: np.ndarray,
+                     lmax: np.ndarray, limits: JointLimits | None) -> None:
+    """Every workspace corner within the stroke (and the U-joint limits, if given)."""
+    corners = ws.corners()
+    pos = p0 + corners[:, :3]
+    R = np.stack([rpy_to_matrix(rpy0 + c[3:]) for c in corners])
+    d = pos[:, None, :] + np.einsum("nij,kj->nki", R, a) - b
+    ln = np.linalg.norm(d, axis=-1)
+    bad = (ln < lmin - 1e-9) | (ln > lmax + 1e-9)
+    if np.any(bad):
+        k, i = np.argwhere(bad)[0]
+        raise ParameterError(f"{path}: [workspace] corner {Workspace.corner_label(corners[k])}"
+                             f" leaves the stroke: leg {i + 1} length {ln[k, i]:.6g} m not "
+                             f"in [{lmin[i]:.6g}, {lmax[i]:.6g}] m")
+    if limits is None:
+        return
+    for bend, lim, key in zip(joint_bends(b, a, p0, R0, pos, R),
+                              (limits.base_max, limits.platform_max),
+                              ("base_max_deg", "platform_max_deg"), strict=True):
+        if np.any(bend > lim + 1e-12):
+            k, i = np.unravel_index(int(np.argmax(bend)), bend.shape)
+            raise ParameterError(f"{path}: [workspace] corner "
+                                 f"{Workspace.corner_label(corners[k])} bends U-joint "
+                                 f"{i + 1} by {math.degrees(bend[k, i]):.4g} deg, beyond "
+                                 f"joint_limits.{key} = {math.degrees(lim):.4g} deg")

@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from .params import ParameterError
+from .param_errors import ParameterError
 
 #: Envelope regions of an operating point (|w|, |T_m|) (:func:`envelope_region`).
 CONTINUOUS, INTERMITTENT, OUTSIDE = 0, 1, 2

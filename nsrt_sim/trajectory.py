@@ -34,6 +34,7 @@ import numpy as np
 
 from .params import ElevationMount, FixedMount, PlatformParams
 from .rotations import rpy_rates_to_angular, rpy_to_matrix
+from .workspace import joint_bends
 
 
 class MotionError(ValueError):
@@ -129,7 +130,8 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
     """Raise :class:`MotionError` if the motion leaves the stroke or the mount limits.
 
     Checks, in this order: rotation matrices orthonormal (to 1e-8), every leg length within
-    ``[leg_length_min, leg_length_max]`` (to 1e-9 m), no base motion for a fixed mount,
+    ``[leg_length_min, leg_length_max]`` (to 1e-9 m), U-joint bends within
+    ``params.joint_limits`` if given (to 1e-9 rad), no base motion for a fixed mount,
     elevation within the mount's limits, |elevation rate| and |elevation acceleration| within
     the mount's maxima (to 1e-9 relative). The message names the motion, the first offending
     time and, for the stroke, the leg (1-based).
@@ -155,6 +157,8 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
         raise MotionError(
             f"{motion.name}: leg {i + 1} leaves the stroke at t = {t[k]:.6g} s "
             f"(length {lengths[k, i]:.6g} m, limit {lim:.6g} m)")
+    if params.joint_limits is not None:
+        _check_joint_limits(params, motion)
     m = params.mount
     if isinstance(m, FixedMount):
         base = np.stack([motion.elevation, motion.elevation_rate, motion.elevation_acc,
@@ -185,6 +189,21 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
                               f"({np.degrees(val[k]):.6g} {unit}, limit "
                               f"{np.degrees(lim):.6g} {unit})")
     return motion
+
+
+def _check_joint_limits(params: PlatformParams, motion: Motion) -> None:
+    """MotionError if a U-joint bends beyond ``params.joint_limits`` (to 1e-9 rad)."""
+    bends = joint_bends(params.base_joints, params.platform_joints, params.home_position,
+                        params.home_rotation, motion.position, motion.rotation)
+    lims = (params.joint_limits.base_max, params.joint_limits.platform_max)
+    for bend, lim, which in zip(bends, lims, ("base", "top"), strict=True):
+        bad = bend > lim + 1e-9
+        if np.any(bad):
+            k, i = np.argwhere(bad)[0]
+            raise MotionError(
+                f"{motion.name}: {which} U-joint of leg {i + 1} bends beyond its limit at "
+                f"t = {motion.t[k]:.6g} s ({np.degrees(bend[k, i]):.6g} deg, limit "
+                f"{np.degrees(lim):.6g} deg)")
 
 
 # --------------------------------------------------------------------------- helpers
