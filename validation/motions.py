@@ -7,6 +7,10 @@ Names
 - ``static``: the platform at rest at home for the default motion's duration;
 - ``slew``: a full elevation slew over the mount range (trapezoidal rate profile, focus
   correction; :func:`nsrt_sim.trajectory.slew`), from ``elevation`` if given;
+- ``move``: home -> the workspace corner with every offset at its high end -> home,
+  synchronised trapezoidal leg profiles at the leg limits (:mod:`nsrt_sim.moves`);
+- ``corners``: the worst-case set, home -> each workspace corner -> home at the leg limits,
+  all 64 back to back (:func:`nsrt_sim.moves.corner_tour`);
 - ``static-elevations``: one sample per elevation of a list, platform at home, base at rest at
   each sample's elevation (a quasi-static sweep of the sky in one motion).
 """
@@ -15,11 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from nsrt_sim import trajectory
+from nsrt_sim import moves, trajectory
 from nsrt_sim.params import ElevationMount, FixedMount, PlatformParams
 from nsrt_sim.trajectory import Motion, MotionError
 
-MOTIONS = ("default", "static", "slew")
+MOTIONS = ("default", "static", "slew", "move", "corners")
 
 
 def has_elevation(params: PlatformParams) -> bool:
@@ -52,11 +56,14 @@ def make_motion(params: PlatformParams, name: str, elevation: float | None = Non
     Parameters
     ----------
     params : PlatformParams
-    name : "default", "static" or "slew"
+    name : one of :data:`MOTIONS`
     elevation : float, rad, or None (the file's default elevation; ignored for a fixed mount
         only when None)
-    duration : float, s; default the file's default-motion duration (not for ``slew``)
-    sample_rate : float, Hz; default the file's default-motion sample rate
+    duration : float, s; default the file's default-motion duration (``slew``: the slew
+        lasts that long at the rate limit; not for ``move``, ``corners``: the leg limits
+        set their durations)
+    sample_rate : float, Hz; default the file's default-motion sample rate (``move``,
+        ``corners``: :data:`nsrt_sim.moves.MOVE_SAMPLE_RATE`)
     refine_corners : float, s, or None; ``slew`` only: sample step near the corners of the
         rate profile (see :func:`slew`)
 
@@ -96,6 +103,18 @@ def make_motion(params: PlatformParams, name: str, elevation: float | None = Non
             end = start + np.sign(end - start) * span
         return slew(params, start, end, sample_rate=sample_rate,
                     refine_corners=refine_corners)
+    if name in ("move", "corners"):
+        if duration is not None:
+            raise MotionError(f"motion {name!r} takes no duration: the leg-speed and "
+                              "leg-acceleration limits set it")
+        kw = dict(elevation=el, sample_rate=sample_rate or moves.MOVE_SAMPLE_RATE)
+        if name == "corners":
+            return moves.corner_tour(params, **kw)
+        if params.workspace is None:
+            raise MotionError(f"parameter set {params.name} has no [workspace] table: "
+                              "motion 'move' goes to its corner")
+        return moves.round_trip(params, params.workspace.high,
+                                name="move home -> workspace corner (all high) -> home", **kw)
     raise MotionError(f"unknown motion {name!r} (known: {', '.join(MOTIONS)})")
 
 
