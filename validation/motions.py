@@ -8,9 +8,9 @@ Names
 - ``slew``: a full elevation slew over the mount range (trapezoidal rate profile, focus
   correction; :func:`nsrt_sim.trajectory.slew`), from ``elevation`` if given;
 - ``move``: home -> the workspace corner with every offset at its high end -> home,
-  synchronised trapezoidal leg profiles at the leg limits (:mod:`nsrt_sim.moves`);
+  synchronised trapezoidal leg profiles at the leg limits (:mod:`nsrt_sim.trajectory.moves`);
 - ``corners``: the worst-case set, home -> each workspace corner -> home at the leg limits,
-  all 64 back to back (:func:`nsrt_sim.moves.corner_tour`);
+  all 64 back to back (:func:`nsrt_sim.trajectory.corner_tour`);
 - ``static-elevations``: one sample per elevation of a list, platform at home, base at rest at
   each sample's elevation (a quasi-static sweep of the sky in one motion).
 """
@@ -19,22 +19,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from nsrt_sim import moves, trajectory
-from nsrt_sim.params import ElevationMount, FixedMount, PlatformParams
+from nsrt_sim import trajectory
+from nsrt_sim.params import PlatformParams
 from nsrt_sim.trajectory import Motion, MotionError
 
 MOTIONS = ("default", "static", "slew", "move", "corners")
 
 
-def has_elevation(params: PlatformParams) -> bool:
-    """True for an elevation mount."""
-    return isinstance(params.mount, ElevationMount)
-
-
 def check_elevation(params: PlatformParams, elevation: float | None, where: str = "") -> None:
     """Raise MotionError if ``elevation`` (rad) is outside the mount limits or not allowed."""
     at = f" ({where})" if where else ""
-    if isinstance(params.mount, FixedMount):
+    if params.fixed_mount:
         if elevation is not None:
             raise MotionError(f"parameter set {params.name} has a fixed mount: it takes no "
                               f"elevation{at}")
@@ -63,7 +58,7 @@ def make_motion(params: PlatformParams, name: str, elevation: float | None = Non
         lasts that long at the rate limit; not for ``move``, ``corners``: the leg limits
         set their durations)
     sample_rate : float, Hz; default the file's default-motion sample rate (``move``,
-        ``corners``: :data:`nsrt_sim.moves.MOVE_SAMPLE_RATE`)
+        ``corners``: :data:`nsrt_sim.trajectory.MOVE_SAMPLE_RATE`)
     refine_corners : float, s, or None; ``slew`` only: sample step near the corners of the
         rate profile (see :func:`slew`)
 
@@ -91,7 +86,7 @@ def make_motion(params: PlatformParams, name: str, elevation: float | None = Non
         m = trajectory.static(params, t, elevation=el)
         return _renamed(m, "static at home")
     if name == "slew":
-        if not has_elevation(params):
+        if params.fixed_mount:
             raise MotionError(f"parameter set {params.name} has a fixed mount: no slew")
         mt = params.mount
         start = mt.elevation_min if elevation is None else elevation
@@ -107,13 +102,13 @@ def make_motion(params: PlatformParams, name: str, elevation: float | None = Non
         if duration is not None:
             raise MotionError(f"motion {name!r} takes no duration: the leg-speed and "
                               "leg-acceleration limits set it")
-        kw = dict(elevation=el, sample_rate=sample_rate or moves.MOVE_SAMPLE_RATE)
+        kw = dict(elevation=el, sample_rate=sample_rate or trajectory.MOVE_SAMPLE_RATE)
         if name == "corners":
-            return moves.corner_tour(params, **kw)
+            return trajectory.corner_tour(params, **kw)
         if params.workspace is None:
             raise MotionError(f"parameter set {params.name} has no [workspace] table: "
                               "motion 'move' goes to its corner")
-        return moves.round_trip(params, params.workspace.high,
+        return trajectory.round_trip(params, params.workspace.high,
                                 name="move home -> workspace corner (all high) -> home", **kw)
     raise MotionError(f"unknown motion {name!r} (known: {', '.join(MOTIONS)})")
 
@@ -139,7 +134,7 @@ def static_elevations(params: PlatformParams, elevations: np.ndarray) -> Motion:
         check_elevation(params, float(x))
     one = trajectory.static(params, np.zeros(1), elevation=float(e[0]))
     n = e.size
-    kw = {k: np.repeat(getattr(one, k), n, axis=0) for k in trajectory._ARRAY_FIELDS}
+    kw = {k: np.repeat(getattr(one, k), n, axis=0) for k in trajectory.ARRAY_FIELDS}
     kw["t"] = np.arange(n, dtype=float)
     kw["elevation"] = e
     m = Motion(**kw, name="static elevations")
@@ -167,11 +162,11 @@ def hold_base(motion: Motion) -> Motion:
     The gravity-only model of the moving base: elevation and azimuth are kept sample by
     sample, their rates and accelerations are set to zero.
     """
-    kw = {k: getattr(motion, k) for k in trajectory._ARRAY_FIELDS}
+    kw = {k: getattr(motion, k) for k in trajectory.ARRAY_FIELDS}
     z = np.zeros(len(motion))
     kw.update(elevation_rate=z, elevation_acc=z, azimuth_rate=z, azimuth_acc=z)
     return Motion(**kw, name=motion.name + " (base held)")
 
 
 def _renamed(m: Motion, name: str) -> Motion:
-    return Motion(**{k: getattr(m, k) for k in trajectory._ARRAY_FIELDS}, name=name)
+    return Motion(**{k: getattr(m, k) for k in trajectory.ARRAY_FIELDS}, name=name)

@@ -6,7 +6,7 @@ leg profiles* (the way subreflector hexapods are commanded): every leg length fo
 
     l_i(t) = l_i0 + (l_i1 - l_i0) s(t),
 
-with one trapezoidal blend s: 0 -> 1 (:func:`nsrt_sim.trajectory.trapezoid_profile`) scaled
+with one trapezoidal blend s: 0 -> 1 (:func:`~.constructors.trapezoid_profile`) scaled
 so that the leg with the largest change moves at the leg-speed and leg-acceleration limits
 (``[stroke] max_leg_speed``, ``max_leg_acceleration``); all legs start and stop together,
 and no leg exceeds either limit. The platform pose at each sample is the forward kinematics
@@ -31,18 +31,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import fk
-from .params import PlatformParams
-from .rotations import matrix_to_rotvec, rotvec_to_matrix, rpy_to_matrix
-from .trajectory import (
-    AngleSpec,
-    Motion,
-    MotionError,
-    azimuth_profile,
-    check_motion,
-    elevation_profile,
-    trapezoid_profile,
-)
+from .. import fk
+from ..params import PlatformParams
+from ..rotations import matrix_to_rotvec, rotvec_to_matrix, rpy_to_matrix
+from .constructors import AngleSpec, azimuth_profile, elevation_profile, trapezoid_profile
+from .motion import Motion, MotionError, check_motion
 
 #: Default sample rate of the moves (Hz): 0.4 s acceleration phases at the NSRT limits get
 #: 40 samples each.
@@ -100,6 +93,22 @@ def _derivatives(params: PlatformParams, p: np.ndarray, R: np.ndarray, ld: np.nd
     rhs = ldd - np.sum(s * wwr, -1) - np.sum(u_perp**2, -1) / ln
     acc = np.linalg.solve(J, rhs[..., None])[..., 0]
     return v, w, acc[:, :3], acc[:, 3:]
+
+
+def leg_accelerations(params: PlatformParams, motion: Motion) -> np.ndarray:
+    """Leg accelerations (N, 6) m/s^2 along a motion, from its pose derivatives (exact):
+    ``lddot_i = s_i . (a + wdot x r_i + w x (w x r_i)) + |u_perp,i|^2 / l_i`` (module
+    docstring)."""
+    r = np.einsum("nij,kj->nki", motion.rotation, params.platform_joints)
+    d = motion.position[:, None, :] + r - params.base_joints
+    ln = np.linalg.norm(d, axis=-1)
+    s = d / ln[..., None]
+    w = motion.angular_velocity[:, None, :]
+    u = motion.velocity[:, None, :] + np.cross(w, r)
+    u_perp = u - np.sum(s * u, -1, keepdims=True) * s
+    dd = (motion.acceleration[:, None, :] + np.cross(motion.angular_acceleration[:, None, :], r)
+          + np.cross(w, np.cross(w, r)))
+    return np.sum(s * dd, -1) + np.sum(u_perp**2, -1) / ln
 
 
 def point_to_point(params: PlatformParams, start: Sequence[float], end: Sequence[float], *,
