@@ -365,6 +365,26 @@ def run_elevation(config: SweepConfig, elevation_deg: float, out: str | Path) ->
     return result_io.to_jsonable(record)
 
 
+def _run_one(config: SweepConfig, out: str | Path, elevation_deg: float) -> dict[str, Any]:
+    return run_elevation(config, elevation_deg, out)
+
+
+def run_items(fn: Callable[..., Any], items: Sequence[Any], jobs: int,
+              on_result: Callable[[Any, Any], None], *args: Any) -> None:
+    """Call ``fn(*args, item)`` for every item, in this process (``jobs == 1`` or a single
+    item) or in ``jobs`` worker processes; ``on_result(item, value)`` runs in this process
+    as each item completes (in completion order). The sweep's and the sizing study's work
+    loop; ``fn`` must be a module-level function (it is pickled to the workers)."""
+    if jobs == 1 or len(items) <= 1:
+        for it in items:
+            on_result(it, fn(*args, it))
+        return
+    with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
+        futs = {pool.submit(fn, *args, it): it for it in items}
+        for fut in cf.as_completed(futs):
+            on_result(futs[fut], fut.result())
+
+
 def completed(out: str | Path, config: SweepConfig) -> dict[float, dict]:
     """Elevation (deg) -> record of the intact elevations already on disk for this config.
 
@@ -511,17 +531,14 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
 
     bar = tqdm(total=len(elev), initial=len(skipped), unit="elevation", disable=not progress,
                desc="sweep")
-    if jobs == 1 or len(todo) <= 1:
-        for e in todo:
-            records[e] = run_elevation(config, e, out)
-            bar.update(1)
-    else:
-        with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-            futs = {pool.submit(run_elevation, config, e, out): e for e in todo}
-            for fut in cf.as_completed(futs):
-                records[futs[fut]] = fut.result()
-                bar.update(1)
-    bar.close()
+    def done_one(e: float, rec: dict) -> None:
+        records[e] = rec
+        bar.update(1)
+
+    try:
+        run_items(_run_one, todo, jobs, done_one, config, out)
+    finally:
+        bar.close()
     summary = summarize(records, rating)
     summary["config"] = config
     summary["computed_deg"], summary["skipped_deg"] = todo, skipped
