@@ -57,3 +57,33 @@ def worst_case_series(path: str | Path, t: np.ndarray, torque: np.ndarray,
         a.grid(True, alpha=0.3)
     a1.legend(fontsize=7, ncol=6, loc="upper right")
     return _save(fig, path)
+
+
+_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def workspace_error(path: str | Path, wmap: dict[str, np.ndarray], title: str) -> Path:
+    """The vertex error over the workspace: along each axis with the others at home
+    (offsets in mm and mrad), and at every workspace corner (um)."""
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 5), constrained_layout=True,
+                                 gridspec_kw={"width_ratios": [1, 1.6]})
+    fig.suptitle(title, fontsize=11)
+    offs, v = np.asarray(wmap["axis_offsets"]), np.asarray(wmap["axis_vertex_um"])
+    for i, name in enumerate(_AXES):
+        span = offs[i, -1] - offs[i, 0]
+        if span > 0:
+            a1.plot(offs[i] / max(abs(offs[i, 0]), abs(offs[i, -1])), v[i],
+                    label=f"{name} (±{1e3 * max(abs(offs[i, 0]), offs[i, -1]):.3g} "
+                          f"{'mm' if i < 3 else 'mrad'})")
+    a1.set_xlabel("offset from home / half range (-)")
+    a1.set_ylabel("|vertex error| (um)")
+    a1.set_title("along each axis, the others at home", fontsize=10)
+    a1.legend(fontsize=8)
+    cv = np.asarray(wmap["corner_vertex_um"])
+    a2.bar(np.arange(cv.size), cv, color="C1")
+    a2.set_xlabel("workspace corner (index, x slowest ... yaw fastest; see accuracy.json)")
+    a2.set_ylabel("|vertex error| (um)")
+    a2.set_title(f"at the {cv.size} workspace corners (max {cv.max():.3g} um)", fontsize=10)
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    return _save(fig, path)
