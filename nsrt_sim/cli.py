@@ -47,6 +47,16 @@ exit code: 0 if every check passes, 1 if any fails or errors, 2 for bad argument
   nsrt-sim simulate --engine mujoco-inverse --variant upu --motion slew -o slew.csv
   nsrt-sim simulate --engine mujoco-forward --duration 2 --params models/tsai2000.toml
   nsrt-sim simulate --motion-file poses.csv -o forces.csv   # your motion (CSV of poses)""",
+    "size": """examples:
+  nsrt-sim size                                    # slew + corner moves, 5..90 deg step 5
+  nsrt-sim size --jobs 2 --elevations 5:90:17
+  nsrt-sim size --motions default --elevations 45  # the default sinusoid (exceeds the drive)
+  nsrt-sim size --engine mujoco --dwell 30 --out out/size_mj
+exit code: 0 if every limit passes, 1 if any fails, 2 for bad arguments.""",
+    "accuracy": """examples:
+  nsrt-sim accuracy                                # corner moves and the slew, home homing
+  nsrt-sim accuracy --motions corners,default --elevations 5,45,90
+  nsrt-sim accuracy --homing-pose 0,0,1.0,0,0,0.01 --out out/acc""",
     "model": """examples:
   nsrt-sim model --variant upu -o models/nsrt_upu.xml
   nsrt-sim model --variant ups --out out/models     # writes out/models/nsrt_ups.xml
@@ -64,11 +74,14 @@ def _add_params(p: argparse.ArgumentParser) -> None:
 
 
 def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
-                choices: tuple[str, ...] = ("default", "static", "slew")) -> None:
+                choices: tuple[str, ...] = ("default", "static", "slew", "move",
+                                            "corners")) -> None:
     g = p.add_mutually_exclusive_group()
     what = {"default": "default: the parameter file's sinusoid",
             "static": "static: at rest at home",
-            "slew": "slew: elevation slew over the mount range"}
+            "slew": "slew: elevation slew over the mount range",
+            "move": "move: home -> the all-high workspace corner -> home at the leg limits",
+            "corners": "corners: home -> each workspace corner -> home, all back to back"}
     g.add_argument("--motion", default="default", choices=choices,
                    help="; ".join(what[c] for c in choices) + " (default: %(default)s)")
     cols = "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad"
@@ -127,7 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--elevations", default=None, metavar="LIST",
                    help="degrees: a list 10,20,30 or a range start:stop:step (stop included); "
                         "default 5:90:5 within the mount limits")
-    _add_motion(p, elevation=False, choices=("default", "static"))
+    _add_motion(p, elevation=False, choices=("default", "static", "move", "corners"))
     p.add_argument("--engine", default="analytic", choices=("analytic", "mujoco", "both"),
                    help="engine(s) (default: %(default)s)")
     p.add_argument("--analytic-variant", default=engines.DEFAULT_VARIANT["analytic"],
@@ -173,6 +186,46 @@ def build_parser() -> argparse.ArgumentParser:
                         "name (default: %(default)s)")
     p.add_argument("-o", "--output", default=None, metavar="FILE",
                    help="CSV file to write instead of a file in --out")
+
+    p = cmd("size", "motor and screw sizing across the elevation range (PASS/FAIL per limit)")
+    _add_params(p)
+    p.add_argument("--out", default="out/size", metavar="DIR",
+                   help="output folder (default: %(default)s)")
+    p.add_argument("--motions", default=None, metavar="LIST",
+                   help="comma-separated, of slew (full slew up and down), corners (home -> "
+                        "each workspace corner -> home at the leg limits), move, default, "
+                        "static (default: slew,corners)")
+    p.add_argument("--elevations", default=None, metavar="LIST",
+                   help="degrees: a list 10,20,30 or a range start:stop:step; default 5:90:5")
+    p.add_argument("--engine", default="analytic", choices=("analytic", "mujoco"),
+                   help="analytic exact or MuJoCo upu exact inverse (default: %(default)s)")
+    p.add_argument("--dwell", type=float, default=0.0, metavar="S",
+                   help="standstill after each motion in the RMS duty cycle, s (default 0: "
+                        "the motion repeated back to back)")
+    p.add_argument("--brake", action="store_true",
+                   help="a brake holds the load during the dwell")
+    p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
+                   help="sample rate in Hz (default: each motion's)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="worker processes (default: %(default)s)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    p = cmd("accuracy", "pose error of the passive rotation through the screw (motor "
+                        "encoders only)")
+    _add_params(p)
+    p.add_argument("--out", default="out/accuracy", metavar="DIR",
+                   help="output folder (default: %(default)s)")
+    p.add_argument("--motions", default=None, metavar="LIST",
+                   help="comma-separated, of corners, slew, default, move (default: "
+                        "corners,slew)")
+    p.add_argument("--elevations", default=None, metavar="LIST",
+                   help="degrees (list or start:stop:step): the motions run at the first, "
+                        "the corner poses are checked at all (default: the mount's limits)")
+    p.add_argument("--homing-pose", default=None, metavar="X,Y,Z,ROLL,PITCH,YAW",
+                   help="where the motor encoders are zeroed: m and rad, absolute "
+                        "(default: home)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plot")
 
     p = cmd("model", "write the MuJoCo model (MJCF) of a parameter set")
     _add_params(p)
@@ -320,8 +373,61 @@ def cmd_model(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _list(text: str | None, option: str) -> tuple[str, ...] | None:
+    if text is None:
+        return None
+    items = tuple(x.strip() for x in text.split(","))
+    if not all(items):
+        raise CLIError(f"{option} {text!r}: an empty item; give names separated by commas")
+    return items
+
+
+def cmd_size(args: argparse.Namespace) -> int:
+    from nsrt_sim.params import load_params
+    from validation import size, sweep
+
+    params = load_params(args.params)
+    elev = sweep.parse_elevations(args.elevations, params)
+    motions = _list(args.motions, "--motions") or size.DEFAULT_MOTIONS
+    cfg = size.SizeConfig(args.params, motions, args.engine, args.dwell, args.brake,
+                          args.sample_rate)
+    outcome = size.run_size(cfg, elev, args.out, jobs=args.jobs, plot=not args.no_plots,
+                            progress=not args.no_progress)
+    print(size.format_report(outcome.summary))
+    print(f"files in {outcome.out}: " + ", ".join(outcome.files))
+    return EXIT_OK if outcome.passed else EXIT_FAIL
+
+
+def cmd_accuracy(args: argparse.Namespace) -> int:
+    from nsrt_sim.params import load_params
+    from validation import accuracy, sweep
+
+    params = load_params(args.params)
+    elev = (None if args.elevations is None
+            else [float(e) for e in sweep.parse_elevations(args.elevations, params)])
+    homing = None
+    if args.homing_pose is not None:
+        try:
+            homing = [float(x) for x in args.homing_pose.split(",")]
+        except ValueError:
+            homing = []
+        if len(homing) != 6 or not all(math.isfinite(x) for x in homing):
+            raise CLIError(f"--homing-pose {args.homing_pose!r}: give 6 finite numbers "
+                           "x,y,z (m),roll,pitch,yaw (rad)")
+    motions = _list(args.motions, "--motions") or accuracy.DEFAULT_MOTIONS
+    res = accuracy.study(params, motions, elev, homing)
+    wmap = accuracy.workspace_map(params, homing) if params.workspace is not None else None
+    files = accuracy.write_outputs(args.out, res, wmap, "Uncompensated passive-rotation "
+                                   f"vertex error over the workspace, {params.name}",
+                                   plot=not args.no_plots)
+    print(accuracy.format_report(res))
+    print(f"files in {args.out}: " + ", ".join(files))
+    return EXIT_OK
+
+
 _COMMANDS = {"validate": cmd_validate, "sweep": cmd_sweep, "inspect": cmd_inspect,
-             "simulate": cmd_simulate, "model": cmd_model}
+             "simulate": cmd_simulate, "size": cmd_size, "accuracy": cmd_accuracy,
+             "model": cmd_model}
 #: Modules whose ValueError subclasses are user mistakes (reported in one line).
 _USER_ERROR_MODULES = ("nsrt_sim", "analytic", "validation")
 
