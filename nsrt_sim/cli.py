@@ -56,7 +56,9 @@ exit code: 0 if every limit passes, 1 if any fails, 2 for bad arguments.""",
     "accuracy": """examples:
   nsrt-sim accuracy                                # corner moves and the slew, home homing
   nsrt-sim accuracy --motions corners,default --elevations 5,45,90
-  nsrt-sim accuracy --homing-pose 0,0,1.0,0,0,0.01 --out out/acc""",
+  nsrt-sim accuracy --homing-pose 0,0,1.0,0,0,0.01 --out out/acc
+  nsrt-sim accuracy --mujoco                       # + MuJoCo forward-simulation cross-check
+exit code: 0, or 1 if the MuJoCo cross-check fails; 2 for bad arguments.""",
     "model": """examples:
   nsrt-sim model --variant upu -o models/nsrt_upu.xml
   nsrt-sim model --variant ups --out out/models     # writes out/models/nsrt_ups.xml
@@ -225,6 +227,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--homing-pose", default=None, metavar="X,Y,Z,ROLL,PITCH,YAW",
                    help="where the motor encoders are zeroed: m and rad, absolute "
                         "(default: home)")
+    p.add_argument("--mujoco", action="store_true",
+                   help="also cross-check the prediction against two MuJoCo forward "
+                        "simulations with the drive train (compensated and not; ~1 min)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plot")
 
     p = cmd("model", "write the MuJoCo model (MJCF) of a parameter set")
@@ -421,8 +426,15 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
                                    f"vertex error over the workspace, {params.name}",
                                    plot=not args.no_plots)
     print(accuracy.format_report(res))
+    ok = True
+    if args.mujoco:
+        from validation import accuracy_check
+
+        check = accuracy_check.mujoco_cross_check(params)
+        print(accuracy_check.format_check(check))
+        ok = check.passed
     print(f"files in {args.out}: " + ", ".join(files))
-    return EXIT_OK
+    return EXIT_OK if ok else EXIT_FAIL
 
 
 _COMMANDS = {"validate": cmd_validate, "sweep": cmd_sweep, "inspect": cmd_inspect,

@@ -235,3 +235,19 @@ def test_accuracy_needs_a_drive(params):
         accuracy.passive_rotation_error(replace(params, drive=None), m)
     with pytest.raises(accuracy.AccuracyError, match="point must be 3"):
         accuracy.passive_rotation_error(params, m, point=[0, 1])
+
+
+def test_mujoco_forward_simulation_confirms_the_predicted_pose_error(params):
+    # Two MuJoCo forward simulations with the drive train (motor angle from the leg length
+    # alone vs compensated) on a quasi-static move: their pose difference is the predicted
+    # uncompensated error. Requirement 1 % of the peak; measured 3.8e-5 (the runs' ~1 um
+    # tracking errors cancel in the difference).
+    from validation import accuracy_check
+
+    c = accuracy_check.mujoco_cross_check(params)
+    assert c.peak_um > 20  # the all-high corner: 27 um at the vertex
+    assert c.passed and c.relative < accuracy_check.CHECK_TOLERANCE
+    with pytest.raises(accuracy.AccuracyError, match="must start at home"):
+        accuracy_check.mujoco_cross_check(params, trajectory.static(
+            params, np.zeros(2) + [0, 1], elevation=0.5, pose=trajectory.home_pose(params)
+            + [0.01, 0, 0, 0, 0, 0]))
