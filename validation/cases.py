@@ -309,7 +309,7 @@ def _drive_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Ca
     motion, the static elevation grid and the full slew; forward on the short default
     motion; effects drive train - prismatic and screw pitch."""
     tag = params.name
-    el = motions.has_elevation(params)
+    el = not params.fixed_mount
     e_def = None if not el else float(np.degrees(params.default_motion.elevation))
     default = MotionSpec("default", e_def)
     specs = [(default, True)]
