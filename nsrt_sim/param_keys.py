@@ -10,13 +10,14 @@ from __future__ import annotations
 
 KNOWN_KEYS: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in {
     "": ("meta", "geometry", "home", "stroke", "platform", "cylinder", "piston", "yoke",
-         "mount", "default_motion", "focus_correction", "drive", "site"),
+         "mount", "default_motion", "focus_correction", "drive", "site", "motor", "screw",
+         "workspace", "joint_limits"),
     "meta": ("name", "description", "estimate"),
     "geometry": ("base_joints", "base_radius", "base_angles_deg", "platform_joints",
                  "platform_radius", "platform_angles_deg", "base_joint_axes",
                  "platform_joint_axes"),
     "home": ("position", "orientation_rpy"),
-    "stroke": ("half_range", "min_length", "max_length"),
+    "stroke": ("max_leg_acceleration", "max_leg_speed", "half_range", "min_length", "max_length"),
     "platform": ("mass", "com", "inertia"),
     "cylinder": ("mass", "com_from_base_joint", "inertia_normal", "inertia_axial"),
     "piston": ("mass", "com_from_platform_joint", "inertia_normal", "inertia_axial"),

@@ -26,8 +26,17 @@ from typing import Any
 import numpy as np
 
 from .outputs import OutputError, check_safe_name
+from .param_errors import ParameterError
 from .param_keys import KNOWN_KEYS
 from .rotations import rpy_to_matrix
+from .sizing import MotorSpec, ScrewSpec, motor_from_table, screw_from_table
+from .workspace import (
+    JointLimits,
+    Workspace,
+    joint_bends,
+    joint_limits_from_table,
+    workspace_from_table,
+)
 
 
 def _models_dir() -> Path:
@@ -54,10 +63,6 @@ MAX_AXIS_LEG_COS = 0.95
 #: ~1e17-1e18, which is round-off of an exactly singular matrix. Above this the loader
 #: raises :class:`ParameterError` instead of letting the engines fail later.
 MAX_HOME_CONDITION = 1e8
-
-
-class ParameterError(ValueError):
-    """A parameter file is malformed or physically inconsistent."""
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
@@ -237,6 +242,16 @@ class PlatformParams:
         sky tracks (:func:`nsrt_sim.trajectory.track`)
     drive : DriveParams or None, the legs' screw drive train (TOML ``[drive]``); None: ideal
         prismatic force actuators (see :func:`without_drive`)
+    motor : MotorSpec or None, motor limits and drive-train losses (TOML ``[motor]``, see
+        :mod:`nsrt_sim.sizing`), for sizing only
+    screw : ScrewSpec or None, screw buckling data (TOML ``[screw]``), for sizing only
+    max_leg_speed : float or None, m/s, leg-rate limit (``[stroke]``) for move profiles and
+        sizing; motion constructors do not reject faster motions, sizing reports them
+    max_leg_acceleration : float or None, m/s^2, the same for the leg acceleration
+    workspace : Workspace or None, pose ranges about home and the subreflector vertex
+        (TOML ``[workspace]``, :mod:`nsrt_sim.workspace`)
+    joint_limits : JointLimits or None, largest U-joint bends (TOML ``[joint_limits]``),
+        checked by the motion constructors like the stroke
     """
 
     name: str
@@ -266,6 +281,12 @@ class PlatformParams:
     focus_az_cos: np.ndarray = field(default_factory=lambda: _ro(np.zeros(3)))
     site: Site | None = None
     drive: DriveParams | None = None
+    motor: MotorSpec | None = None
+    screw: ScrewSpec | None = None
+    max_leg_speed: float | None = None
+    max_leg_acceleration: float | None = None
+    workspace: Workspace | None = None
+    joint_limits: JointLimits | None = None
 
     @property
     def fixed_mount(self) -> bool:
@@ -573,7 +594,8 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     p0, rpy0, R0 = _read_home(home, geo, b, a)
     legs = p0 + a @ R0.T - b  # home leg vectors in B
     h1, h4 = _read_axes(geo, legs, R0)
-    lmin, lmax = _read_stroke(top.sub("stroke"), home, np.linalg.norm(legs, axis=1))
+    lmin, lmax, vmax, amax = _read_stroke(top.sub("stroke"), home,
+                                          np.linalg.norm(legs, axis=1))
     platform = _read_platform(top.sub("platform"))
     cyl = _leg_body(top.sub("cylinder"), "com_from_base_joint", float(lmax.max()))
     pis = _leg_body(top.sub("piston"), "com_from_platform_joint", float(lmax.max()))
@@ -586,6 +608,16 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     if site is not None and isinstance(mount, FixedMount):
         raise top.err("site", "a fixed mount does not track the sky: give no [site]")
     drive = _drive(top.sub("drive", required=False))
+    motor = motor_from_table(top.raw("motor"), path) if top.has("motor") else None
+    screw = screw_from_table(top.raw("screw"), path) if top.has("screw") else None
+    if screw is not None:
+        _check_screw_length(path, screw, lmin)
+    limits = (joint_limits_from_table(top.raw("joint_limits"), path)
+              if top.has("joint_limits") else None)
+    workspace = (workspace_from_table(top.raw("workspace"), path)
+                 if top.has("workspace") else None)
+    if workspace is not None:
+        _check_workspace(path, workspace, b, a, p0, rpy0, R0, lmin, lmax, limits)
     top.check_unknown()
     return PlatformParams(
         name=name, description=description, source=path, sha256=sha, estimate=estimate,
@@ -597,8 +629,48 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         leg_length_min=_ro(lmin), leg_length_max=_ro(lmax), mount=mount,
         default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos),
         focus_poly=_ro(fpoly), focus_az_sin=_ro(faz_s), focus_az_cos=_ro(faz_c), site=site,
-        drive=drive,
+        drive=drive, motor=motor, screw=screw, max_leg_speed=vmax, max_leg_acceleration=amax,
+        workspace=workspace, joint_limits=limits,
     )
+
+
+def _check_screw_length(path: str, screw: ScrewSpec, lmin: np.ndarray) -> None:
+    """The unsupported screw length must be > 0 over the stroke (it grows with l)."""
+    L = screw.unsupported_length(lmin)
+    if screw.length_factor < 0 or np.any(L <= 0):
+        raise ParameterError(
+            f"{path}: [screw.unsupported_length_offset] the unsupported length "
+            f"{screw.length_factor:g} * l + {screw.length_offset:g} m must be > 0 and grow "
+            f"with the leg length over the stroke (it is {L.min():.6g} m at the shortest "
+            f"leg, {lmin.min():.6g} m)")
+
+
+def _check_workspace(path: str, ws: Workspace, b: np.ndarray, a: np.ndarray,
+                     p0: np.ndarray, rpy0: np.ndarray, R0: np.ndarray, lmin: np.ndarray,
+                     lmax: np.ndarray, limits: JointLimits | None) -> None:
+    """Every workspace corner within the stroke (and the U-joint limits, if given)."""
+    corners = ws.corners()
+    pos = p0 + corners[:, :3]
+    R = np.stack([rpy_to_matrix(rpy0 + c[3:]) for c in corners])
+    d = pos[:, None, :] + np.einsum("nij,kj->nki", R, a) - b
+    ln = np.linalg.norm(d, axis=-1)
+    bad = (ln < lmin - 1e-9) | (ln > lmax + 1e-9)
+    if np.any(bad):
+        k, i = np.argwhere(bad)[0]
+        raise ParameterError(f"{path}: [workspace] corner {Workspace.corner_label(corners[k])}"
+                             f" leaves the stroke: leg {i + 1} length {ln[k, i]:.6g} m not "
+                             f"in [{lmin[i]:.6g}, {lmax[i]:.6g}] m")
+    if limits is None:
+        return
+    for bend, lim, key in zip(joint_bends(b, a, p0, R0, pos, R),
+                              (limits.base_max, limits.platform_max),
+                              ("base_max_deg", "platform_max_deg"), strict=True):
+        if np.any(bend > lim + 1e-12):
+            k, i = np.unravel_index(int(np.argmax(bend)), bend.shape)
+            raise ParameterError(f"{path}: [workspace] corner "
+                                 f"{Workspace.corner_label(corners[k])} bends U-joint "
+                                 f"{i + 1} by {math.degrees(bend[k, i]):.4g} deg, beyond "
+                                 f"joint_limits.{key} = {math.degrees(lim):.4g} deg")
 
 
 def _read_meta(meta: _Reader) -> tuple[str, str, bool]:
@@ -665,9 +737,10 @@ def _read_axes(geo: _Reader, legs: np.ndarray, R0: np.ndarray) -> tuple[np.ndarr
     return h1, h4
 
 
-def _read_stroke(st: _Reader, home: _Reader,
-                 l0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """[stroke]: (6,) m leg length limits, which must contain the home lengths ``l0``."""
+def _read_stroke(st: _Reader, home: _Reader, l0: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, float | None, float | None]:
+    """[stroke]: (6,) m leg length limits, which must contain the home lengths ``l0``, and
+    the optional leg-speed (m/s) and leg-acceleration (m/s^2) limits (None if absent)."""
     if not (st.has("half_range") or st.has("min_length") or st.has("max_length")):
         raise st.err("half_range", "is missing: give half_range, or min_length and max_length"
                      + st._misspelt_hint("half_range"))
@@ -677,6 +750,9 @@ def _read_stroke(st: _Reader, home: _Reader,
     else:
         lmin = st.array("min_length", (6,))
         lmax = st.array("max_length", (6,))
+    vmax = st.number("max_leg_speed", positive=True) if st.has("max_leg_speed") else None
+    amax = (st.number("max_leg_acceleration", positive=True)
+            if st.has("max_leg_acceleration") else None)
     st.check_unknown()
     if np.any(lmin <= 0):
         raise st.err("half_range" if st.has("half_range") else "min_length",
@@ -690,7 +766,7 @@ def _read_stroke(st: _Reader, home: _Reader,
         i = bad[0]
         raise home.err("position", f"home pose is outside the stroke: leg {i + 1} length "
                        f"{l0[i]:.6g} m not in [{lmin[i]:.6g}, {lmax[i]:.6g}] m")
-    return lmin, lmax
+    return lmin, lmax, vmax, amax
 
 
 def _read_platform(pl: _Reader) -> RigidBody:

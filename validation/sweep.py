@@ -364,6 +364,20 @@ def _run_one(config: SweepConfig, out: str | Path, elevation_deg: float) -> dict
     return run_elevation(config, elevation_deg, out)
 
 
+def run_items(fn: Callable[..., Any], items: Sequence[Any], jobs: int,
+              on_result: Callable[[Any, Any], None], *args: Any) -> None:
+    """Call ``fn(*args, item)`` for every item, in this process (``jobs == 1`` or a single
+    item) or in ``jobs`` worker processes; ``on_result(item, value)`` runs in this process
+    as each item completes (in completion order). The sweep's and the sizing study's work
+    loop; ``fn`` must be a module-level function (it is pickled to the workers). An
+    interrupt cancels the pending items and ends the workers (:mod:`nsrt_sim.interrupts`)."""
+    if jobs == 1 or len(items) <= 1:
+        for it in items:
+            on_result(it, fn(*args, it))
+        return
+    interrupts.run_parallel(fn, items, jobs, on_result, *args)
+
+
 def completed(out: str | Path, config: SweepConfig) -> dict[float, dict]:
     """Elevation (deg) -> record of the intact elevations already on disk for this config.
 
@@ -536,12 +550,8 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
         bar.update(1)
 
     try:
-        if workers == 1:
-            for e in todo:
-                done_one(e, run_elevation(config, e, out))
-        else:
-            # Interrupts cancel the pending elevations and end the workers (interrupts).
-            interrupts.run_parallel(_run_one, todo, workers, done_one, config, out)
+        # Interrupts cancel the pending elevations and end the workers (interrupts).
+        run_items(_run_one, todo, workers, done_one, config, out)
     finally:
         bar.close()
     summary = summarize(records, rating)

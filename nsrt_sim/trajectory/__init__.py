@@ -16,6 +16,9 @@ Constructors (all return a checked :class:`Motion`):
 - :func:`track` — a sky source tracked from the site, platform on the focus look-up table;
 - :func:`from_csv` / :func:`to_csv` — poses from/to CSV, derivatives by a quintic spline
   (or a mount log of time, elevation and azimuth only, platform on the look-up table).
+- :func:`point_to_point`, :func:`round_trip`, :func:`corner_moves`, :func:`corner_tour` —
+  rest-to-rest moves with synchronised trapezoidal leg profiles at the leg limits, and the
+  workspace-corner set (:mod:`.moves`).
 
 Poses given as 6-vectors are x, y, z (m) and roll, pitch, yaw (rad) with
 ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (rotations about the fixed base axes x, then y, then z).
@@ -26,8 +29,8 @@ Constructors check the motion against the parameter set (leg stroke, mount limit
 :func:`check_motion` and raise :class:`MotionError` naming the time and the leg.
 
 Modules: :mod:`.motion` (the type and its checks), :mod:`.constructors`, :mod:`.track`
-(sky tracks), :mod:`.csv_files` (CSV motion files and mount logs); every public name is
-available here as ``nsrt_sim.trajectory.<name>``.
+(sky tracks), :mod:`.csv_files` (CSV motion files and mount logs), :mod:`.moves`; every
+public name is available here as ``nsrt_sim.trajectory.<name>``.
 """
 
 from __future__ import annotations
@@ -51,6 +54,18 @@ from .constructors import (
 )
 from .csv_files import CSV_BASE_COLUMNS, CSV_MIN_ROWS, CSV_POSE_COLUMNS, from_csv, to_csv
 from .motion import ARRAY_FIELDS, Motion, MotionError, check_motion, leg_lengths
+from .moves import (
+    MOVE_SAMPLE_RATE,
+    at_elevation,
+    concatenate,
+    corner_moves,
+    corner_tour,
+    home_pose,
+    leg_accelerations,
+    leg_limits,
+    point_to_point,
+    round_trip,
+)
 from .track import track
 
 __all__ = [
@@ -59,4 +74,7 @@ __all__ = [
     "elevation_profile", "from_csv", "from_rpy", "leg_lengths", "min_jerk", "min_jerk_profile",
     "refined_grid", "renamed", "sinusoid", "slew", "static", "to_csv", "track",
     "trapezoid_corners", "trapezoid_profile",
+    "MOVE_SAMPLE_RATE", "at_elevation", "concatenate", "corner_moves",
+    "corner_tour", "home_pose", "leg_accelerations", "leg_limits", "point_to_point",
+    "round_trip",
 ]
