@@ -25,7 +25,18 @@ from typing import Any
 
 import numpy as np
 
+from .outputs import OutputError, check_safe_name
+from .param_errors import ParameterError
+from .param_keys import KNOWN_KEYS
 from .rotations import rpy_to_matrix
+from .sizing import MotorSpec, ScrewSpec, motor_from_table, screw_from_table
+from .workspace import (
+    JointLimits,
+    Workspace,
+    joint_bends,
+    joint_limits_from_table,
+    workspace_from_table,
+)
 
 
 def _models_dir() -> Path:
@@ -52,10 +63,6 @@ MAX_AXIS_LEG_COS = 0.95
 #: ~1e17-1e18, which is round-off of an exactly singular matrix. Above this the loader
 #: raises :class:`ParameterError` instead of letting the engines fail later.
 MAX_HOME_CONDITION = 1e8
-
-
-class ParameterError(ValueError):
-    """A parameter file is malformed or physically inconsistent."""
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
@@ -130,6 +137,8 @@ class ElevationMount:
     elevation_rate_max : float, rad/s
     elevation_acc_max : float, rad/s^2
     gravity : float, m/s^2, magnitude (world gravity is (0, 0, -gravity))
+    azimuth_rate_max : float, rad/s (TOML ``azimuth_rate_max_deg``; inf when not given)
+    azimuth_acc_max : float, rad/s^2 (TOML ``azimuth_acc_max_deg``; inf when not given)
     """
 
     axis_offset: float
@@ -138,12 +147,32 @@ class ElevationMount:
     elevation_rate_max: float
     elevation_acc_max: float
     gravity: float
+    azimuth_rate_max: float = math.inf
+    azimuth_acc_max: float = math.inf
     type: str = field(default="elevation", init=False)
 
     def gravity_in_base(self, elevation: np.ndarray) -> np.ndarray:
         """g_B = g (0, -cos E, sin E) at azimuth-independent elevation E (rad): (N,) -> (N, 3)."""
         e = np.asarray(elevation, dtype=float)
         return self.gravity * np.stack([np.zeros_like(e), -np.cos(e), np.sin(e)], -1)
+
+
+@dataclass(frozen=True)
+class Site:
+    """Geodetic position of the telescope (TOML ``[site]``, WGS84).
+
+    Attributes
+    ----------
+    latitude : float, rad, north positive
+    longitude : float, rad, east positive
+    height : float, m above the WGS84 ellipsoid
+    note : str, where the numbers come from (e.g. "approximate")
+    """
+
+    latitude: float
+    longitude: float
+    height: float
+    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -204,9 +233,25 @@ class PlatformParams:
     leg_length_min, leg_length_max : (6,) m, actuator stroke limits
     mount : FixedMount | ElevationMount
     default_motion : SinusoidSpec
-    focus_sin, focus_cos : (3,) m, focus-correction coefficients for slews
+    focus_sin, focus_cos : (3,) m, focus-correction coefficients of sin E and cos E
+    focus_poly : (K, 3) m, coefficients of E^0 .. E^(K-1) (E in rad) added to the
+        focus-correction position (K = 0: none); see :mod:`nsrt_sim.focus`
+    focus_az_sin, focus_az_cos : (3,) m, coefficients of sin A and cos A (A the mount's
+        azimuth angle, physics-notes section 1) added to the focus-correction position
+    site : Site or None, the telescope's geodetic position (TOML ``[site]``), needed by
+        sky tracks (:func:`nsrt_sim.trajectory.track`)
     drive : DriveParams or None, the legs' screw drive train (TOML ``[drive]``); None: ideal
         prismatic force actuators (see :func:`without_drive`)
+    motor : MotorSpec or None, motor limits and drive-train losses (TOML ``[motor]``, see
+        :mod:`nsrt_sim.sizing`), for sizing only
+    screw : ScrewSpec or None, screw buckling data (TOML ``[screw]``), for sizing only
+    max_leg_speed : float or None, m/s, leg-rate limit (``[stroke]``) for move profiles and
+        sizing; motion constructors do not reject faster motions, sizing reports them
+    max_leg_acceleration : float or None, m/s^2, the same for the leg acceleration
+    workspace : Workspace or None, pose ranges about home and the subreflector vertex
+        (TOML ``[workspace]``, :mod:`nsrt_sim.workspace`)
+    joint_limits : JointLimits or None, largest U-joint bends (TOML ``[joint_limits]``),
+        checked by the motion constructors like the stroke
     """
 
     name: str
@@ -231,7 +276,17 @@ class PlatformParams:
     default_motion: SinusoidSpec
     focus_sin: np.ndarray
     focus_cos: np.ndarray
+    focus_poly: np.ndarray = field(default_factory=lambda: _ro(np.zeros((0, 3))))
+    focus_az_sin: np.ndarray = field(default_factory=lambda: _ro(np.zeros(3)))
+    focus_az_cos: np.ndarray = field(default_factory=lambda: _ro(np.zeros(3)))
+    site: Site | None = None
     drive: DriveParams | None = None
+    motor: MotorSpec | None = None
+    screw: ScrewSpec | None = None
+    max_leg_speed: float | None = None
+    max_leg_acceleration: float | None = None
+    workspace: Workspace | None = None
+    joint_limits: JointLimits | None = None
 
     @property
     def fixed_mount(self) -> bool:
@@ -315,8 +370,10 @@ class _Reader:
         return self.table[key]
 
     def _misspelt_hint(self, key: str) -> str:
-        # A missing key is most often a typo of a key that is present: name it.
-        unused = [k for k in self.table if k not in self.used]
+        # A missing key is most often a typo of a key that is present: name it. Keys valid
+        # in this table (read later) are not candidates.
+        known = KNOWN_KEYS.get(self.prefix, frozenset())
+        unused = [k for k in self.table if k not in self.used and k not in known]
         close = difflib.get_close_matches(key, unused, n=1, cutoff=0.6)
         if close:
             return f" (found unknown key {close[0]!r}: a misspelling of {key!r}?)"
@@ -365,6 +422,10 @@ class _Reader:
         return a
 
     def check_unknown(self) -> None:
+        unlisted = self.used - KNOWN_KEYS.get(self.prefix, frozenset())
+        if unlisted:  # a loader change without its param_keys entry: a bug, not the user's
+            raise RuntimeError(f"nsrt_sim.param_keys.KNOWN_KEYS[{self.prefix!r}] lacks "
+                               f"{sorted(unlisted)}")
         unknown = sorted(set(self.table) - self.used)
         if unknown:
             raise self.err(unknown[0], f"unknown key (known here: {sorted(self.used)})")
@@ -510,6 +571,9 @@ def load_params(path: str | Path = DEFAULT_PARAMS) -> PlatformParams:
     p = Path(path)
     if not p.exists() and not p.suffix and (MODELS_DIR / f"{p.name}.toml").exists():
         p = MODELS_DIR / f"{p.name}.toml"
+    if p.is_dir():
+        raise ParameterError(f"{path}: is a folder, not a parameter file (give a .toml file "
+                             "or a shipped set name)")
     if not p.is_file():
         raise ParameterError(f"{path}: parameter file not found")
     data = p.read_bytes()
@@ -530,15 +594,30 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     p0, rpy0, R0 = _read_home(home, geo, b, a)
     legs = p0 + a @ R0.T - b  # home leg vectors in B
     h1, h4 = _read_axes(geo, legs, R0)
-    lmin, lmax = _read_stroke(top.sub("stroke"), home, np.linalg.norm(legs, axis=1))
+    lmin, lmax, vmax, amax = _read_stroke(top.sub("stroke"), home,
+                                          np.linalg.norm(legs, axis=1))
     platform = _read_platform(top.sub("platform"))
     cyl = _leg_body(top.sub("cylinder"), "com_from_base_joint", float(lmax.max()))
     pis = _leg_body(top.sub("piston"), "com_from_platform_joint", float(lmax.max()))
     yoke = _read_yoke(top.sub("yoke"))
     mount = _read_mount(top.sub("mount"))
     default_motion = _read_default_motion(top.sub("default_motion"), mount)
-    fs, fcos = _read_focus_correction(top.sub("focus_correction", required=False))
+    fs, fcos, fpoly, faz_s, faz_c = _read_focus_correction(
+        top.sub("focus_correction", required=False))
+    site = _read_site(top.sub("site", required=False))
+    if site is not None and isinstance(mount, FixedMount):
+        raise top.err("site", "a fixed mount does not track the sky: give no [site]")
     drive = _drive(top.sub("drive", required=False))
+    motor = motor_from_table(top.raw("motor"), path) if top.has("motor") else None
+    screw = screw_from_table(top.raw("screw"), path) if top.has("screw") else None
+    if screw is not None:
+        _check_screw_length(path, screw, lmin)
+    limits = (joint_limits_from_table(top.raw("joint_limits"), path)
+              if top.has("joint_limits") else None)
+    workspace = (workspace_from_table(top.raw("workspace"), path)
+                 if top.has("workspace") else None)
+    if workspace is not None:
+        _check_workspace(path, workspace, b, a, p0, rpy0, R0, lmin, lmax, limits)
     top.check_unknown()
     return PlatformParams(
         name=name, description=description, source=path, sha256=sha, estimate=estimate,
@@ -548,13 +627,59 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         yoke=RigidBody(yoke.mass, _ro(yoke.com), _ro(yoke.inertia)),
         home_position=_ro(p0), home_rpy=_ro(rpy0), home_rotation=_ro(R0),
         leg_length_min=_ro(lmin), leg_length_max=_ro(lmax), mount=mount,
-        default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos), drive=drive,
+        default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos),
+        focus_poly=_ro(fpoly), focus_az_sin=_ro(faz_s), focus_az_cos=_ro(faz_c), site=site,
+        drive=drive, motor=motor, screw=screw, max_leg_speed=vmax, max_leg_acceleration=amax,
+        workspace=workspace, joint_limits=limits,
     )
+
+
+def _check_screw_length(path: str, screw: ScrewSpec, lmin: np.ndarray) -> None:
+    """The unsupported screw length must be > 0 over the stroke (it grows with l)."""
+    L = screw.unsupported_length(lmin)
+    if screw.length_factor < 0 or np.any(L <= 0):
+        raise ParameterError(
+            f"{path}: [screw.unsupported_length_offset] the unsupported length "
+            f"{screw.length_factor:g} * l + {screw.length_offset:g} m must be > 0 and grow "
+            f"with the leg length over the stroke (it is {L.min():.6g} m at the shortest "
+            f"leg, {lmin.min():.6g} m)")
+
+
+def _check_workspace(path: str, ws: Workspace, b: np.ndarray, a: np.ndarray,
+                     p0: np.ndarray, rpy0: np.ndarray, R0: np.ndarray, lmin: np.ndarray,
+                     lmax: np.ndarray, limits: JointLimits | None) -> None:
+    """Every workspace corner within the stroke (and the U-joint limits, if given)."""
+    corners = ws.corners()
+    pos = p0 + corners[:, :3]
+    R = np.stack([rpy_to_matrix(rpy0 + c[3:]) for c in corners])
+    d = pos[:, None, :] + np.einsum("nij,kj->nki", R, a) - b
+    ln = np.linalg.norm(d, axis=-1)
+    bad = (ln < lmin - 1e-9) | (ln > lmax + 1e-9)
+    if np.any(bad):
+        k, i = np.argwhere(bad)[0]
+        raise ParameterError(f"{path}: [workspace] corner {Workspace.corner_label(corners[k])}"
+                             f" leaves the stroke: leg {i + 1} length {ln[k, i]:.6g} m not "
+                             f"in [{lmin[i]:.6g}, {lmax[i]:.6g}] m")
+    if limits is None:
+        return
+    for bend, lim, key in zip(joint_bends(b, a, p0, R0, pos, R),
+                              (limits.base_max, limits.platform_max),
+                              ("base_max_deg", "platform_max_deg"), strict=True):
+        if np.any(bend > lim + 1e-12):
+            k, i = np.unravel_index(int(np.argmax(bend)), bend.shape)
+            raise ParameterError(f"{path}: [workspace] corner "
+                                 f"{Workspace.corner_label(corners[k])} bends U-joint "
+                                 f"{i + 1} by {math.degrees(bend[k, i]):.4g} deg, beyond "
+                                 f"joint_limits.{key} = {math.degrees(lim):.4g} deg")
 
 
 def _read_meta(meta: _Reader) -> tuple[str, str, bool]:
     """[meta]: name, description, estimate."""
     name = meta.string("name")
+    try:  # the name becomes part of output file names
+        check_safe_name(name, "name")
+    except OutputError as e:
+        raise meta.err("name", str(e)) from None
     description = meta.string("description", "")
     estimate = meta.raw("estimate", False)
     if not isinstance(estimate, bool):
@@ -612,9 +737,10 @@ def _read_axes(geo: _Reader, legs: np.ndarray, R0: np.ndarray) -> tuple[np.ndarr
     return h1, h4
 
 
-def _read_stroke(st: _Reader, home: _Reader,
-                 l0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """[stroke]: (6,) m leg length limits, which must contain the home lengths ``l0``."""
+def _read_stroke(st: _Reader, home: _Reader, l0: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, float | None, float | None]:
+    """[stroke]: (6,) m leg length limits, which must contain the home lengths ``l0``, and
+    the optional leg-speed (m/s) and leg-acceleration (m/s^2) limits (None if absent)."""
     if not (st.has("half_range") or st.has("min_length") or st.has("max_length")):
         raise st.err("half_range", "is missing: give half_range, or min_length and max_length"
                      + st._misspelt_hint("half_range"))
@@ -624,6 +750,9 @@ def _read_stroke(st: _Reader, home: _Reader,
     else:
         lmin = st.array("min_length", (6,))
         lmax = st.array("max_length", (6,))
+    vmax = st.number("max_leg_speed", positive=True) if st.has("max_leg_speed") else None
+    amax = (st.number("max_leg_acceleration", positive=True)
+            if st.has("max_leg_acceleration") else None)
     st.check_unknown()
     if np.any(lmin <= 0):
         raise st.err("half_range" if st.has("half_range") else "min_length",
@@ -637,7 +766,7 @@ def _read_stroke(st: _Reader, home: _Reader,
         i = bad[0]
         raise home.err("position", f"home pose is outside the stroke: leg {i + 1} length "
                        f"{l0[i]:.6g} m not in [{lmin[i]:.6g}, {lmax[i]:.6g}] m")
-    return lmin, lmax
+    return lmin, lmax, vmax, amax
 
 
 def _read_platform(pl: _Reader) -> RigidBody:
@@ -677,6 +806,10 @@ def _read_mount(mt: _Reader) -> FixedMount | ElevationMount:
             elevation_rate_max=math.radians(mt.number("elevation_rate_max_deg", positive=True)),
             elevation_acc_max=math.radians(mt.number("elevation_acc_max_deg", positive=True)),
             gravity=mt.number("gravity", positive=True),
+            azimuth_rate_max=(math.radians(mt.number("azimuth_rate_max_deg", positive=True))
+                              if mt.has("azimuth_rate_max_deg") else math.inf),
+            azimuth_acc_max=(math.radians(mt.number("azimuth_acc_max_deg", positive=True))
+                             if mt.has("azimuth_acc_max_deg") else math.inf),
         )
     else:
         raise mt.err("type", f"must be \"fixed\" or \"elevation\", got {mtype!r}")
@@ -706,10 +839,42 @@ def _read_default_motion(dm: _Reader, mount: FixedMount | ElevationMount) -> Sin
     return SinusoidSpec(_ro(amp), _ro(freq), _ro(phase), dur, rate, el)
 
 
-def _read_focus_correction(fc: _Reader | None) -> tuple[np.ndarray, np.ndarray]:
-    """[focus_correction] (optional): sin and cos coefficients (3,) m; zero when absent."""
+def _read_focus_correction(fc: _Reader | None) -> tuple[np.ndarray, ...]:
+    """[focus_correction] (optional): the look-up table's coefficients, zero when absent.
+
+    Returns sin E, cos E coefficients (3,) m, the polynomial rows (K, 3) m (K = 0 when
+    ``poly_coeff`` is absent) and the sin A, cos A coefficients (3,) m (see
+    :mod:`nsrt_sim.focus`).
+    """
     if fc is None:
-        return np.zeros(3), np.zeros(3)
+        return np.zeros(3), np.zeros(3), np.zeros((0, 3)), np.zeros(3), np.zeros(3)
     fs, fcos = fc.array("sin_coeff", (3,)), fc.array("cos_coeff", (3,))
+    fpoly = np.zeros((0, 3))
+    if fc.has("poly_coeff"):
+        raw = fc.raw("poly_coeff")
+        if not isinstance(raw, list) or not raw:
+            raise fc.err("poly_coeff", "must be a non-empty list of [x, y, z] rows (m), "
+                         f"one per power of E, got {raw!r}")
+        fpoly = fc.array("poly_coeff", (len(raw), 3))
+    faz_s = fc.array("azimuth_sin_coeff", (3,), default=[0.0] * 3)
+    faz_c = fc.array("azimuth_cos_coeff", (3,), default=[0.0] * 3)
     fc.check_unknown()
-    return fs, fcos
+    return fs, fcos, fpoly, faz_s, faz_c
+
+
+def _read_site(r: _Reader | None) -> Site | None:
+    """[site] (optional): geodetic latitude, longitude (deg) and height (m); None when absent."""
+    if r is None:
+        return None
+    lat = r.number("latitude_deg")
+    if not -90.0 <= lat <= 90.0:
+        raise r.err("latitude_deg", f"must be within -90..90 deg, got {lat}")
+    lon = r.number("longitude_deg")
+    if not -180.0 <= lon <= 360.0:
+        raise r.err("longitude_deg", f"must be within -180..360 deg, got {lon}")
+    height = r.number("height_m")
+    if not -1000.0 <= height <= 10000.0:
+        raise r.err("height_m", f"must be within -1000..10000 m, got {height}")
+    note = r.string("note", "")
+    r.check_unknown()
+    return Site(math.radians(lat), math.radians(lon), height, note)

@@ -31,7 +31,8 @@ TWO_PI = 2.0 * np.pi
 def drive_set():
     """NSRT with its [drive] table and a mount that accepts the fast test slews."""
     p = load_params("nsrt")
-    return replace(p, mount=replace(p.mount, elevation_rate_max=10.0, elevation_acc_max=10.0))
+    return replace(p, mount=replace(p.mount, elevation_rate_max=10.0, elevation_acc_max=10.0,
+                                    azimuth_rate_max=10.0, azimuth_acc_max=10.0))
 
 
 @pytest.fixture(scope="module", params=["auto", "tilted"])

@@ -26,7 +26,8 @@ def nsrt_sim(*args, cwd, timeout=TIMEOUT):
                           capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.mark.parametrize("cmd", ["validate", "sweep", "inspect", "simulate", "model"])
+@pytest.mark.parametrize("cmd", ["validate", "sweep", "inspect", "simulate", "render",
+                                 "model"])
 def test_help_has_examples(cmd, tmp_path):
     r = nsrt_sim(cmd, "--help", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -57,13 +58,29 @@ BAD = {
                                "parameter file not found"),
     "jobs < 1": (["sweep", "--jobs", "0"], "--jobs must be >= 1"),
     "negative rating": (["sweep", "--rating", "-5", "--elevations", "45"],
-                        "--rating must be > 0"),
-    "negative duration": (["simulate", "--duration", "-1"], "duration must be > 0"),
+                        "--rating: must be > 0"),
+    "negative duration": (["simulate", "--duration", "-1"], "--duration: must be > 0"),
     "unknown engine (argparse)": (["simulate", "--engine", "bullet"], "invalid choice"),
     "unknown model variant (argparse)": (["model", "--variant", "xyz", "-o", "m.xml"],
                                          "invalid choice"),
     "no command": ([], "required"),
     "validate: no case matches": (["validate", "--case", "no-such-case"], "no case matches"),
+    "render: unknown file type": (["render", "-o", "f.jpg"], "unknown type '.jpg'"),
+    "render: odd size": (["render", "--size", "161x120"], "two even integers"),
+    "render: bad size": (["render", "--size", "big"], "--size must be WIDTHxHEIGHT"),
+    "render: time outside the motion": (["render", "--time", "99"], "outside the motion"),
+    "render: time with a video": (["render", "--time", "1", "-o", "f.mp4"], "--time selects"),
+    "render: fps above the sample rate": (["render", "--fps", "500", "-o", "f.gif"],
+                                          "above the motion's sample rate"),
+    "render: force beyond the scale": (["render", "--force-limit", "100"],
+                                       "beyond the colour scale"),
+    "track without --start": (["simulate", "--motion", "track", "--ra", "24", "--dec", "33"],
+                              "--motion track needs --start"),
+    "--ra without track": (["simulate", "--ra", "24"], "--ra: only with --motion track"),
+    "track through the keyhole": (
+        ["simulate", "--motion", "track", "--ra", "24.422083", "--dec", "43.37", "--start",
+         "2026-10-15T18:08:22", "--duration", "600", "--sample-rate", "10"],
+        "exceeds the mount's limit 1 deg/s (keyhole"),
 }
 
 
@@ -112,6 +129,21 @@ def test_simulate_analytic_csv(tmp_path):
         assert h in tab, h
 
 
+def test_simulate_track(tmp_path):
+    """3C 48 for a minute at 1 Hz: the CSV has the track's angles and the meta its IERS
+    provenance (no network needed; see tests/test_sky.py)."""
+    r = nsrt_sim("simulate", "--motion", "track", "--ra", "24.422083", "--dec", "33.15976",
+                 "--start", "2026-10-15T18:08:22", "--duration", "60", "--sample-rate", "1",
+                 "-o", "trk.csv", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    tab = result_io.read_csv_table(tmp_path / "trk.csv")
+    assert tab["t_s"].shape == (61,)
+    # 3C 48 near its 79.8 deg transit (tests/test_sky.py checks the angles themselves).
+    assert np.all(np.abs(np.degrees(tab["elevation_rad"]) - 79.8) < 0.1)
+    meta = json.loads((tmp_path / "trk.meta.json").read_text())["meta"]
+    assert meta["motion"]["sky_track"]["iers_table"] == "finals2000A.all"
+
+
 def test_sweep_end_to_end(tmp_path):
     r = nsrt_sim("sweep", "--elevations", "10,50,90", "--duration", "2", "--rating", "5000",
                  "--jobs", "2", "--no-progress", "--out", "sw", cwd=tmp_path)
@@ -121,7 +153,7 @@ def test_sweep_end_to_end(tmp_path):
     assert s["elevations_deg"] == [10.0, 50.0, 90.0]
     assert len(s["engines"]["analytic"]["max_N"]) == 3
     for f in ("sweep.csv", "static_fit.csv", "plots/envelope_analytic.png",
-              "plots/forces_vs_time_analytic.png"):
+              "plots/forces_vs_time_analytic.png", "model.png"):
         assert (tmp_path / "sw" / f).stat().st_size > 0, f
     assert r.stdout.rstrip().endswith("elevations/, plots/")
 
@@ -190,6 +222,7 @@ def test_validate_quick(tmp_path):
     assert r.returncode == 0, r.stdout[-3000:]
     assert s["counts"]["pass"] > 0 and s["counts"]["fail"] == 0
     assert Path(tmp_path / "v" / "model_nsrt_upu.xml").is_file()
+    assert Path(tmp_path / "v" / "model.png").stat().st_size > 0  # picture of the model
     assert_numeric_csv(tmp_path / "v" / "checks.csv",
                        ("case", "check", "metric", "unit", "status", "reason"),
                        ("value", "tolerance"))

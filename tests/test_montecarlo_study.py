@@ -237,26 +237,29 @@ def test_static_loads_are_linear_in_the_platform_mass(study):
                                        rtol=1e-10, err_msg=col)
 
 
-def test_engines_agree_on_loads(study, nsrt):
-    # Prismatic legs on both sides (the MuJoCo model has no screw drive): the exact
-    # inverse and the analytic exact variant agree to round-off (7e-12 N of 4e3 N
-    # measured along the default motion); 1e-9 relative leaves room for other platforms.
-    p = without_drive(nsrt)
-    case_a = mcl.load_case(study.spec, p, "analytic")
-    case_m = mcl.load_case(study.spec, p, "mujoco")
-    a = mcl.run_load_draws(study.spec, p, case_a, 5, np.arange(3))
-    m = mcl.run_load_draws(study.spec, p, case_m, 5, np.arange(3))
-    for q in ("peak_force_N", "peak_elevation_torque_N_m"):
-        np.testing.assert_allclose(m[q], a[q], rtol=1e-9)
-    assert np.all(np.isnan(m["peak_motor_torque_N_m"]))  # not produced, never zero
-    assert np.all(np.isnan(a["peak_motor_torque_N_m"]))  # no drive table
+def test_engines_agree_on_loads(study):
+    # The exact inverse of the MuJoCo model and the analytic exact variant, with the screw
+    # drive train (NSRT [drive]) and with prismatic legs: the peaks agree to round-off
+    # (2e-12 relative measured, the elevation torque the largest); 1e-9 leaves room for
+    # other platforms. Without a drive table neither engine produces a motor torque: NaN.
+    for p in (study.params, without_drive(study.params)):
+        a = mcl.run_load_draws(study.spec, p, mcl.load_case(study.spec, p, "analytic"), 5,
+                               np.arange(3))
+        m = mcl.run_load_draws(study.spec, p, mcl.load_case(study.spec, p, "mujoco"), 5,
+                               np.arange(3))
+        for q in mcl.LOAD_QUANTITIES:
+            if p.drive is None and q == "peak_motor_torque_N_m":
+                assert np.all(np.isnan(a[q])) and np.all(np.isnan(m[q]))
+            else:
+                np.testing.assert_allclose(m[q], a[q], rtol=1e-9, err_msg=q)
 
 
-def test_set_platform_equals_a_rebuilt_driver(nsrt):
+@pytest.mark.parametrize("drive", [False, True])
+def test_set_platform_equals_a_rebuilt_driver(study, drive):
     from nsrt_sim import trajectory
     from nsrt_sim.driver import InverseDriver
 
-    p = without_drive(nsrt)
+    p = study.params if drive else without_drive(study.params)
     motion = trajectory.default_motion(p, duration=1.0, sample_rate=20.0)
     inertia = np.array([[250.0, 5.0, -3.0], [5.0, 210.0, 2.0], [-3.0, 2.0, 440.0]])
     body = replace(p.platform, mass=600.0, com=np.array([0.01, -0.02, 0.27]),

@@ -20,32 +20,46 @@ from . import motions
 
 TSAI_PARAMS = MODELS_DIR / "tsai2000.toml"
 
-#: Two exact closed-chain inverse dynamics of one mechanism differ by round-off only: <= 1e-8
-#: of the peak (leaves ~1e6 x eps for the closure solve and assembly; docs/architecture.md,
-#: validation targets).
+#: Two exact closed-chain inverse dynamics of one mechanism differ by round-off only: 1e-8
+#: of the peak leaves ~1e6 x eps for the closure solve and the assembly.
 TOL_INVERSE = 1e-8
-#: Forward simulation with soft closures (solimp 0.9999) and PD tracking: forces within 0.1 %
-#: of the peak (docs/architecture.md, validation targets).
-TOL_FORWARD = 1e-3
-#: Tracking targets of the forward simulation, m and rad (docs/architecture.md).
+#: Forward simulation of a smooth motion. Started in the soft closures' settled state
+#: (nsrt_sim.multibody.settle), it differs from the exact inverse by the closures'
+#: soft-constraint deflection (~(1 - solimp) (2 h)^2 f / m: h the timestep, f the closure
+#: force, m the lightest body at the joint) and the timestep's O(h^2) error: measured
+#: <= 3e-5 of the peak on the shipped sets, the user platforms of tests/data and generated
+#: platforms at the default 1 ms step.
+TOL_FORWARD = 1e-4
+#: Forward simulation of a slew, whose elevation acceleration steps; the servo answers each
+#: step with a transient of ~0.06 % of the peak (measured on NSRT) however fine the step.
+TOL_FORWARD_STEP = 1e-3
+#: Tracking targets of the forward simulation, m and rad: the closures' deflection (the
+#: default timestep keeps it <= 5e-6 m and rad under the peak load) plus the servo's error.
 TOL_TRACK_POSITION = 1e-5
 TOL_TRACK_ORIENTATION = 1e-5
 
 REASON_INVERSE = ("independent exact inverse dynamics of the same mechanism: only round-off "
-                  "may differ (<= 1e-8 of peak)")
-REASON_FORWARD = ("forward simulation under PD + feed-forward with stiff soft closures "
-                  "(forces within 0.1 % of peak)")
-REASON_TRACK = "tracking target of the forward simulation"
+                  "differs (1e-8 of peak leaves ~1e6 x eps for the closure solve)")
+REASON_FORWARD = ("forward simulation under PD + feed-forward, started in the soft closures' "
+                  "settled state: differs by the soft-constraint deflection "
+                  "(~(1 - solimp) (2 h)^2 f / m) and the timestep's O(h^2) error, measured "
+                  "<= 3e-5 of peak")
+REASON_FORWARD_STEP = ("; a slew: its elevation acceleration steps, which the servo answers "
+                       "with a transient of ~0.06 % of peak (hence 1e-3)")
+REASON_TRACK = ("tracking target of the forward simulation: soft-closure deflection "
+                "(<= 5e-6 m and rad by the default timestep) plus the servo's error")
 
-#: Forward-simulation timestep (s) per parameter set, where it differs from the engine's
-#: default (1 ms). Tsai's motion (3 rad/s, 0.2 m amplitude: ~20x NSRT's accelerations) on
-#: light bodies makes the closures' start-up settling 0.14-0.15 % of the peak force in the
-#: first samples at 1 ms; the soft-closure deflection scales with timestep^2 (solref = 2 h),
-#: and at 0.5 ms the start-up error is ~8e-4 of the peak.
-FORWARD_TIMESTEP = {"tsai2000": 5e-4}
 #: Sample step (s) near the corners of the forward slew's rate profile: the forward engine's
 #: default timestep, so every step near a corner starts at a feed-forward knot.
 SLEW_REFINE_STEP = 1e-3
+#: The catalog's sky track: 3C 48 (J0137+3309, ICRS RA 01h37m41.30s, Dec +33d09m35.1s, the
+#: VLA calibrator position), which transits at 79.8 deg elevation at the NSRT site (of date:
+#: 90 - 43.47 + 33.16 + 0.14 deg of precession since J2000); 10 min centred on the transit
+#: (2026-10-15 18:13:22 UTC, within the bundled IERS table's measured span). 10 Hz keeps the
+#: case at 6001 samples: the track's rates change on a time scale of minutes.
+TRACK_SOURCE = ("3C48", 24.422083, 33.159760, "2026-10-15T18:08:22")
+TRACK_DURATION = 600.0
+TRACK_SAMPLE_RATE = 10.0
 REASON_SLEW_GRID = ("; slew sampled every 1 ms within 0.05 s of the rate profile's corners "
                     "(corners are samples), so the spline feed-forward resolves the force "
                     "step of the elevation acceleration")
@@ -65,6 +79,8 @@ class MotionSpec:
     end_deg : float or None, end elevation of a slew (None: far end of the mount range)
     refine_corners : float or None, s; a slew sampled every that step near the corners of
         its rate profile (for forward simulation at that timestep; same label)
+    source : str, "track": the source's name (label); ra_deg, dec_deg: ICRS position (deg);
+        start : ISO 8601 UTC time of the first sample
     """
 
     name: str
@@ -74,6 +90,10 @@ class MotionSpec:
     sample_rate: float | None = None
     end_deg: float | None = None
     refine_corners: float | None = None
+    source: str = ""
+    ra_deg: float | None = None
+    dec_deg: float | None = None
+    start: str | None = None
 
     @property
     def label(self) -> str:
@@ -82,6 +102,8 @@ class MotionSpec:
             e = self.elevations_deg
             return f"static-E{e[0]:g}to{e[-1]:g}" if e else "static"
         s = self.name
+        if self.name == "track":
+            return f"track-{self.source}-{self.duration:g}s"
         if self.elevation_deg is not None:
             s += f"-E{self.elevation_deg:g}"
         if self.end_deg is not None:
@@ -95,6 +117,12 @@ class MotionSpec:
         el = None if self.elevation_deg is None else np.radians(self.elevation_deg)
         if self.name == "static-elevations":
             return motions.static_elevations(params, np.radians(self.elevations_deg))
+        if self.name == "track":
+            from nsrt_sim.trajectory import track
+
+            return track(params, np.radians(self.ra_deg), np.radians(self.dec_deg), self.start,
+                         self.duration, self.sample_rate, name=f"track {self.source} from "
+                         f"{self.start} UTC, {self.duration:g} s")
         if self.name == "slew" and self.end_deg is not None:
             return motions.slew(params, el if el is not None else params.mount.elevation_min,
                                 np.radians(self.end_deg), sample_rate=self.sample_rate,
@@ -102,6 +130,9 @@ class MotionSpec:
         return motions.make_motion(params, self.name, el, duration=self.duration,
                                    sample_rate=self.sample_rate,
                                    refine_corners=self.refine_corners)
+
+
+_DRIVE_LABEL = {"ignored": "", "table": " (drive train)", "pitch": " (screw pitch only)"}
 
 
 @dataclass(frozen=True)
@@ -113,6 +144,8 @@ class Run:
     ----------
     engine, variant : str
     hold_base : bool, zero base rates and accelerations (gravity-only model)
+    drive : how the set's ``[drive]`` table is treated (:data:`validation.engines.DRIVE_MODES`):
+        "ignored" (prismatic legs, the default), "table", "pitch" (zero rotor/screw inertia)
     options : tuple of (name, value), keyword arguments for the engine (e.g.
         ``(("timestep", 5e-4),)`` for the forward simulation); hashable, so runs with
         different options are cached apart
@@ -122,6 +155,7 @@ class Run:
     variant: str
     hold_base: bool = False
     options: tuple[tuple[str, object], ...] = ()
+    drive: str = "ignored"
 
     @property
     def label(self) -> str:
@@ -130,12 +164,13 @@ class Run:
         opts = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
                          for k, v in self.options)
         return (f"{self.engine} {self.variant}" + (" (base held)" if self.hold_base else "")
-                + (f" ({opts})" if opts else ""))
+                + _DRIVE_LABEL[self.drive] + (f" ({opts})" if opts else ""))
 
     @property
     def slug(self) -> str:
         """File-safe label."""
-        return f"{self.engine}-{self.variant}" + ("-held" if self.hold_base else "")
+        return (f"{self.engine}-{self.variant}" + ("-held" if self.hold_base else "")
+                + ("" if self.drive == "ignored" else f"-{self.drive}"))
 
 
 @dataclass(frozen=True)
@@ -154,6 +189,7 @@ class Case:
     reason : str, why these tolerances
     effect : str, the effect's name (kind "effect")
     quick : bool, part of ``validate --quick``
+    effect_fields : tuple of str, the fields an effect case reports (kind "effect")
     """
 
     name: str
@@ -167,6 +203,7 @@ class Case:
     reason: str = ""
     effect: str = ""
     quick: bool = False
+    effect_fields: tuple[str, ...] = ("actuator_force",)
 
     @property
     def slug(self) -> str:
@@ -185,11 +222,12 @@ def _inverse_fields(variant: str, elevation: bool) -> tuple[tuple[str, float], .
     return tuple(f)
 
 
-def _forward_fields(elevation: bool) -> tuple[tuple[str, float], ...]:
-    f = [("actuator_force", TOL_FORWARD)]
+def _forward_fields(elevation: bool, tol: float = TOL_FORWARD
+                    ) -> tuple[tuple[str, float], ...]:
+    f = [("actuator_force", tol)]
     if elevation:
-        f += [("elevation_torque", TOL_FORWARD), ("azimuth_torque", TOL_FORWARD)]
-    f.append(("top_joint_force", TOL_FORWARD))
+        f += [("elevation_torque", tol), ("azimuth_torque", tol)]
+    f.append(("top_joint_force", tol))
     return tuple(f)
 
 
@@ -232,20 +270,11 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
     fwd_specs = [(fwd_quick, True), (default, False)]
     if params.default_motion.duration <= 2.0:  # the default motion is already short
         fwd_specs = [(default, True)]
-    fwd_opts: tuple[tuple[str, object], ...] = ()
-    fwd_reason = REASON_FORWARD
-    if tag in FORWARD_TIMESTEP:
-        h = FORWARD_TIMESTEP[tag]
-        fwd_opts = (("timestep", h),)
-        fwd_reason += (f"; run at timestep {h * 1e3:g} ms (default 1 ms): this set's fast "
-                       "motion on light bodies needs the finer step for the closures' "
-                       "start-up settling, whose soft deflection scales with timestep^2")
     for a_var, m_var in _PAIRS:
         for spec, quick in fwd_specs:
             out.append(Case(f"{tag}/forward-{m_var}/{spec.label}", path, spec, "forward",
-                            Run("analytic", a_var), Run("mujoco-forward", m_var, False,
-                                                         fwd_opts),
-                            _forward_fields(el), _BOUNDS, fwd_reason,
+                            Run("analytic", a_var), Run("mujoco-forward", m_var),
+                            _forward_fields(el), _BOUNDS, REASON_FORWARD,
                             quick=quick and m_var == "upu"))
     if el:
         # The elevation acceleration steps at the slew's corners; the simulation's
@@ -254,7 +283,11 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
         fwd_slew = MotionSpec("slew", lo, end_deg=hi, refine_corners=SLEW_REFINE_STEP)
         out.append(Case(f"{tag}/forward-upu/{fwd_slew.label}", path, fwd_slew, "forward",
                         Run("analytic", "exact"), Run("mujoco-forward", "upu"),
-                        _forward_fields(True), _BOUNDS, REASON_FORWARD + REASON_SLEW_GRID))
+                        _forward_fields(True, TOL_FORWARD_STEP), _BOUNDS,
+                        REASON_FORWARD + REASON_FORWARD_STEP + REASON_SLEW_GRID))
+
+    if params.drive is not None:
+        out += _drive_cases(path, params, quick_only)
 
     effects = [("passive-rotation", "simplified", "complete"),
                ("cylinder-spin", "complete", "exact")]
@@ -266,6 +299,84 @@ def _set_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case
             out.append(Case(f"{tag}/effect-moving-base/{sl.label}", path, sl, "effect",
                             Run("analytic", "exact", hold_base=True), Run("analytic", "exact"),
                             effect="moving-base", quick=quick))
+    if el and params.site is not None:
+        src, ra, dec, start = TRACK_SOURCE
+        trk = MotionSpec("track", duration=TRACK_DURATION, sample_rate=TRACK_SAMPLE_RATE,
+                         source=src, ra_deg=ra, dec_deg=dec, start=start)
+        out.append(Case(f"{tag}/inverse-upu/{trk.label}", path, trk, "agreement",
+                        Run("analytic", "exact"), Run("mujoco-inverse", "upu"),
+                        _inverse_fields("upu", True), reason=REASON_INVERSE))
+        out.append(Case(f"{tag}/effect-moving-base/{trk.label}", path, trk, "effect",
+                        Run("analytic", "exact", hold_base=True), Run("analytic", "exact"),
+                        effect="moving-base"))
+    return [c for c in out if c.quick] if quick_only else out
+
+
+def _drive_fields(variant: str, elevation: bool, tol: float) -> tuple[tuple[str, float], ...]:
+    """Drive-train outputs and every joint reaction (the screw torque and the rotors'
+    gyroscopic moments reach them)."""
+    f = [("actuator_force", tol), ("motor_torque", tol), ("motor_speed", tol),
+         ("passive_rotation", tol)]
+    if elevation:
+        f += [("elevation_torque", tol), ("azimuth_torque", tol)]
+    f.append(("top_joint_force", tol))
+    if variant == "upu":
+        f.append(("top_joint_moment", tol))
+    f += [("base_joint_force", tol), ("base_joint_moment", tol)]
+    return tuple(f)
+
+
+#: Forward-simulation timestep (s) of the drive-train cases: the motor servo's start-up
+#: transient at 1 ms is 1.3e-3 of the peak nut force in the first sample (the soft gear and
+#: nut rows settling to their deflection under ~3 kN), 7e-4 at 0.5 ms.
+DRIVE_FORWARD_TIMESTEP = 5e-4
+REASON_DRIVE = ("screw drive train in both engines: virtual work with the actuation "
+                "Jacobian (analytic) vs rotor/screw hinges, gear and nut equalities (MuJoCo); "
+                "only round-off may differ")
+
+
+def _drive_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Case]:
+    """Drive-train cases (a set with a ``[drive]`` table): inverse agreement on the default
+    motion, the static elevation grid and the full slew; forward on the short default
+    motion; effects drive train - prismatic and screw pitch."""
+    tag = params.name
+    el = not params.fixed_mount
+    e_def = None if not el else float(np.degrees(params.default_motion.elevation))
+    default = MotionSpec("default", e_def)
+    specs = [(default, True)]
+    if el:
+        lo = float(np.degrees(params.mount.elevation_min))
+        hi = float(np.degrees(params.mount.elevation_max))
+        grid = tuple(float(x) for x in np.arange(np.ceil(lo / 5) * 5, hi + 1e-9, 5.0))
+        specs += [(MotionSpec("static-elevations", elevations_deg=grid), False),
+                  (MotionSpec("slew", lo, end_deg=hi), False)]
+    out: list[Case] = []
+    for a_var, m_var in _PAIRS:
+        for spec, quick in specs:
+            out.append(Case(f"{tag}/inverse-{m_var}-drive/{spec.label}", path, spec,
+                            "agreement", Run("analytic", a_var, drive="table"),
+                            Run("mujoco-inverse", m_var, drive="table"),
+                            _drive_fields(m_var, el, TOL_INVERSE), reason=REASON_DRIVE,
+                            quick=quick and m_var == "upu"))
+    fwd = MotionSpec("default", e_def, duration=min(2.0, params.default_motion.duration))
+    fwd_fields = (("actuator_force", TOL_FORWARD), ("motor_torque", TOL_FORWARD),
+                  ("motor_speed", TOL_FORWARD), ("passive_rotation", TOL_FORWARD),
+                  ("top_joint_force", TOL_FORWARD))
+    h = DRIVE_FORWARD_TIMESTEP
+    out.append(Case(f"{tag}/forward-upu-drive/{fwd.label}", path, fwd, "forward",
+                    Run("analytic", "exact", drive="table"),
+                    Run("mujoco-forward", "upu", options=(("timestep", h),), drive="table"),
+                    fwd_fields, _BOUNDS,
+                    REASON_FORWARD + f"; PD on the motor angle with the exact feed-forward "
+                    f"motor torque, timestep {h * 1e3:g} ms (the start-up transient of the soft "
+                    "gear and nut rows scales with timestep^2)"))
+    out.append(Case(f"{tag}/effect-drive-train/{default.label}", path, default, "effect",
+                    Run("analytic", "exact"), Run("analytic", "exact", drive="table"),
+                    effect="drive-train", quick=True,
+                    effect_fields=("actuator_force", "motor_torque")))
+    out.append(Case(f"{tag}/effect-screw-pitch/{default.label}", path, default, "effect",
+                    Run("analytic", "exact"), Run("analytic", "exact", drive="pitch"),
+                    effect="screw-pitch", quick=True))
     return [c for c in out if c.quick] if quick_only else out
 
 

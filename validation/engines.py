@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,7 @@ from analytic.dynamics import VARIANTS as ANALYTIC_VARIANTS
 from nsrt_sim.multibody.names import DEFAULT_VARIANT as MUJOCO_DEFAULT_VARIANT
 from nsrt_sim.multibody.names import VARIANTS as MUJOCO_VARIANTS
 from nsrt_sim.params import PlatformParams, without_drive
+from nsrt_sim.result_checks import check_finite
 from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
@@ -97,8 +99,35 @@ def engine_function(engine: str) -> EngineFn:
     return getattr(mod, name)
 
 
+#: How a run treats the parameter set's ``[drive]`` table (docs/drivetrain-notes.md):
+#: "ignored" (ideal prismatic legs, :func:`nsrt_sim.params.without_drive`), "table" (the
+#: screw drive train as given), "pitch" (the table's lead and gear ratio with zero rotor and
+#: screw inertia: the screw pitch alone).
+DRIVE_MODES = ("ignored", "table", "pitch")
+
+
+def drive_params(params: PlatformParams, drive: str) -> PlatformParams:
+    """``params`` with its drive table treated as ``drive`` (:data:`DRIVE_MODES`).
+
+    Raises
+    ------
+    EngineError
+        Unknown mode, or "table"/"pitch" for a set without a ``[drive]`` table.
+    """
+    if drive not in DRIVE_MODES:
+        raise EngineError(f"unknown drive mode {drive!r} (known: {', '.join(DRIVE_MODES)})")
+    if drive == "ignored":
+        return without_drive(params)
+    if params.drive is None:
+        raise EngineError(f"drive mode {drive!r}: {params.name} has no [drive] table")
+    if drive == "pitch":
+        return replace(params, drive=replace(params.drive, rotor_inertia=0.0,
+                                             screw_inertia=0.0))
+    return params
+
+
 def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion,
-        **options: Any) -> Result:
+        drive: str = "ignored", **options: Any) -> Result:
     """Run one engine on one motion; the result's meta gains engine, variant and wall time.
 
     Parameters
@@ -107,34 +136,65 @@ def run(engine: str, variant: str | None, params: PlatformParams, motion: Motion
     variant : str or None (engine default)
     params : PlatformParams
     motion : Motion
+    drive : how the set's ``[drive]`` table is treated (:data:`DRIVE_MODES`); default
+        "ignored": ideal prismatic legs, explicitly, so that the prismatic cases run on a set
+        with a drive table
     **options : passed to the engine (e.g. forward-simulation settings)
 
     Returns
     -------
-    Result, with ``meta["engine"]``, ``meta["variant"]``, ``meta["wall_time_s"]``.
+    Result, with ``meta["engine"]``, ``meta["variant"]``, ``meta["wall_time_s"]`` and, if
+    the motion has any, its provenance ``meta["motion"]`` (e.g. a sky track's IERS table).
+
+    Raises
+    ------
+    NonFiniteResult
+        If any array field of the result is inf or NaN (naming field, time and leg).
     """
     v = check_variant(engine, variant)
     fn = engine_function(engine)
-    # The MuJoCo engine does not model the screw drive train yet: every engine runs the
-    # prismatic legs, so the comparisons stay like for like (docs/drivetrain-notes.md).
-    params = without_drive(params)
+    params = drive_params(params, drive)
     t0 = time.perf_counter()
     res = fn(params, motion, variant=v, **options)
     dt = time.perf_counter() - t0
     if not isinstance(res, Result):
         raise TypeError(f"engine {engine} returned {type(res).__name__}, not a Result")
-    return res.with_meta(engine=engine, variant=v, wall_time_s=dt)
+    # inf/NaN (inputs beyond the model's range) end here, before anything is written.
+    check_finite(res, f"engine {engine} {v}")
+    extra = {"motion": dict(motion.meta)} if motion.meta else {}
+    return res.with_meta(engine=engine, variant=v, wall_time_s=dt, drive_mode=drive,
+                         **extra)
 
 
-def write_mjcf(params: PlatformParams, variant: str, path: str | Path) -> Path:
-    """Write the MuJoCo model (MJCF) of ``variant`` ("upu" or "ups") to ``path``."""
-    from nsrt_sim import mjcf
+#: The models ``write_mjcf`` can write: kind -> what it is.
+MODEL_KINDS = {
+    "inverse": "the generator's model, as mujoco-inverse uses it (motors; not for stepping)",
+    "forward": "the model mujoco-forward steps (integrator discrete, pid servos with the "
+               "gains at the home pose)",
+}
+
+
+def write_mjcf(params: PlatformParams, variant: str, path: str | Path,
+               kind: str = "inverse") -> Path:
+    """Write a MuJoCo model (MJCF) of ``variant`` ("upu" or "ups") to ``path``.
+
+    ``kind``: "inverse", the generator's model (:func:`nsrt_sim.mjcf.build`: plain motors,
+    integrator implicitfast; it is what the inverse dynamics evaluates, and stepping it with
+    a stiff servo goes unstable), or "forward", the model the forward simulation steps
+    (``nsrt_sim.multibody.forward_model.forward_xml``).
+    """
+    from nsrt_sim import mjcf, outputs
 
     v = check_variant("mujoco-inverse", variant)
+    if kind not in MODEL_KINDS:
+        raise EngineError(f"unknown model kind {kind!r} (known: {', '.join(MODEL_KINDS)})")
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mjcf.write_xml(params, v, path)
-    return path
+    if kind == "inverse":
+        mjcf.write_xml(params, v, path)
+        return path
+    from nsrt_sim.multibody.forward_model import forward_xml
+
+    return outputs.write_text(path, forward_xml(params, v))
 
 
 def versions() -> dict[str, str | None]:

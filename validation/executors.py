@@ -17,8 +17,8 @@ item at once).
 Choices (``--jobs`` / ``--scheduler`` of the CLI):
 
 - ``jobs=1``, no scheduler: in this process;
-- ``jobs=N > 1``: N local worker processes (``concurrent.futures``; workers ignore SIGINT,
-  the main process handles it);
+- ``jobs=N > 1``: N local worker processes (:func:`nsrt_sim.interrupts.run_parallel`:
+  workers ignore SIGINT, the main process handles it and terminates them);
 - ``scheduler="local"``: a ``dask.distributed.LocalCluster`` of ``jobs`` single-threaded
   workers (processes; ``processes=False`` gives threads, for tests);
 - ``scheduler="tcp://host:8786"`` (any address ``dask.distributed.Client`` takes): an
@@ -28,16 +28,15 @@ Choices (``--jobs`` / ``--scheduler`` of the CLI):
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import contextlib
 import signal
 from collections.abc import Callable, Iterable
 from typing import Any
 
+from nsrt_sim import interrupts
+
 #: Seconds to wait for an existing scheduler to answer.
 CONNECT_TIMEOUT_S = 10.0
-#: Seconds a terminated local worker gets before it is killed.
-TERMINATE_GRACE_S = 1.0
 #: Seconds to wait for a LocalCluster's workers to start.
 LOCAL_CLUSTER_TIMEOUT_S = 60.0
 
@@ -90,50 +89,14 @@ class _Serial(_Executor):
     pass
 
 
-def _worker_init() -> None:
-    # A Ctrl-C at the terminal reaches the whole process group; only the main process acts.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def _ignore_signals() -> dict:
-    return {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
-
-
-def _restore_signals(old: dict) -> None:
-    for s, h in old.items():
-        signal.signal(s, h)
-
-
 class _Processes(_Executor):
     def __init__(self, jobs: int):
         self.workers, self.kind = jobs, f"{jobs} local processes"
 
     def run(self, fn, items, on_result, *args) -> None:
-        pool = cf.ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_init)
-        try:
-            futs = {pool.submit(fn, *args, it): it for it in items}
-            for fut in cf.as_completed(futs):
-                on_result(futs[fut], fut.result())
-        except BaseException:
-            old = _ignore_signals()  # a second Ctrl-C must not interrupt the clean-up
-            try:
-                # No public way to end the workers before Python 3.14 (terminate_workers);
-                # the process table is the executor's _processes.
-                procs = list((getattr(pool, "_processes", None) or {}).values())
-                pool.shutdown(wait=False, cancel_futures=True)
-                for p in procs:
-                    with contextlib.suppress(Exception):
-                        p.terminate()
-                for p in procs:
-                    with contextlib.suppress(Exception):
-                        p.join(TERMINATE_GRACE_S)
-                        if p.is_alive():
-                            p.kill()
-            finally:
-                _restore_signals(old)
-            raise
-        pool.shutdown(wait=True)
+        # Workers ignore SIGINT; an interrupt or a worker's error cancels the pending items
+        # and terminates the workers (nsrt_sim.interrupts).
+        interrupts.run_parallel(fn, list(items), self.workers, on_result, *args)
 
 
 class _Dask(_Executor):
@@ -179,13 +142,14 @@ class _Dask(_Executor):
             for fut in as_completed(futs):
                 on_result(futs[fut], fut.result())
         except BaseException:
-            old = _ignore_signals()
+            old = interrupts.ignore_signals()  # a second Ctrl-C must not stop the clean-up
             try:
                 with contextlib.suppress(Exception):
                     self.client.cancel(list(futs), force=True)
                 self.close()
             finally:
-                _restore_signals(old)
+                for sig, handler in old.items():
+                    signal.signal(sig, handler)
             raise
 
 

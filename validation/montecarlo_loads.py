@@ -15,9 +15,11 @@ Engines
   motor torque (lossless, ``Result.motor_torque``) is reported.
 - ``mujoco``: the exact inverse of the MuJoCo model (:class:`nsrt_sim.driver.InverseDriver`,
   built once per worker process and thread and reused: :meth:`InverseDriver.set_platform`
-  writes each draw's mass properties). The MuJoCo model has prismatic legs (no screw drive
-  train), so the motor torque is NaN (not produced) and the actuator force is the prismatic
-  force, within a few N of the nut force (docs/drivetrain-notes.md).
+  writes each draw's mass properties), with the drive train when the parameter set has
+  one (motor torque as above).
+
+A quantity the engine does not produce (the motor torque without a ``[drive]`` table) is
+NaN in the table, never zero.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from nsrt_sim.params import PlatformParams, RigidBody, without_drive
+from nsrt_sim.params import PlatformParams, RigidBody
 from nsrt_sim.results import Result
 from nsrt_sim.tolerances import ToleranceSpec
 
@@ -118,7 +120,7 @@ class _Evaluator:
         if engine == "mujoco":
             from nsrt_sim.driver import InverseDriver
 
-            self.driver = InverseDriver(without_drive(params))
+            self.driver = InverseDriver(params)
 
     def run(self, platform: RigidBody, motion) -> Result:
         if self.engine == "mujoco":
@@ -165,8 +167,8 @@ def run_load_draws(spec: ToleranceSpec, params: PlatformParams, case: LoadCase,
     dict of columns ordered by draw (as given) then elevation: ``draw`` (int64),
     ``elevation_deg`` (deg), then :data:`LOAD_COLUMNS`: the draw's mass factor (1), CoM
     offset (m, P), inertia factor (1), and over the motion and the six legs the peak
-    ``|actuator force|`` (N), peak ``|motor torque|`` (N m; NaN without a drive table or
-    with the MuJoCo engine) and peak ``|elevation-drive torque|`` (N m).
+    ``|actuator force|`` (N), peak ``|motor torque|`` (N m; NaN without a drive table)
+    and peak ``|elevation-drive torque|`` (N m).
     """
     v = sample_draws(spec, root_seed, draws)
     n, ne = len(draws), len(case.motions)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nsrt_sim import plots, result_io
+from nsrt_sim import outputs, plots, result_io
 from nsrt_sim.params import PlatformParams, load_params
 from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
@@ -71,7 +71,7 @@ class _Runner:
                 m = motions.hold_base(m)
             try:
                 r = engines.run(run.engine, run.variant, self.load(case.params), m,
-                                **dict(run.options))
+                                drive=run.drive, **dict(run.options))
                 self.engine_time[run.engine] = (self.engine_time.get(run.engine, 0.0)
                                                 + r.meta["wall_time_s"])
                 self.results[key] = r
@@ -93,7 +93,8 @@ def evaluate(case: Case, reference: Result, test: Result,
     """The checks of one case, from its two results (and its motion, for forward cases)."""
     rl, tl = case.reference.label, case.test.label
     if case.kind == "effect":
-        return ck.effect_checks(case.name, reference, test, case.effect, rl, tl)
+        return [c for f in case.effect_fields
+                for c in ck.effect_checks(case.name, reference, test, case.effect, rl, tl, f)]
     out = ck.compare_checks(case.name, reference, test, dict(case.fields), case.reason, rl, tl)
     for name, tol, unit in case.bounds:
         out.append(ck.bound_check(case.name, test, name, tol, unit, case.reason
@@ -139,6 +140,12 @@ def _write_case_files(case: Case, motion: Motion, reference: Result, test: Resul
             pdir / f"{case.slug}__forces.png", x,
             [(case.reference.label, reference.actuator_force),
              (case.test.label, test.actuator_force)], title, xlabel=xl).relative_to(out)))
+        if reference.motor_torque is not None and test.motor_torque is not None:
+            files.append(str(plots.actuator_series(
+                pdir / f"{case.slug}__motor_torque.png", x,
+                [(case.reference.label, reference.motor_torque),
+                 (case.test.label, test.motor_torque)], title, xlabel=xl,
+                ylabel="motor torque (N m)").relative_to(out)))
         diff = test.actuator_force - reference.actuator_force
         files.append(str(plots.actuator_differences(
             pdir / f"{case.slug}__difference.png", x, diff, title,
@@ -227,13 +234,13 @@ def _write_outputs(out: Path, runner: _Runner, main: PlatformParams, checks: lis
         # A loaded parameter set and a known variant always compile: a failure is a bug.
         for variant in engines.MUJOCO_VARIANTS:
             engines.write_mjcf(p, variant, out / f"model_{p.name}_{variant}.xml")
-    with (out / "checks.csv").open("w") as f:
-        f.write("case,check,metric,value,tolerance,unit,status,reason\n")
-        for c in checks:
-            num = result_io.csv_number  # repr of a numpy scalar is "np.float64(...)"
-            row = [c.case, c.check, c.metric, "" if c.value is None else num(c.value),
-                   "" if c.tolerance is None else num(c.tolerance), c.unit, c.status, c.reason]
-            f.write(",".join('"' + str(x).replace('"', "'") + '"' for x in row) + "\n")
+    lines = ["case,check,metric,value,tolerance,unit,status,reason"]
+    for c in checks:
+        num = result_io.csv_number  # repr of a numpy scalar is "np.float64(...)"
+        row = [c.case, c.check, c.metric, "" if c.value is None else num(c.value),
+               "" if c.tolerance is None else num(c.tolerance), c.unit, c.status, c.reason]
+        lines.append(",".join('"' + str(x).replace('"', "'") + '"' for x in row))
+    outputs.write_text(out / "checks.csv", "\n".join(lines) + "\n")
 
 
 def print_report(report: ValidationReport, echo: Callable[[str], None] = print) -> None:

@@ -12,7 +12,9 @@ Modules (each imports only those above it; docs/architecture.md):
 - :mod:`.inverse`: the exact inverse dynamics (:func:`~.inverse.inverse`);
 - :mod:`.forward_model`, :mod:`.control`, :mod:`.rollout`, :mod:`.forward`: the forward
   simulation (servo model and gains, control tables, stepping with recording, the result;
-  :func:`~.forward.simulate`).
+  :func:`~.forward.simulate`);
+- :mod:`.glbackend`, :mod:`.render`: the headless OpenGL backend choice (imports neither
+  mujoco nor OpenGL, so it runs before them) and the offscreen pictures and videos.
 
 The public entry points are re-exported by :mod:`nsrt_sim.driver` and :mod:`nsrt_sim.mjcf`.
 Nothing here imports :mod:`analytic`.

@@ -14,6 +14,13 @@ reads the recorded states. Modules: :mod:`.forward_model` (servo model, gains, d
 :mod:`.control` (time grid and control tables), :mod:`.rollout` (stepping and recording);
 this one checks the options and assembles the :class:`~nsrt_sim.results.Result`.
 
+With a drive train (``params.drive``) the leg actuators are the motors on the rotor hinges:
+``torque = kp (theta_m,ref - theta_m) + kv (thetadot_m,ref - thetadot_m) + T_ff`` with the
+exact feed-forward motor torque and the motor angle of the inverse; the gains come from the
+same effective inertia, now at the motor (NSRT: 4.48e-5 kg m^2, J_R + J_S / N^2 + the legs'
+~370 kg through (p / 2 pi N)^2). ``actuator_force`` is then the nut's axial force (the nut
+row's rigid multiplier), ``motor_torque`` the applied motor torque.
+
 Time grid
 ---------
 The motion's samples are the record times. The integration timestep must divide every
@@ -44,7 +51,16 @@ steps: 0.6 % of peak off on the Tsai set at every timestep).
 
 Defaults (they meet the targets of tests/test_simulate.py)
 ----------------------------------------------------------
-- ``timestep`` 1 ms, ``integrator`` "discrete": MuJoCo's velocity-stepping integrator,
+- ``timestep`` 1 ms, divided by 2..8 (:data:`.forward_model.MAX_TIMESTEP_DIVISOR`) where
+  the closures' deflection under the motion's peak load would hold the platform more than
+  :data:`.forward_model.DEFAULT_MAX_DEFLECTION` (5e-6 m or rad) off: the deflection scales
+  with timestep^2 (:func:`.settle.deflection_timestep`; an explicit timestep, or an
+  explicit ``closure_timeconst``, is taken as given);
+- the start: the closures' settled state at t0 (:func:`.settle.settled_start`), not the
+  rigid assembly, so the recorded forces agree from the first sample; the one-step
+  transition matrix there must have no eigenvalue above 1 (else :class:`SimulationError`
+  naming the setting to change);
+- ``integrator`` "discrete": MuJoCo's velocity-stepping integrator,
   whose constraint solve uses the metric ``M + hD + h^2 K`` that also performs the update.
   With "implicitfast", "implicit" or "euler" the stiff leg servo acts on the light pistons
   (7 kg against 370 kg of effective leg inertia) through soft closures that the constraint
@@ -62,10 +78,10 @@ Defaults (they meet the targets of tests/test_simulate.py)
   change nothing; the closure deflection scales with timestep^2 through the solref);
 - Newton solver, tolerance 1e-12.
 
-Measured (default NSRT sinusoid at 45 deg, 10 s, 1 ms): platform position error 2.7e-7 m,
-orientation error 1.9e-7 rad, leg length error 3.5e-8 m, closure residual 1.9e-7 m,
-actuator forces within 1.5e-4 of the peak exact force (max 0.5 N during the first 10 ms
-while the closures settle to their soft-constraint deflection, then ~1e-3 N).
+Measured (default NSRT sinusoid at 45 deg, 10 s, 1 ms): platform position error 2.5e-7 m,
+orientation error 1.9e-7 rad, actuator forces within 3.5e-6 of the peak exact force from the
+first sample on (a rigid start cost 0.87 N = 2.6e-4 of peak in the first ~100 ms; on a
+2000 kg platform 197 N); Tsai's set 1.9e-5 of peak at 1 ms.
 
 Failures
 --------
@@ -79,6 +95,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -94,39 +111,46 @@ from .forward_model import (
     DEFAULT_CLOSURE_SOLIMP,
     DEFAULT_DAMPING_RATIO,
     DEFAULT_INTEGRATOR,
+    DEFAULT_MAX_DEFLECTION,
     DEFAULT_MAX_ORIENTATION_ERROR,
     DEFAULT_MAX_POSITION_ERROR,
     DEFAULT_SERVO_FREQUENCY,
     DEFAULT_TIMESTEP,
     INTEGRATORS,
+    ServoGains,
     build_model,
     servo_gains,
 )
-from .index import model_index
+from .index import ModelIndex, model_index
 from .inverse import inverse
 from .names import DEFAULT_VARIANT, VARIANTS
-from .rollout import Recorder, check_closure_rows_only, rollout
+from .record import Recorder
+from .record_drive import DriveRecorder
+from .rollout import check_closure_rows_only, rollout
+from .settle import StartState, deflection_timestep, settled_start
 
 __all__ = ["SimulationError", "SimulationOptionError", "simulate"]
 
 
-def _check_options(timestep: float, integrator: str, servo_frequency: float,
+def _check_options(timestep: float | None, integrator: str, servo_frequency: float,
                    damping_ratio: float, closure_timeconst: float | None,
                    closure_dampratio: float, closure_solimp: tuple[float, ...]) -> None:
     def positive(name: str, v: float) -> None:
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise SimulationOptionError(f"simulate: {name} must be a positive number, got {v!r}")
 
-    positive("timestep", timestep)
+    if timestep is not None:
+        positive("timestep", timestep)
     positive("servo_frequency", servo_frequency)
     positive("damping_ratio", damping_ratio)
     positive("closure_dampratio", closure_dampratio)
     if closure_timeconst is not None:
         positive("closure_timeconst", closure_timeconst)
-        if closure_timeconst < 2 * timestep * (1 - 1e-12):
+        h = DEFAULT_TIMESTEP if timestep is None else timestep
+        if closure_timeconst < 2 * h * (1 - 1e-12):
             raise SimulationOptionError(
                 f"simulate: closure_timeconst {closure_timeconst:.6g} s is below twice the "
-                f"timestep ({2 * timestep:.6g} s); MuJoCo would silently clamp it")
+                f"timestep ({2 * h:.6g} s); MuJoCo would silently clamp it")
     if integrator not in INTEGRATORS:
         raise SimulationOptionError(f"simulate: unknown integrator {integrator!r} "
                                     f"(known: {', '.join(INTEGRATORS)})")
@@ -141,7 +165,7 @@ def simulate(
     motion: Motion,
     variant: str = DEFAULT_VARIANT,
     *,
-    timestep: float = DEFAULT_TIMESTEP,
+    timestep: float | None = None,
     integrator: str = DEFAULT_INTEGRATOR,
     servo_frequency: float = DEFAULT_SERVO_FREQUENCY,
     damping_ratio: float = DEFAULT_DAMPING_RATIO,
@@ -189,7 +213,11 @@ def simulate(
     base_joint_moment (N, 6, 3) N m (base on cylinder, about b_i), all in base coordinates;
     leg_length (N, 6) m and leg_rate (N, 6) m/s of the slides (simulated, between the joint
     centres); condition None (a forward run solves no system: ``meta["condition_kind"]`` is
-    None); passive_rotation_rate (N, 6) rad/s; position_error
+    None); passive_rotation_rate (N, 6) rad/s; passive_rotation (N, 6) rad (spin hinge
+    angle, zero at home; 0 for ``ups``); with a drive train actuator_force is the nut's
+    axial force (N), motor_torque (N, 6) N m the applied motor torque and motor_speed
+    (N, 6) rad/s the rotor's rate (None without one; then kp, kv are N m/rad and
+    N m s/rad for the legs too); position_error
     (N,) m and orientation_error (N,) rad of the platform pose against the motion; leg_length_error
     (N, 6) m (actual - reference); closure_residual (N,) m (largest positional closure violation).
     ``extras``: feedforward_force (N, 6), platform_position (N, 3), platform_rotation (N, 3, 3),
@@ -216,7 +244,8 @@ def simulate(
                                     f"(known: {', '.join(VARIANTS)})")
     t = motion.t
     n = len(motion)
-    nsub = step_grid(t, timestep) if n > 1 else np.zeros(0, int)
+    if timestep is not None and n > 1:
+        step_grid(t, timestep)  # a timestep that does not divide fails before the inverse
 
     clock = time.perf_counter
     t_start = clock()
@@ -225,33 +254,24 @@ def simulate(
     if inv.t.shape != t.shape or not np.allclose(inv.t, t, rtol=0, atol=1e-12):
         raise SimulationOptionError("simulate: feedforward was computed for other sample times")
     fixed = params.fixed_mount
-
-    m = build_model(params, variant, timestep=timestep, integrator=integrator,
-                    closure_timeconst=closure_timeconst, closure_dampratio=closure_dampratio,
-                    closure_solimp=closure_solimp)
-    d = mujoco.MjData(m)
-    d.qpos[:] = inv.extras["qpos"][0]
-    pos_at, vel_at, ff_at, v_at = TIMING[integrator]
-    # Leapfrog start: the state velocity of a single-step integrator is v(t0 - h/2).
-    d.qvel[:] = inv.extras["qvel"][0] + v_at * timestep * inv.extras["qacc"][0]
-    d.time = float(t[0])
-    gains = servo_gains(m, d, servo_frequency=servo_frequency, damping_ratio=damping_ratio,
-                        kp=kp, kv=kv)
-    m.actuator_biasprm[:, 1] = -gains.kp
-    m.actuator_biasprm[:, 2] = -gains.kv
-    ix = model_index(m)
-    check_closure_rows_only(m, d)
-
-    # Controls per step (see TIMING) and, for recording, at the sample states' own times.
-    # One step beyond the last sample gives its synchronised velocity.
-    first, h, tau = step_times(t, nsub, timestep)
+    v_at = TIMING[integrator][3]
+    options = (params, motion, variant, inv, integrator, servo_frequency, damping_ratio, kp,
+               kv, closure_timeconst, closure_dampratio, closure_solimp)
+    prep = _prepare(DEFAULT_TIMESTEP if timestep is None else timestep, *options)
+    if timestep is None and closure_timeconst is None and n > 2:
+        # the deflection under the motion's peak load decides the default step (.settle)
+        h_auto = deflection_timestep(prep.m, prep.ix, inv, prep.ctrl, prep.first, v_at, t,
+                                     DEFAULT_MAX_DEFLECTION)
+        if h_auto < prep.m.opt.timestep:
+            prep = _prepare(h_auto, *options)
+    m, d, gains, ix = prep.m, prep.d, prep.gains, prep.ix
+    first, h, ctrl, ctrl_sample, start = (prep.first, prep.h, prep.ctrl, prep.ctrl_sample,
+                                          prep.start)
+    timestep = m.opt.timestep
     nstep = int(first[-1])
-    # (Up to 1.5 steps beyond the last sample the interpolants extrapolate.)
-    ctrl = ctrl_table(m, *references(motion, inv, fixed, tau + pos_at * h, tau + vel_at * h,
-                                     tau + ff_at * h))
-    ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t))
-
-    rec = Recorder(m, ix, n)
+    # Drive train: the per-sample recorder (the batched one covers the prismatic legs).
+    rec = (DriveRecorder(m, ix, ix.closure_rows(m, d), n) if ix.drive
+           else Recorder(m, ix, n))
     d.ctrl[:] = ctrl_sample[0]
     mujoco.mj_forward(m, d)
     t_rollout_call = clock()
@@ -279,20 +299,86 @@ def simulate(
         "closure_solref": [2 * timestep if closure_timeconst is None else closure_timeconst,
                            closure_dampratio],
         "closure_solimp": list(closure_solimp), "steps": nstep,
+        # the settled start (.settle): one-step spectral radius, platform offset m, rad
+        "start": None if start is None else {
+            "spectral_radius": start.spectral_radius,
+            "platform_offset": start.platform_offset.tolist(),
+            "iterations": start.iterations, "settled": start.settled},
         # wall times: feed-forward (inverse), model/controls setup, C stepping, recording
         "timing_s": {"feedforward": t_ff - t_start, "setup": t_setup_end - t_ff,
                      "rollout": t_roll, "record": clock() - t_setup_end - t_roll},
     }
+    legs = o["actuator"][:, :na]
+    drv = {"motor_torque": None, "motor_speed": None}
+    ff_extra = {}
+    if ix.drive:  # the leg actuators are the motors; the leg force is the nut's
+        drv = {"motor_torque": legs, "motor_speed": o["motor_speed"]}
+        legs = o["nut"]
+        ff_extra = {"feedforward_motor_torque": inv.motor_torque}
     return Result(
-        t=np.array(t), actuator_force=o["actuator"][:, :na], leg_length=o["leg_length"],
+        t=np.array(t), actuator_force=legs, **drv, leg_length=o["leg_length"],
         leg_rate=o["leg_rate"], drive_torque=drive, top_joint_force=o["top_f"],
         top_joint_moment=o["top_m"], base_joint_force=o["base_f"],
         base_joint_moment=o["base_m"], passive_rotation_rate=o["spin"],
+        passive_rotation=o["phi"],
         closure_residual=o["residual"], condition=None, position_error=pos_err,
         orientation_error=ori_err,
         leg_length_error=o["leg_length"] - inv.leg_length,
         extras={"feedforward_force": inv.actuator_force, "platform_position": o["position"],
-                "platform_rotation": o["rotation"],
+                "platform_rotation": o["rotation"], **ff_extra,
                 **({} if fixed else {"mount_error": o["mount"] - mount_ref})},
         meta=meta,
     )
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """A forward model at one timestep, ready to run: gains, controls, settled start."""
+
+    m: mujoco.MjModel
+    d: mujoco.MjData
+    gains: ServoGains
+    ix: ModelIndex
+    first: np.ndarray
+    h: np.ndarray
+    ctrl: np.ndarray
+    ctrl_sample: np.ndarray
+    start: StartState | None
+
+
+def _prepare(timestep: float, params: PlatformParams, motion: Motion, variant: str,
+             inv: Result, integrator: str, servo_frequency: float, damping_ratio: float,
+             kp: np.ndarray | float | None, kv: np.ndarray | float | None,
+             closure_timeconst: float | None, closure_dampratio: float,
+             closure_solimp: tuple[float, ...]) -> _Prepared:
+    """Model, gains, control tables and settled initial state at ``timestep`` (s)."""
+    t, n, fixed = motion.t, len(motion), params.fixed_mount
+    nsub = step_grid(t, timestep) if n > 1 else np.zeros(0, int)
+    m = build_model(params, variant, timestep=timestep, integrator=integrator,
+                    closure_timeconst=closure_timeconst, closure_dampratio=closure_dampratio,
+                    closure_solimp=closure_solimp)
+    d = mujoco.MjData(m)
+    d.qpos[:] = inv.extras["qpos"][0]
+    pos_at, vel_at, ff_at, v_at = TIMING[integrator]
+    # Leapfrog start: the state velocity of a single-step integrator is v(t0 - h/2).
+    d.qvel[:] = inv.extras["qvel"][0] + v_at * timestep * inv.extras["qacc"][0]
+    d.time = float(t[0])
+    gains = servo_gains(m, d, servo_frequency=servo_frequency, damping_ratio=damping_ratio,
+                        kp=kp, kv=kv)
+    m.actuator_biasprm[:, 1] = -gains.kp
+    m.actuator_biasprm[:, 2] = -gains.kv
+    ix = model_index(m)
+    check_closure_rows_only(m, d)
+
+    # Controls per step (see TIMING) and, for recording, at the sample states' own times.
+    # One step beyond the last sample gives its synchronised velocity.
+    first, h, tau = step_times(t, nsub, timestep)
+    # (Up to 1.5 steps beyond the last sample the interpolants extrapolate.)
+    rotor = ix.rotor_qpos if ix.drive else None  # drive train: PD on the motor angle
+    ctrl = ctrl_table(m, *references(motion, inv, fixed, tau + pos_at * h, tau + vel_at * h,
+                                     tau + ff_at * h, rotor))
+    ctrl_sample = ctrl_table(m, *references(motion, inv, fixed, t, t, t, rotor))
+    start = settled_start(m, ix, inv, ctrl, first, v_at, t) if n > 1 else None
+    if start is not None:  # the soft closures' settled state (see .settle)
+        d.qpos[:], d.qvel[:] = start.qpos, start.qvel
+    return _Prepared(m, d, gains, ix, first, h, ctrl, ctrl_sample, start)

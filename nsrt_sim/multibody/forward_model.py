@@ -35,6 +35,13 @@ DEFAULT_CLOSURE_DAMPRATIO = mjcf.CLOSURE_DAMPRATIO
 DEFAULT_MAX_POSITION_ERROR = 1e-3
 #: Platform orientation error (rad) taken as instability.
 DEFAULT_MAX_ORIENTATION_ERROR = 1e-3
+#: Largest platform offset (m and rad) the closures' soft deflection may hold under the
+#: motion's peak load before the default timestep is divided (deflection ~ timestep^2;
+#: half the forward simulation's tracking targets, 1e-5 m and 1e-5 rad, leaving the other
+#: half to the servo's tracking error; see :func:`.settle.deflection_timestep`).
+DEFAULT_MAX_DEFLECTION = 5e-6
+#: The default timestep is divided by at most this (64x less deflection).
+MAX_TIMESTEP_DIVISOR = 8
 #: Constraint solver tolerance.
 DEFAULT_SOLVER_TOLERANCE = 1e-12
 #: Rotational inertia of a massless yoke in the forward model, as a fraction of the piston's
@@ -73,7 +80,39 @@ def build_model(params: PlatformParams, variant: str, *, timestep: float = DEFAU
                 closure_dampratio: float = DEFAULT_CLOSURE_DAMPRATIO,
                 closure_solimp: tuple[float, ...] = DEFAULT_CLOSURE_SOLIMP,
                 solver_tolerance: float = DEFAULT_SOLVER_TOLERANCE) -> mujoco.MjModel:
-    """The model of :func:`nsrt_sim.mjcf.build` set up for forward simulation.
+    """The compiled :func:`forward_spec` (same options)."""
+    return forward_spec(params, variant, timestep=timestep, integrator=integrator,
+                        closure_timeconst=closure_timeconst,
+                        closure_dampratio=closure_dampratio, closure_solimp=closure_solimp,
+                        solver_tolerance=solver_tolerance).compile()
+
+
+def forward_xml(params: PlatformParams, variant: str) -> str:
+    """MJCF text of the model the forward simulation steps, with its default settings.
+
+    :func:`forward_spec` with the defaults (integrator "discrete", timestep, closure
+    softness, Newton solver) and PD gains from :func:`servo_gains` at the model's
+    reference pose (the assembled home at azimuth = elevation = 0) with the default servo
+    bandwidth and damping. ``simulate`` derives its gains at the motion's first state, so
+    its gains differ from these by the change of the effective inertias over the motion.
+    """
+    spec = forward_spec(params, variant)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    gains = servo_gains(m, d, servo_frequency=DEFAULT_SERVO_FREQUENCY,
+                        damping_ratio=DEFAULT_DAMPING_RATIO)
+    for act, kp, kv in zip(spec.actuators, gains.kp, gains.kv, strict=True):
+        act.set_to_pid(kp=float(kp), kv=float(kv), ctrlspec=_PID_POS_VEL_FF)
+    spec.compile()
+    return spec.to_xml()
+
+
+def forward_spec(params: PlatformParams, variant: str, *, timestep: float = DEFAULT_TIMESTEP,
+                 integrator: str = DEFAULT_INTEGRATOR, closure_timeconst: float | None = None,
+                 closure_dampratio: float = DEFAULT_CLOSURE_DAMPRATIO,
+                 closure_solimp: tuple[float, ...] = DEFAULT_CLOSURE_SOLIMP,
+                 solver_tolerance: float = DEFAULT_SOLVER_TOLERANCE) -> mujoco.MjSpec:
+    """The spec of :func:`nsrt_sim.mjcf.build` set up for forward simulation.
 
     Motors become ``pid`` actuators with inputs ``pos vel ff`` (gains zero until
     :func:`servo_gains` sets them); closures get the given solref/solimp.
@@ -107,7 +146,7 @@ def build_model(params: PlatformParams, variant: str, *, timestep: float = DEFAU
     for act in spec.actuators:
         # kp, kv are written into the compiled model's biasprm later.
         act.set_to_pid(kp=1.0, kv=0.0, ctrlspec=_PID_POS_VEL_FF)
-    return spec.compile()
+    return spec
 
 
 def servo_gains(m: mujoco.MjModel, d: mujoco.MjData, *, servo_frequency: float,

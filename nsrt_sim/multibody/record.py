@@ -77,7 +77,7 @@ class Recorder:
             "leg_rate": np.zeros((n, 6)), "position": np.zeros((n, 3)),
             "rotation": np.zeros((n, 3, 3)), "top_f": z3.copy(), "top_m": z3.copy(),
             "base_f": z3.copy(), "base_m": z3.copy(), "residual": np.zeros(n),
-            "spin": np.zeros((n, 6)), "mount": np.zeros((n, 2)),
+            "spin": np.zeros((n, 6)), "mount": np.zeros((n, 2)), "phi": np.zeros((n, 6)),
         }
 
     def _layout(self) -> None:
@@ -275,6 +275,8 @@ class Recorder:
         o["rotation"][js] = np.swapaxes(Rb, 1, 2) @ xmat[:, ix.platform].reshape(K, 3, 3)
         if ix.spin_dofs is not None:
             o["spin"][js] = qvel[:, ix.spin_dofs]
+            a = qpos[:, ix.leg_qpos[:, ix.spin]]  # spin hinge angle, zero at home
+            o["phi"][js] = np.arctan2(np.sin(a), np.cos(a))
         if ix.mount_qpos.size:
             o["mount"][js] = qpos[:, ix.mount_qpos]
         # cfrc_int: [moment about the subtree com c of the tree root; force], world axes,

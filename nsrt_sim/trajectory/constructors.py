@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..focus import focus_position
 from ..params import PlatformParams
 from ..rotations import rpy_rates_to_angular, rpy_to_matrix
 from .motion import ARRAY_FIELDS, Motion, MotionError, check_motion
@@ -131,7 +132,7 @@ def _home6(params: PlatformParams) -> np.ndarray:
 
 
 def renamed(m: Motion, name: str) -> Motion:
-    return Motion(**{k: getattr(m, k) for k in ARRAY_FIELDS}, name=name)
+    return Motion(**{k: getattr(m, k) for k in ARRAY_FIELDS}, name=name, meta=m.meta)
 
 
 # --------------------------------------------------------------------------- constructors
@@ -491,7 +492,8 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
     The elevation goes rest-to-rest from ``e_start`` at ``t0`` to ``e_end`` (see
     :func:`trapezoid_profile`; triangular if too short to reach ``rate``), E, Edot, Eddot
     analytic and piecewise. The platform position is the focus-correction curve
-    ``p(E) = home + focus_sin sin E + focus_cos cos E`` (``params.focus_sin/focus_cos``) with
+    ``p(E) = home + focus_sin sin E + focus_cos cos E`` (``params.focus_sin/focus_cos``; plus
+    the table's optional polynomial and azimuth terms, :mod:`nsrt_sim.focus`) with
     ``v = p'(E) Edot`` and ``a = p'(E) Eddot + p''(E) Edot^2``; orientation at home.
 
     Parameters
@@ -578,18 +580,15 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
     if azimuth is not None and np.ndim(azimuth) != 0:
         raise MotionError("slew: azimuth must be a constant angle (rad)")
     A, Ad, Add = _angle_profile(t, azimuth, "azimuth")
-    fs, fc = params.focus_sin, params.focus_cos
-    sE, cE = np.sin(E)[:, None], np.cos(E)[:, None]
-    dp = fs * cE - fc * sE  # dp/dE
-    ddp = -(fs * sE + fc * cE)  # d2p/dE2
+    pos, vel, acc_p = focus_position(params, (E, Ed, Edd), (A, Ad, Add))
     n = t.size
     mo = Motion(
         t=t,
-        position=params.home_position + fs * sE + fc * cE,
+        position=pos,
         rotation=np.broadcast_to(params.home_rotation, (n, 3, 3)),
-        velocity=dp * Ed[:, None],
+        velocity=vel,
         angular_velocity=np.zeros((n, 3)),
-        acceleration=dp * Edd[:, None] + ddp * Ed[:, None] ** 2,
+        acceleration=acc_p,
         angular_acceleration=np.zeros((n, 3)),
         elevation=E, elevation_rate=Ed, elevation_acc=Edd,
         azimuth=A, azimuth_rate=Ad, azimuth_acc=Add,

@@ -10,11 +10,13 @@ leg stroke and the mount limits and raises :class:`MotionError` naming the time 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..params import PlatformParams
+from ..workspace import joint_bends
 
 
 class MotionError(ValueError):
@@ -34,6 +36,7 @@ class Motion:
     elevation, elevation_rate, elevation_acc : (N,) rad, rad/s, rad/s^2 (zero: fixed mount)
     azimuth, azimuth_rate, azimuth_acc : (N,) rad, rad/s, rad/s^2
     name : str, a short description
+    meta : dict, provenance (e.g. a sky track's IERS table and expected precision)
     """
 
     t: np.ndarray
@@ -50,6 +53,7 @@ class Motion:
     azimuth_rate: np.ndarray
     azimuth_acc: np.ndarray
     name: str = "motion"
+    meta: dict[str, Any] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         t = np.asarray(self.t)
@@ -87,7 +91,7 @@ class Motion:
     def select(self, index: np.ndarray | slice) -> Motion:
         """A motion with the samples ``index`` (a slice or index array)."""
         kw = {k: getattr(self, k)[index] for k in ARRAY_FIELDS}
-        return Motion(**kw, name=self.name)
+        return Motion(**kw, name=self.name, meta=self.meta)
 
 
 #: Names of the array fields of :class:`Motion`, in constructor order.
@@ -109,10 +113,12 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
     """Raise :class:`MotionError` if the motion leaves the stroke or the mount limits.
 
     Checks, in this order: rotation matrices orthonormal (to 1e-8), every leg length within
-    ``[leg_length_min, leg_length_max]`` (to 1e-9 m), no base motion for a fixed mount,
-    elevation within the mount's limits, |elevation rate| and |elevation acceleration| within
-    the mount's maxima (to 1e-9 relative). The message names the motion, the first offending
-    time and, for the stroke, the leg (1-based).
+    ``[leg_length_min, leg_length_max]`` (to 1e-9 m), U-joint bends within
+    ``params.joint_limits`` if given (to 1e-9 rad), no base motion for a fixed mount,
+    elevation within the mount's limits, |elevation rate| and |elevation acceleration|, then
+    |azimuth rate| and |azimuth acceleration| within the mount's maxima (to 1e-9 relative).
+    The message names the motion, the first offending time, the quantity, its value and the
+    limit and, for the stroke, the leg (1-based).
 
     Returns the motion unchanged, so constructors can ``return check_motion(...)``.
     """
@@ -135,6 +141,8 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
         raise MotionError(
             f"{motion.name}: leg {i + 1} leaves the stroke at t = {t[k]:.6g} s "
             f"(length {lengths[k, i]:.6g} m, limit {lim:.6g} m)")
+    if params.joint_limits is not None:
+        _check_joint_limits(params, motion)
     m = params.mount
     if params.fixed_mount:
         base = np.stack([motion.elevation, motion.elevation_rate, motion.elevation_acc,
@@ -156,6 +164,11 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
         (np.abs(motion.elevation_acc) > m.elevation_acc_max * (1 + 1e-9),
          "elevation acceleration above the limit", motion.elevation_acc, m.elevation_acc_max,
          "deg/s^2"),
+        (np.abs(motion.azimuth_rate) > m.azimuth_rate_max * (1 + 1e-9),
+         "azimuth rate above the limit", motion.azimuth_rate, m.azimuth_rate_max, "deg/s"),
+        (np.abs(motion.azimuth_acc) > m.azimuth_acc_max * (1 + 1e-9),
+         "azimuth acceleration above the limit", motion.azimuth_acc, m.azimuth_acc_max,
+         "deg/s^2"),
     ]
     for bad, what, val, lim, unit in checks:
         if np.any(bad):
@@ -164,3 +177,19 @@ def check_motion(params: PlatformParams, motion: Motion) -> Motion:
                               f"({np.degrees(val[k]):.6g} {unit}, limit "
                               f"{np.degrees(lim):.6g} {unit})")
     return motion
+
+
+def _check_joint_limits(params: PlatformParams, motion: Motion) -> None:
+    """MotionError if a U-joint bends beyond ``params.joint_limits`` (to 1e-9 rad)."""
+    bends = joint_bends(params.base_joints, params.platform_joints, params.home_position,
+                        params.home_rotation, motion.position, motion.rotation)
+    lims = (params.joint_limits.base_max, params.joint_limits.platform_max)
+    for bend, lim, which in zip(bends, lims, ("base", "top"), strict=True):
+        bad = bend > lim + 1e-9
+        if np.any(bad):
+            k, i = np.argwhere(bad)[0]
+            raise MotionError(
+                f"{motion.name}: {which} U-joint of leg {i + 1} bends beyond its limit at "
+                f"t = {motion.t[k]:.6g} s ({np.degrees(bend[k, i]):.6g} deg, limit "
+                f"{np.degrees(lim):.6g} deg)")
+

@@ -1,0 +1,148 @@
+"""Sky tracks: the dish follows an ICRS source from the site, the platform the look-up table.
+
+:func:`track` turns :func:`nsrt_sim.sky.altaz_track` (astropy ICRS -> AltAz, offline) into a
+checked :class:`~.motion.Motion`: mount angles E = elevation, A = -(astronomical azimuth)
+(docs/physics-notes.md section 1), platform on the focus-correction look-up table
+(:mod:`nsrt_sim.focus`). A track outside the mount limits raises :class:`~.motion.MotionError`
+naming the time (s and UTC), the quantity, its value and the limit.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .. import sky
+from ..focus import focus_position
+from ..params import ElevationMount, PlatformParams
+from ..sky import parse_start
+from .motion import Motion, MotionError, check_motion
+
+
+def track(params: PlatformParams, ra: float, dec: float, start: object, duration: float,
+          sample_rate: float | None = None, *, refraction: object = None,
+          platform: Motion | None = None, name: str | None = None) -> Motion:
+    """Track an ICRS source from the parameter set's site; platform on the look-up table.
+
+    The dish follows the source (:func:`nsrt_sim.sky.altaz_track`: astropy ICRS -> AltAz,
+    offline, refraction off unless given) with the mount angles
+
+        E = elevation,   A = -(astronomical azimuth, from north through east), unwrapped,
+
+    since A turns the mount about world +Z and the world frame is east-north-up
+    (docs/physics-notes.md section 1); their rates and accelerations are analytic. The
+    platform sits on the focus-correction look-up table p(E, A) (:mod:`nsrt_sim.focus`,
+    chain-rule derivatives), orientation at home, or, with ``platform``, that motion's
+    offset from home added on top.
+
+    Parameters
+    ----------
+    params : PlatformParams, an elevation mount with a ``[site]``
+    ra, dec : float, rad, ICRS right ascension and declination
+    start : ISO 8601 string (UTC unless it carries an offset), timezone-aware datetime or
+        astropy Time: the time of the first sample
+    duration : float, s, > 0
+    sample_rate : float, Hz; default the default motion's. Samples ``k / sample_rate``,
+        k = 0 .. round(duration sample_rate)
+    refraction : nsrt_sim.sky.Refraction or None (no refraction)
+    platform : Motion or None; a platform motion at the same sample times whose
+        ``position - home``, velocity and acceleration add to the look-up table's and whose
+        rotation and angular rates are used (its base angles are ignored)
+    name : str, default ``track RA .. deg, Dec .. deg from START``
+
+    Returns
+    -------
+    Motion
+        ``meta`` holds the sky track's provenance (IERS table, span, expected precision in
+        arcsec, degraded flag, site, refraction, start in UTC).
+
+    Raises
+    ------
+    MotionError
+        For a fixed mount or no ``[site]``, bad arguments, or a track outside the mount
+        limits: the message names the time (s and UTC), the quantity, its value and the
+        limit; for the azimuth near the zenith it names the keyhole and the source's least
+        zenith distance. Nothing is clipped.
+    """
+    m = params.mount
+    if params.fixed_mount:
+        raise MotionError(f"track: parameter set {params.name} has a fixed mount")
+    if params.site is None:
+        raise MotionError(f"track: parameter set {params.name} ({params.source}) has no "
+                          "[site] table (latitude_deg, longitude_deg, height_m)")
+    sr = params.default_motion.sample_rate if sample_rate is None else sample_rate
+    if not (isinstance(duration, int | float) and np.isfinite(duration) and duration > 0):
+        raise MotionError(f"track: duration must be > 0 s, got {duration!r}")
+    if not (isinstance(sr, int | float) and np.isfinite(sr) and sr > 0):
+        raise MotionError(f"track: sample_rate must be > 0 Hz, got {sr!r}")
+    t = np.arange(int(round(duration * sr)) + 1) / sr
+    try:
+        st = sky.altaz_track(params.site, ra, dec, start, t, refraction=refraction)
+    except sky.SkyError as e:
+        raise MotionError(f"track: {e}") from None
+    label = name or (f"track RA {np.degrees(float(ra)):.6g} deg, Dec "
+                     f"{np.degrees(float(dec)):.6g} deg from {st.meta['start_utc']} UTC")
+    E, Ed, Edd = st.elevation, st.elevation_rate, st.elevation_acc
+    A, Ad, Add = (sky.mount_azimuth(x) for x in (st.azimuth, st.azimuth_rate, st.azimuth_acc))
+    _check_track_limits(m, st, label)
+    p, v, a = focus_position(params, (E, Ed, Edd), (A, Ad, Add))
+    n = t.size
+    R = np.broadcast_to(params.home_rotation, (n, 3, 3))
+    w = wd = np.zeros((n, 3))
+    if platform is not None:
+        if not isinstance(platform, Motion):
+            raise MotionError(f"track: platform must be a Motion, got {type(platform).__name__}")
+        if len(platform) != n or np.abs(platform.t - t).max() > 1e-9:
+            raise MotionError(f"track: platform motion {platform.name!r} must have the "
+                              f"track's {n} sample times (0 .. {t[-1]:.6g} s every "
+                              f"{1 / sr:.6g} s)")
+        p = p + platform.position - params.home_position
+        v, a = v + platform.velocity, a + platform.acceleration
+        R, w, wd = platform.rotation, platform.angular_velocity, platform.angular_acceleration
+    mo = Motion(t=t, position=p, rotation=R, velocity=v, angular_velocity=w, acceleration=a,
+                angular_acceleration=wd, elevation=E, elevation_rate=Ed, elevation_acc=Edd,
+                azimuth=A, azimuth_rate=Ad, azimuth_acc=Add, name=label,
+                meta={"sky_track": st.meta})
+    return check_motion(params, mo)
+
+
+def _check_track_limits(m: ElevationMount, st: object, label: str) -> None:
+    """MotionError naming time (s, UTC), quantity, value and limit of a track's first
+    excursion beyond the mount limits; a keyhole hint for the azimuth."""
+    from astropy.time import TimeDelta
+
+    t = st.t
+    tol = 1e-9
+    checks = [
+        ("elevation", st.elevation < m.elevation_min - tol, st.elevation, m.elevation_min,
+         "deg", "minimum"),
+        ("elevation", st.elevation > m.elevation_max + tol, st.elevation, m.elevation_max,
+         "deg", "maximum"),
+        ("elevation rate", np.abs(st.elevation_rate) > m.elevation_rate_max * (1 + tol),
+         st.elevation_rate, m.elevation_rate_max, "deg/s", "limit"),
+        ("elevation acceleration", np.abs(st.elevation_acc) > m.elevation_acc_max * (1 + tol),
+         st.elevation_acc, m.elevation_acc_max, "deg/s^2", "limit"),
+        ("azimuth rate", np.abs(st.azimuth_rate) > m.azimuth_rate_max * (1 + tol),
+         -st.azimuth_rate, m.azimuth_rate_max, "deg/s", "limit"),
+        ("azimuth acceleration", np.abs(st.azimuth_acc) > m.azimuth_acc_max * (1 + tol),
+         -st.azimuth_acc, m.azimuth_acc_max, "deg/s^2", "limit"),
+    ]
+    for what, bad, val, lim, unit, kind in checks:
+        if not np.any(bad):
+            continue
+        k = int(np.argmax(bad))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # ERFA's dubious-year notes: the track warned
+            when = (parse_start(st.meta["start_utc"])
+                    + TimeDelta(float(t[k]), format="sec")).isot
+        msg = (f"{label}: {what} {np.degrees(val[k]):.6g} {unit} at t = {t[k]:.6g} s "
+               f"({when} UTC) exceeds the mount's {kind} {np.degrees(lim):.6g} {unit}")
+        if what.startswith("azimuth"):
+            j = int(np.argmax(st.elevation))
+            msg += (f" (keyhole: the source passes {90 - np.degrees(st.elevation[j]):.3g} deg "
+                    f"from the zenith at t = {t[j]:.6g} s; near the zenith the azimuth rate "
+                    "grows as ~ Earth rate cos(dec) / zenith distance)")
+        elif what == "elevation" and kind == "minimum":
+            msg += " (the source is too low)"
+        raise MotionError(msg)
