@@ -486,10 +486,12 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     from validation.montecarlo_report import format_budget
 
     study = ms.make_study(args.spec, seed=args.seed, engine=args.engine)
-    outcome = ms.run_montecarlo(study, args.out, args.draws, chunk_size=args.chunk_size,
-                                jobs=args.jobs, scheduler=args.scheduler,
-                                resume=args.resume, plot=not args.no_plots,
-                                progress=not args.no_progress)
+    with _output_folder(args.out, "montecarlo") as folder:
+        outcome = ms.run_montecarlo(study, args.out, args.draws, chunk_size=args.chunk_size,
+                                    jobs=args.jobs, scheduler=args.scheduler,
+                                    resume=args.resume, plot=not args.no_plots,
+                                    progress=not args.no_progress)
+        folder.finish(keep=outcome.kept_files())
     print(format_budget(outcome.summary))
     r = outcome.run
     print(f"{r['draws_computed']} draws computed in {r['chunks_computed']} chunks "

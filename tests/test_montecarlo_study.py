@@ -336,6 +336,14 @@ def test_cli_montecarlo(spec_file, tmp_path, capsys):
         assert s in text
     assert sorted(p.name for p in (out / "plots").iterdir()) == [
         "budget_shares.png", "convergence.png", "histograms.png"]
+    # Resumed in the same (locked) output folder: the reused chunk files are this run's
+    # too, so the stale-file clean-up keeps them (4 files: 2 chunks x 2 tables).
+    parts = _parts(out)
+    code = cli.main(["montecarlo", str(spec_file), "--draws", "12", "--chunk-size", "6",
+                     "--seed", "7", "--out", str(out), "--no-progress", "--resume",
+                     "--no-plots"])
+    assert "0 draws computed in 0 chunks (2 resumed)" in capsys.readouterr().out
+    assert _parts(out) == parts and len(parts) == 4
     assert cli.main(["montecarlo", str(spec_file), "--draws", "0", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["nsrt-sim: error: --draws must be an integer >= 1, got 0"]

@@ -11,15 +11,18 @@ matplotlib.use("Agg")  # headless
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from nsrt_sim import outputs  # noqa: E402
 from nsrt_sim.tolerances import KINEMATIC_SOURCES  # noqa: E402
 
 _DPI = 110
 
 
 def _save(fig, path: Path) -> str:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
+    try:
+        with outputs.atomic_path(path, ".png") as tmp:
+            fig.savefig(tmp, dpi=_DPI)
+    finally:
+        plt.close(fig)
     return str(path)
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from nsrt_sim import result_io
+from nsrt_sim import outputs, result_io
 from nsrt_sim.tolerances import KINEMATIC_SOURCES, SOURCE_UNITS
 
 num = result_io.csv_number
@@ -39,7 +39,7 @@ def write_summaries(out: Path, summary: dict) -> list[Path]:
                + [num(b.orientation_share[k]) for k in kin]
                + [str(int(b.vertex_pass)), str(int(b.orientation_pass))])
         lines.append(",".join(row))
-    (out / "budget.csv").write_text("\n".join(lines) + "\n")
+    outputs.write_text(out / "budget.csv", "\n".join(lines) + "\n")
     files.append(out / "budget.csv")
     conv = summary["convergence"]
     keys = [k for k in next(iter(conv.values())) if k != "draws"]
@@ -47,7 +47,7 @@ def write_summaries(out: Path, summary: dict) -> list[Path]:
     for q, c in conv.items():
         for i, n in enumerate(c["draws"]):
             lines.append(f"{q},{n}," + ",".join(num(c[k][i]) for k in keys))
-    (out / "convergence.csv").write_text("\n".join(lines) + "\n")
+    outputs.write_text(out / "convergence.csv", "\n".join(lines) + "\n")
     files.append(out / "convergence.csv")
     if "loads" in summary:
         rows = summary["loads"]["rows"]
@@ -57,7 +57,7 @@ def write_summaries(out: Path, summary: dict) -> list[Path]:
             e = "all" if r["elevation_deg"] is None else num(r["elevation_deg"])
             lines.append(f"{r['quantity']},{r['unit']},{e},{r['draws']},"
                          + ",".join(_cell(r[k]) for k in cols))
-        (out / "loads.csv").write_text("\n".join(lines) + "\n")
+        outputs.write_text(out / "loads.csv", "\n".join(lines) + "\n")
         files.append(out / "loads.csv")
     return files
 

@@ -16,11 +16,12 @@ damaged ones, which a resumed study recomputes.
 from __future__ import annotations
 
 import json
-import os
 import re
 from pathlib import Path
 
 import numpy as np
+
+from nsrt_sim import outputs
 
 #: Schema-metadata key holding the study key (JSON).
 META_KEY = b"nsrt_sim.montecarlo"
@@ -41,15 +42,10 @@ def write_chunk(path: Path, columns: dict[str, np.ndarray], key: dict) -> Path:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    path.parent.mkdir(parents=True, exist_ok=True)
     table = pa.table({k: np.ascontiguousarray(v) for k, v in columns.items()})
     table = table.replace_schema_metadata({META_KEY: json.dumps(key, sort_keys=True)})
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    with outputs.atomic_path(path) as tmp:  # removed on any failure or interrupt
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path
 
 

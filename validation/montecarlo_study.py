@@ -169,6 +169,12 @@ class Outcome:
     resumed: list[tuple[int, int]]
     out: Path
     run: dict[str, Any]
+    tables: tuple[str, ...] = ("kinematic",)
+
+    def kept_files(self) -> list[str]:
+        """The resumed chunk files (relative to ``out``): used, not rewritten, by this run."""
+        return [store.chunk_path(Path("."), t, lo, hi).as_posix()
+                for lo, hi in self.resumed for t in self.tables]
 
 
 def _reuse(out: Path, study: Study, draws: int, resume: bool, log: Callable[[str], None]
@@ -262,7 +268,7 @@ def run_montecarlo(study: Study, out: str | Path, draws: int, *,
            "draws_computed": sum(b - a for a, b in todo), "wall_time_s": wall,
            "worker_cpu_time_s": cpu[0], "plots": summary_plots}
     result_io.write_json(out / "run.json", run)
-    return Outcome(summary, todo, kept, out, run)
+    return Outcome(summary, todo, kept, out, run, tuple(tables))
 
 
 #: The columns the summaries and plots read (a fraction of the tables: 1e6 draws x 64
