@@ -20,13 +20,14 @@ Schema (SI units; every key is checked, unknown keys are errors naming them):
     - ``platform_joint`` (m, per joint, 3-D in P): platform joint-centre position error;
     - ``ujoint_axis`` (rad, per joint, rotation vector): misalignment of the U-joint axes,
       base and platform joints. It does not move the joint centres, so it does not change
-      the pose of a mechanism whose U-joint axes intersect (6-UPU): it is drawn for load
-      studies only and has no share in the kinematic budget;
+      the pose of a mechanism whose U-joint axes intersect (6-UPU) and has no share in the
+      kinematic budget;
     - ``platform_mass`` (relative, shared): mass factor 1 + value;
     - ``platform_com`` (m, 3-D in P, shared): CoM offset;
     - ``platform_inertia`` (relative, shared): inertia factor 1 + value.
 
-    The last three (and ``ujoint_axis``) act on loads, not on the kinematic pose error.
+    The last three act on loads (``[loads]``), not on the kinematic pose error.
+    ``ujoint_axis`` is drawn (its stream is reserved) but neither study applies it yet.
 ``[evaluation]``
     ``poses``: ``"home"``, ``"corners"`` (the 64 corners of ``workspace``), ``"offsets"``
     (the rows of ``offsets``) or ``"motion"`` (the parameter set's default motion, every

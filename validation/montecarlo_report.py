@@ -75,7 +75,8 @@ def format_budget(summary: dict) -> str:
     for k, s in summary["sources"].items():
         dist = f"{s['distribution']} {s['scale']:.3g} {SOURCE_UNITS[k]}"
         if not s["kinematic"]:
-            lines.append(f"{k:<16} {dist:<22} {'(loads only)':>12}")
+            what = "(not applied)" if k == "ujoint_axis" else "(loads only)"
+            lines.append(f"{k:<16} {dist:<22} {what:>12}")
             continue
         lines.append(f"{k:<16} {dist:<22} {100 * b.vertex_share[k]:>11.1f}% "
                      f"{b.vertex_variance_um2[k] ** 0.5:>12.2f} "
