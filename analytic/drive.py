@@ -143,22 +143,39 @@ class DriveChunk:
         return (self.drive.screw_lead / TWO_PI) * force
 
 
+def cross_axis_angle(s: np.ndarray, h1: np.ndarray, h4: np.ndarray, c1: np.ndarray,
+                     c4: np.ndarray) -> np.ndarray:
+    """``atan2(s.(u_c x u_p), u_c.u_p)`` rad of the U-joint cross axes (before the home
+    offset), component-first (see :mod:`analytic.vec3`): s, h1, h4 (3, ...) unit,
+    ``c1 = h1.s``, ``c4 = h4.s`` (...) -> (...).
+
+    With the unnormalised axes ``u_c = s x h1``, ``u_p = s x h4`` (atan2 is unchanged by
+    their common positive factor ``|s x h1||s x h4|``, nonzero inside the U-joint margin) and
+    ``|s| = 1``: ``(s x h1) x (s x h4) = (s.(h1 x h4)) s`` and, by Lagrange's identity,
+    ``(s x h1).(s x h4) = h1.h4 - c1 c4``.
+    """
+    return np.arctan2(dot(s, cross(h1, h4)), dot(h1, h4) - c1 * c4)
+
+
 def passive_rotation(params: PlatformParams, motion: Motion, variant: str,
-                     rate: np.ndarray, rate_dot: np.ndarray) -> tuple[np.ndarray, str]:
+                     rate: np.ndarray, rate_dot: np.ndarray,
+                     angle: np.ndarray | None = None) -> tuple[np.ndarray, str]:
     """Passive rotation phi (N, 6) rad of each piston relative to its cylinder, and how.
 
     ``exact``: the closed form of docs/drivetrain-notes.md section 2, zero at home: with the
     base cross axis ``u_c = unit(s x h1)`` (fixed in the cylinder) and the top cross axis
     ``u_p = unit(s x h4)`` (fixed in the piston), ``phi = atan2(s.(u_c x u_p), u_c.u_p) -
-    phi_home``, wrapped to (-pi, pi]. ``complete`` (cylinder spin 0 by assumption, so no
-    cylinder angle exists): the piston spin ``rate`` integrated from the motion's first
-    sample (phi = 0 there) by the two-point Hermite rule with ``rate_dot`` (error O(h^5) per
-    step). ``simplified``, ``exact_ups``: 0 by assumption.
+    phi_home``, wrapped to (-pi, pi] (:func:`cross_axis_angle`). ``complete`` (cylinder
+    spin 0 by assumption, so no cylinder angle exists): the piston spin ``rate`` integrated
+    from the motion's first sample (phi = 0 there) by the two-point Hermite rule with
+    ``rate_dot`` (error O(h^5) per step). ``simplified``, ``exact_ups``: 0 by assumption.
 
     Parameters
     ----------
     params, motion, variant
     rate, rate_dot : (N, 6) rad/s, rad/s^2, phidot and phiddot of the variant
+    angle : (N, 6) rad, ``exact`` only (required there): :func:`cross_axis_angle` along the
+        motion, from the caller's leg states
 
     Returns
     -------
@@ -166,26 +183,13 @@ def passive_rotation(params: PlatformParams, motion: Motion, variant: str,
     how : str, for ``Result.meta["passive_rotation"]``
     """
     if variant == "exact":
-        geom = LegGeometry.of(params)
-        h1 = geom.h1[:, :, 0].T
-        d = (motion.position[:, None, :] + np.einsum("nij,kj->nki", motion.rotation,
-                                                     params.platform_joints)
-             - params.base_joints)
-        h4 = np.einsum("nij,kj->nki", motion.rotation, params.platform_axes)
-        d0 = params.home_leg_vectors
-        h40 = params.platform_axes @ params.home_rotation.T
-
-        def angle(dd, hh4):
-            s = dd / np.linalg.norm(dd, axis=-1, keepdims=True)
-            uc = np.cross(s, h1)
-            up = np.cross(s, hh4)
-            # |s x h| = sin(angle(s, h)) >= the U-joint margin: no division needed (atan2
-            # is scale-free in its two arguments when both vectors scale alike).
-            uc /= np.linalg.norm(uc, axis=-1, keepdims=True)
-            up /= np.linalg.norm(up, axis=-1, keepdims=True)
-            return np.arctan2(np.sum(s * np.cross(uc, up), -1), np.sum(uc * up, -1))
-
-        a = angle(d, h4) - angle(d0, h40)
+        if angle is None:
+            raise ValueError("passive_rotation: the exact variant needs angle (N, 6) rad")
+        d0 = np.asarray(params.home_leg_vectors).T
+        s0 = d0 / np.sqrt(dot(d0, d0))
+        h40 = (params.platform_axes @ params.home_rotation.T).T
+        h1 = LegGeometry.of(params).h1[:, :, 0]
+        a = angle - cross_axis_angle(s0, h1, h40, dot(h1, s0), dot(h40, s0))
         return (np.arctan2(np.sin(a), np.cos(a)),
                 "closed form from the U-joint cross axes, zero at home")
     if variant == "complete":

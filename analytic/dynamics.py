@@ -36,7 +36,7 @@ from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
 from .bodies import VARIANT_SPINS, BaseChunk, MassModel, body_wrenches, rigid_moment
-from .drive import DriveChunk, passive_rotation, relative_spin
+from .drive import DriveChunk, cross_axis_angle, passive_rotation, relative_spin
 from .kinematics import (
     DEFAULT_MIN_SIN,
     LegGeometry,
@@ -47,6 +47,7 @@ from .kinematics import (
     solve6,
 )
 from .reactions import leg_reactions
+from .threads import one_blas_thread
 from .vec3 import cross, dot
 
 #: The model variants (physics-notes section 3).
@@ -121,6 +122,7 @@ def _generalised_force(st, bw, variant: str, mm: MassModel, geom: LegGeometry,
     return q, mo
 
 
+@one_blas_thread()
 def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exact", *,
                      reactions: bool = True, extras: bool = True,
                      condition_norm: str | None = "fro", min_sin: float = DEFAULT_MIN_SIN,
@@ -213,6 +215,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     drive = np.empty((n_all, 2)) if elev else None
     leg_len, leg_rate, prr = np.empty((6, n_all)), np.empty((6, n_all)), np.empty((6, n_all))
     prr_dot = np.empty((6, n_all))
+    angle = np.empty((6, n_all)) if variant == "exact" else None
     dp = params.drive
     if dp is not None:
         t_motor, w_motor = np.empty((6, n_all)), np.empty((6, n_all))
@@ -268,6 +271,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         leg_len[:, sl], leg_rate[:, sl] = st.length, st.rate
         prr[:, sl] = bw.lam_p - bw.lam_c
         prr_dot[:, sl] = relative_spin(st, variant)[1]
+        if angle is not None:
+            angle[:, sl] = cross_axis_angle(st.s, geom.h1, st.h4, st.c1, st.c4)
         if dc is not None:
             t_motor[:, sl], w_motor[:, sl] = dc.motor_torque(tau_c), dc.speed
         if elev:
@@ -295,7 +300,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
                     dc.n_rotor, dc.n_screw
     from nsrt_sim import __version__ as nsrt_version
 
-    phi, phi_how = passive_rotation(params, motion, variant, prr.T, prr_dot.T)
+    phi, phi_how = passive_rotation(params, motion, variant, prr.T, prr_dot.T,
+                                    None if angle is None else angle.T)
 
     meta = {"engine": "analytic", "variant": variant, "params": params.name,
             "params_sha256": params.sha256, "params_source": params.source,
