@@ -47,6 +47,7 @@ from .kinematics import (
     solve6,
 )
 from .reactions import leg_reactions
+from .reference import compiled_enabled, loop_arrays
 from .threads import one_blas_thread
 from .vec3 import cross, dot
 
@@ -188,6 +189,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         raise TypeError(f"motion must be a nsrt_sim.trajectory.Motion, got {type(motion)}")
     if int(chunk) < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk}")
+    if not (reactions or extras) and condition_norm is None and compiled_enabled():
+        return _compiled_result(params, motion, variant, min_sin)
     base_spin, top_spin, _ = VARIANT_SPINS[variant]
     geom = LegGeometry.of(params)
     mm = MassModel.of(params)
@@ -298,23 +301,9 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
             if dc is not None:
                 ex["rotor_moment"][..., sl], ex["screw_moment"][..., sl] = \
                     dc.n_rotor, dc.n_screw
-    from nsrt_sim import __version__ as nsrt_version
-
     phi, phi_how = passive_rotation(params, motion, variant, prr.T, prr_dot.T,
                                     None if angle is None else angle.T)
-
-    meta = {"engine": "analytic", "variant": variant, "params": params.name,
-            "params_sha256": params.sha256, "params_source": params.source,
-            "condition_norm": condition_norm,
-            "condition_kind": None if condition_norm is None
-            else f"{condition_norm}_{'Jp' if dp is None else 'JF'}",
-            "passive_rotation": f"{variant}: {phi_how}",
-            "drive": None if dp is None else {
-                "screw_lead_m": dp.screw_lead, "gear_ratio": dp.gear_ratio,
-                "rotor_inertia_kg_m2": dp.rotor_inertia,
-                "screw_inertia_kg_m2": dp.screw_inertia},
-            "numpy": np.__version__,
-            "nsrt_sim": nsrt_version, "motion": motion.name}
+    meta = _meta(params, motion, variant, condition_norm, phi_how, "numpy")
     rx = {k: v.transpose(2, 1, 0) for k, v in rx.items()}
     ex = {k: v.T for k, v in ex.items()}
     return Result(
@@ -327,6 +316,46 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         motor_speed=None if dp is None else w_motor.T,
         condition=cond if condition_norm is not None else None,
         extras=ex, meta=meta)
+
+
+def _meta(params: PlatformParams, motion: Motion, variant: str, condition_norm: str | None,
+          phi_how: str, path: str) -> dict:
+    """``Result.meta`` of :func:`inverse_dynamics`."""
+    from nsrt_sim import __version__ as nsrt_version
+
+    dp = params.drive
+    return {"engine": "analytic", "variant": variant, "params": params.name,
+            "params_sha256": params.sha256, "params_source": params.source,
+            "condition_norm": condition_norm,
+            "condition_kind": None if condition_norm is None
+            else f"{condition_norm}_{'Jp' if dp is None else 'JF'}",
+            "passive_rotation": f"{variant}: {phi_how}",
+            "drive": None if dp is None else {
+                "screw_lead_m": dp.screw_lead, "gear_ratio": dp.gear_ratio,
+                "rotor_inertia_kg_m2": dp.rotor_inertia,
+                "screw_inertia_kg_m2": dp.screw_inertia},
+            "path": path, "numpy": np.__version__,
+            "nsrt_sim": nsrt_version, "motion": motion.name}
+
+
+def _compiled_result(params: PlatformParams, motion: Motion, variant: str,
+                     min_sin: float) -> Result:
+    """Forces-only :func:`inverse_dynamics` by the compiled per-sample loop
+    (:mod:`analytic.reference`)."""
+    out = loop_arrays(params, motion, variant, min_sin=min_sin, compiled=True)
+    phi, phi_how = passive_rotation(params, motion, variant, out["passive_rotation_rate"],
+                                    out["passive_rotation_acc"], out["cross_axis_angle"])
+    elev = isinstance(params.mount, ElevationMount)
+    drv = params.drive is not None
+    return Result(
+        t=np.array(motion.t), actuator_force=out["actuator_force"],
+        leg_length=out["leg_length"], leg_rate=out["leg_rate"],
+        drive_torque=out["drive_torque"] if elev else None,
+        passive_rotation_rate=out["passive_rotation_rate"], passive_rotation=phi,
+        motor_torque=out["motor_torque"] if drv else None,
+        motor_speed=out["motor_speed"] if drv else None,
+        condition=None, extras={},
+        meta=_meta(params, motion, variant, None, phi_how, "numba"))
 
 
 def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray, rc: np.ndarray,

@@ -18,8 +18,11 @@ Groups (in this order):
 - ``calls``: one ``mj_fwdPosition`` and one ``mj_inverse`` on the ``upu`` model (us).
 - ``analytic``: :func:`analytic.inverse_dynamics` on 1e5 samples at 100 Hz, samples/s, for
   every variant in three configurations (``full``: all defaults; ``+cond``: forces, drive
-  torques and condition number; ``forces``: forces and drive torques only), and the
-  per-sample Python loop of :mod:`analytic.reference` (a few hundred samples).
+  torques and condition number; ``forces``: forces and drive torques only) on the plain
+  numpy path (``NSRT_SIM_NO_NUMBA=1``); with numba installed also ``forces`` on the
+  compiled loop (``_numba``) and the compiled loop's first call in a fresh process
+  (compiling, and loading the cached code); and the per-sample loop of
+  :mod:`analytic.reference` as plain Python (a few hundred samples).
 
 Prints one table and writes a JSON file (machine, versions, BLAS thread pools as found,
 load averages, every figure with its runs) to ``--json`` (default
@@ -30,13 +33,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import mujoco
 
 from analytic import VARIANTS, inverse_dynamics
-from analytic.reference import inverse_dynamics_loop
+from analytic.reference import NO_NUMBA_ENV, inverse_dynamics_loop, numba_available
 from nsrt_sim import driver, mjcf
 from nsrt_sim import trajectory as tr
 from nsrt_sim.params import load_params
@@ -50,6 +58,7 @@ TARGET_RECORD_MS = 0.02  # ms per recorded sample
 TARGET_INVERSE_RATE = 4e4  # samples/s
 TARGET_ANALYTIC_FULL = 4e5  # samples/s, exact, all defaults
 TARGET_ANALYTIC_FORCES = 7e5  # samples/s, exact, forces and drive torques only
+TARGET_ANALYTIC_COMPILED = 1.5e6  # samples/s, exact, forces only, compiled loop (numba)
 
 #: Motion durations and sample rates of the figures.
 SIMULATE_DURATION = 10.0  # s
@@ -153,32 +162,94 @@ def bench_calls() -> list[Figure]:
     return figs
 
 
+@contextmanager
+def _numpy_path():
+    """The analytic model's plain numpy path (the compiled loop switched off)."""
+    old = os.environ.get(NO_NUMBA_ENV)
+    os.environ[NO_NUMBA_ENV] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ[NO_NUMBA_ENV]
+        else:
+            os.environ[NO_NUMBA_ENV] = old
+
+
+#: First call of the compiled loop in a fresh process: ``cold`` compiles into an empty
+#: cache directory, ``cached`` loads the machine code cached by earlier runs.
+_FIRST_CALL = """
+import time
+t0 = time.perf_counter()
+from analytic.reference import loop_arrays
+from nsrt_sim.params import load_params
+from nsrt_sim import trajectory as tr
+p = load_params("nsrt")
+m = tr.default_motion(p, duration=0.1, sample_rate=100.0)
+t1 = time.perf_counter()
+loop_arrays(p, m, "exact", compiled=True)
+print(time.perf_counter() - t1)
+"""
+
+
+def _first_call_seconds(cold: bool) -> float:
+    env = dict(os.environ)
+    env.pop(NO_NUMBA_ENV, None)
+    with tempfile.TemporaryDirectory() as tmp:
+        if cold:
+            env["NUMBA_CACHE_DIR"] = tmp
+        out = subprocess.run([sys.executable, "-c", _FIRST_CALL], env=env, check=True,
+                             capture_output=True, text=True)
+    return float(out.stdout.split()[-1])
+
+
 def bench_analytic() -> list[Figure]:
     params = load_params("nsrt")
     motion = _motion(params, ANALYTIC_SAMPLES, ANALYTIC_RATE)
     n = len(motion)
     figs = []
+    compiled = numba_available()
     for variant in VARIANTS:
         for name, kw, desc in ANALYTIC_CONFIGS:
-            inverse_dynamics(params, motion.select(slice(0, 100)), variant, **kw)  # warm-up
-            load = load_average()
-            secs, cpus, _ = timed_runs(
-                lambda v=variant, kw=kw: inverse_dynamics(params, motion, v, **kw))
-            target = None
-            if variant == "exact":
-                target = {"full": TARGET_ANALYTIC_FULL, "forces": TARGET_ANALYTIC_FORCES}.get(name)
-            figs.append(_figure(
-                f"analytic_{variant}_{name}", f"analytic {variant}, {desc}, {n} samples at "
-                f"{ANALYTIC_RATE:g} Hz", "samples/s", lambda s: n / s, secs, cpus, target,
-                load=load))
+            paths = ("numpy", "numba") if compiled and name == "forces" else ("numpy",)
+            for path in paths:
+                ctx = _numpy_path() if path == "numpy" else _no_change()
+                with ctx:
+                    inverse_dynamics(params, motion.select(slice(0, 100)), variant, **kw)
+                    load = load_average()
+                    secs, cpus, _ = timed_runs(
+                        lambda v=variant, kw=kw: inverse_dynamics(params, motion, v, **kw))
+                target = None
+                if variant == "exact":
+                    target = ({"full": TARGET_ANALYTIC_FULL, "forces": TARGET_ANALYTIC_FORCES}
+                              .get(name) if path == "numpy" else TARGET_ANALYTIC_COMPILED)
+                tag = "" if path == "numpy" else "_numba"
+                figs.append(_figure(
+                    f"analytic_{variant}_{name}{tag}", f"analytic {variant}, {desc}, {path} "
+                    f"path, {n} samples at {ANALYTIC_RATE:g} Hz", "samples/s",
+                    lambda s: n / s, secs, cpus, target, load=load))
+    if compiled:
+        load = load_average()
+        cold, cached = _first_call_seconds(True), _first_call_seconds(False)
+        figs.append(Figure(
+            "analytic_numba_first_call", "first compiled-loop call in a fresh process, "
+            "exact, 11 samples: compiling (empty numba cache) / loading the cached code",
+            "s", cold, (cold, cached), None, None, higher_is_better=False, load_average=load,
+            details={"compile_s": cold, "cache_load_s": cached}))
     sub = motion.select(slice(0, LOOP_SAMPLES))
-    load = load_average()
-    secs, cpus, _ = timed_runs(lambda: inverse_dynamics_loop(params, sub, "exact"))
+    with _numpy_path():
+        load = load_average()
+        secs, cpus, _ = timed_runs(lambda: inverse_dynamics_loop(params, sub, "exact"))
     figs.append(_figure(
-        "analytic_loop_exact", f"analytic.reference per-sample Python loop, exact, forces and "
-        f"drive torques, {LOOP_SAMPLES} samples at {ANALYTIC_RATE:g} Hz", "samples/s",
-        lambda s: LOOP_SAMPLES / s, secs, cpus, load=load))
+        "analytic_loop_exact", f"analytic.reference per-sample loop as plain Python, exact, "
+        f"forces and drive torques, {LOOP_SAMPLES} samples at {ANALYTIC_RATE:g} Hz",
+        "samples/s", lambda s: LOOP_SAMPLES / s, secs, cpus, load=load))
     return figs
+
+
+@contextmanager
+def _no_change():
+    yield
 
 
 GROUPS = {"simulate": bench_simulate, "inverse": bench_inverse, "calls": bench_calls,

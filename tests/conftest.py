@@ -15,3 +15,20 @@ def nsrt():
 @pytest.fixture(scope="session")
 def tsai():
     return load_params("tsai2000")
+
+
+@pytest.fixture(params=["numpy", "numba"])
+def analytic_path(request, monkeypatch):
+    """Run a test on both implementations of the analytic model's forces-only calls: the
+    vectorised numpy path and the compiled per-sample loop (analytic.reference), switched by
+    the documented environment variable NSRT_SIM_NO_NUMBA. The compiled one is skipped when
+    numba (the [fast] extra) is not installed."""
+    from analytic.reference import NO_NUMBA_ENV, numba_available
+
+    if request.param == "numba":
+        if not numba_available():
+            pytest.skip("numba not installed (pip install -e '.[fast]')")
+        monkeypatch.delenv(NO_NUMBA_ENV, raising=False)
+    else:
+        monkeypatch.setenv(NO_NUMBA_ENV, "1")
+    return request.param

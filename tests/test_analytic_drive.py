@@ -24,6 +24,10 @@ from nsrt_sim.params import DriveParams, ParameterError, load_params, without_dr
 from nsrt_sim.rotations import rotvec_to_matrix
 from nsrt_sim.trajectory import default_motion, sinusoid, static
 
+# Every test on both paths of the forces-only calls (numpy; the compiled loop if numba is
+# installed): tests/conftest.py::analytic_path.
+pytestmark = pytest.mark.usefixtures("analytic_path")
+
 TWO_PI = 2.0 * np.pi
 
 

@@ -18,6 +18,10 @@ from analytic import VARIANTS, VariantError, inverse_dynamics, inverse_kinematic
 from analytic.base_motion import base_motion
 from nsrt_sim.trajectory import default_motion, sinusoid, static
 
+# Every test on both paths of the forces-only calls (numpy; the compiled loop if numba is
+# installed): tests/conftest.py::analytic_path.
+pytestmark = pytest.mark.usefixtures("analytic_path")
+
 # 8th-order central difference weights for d/dt (offsets -4..4).
 FD8 = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
 # Base motion far beyond the real drive limits so that the Coriolis/Euler terms are large.

@@ -28,6 +28,10 @@ from nsrt_sim.params import load_params
 from nsrt_sim.rotations import rotvec_to_matrix
 from nsrt_sim.trajectory import sinusoid, static
 
+# Every test on both paths of the forces-only calls (numpy; the compiled loop if numba is
+# installed): tests/conftest.py::analytic_path.
+pytestmark = pytest.mark.usefixtures("analytic_path")
+
 FD1 = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
 FD2 = np.array([-1 / 560, 8 / 315, -1 / 5, 8 / 5, -205 / 72, 8 / 5, -1 / 5, 8 / 315, -1 / 560])
 H = 1e-3

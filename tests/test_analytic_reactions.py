@@ -21,6 +21,10 @@ from analytic.reference import inverse_dynamics_loop
 from nsrt_sim.params import load_params, without_drive
 from nsrt_sim.trajectory import default_motion, sinusoid
 
+# Every test on both paths of the forces-only calls (numpy; the compiled loop if numba is
+# installed): tests/conftest.py::analytic_path.
+pytestmark = pytest.mark.usefixtures("analytic_path")
+
 
 @pytest.fixture(scope="module")
 def fast():
