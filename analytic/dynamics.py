@@ -183,6 +183,14 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         Unknown variant.
     UJointSingularityError, SingularJacobianError
         At a singular pose, naming the time.
+
+    Notes
+    -----
+    Forces-only calls (``reactions=False, extras=False, condition_norm=None``) run the
+    compiled per-sample loop of :mod:`analytic.reference` when numba is installed (the
+    ``[fast]`` extra) and the environment variable ``NSRT_SIM_NO_NUMBA`` is unset or "0";
+    every other call runs the vectorised numpy path (``meta["path"]``: "numba" or
+    "numpy"). Both agree to rounding. BLAS is limited to one thread inside this call.
     """
     check_variant(variant)
     if not isinstance(motion, Motion):
