@@ -36,7 +36,7 @@ from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
 from .bodies import VARIANT_SPINS, BaseChunk, MassModel, body_wrenches, rigid_moment
-from .drive import DriveChunk, passive_rotation, relative_spin
+from .drive import DriveChunk, cross_axis_angle, passive_rotation, relative_spin
 from .kinematics import (
     DEFAULT_MIN_SIN,
     LegGeometry,
@@ -47,6 +47,8 @@ from .kinematics import (
     solve6,
 )
 from .reactions import leg_reactions
+from .reference import compiled_enabled, loop_arrays
+from .threads import one_blas_thread
 from .vec3 import cross, dot
 
 #: The model variants (physics-notes section 3).
@@ -121,6 +123,7 @@ def _generalised_force(st, bw, variant: str, mm: MassModel, geom: LegGeometry,
     return q, mo
 
 
+@one_blas_thread()
 def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exact", *,
                      reactions: bool = True, extras: bool = True,
                      condition_norm: str | None = "fro", min_sin: float = DEFAULT_MIN_SIN,
@@ -180,12 +183,22 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         Unknown variant.
     UJointSingularityError, SingularJacobianError
         At a singular pose, naming the time.
+
+    Notes
+    -----
+    Forces-only calls (``reactions=False, extras=False, condition_norm=None``) run the
+    compiled per-sample loop of :mod:`analytic.reference` when numba is installed (the
+    ``[fast]`` extra) and the environment variable ``NSRT_SIM_NO_NUMBA`` is unset or "0";
+    every other call runs the vectorised numpy path (``meta["path"]``: "numba" or
+    "numpy"). Both agree to rounding. BLAS is limited to one thread inside this call.
     """
     check_variant(variant)
     if not isinstance(motion, Motion):
         raise TypeError(f"motion must be a nsrt_sim.trajectory.Motion, got {type(motion)}")
     if int(chunk) < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk}")
+    if not (reactions or extras) and condition_norm is None and compiled_enabled():
+        return _compiled_result(params, motion, variant, min_sin)
     base_spin, top_spin, _ = VARIANT_SPINS[variant]
     geom = LegGeometry.of(params)
     mm = MassModel.of(params)
@@ -213,6 +226,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     drive = np.empty((n_all, 2)) if elev else None
     leg_len, leg_rate, prr = np.empty((6, n_all)), np.empty((6, n_all)), np.empty((6, n_all))
     prr_dot = np.empty((6, n_all))
+    angle = np.empty((6, n_all)) if variant == "exact" else None
     dp = params.drive
     if dp is not None:
         t_motor, w_motor = np.empty((6, n_all)), np.empty((6, n_all))
@@ -268,6 +282,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         leg_len[:, sl], leg_rate[:, sl] = st.length, st.rate
         prr[:, sl] = bw.lam_p - bw.lam_c
         prr_dot[:, sl] = relative_spin(st, variant)[1]
+        if angle is not None:
+            angle[:, sl] = cross_axis_angle(st.s, geom.h1, st.h4, st.c1, st.c4)
         if dc is not None:
             t_motor[:, sl], w_motor[:, sl] = dc.motor_torque(tau_c), dc.speed
         if elev:
@@ -293,22 +309,9 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
             if dc is not None:
                 ex["rotor_moment"][..., sl], ex["screw_moment"][..., sl] = \
                     dc.n_rotor, dc.n_screw
-    from nsrt_sim import __version__ as nsrt_version
-
-    phi, phi_how = passive_rotation(params, motion, variant, prr.T, prr_dot.T)
-
-    meta = {"engine": "analytic", "variant": variant, "params": params.name,
-            "params_sha256": params.sha256, "params_source": params.source,
-            "condition_norm": condition_norm,
-            "condition_kind": None if condition_norm is None
-            else f"{condition_norm}_{'Jp' if dp is None else 'JF'}",
-            "passive_rotation": f"{variant}: {phi_how}",
-            "drive": None if dp is None else {
-                "screw_lead_m": dp.screw_lead, "gear_ratio": dp.gear_ratio,
-                "rotor_inertia_kg_m2": dp.rotor_inertia,
-                "screw_inertia_kg_m2": dp.screw_inertia},
-            "numpy": np.__version__,
-            "nsrt_sim": nsrt_version, "motion": motion.name}
+    phi, phi_how = passive_rotation(params, motion, variant, prr.T, prr_dot.T,
+                                    None if angle is None else angle.T)
+    meta = _meta(params, motion, variant, condition_norm, phi_how, "numpy")
     rx = {k: v.transpose(2, 1, 0) for k, v in rx.items()}
     ex = {k: v.T for k, v in ex.items()}
     return Result(
@@ -321,6 +324,46 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         motor_speed=None if dp is None else w_motor.T,
         condition=cond if condition_norm is not None else None,
         extras=ex, meta=meta)
+
+
+def _meta(params: PlatformParams, motion: Motion, variant: str, condition_norm: str | None,
+          phi_how: str, path: str) -> dict:
+    """``Result.meta`` of :func:`inverse_dynamics`."""
+    from nsrt_sim import __version__ as nsrt_version
+
+    dp = params.drive
+    return {"engine": "analytic", "variant": variant, "params": params.name,
+            "params_sha256": params.sha256, "params_source": params.source,
+            "condition_norm": condition_norm,
+            "condition_kind": None if condition_norm is None
+            else f"{condition_norm}_{'Jp' if dp is None else 'JF'}",
+            "passive_rotation": f"{variant}: {phi_how}",
+            "drive": None if dp is None else {
+                "screw_lead_m": dp.screw_lead, "gear_ratio": dp.gear_ratio,
+                "rotor_inertia_kg_m2": dp.rotor_inertia,
+                "screw_inertia_kg_m2": dp.screw_inertia},
+            "path": path, "numpy": np.__version__,
+            "nsrt_sim": nsrt_version, "motion": motion.name}
+
+
+def _compiled_result(params: PlatformParams, motion: Motion, variant: str,
+                     min_sin: float) -> Result:
+    """Forces-only :func:`inverse_dynamics` by the compiled per-sample loop
+    (:mod:`analytic.reference`)."""
+    out = loop_arrays(params, motion, variant, min_sin=min_sin, compiled=True)
+    phi, phi_how = passive_rotation(params, motion, variant, out["passive_rotation_rate"],
+                                    out["passive_rotation_acc"], out["cross_axis_angle"])
+    elev = isinstance(params.mount, ElevationMount)
+    drv = params.drive is not None
+    return Result(
+        t=np.array(motion.t), actuator_force=out["actuator_force"],
+        leg_length=out["leg_length"], leg_rate=out["leg_rate"],
+        drive_torque=out["drive_torque"] if elev else None,
+        passive_rotation_rate=out["passive_rotation_rate"], passive_rotation=phi,
+        motor_torque=out["motor_torque"] if drv else None,
+        motor_speed=out["motor_speed"] if drv else None,
+        condition=None, extras={},
+        meta=_meta(params, motion, variant, None, phi_how, "numba"))
 
 
 def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray, rc: np.ndarray,
