@@ -109,7 +109,9 @@ _LOCAL = threading.local()
 
 #: Analytic settings of the load study: the forces, motor and drive torques only (no joint
 #: reactions, extras or condition number: half the run time; the forces then differ from
-#: the full run's in the last digits, 6e-16 relative measured).
+#: the full run's in the last digits, 6e-16 relative measured). With the ``[fast]`` extra
+#: (numba) these forces-only calls take the compiled loop, within 1e-12 of peak of the
+#: numpy path: bit-identical tables need the same installation on every worker.
 ANALYTIC_OPTIONS = {"reactions": False, "extras": False, "condition_norm": None}
 
 
