@@ -232,9 +232,12 @@ def test_static_loads_are_linear_in_the_platform_mass(study):
                             ("peak_elevation_torque_N_m", r1.drive_torque[:, :1],
                              r2.drive_torque[:, :1])):
             x = x1[None] + d[:, None, None] * (x2 - x1)[None]
-            # Round-off of the solves (1e-12 relative) is the only difference.
+            # Round-off of the solves (1e-12 relative) is the only difference; atol 1e-9
+            # (N, N m) covers a peak that is itself round-off (the elevation torque at
+            # E = 90 deg is zero to ~4e-12 N m, and the numpy and compiled paths round it
+            # differently), against loads of 1e3-1e4.
             np.testing.assert_allclose(tab[col][rows], np.abs(x).max(axis=(1, 2)),
-                                       rtol=1e-10, err_msg=col)
+                                       rtol=1e-10, atol=1e-9, err_msg=col)
 
 
 def test_engines_agree_on_loads(study):
