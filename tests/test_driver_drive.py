@@ -227,19 +227,25 @@ def test_cylinder_too_thin_for_the_drive_train():
 def test_forward_with_drive_train():
     """Forward simulation with PD on the motor angle and the exact feed-forward motor torque
     tracks the motion and reproduces the analytic drive-train outputs within the suite's
-    forward tolerance (1e-3 of peak; measured 7e-4 at the first sample, the start-up of the
-    soft gear and nut rows, ~5e-7 after 50 ms, at 0.5 ms steps). The gains come from the
-    closed chain's effective inertia at the motor, which is the rotor's plus the screw's
-    reflected through the gear plus the leg's effective mass reflected through the screw and
-    gear, J_R + J_S / N^2 + m_leg (p / 2 pi N)^2, up to the screw's coupling to the passive
-    rotation (relative size ~p / (2 pi x 1 m) ~ 1e-3; asserted at 1e-2)."""
+    forward tolerance, 1e-4 of peak, from the first sample on, at the default step (1 ms
+    here). It starts in the settled state of the soft closures, gear and nut rows
+    (nsrt_sim/multibody/settle.py), whose convergence test measures the rotor and screw
+    hinges in leg-equivalent units; the rigid start it fell back to before left 7.2e-4 of
+    peak in the first sample. Measured: actuator_force 1.8e-6, top_joint_force 1.8e-6,
+    motor_speed 1.1e-6, motor_torque 3.5e-5 (the step's O(h^2) error) of peak; the passive
+    rotation, whose peak is only ~1 mrad, 2.7e-4 of it (asserted at 1e-3). The gains come
+    from the closed chain's effective inertia at the motor, which is the rotor's plus the
+    screw's reflected through the gear plus the leg's effective mass reflected through the
+    screw and gear, J_R + J_S / N^2 + m_leg (p / 2 pi N)^2, up to the screw's coupling to
+    the passive rotation (relative size ~p / (2 pi x 1 m) ~ 1e-3; asserted at 1e-2)."""
     m = default_motion(NSRT, elevation=np.radians(45.0), duration=0.5)
     a = analytic.inverse_dynamics(NSRT, m, "exact")
-    r = driver.simulate(NSRT, m, "upu", timestep=5e-4)
+    r = driver.simulate(NSRT, m, "upu")
+    assert r.meta["start"]["settled"] and r.meta["timestep"] == 1e-3
     assert r.position_error.max() < 1e-5 and r.orientation_error.max() < 1e-5
     for f in ("actuator_force", "motor_torque", "motor_speed", "top_joint_force"):
         ref = getattr(a, f)
-        assert np.abs(getattr(r, f) - ref).max() < 1e-3 * np.abs(ref).max(), f
+        assert np.abs(getattr(r, f) - ref).max() < 1e-4 * np.abs(ref).max(), f
     assert np.abs(r.passive_rotation - a.passive_rotation).max() < 1e-3 * np.abs(
         a.passive_rotation).max()
     dp = NSRT.drive

@@ -72,3 +72,25 @@ def test_default_timestep_adapts_to_the_load():
     assert max(auto.meta["start"]["platform_offset"]) < DEFAULT_MAX_DEFLECTION
     *_, light = _run("user_wide")  # a lighter load keeps the 1 ms step
     assert light.meta["timestep"] == 1e-3
+
+
+def test_drive_hinges_are_settled_in_leg_units():
+    """The convergence test divides the rotor and screw hinges' components by their radians
+    per metre of leg travel: 2 pi N / lead and 2 pi / lead from the [drive] table (NSRT:
+    12,566 and 1,257 rad/m), every other component by 1. In rad/s the rotors' round-off
+    floor (~1e-10 at ~1,100 rad/s) is above the 1e-11 tolerance, which had made the
+    drive-train start fall back to the rigid one."""
+    from nsrt_sim import mjcf
+    from nsrt_sim.multibody.index import model_index
+    from nsrt_sim.multibody.settle import _residual_scale
+
+    p = load_params("nsrt")
+    m = mjcf.compile_model(p, "upu")
+    ix = model_index(m)
+    scale = _residual_scale(m, ix)
+    per_m = 2 * np.pi / p.drive.screw_lead
+    want = np.ones(m.nv)
+    want[ix.screw_dofs], want[ix.rotor_dofs] = per_m, p.drive.gear_ratio * per_m
+    np.testing.assert_allclose(scale, np.concatenate([want, want]), rtol=1e-12)
+    plain = mjcf.compile_model(without_drive(p), "upu")
+    np.testing.assert_array_equal(_residual_scale(plain, model_index(plain)), 1.0)

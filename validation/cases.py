@@ -28,7 +28,7 @@ TOL_INVERSE = 1e-8
 #: soft-constraint deflection (~(1 - solimp) (2 h)^2 f / m: h the timestep, f the closure
 #: force, m the lightest body at the joint) and the timestep's O(h^2) error: measured
 #: <= 3e-5 of the peak on the shipped sets, the user platforms of tests/data and generated
-#: platforms at the default 1 ms step.
+#: platforms at the default 1 ms step (with NSRT's drive train: 3.9e-5 in the motor torque).
 TOL_FORWARD = 1e-4
 #: Forward simulation of a slew, whose elevation acceleration steps; the servo answers each
 #: step with a transient of ~0.06 % of the peak (measured on NSRT) however fine the step.
@@ -43,7 +43,7 @@ REASON_INVERSE = ("independent exact inverse dynamics of the same mechanism: onl
 REASON_FORWARD = ("forward simulation under PD + feed-forward, started in the soft closures' "
                   "settled state: differs by the soft-constraint deflection "
                   "(~(1 - solimp) (2 h)^2 f / m) and the timestep's O(h^2) error, measured "
-                  "<= 3e-5 of peak")
+                  "<= 4e-5 of peak")
 REASON_FORWARD_STEP = ("; a slew: its elevation acceleration steps, which the servo answers "
                        "with a transient of ~0.06 % of peak (hence 1e-3)")
 REASON_TRACK = ("tracking target of the forward simulation: soft-closure deflection "
@@ -326,10 +326,6 @@ def _drive_fields(variant: str, elevation: bool, tol: float) -> tuple[tuple[str,
     return tuple(f)
 
 
-#: Forward-simulation timestep (s) of the drive-train cases: the motor servo's start-up
-#: transient at 1 ms is 1.3e-3 of the peak nut force in the first sample (the soft gear and
-#: nut rows settling to their deflection under ~3 kN), 7e-4 at 0.5 ms.
-DRIVE_FORWARD_TIMESTEP = 5e-4
 REASON_DRIVE = ("screw drive train in both engines: virtual work with the actuation "
                 "Jacobian (analytic) vs rotor/screw hinges, gear and nut equalities (MuJoCo); "
                 "only round-off may differ")
@@ -362,14 +358,15 @@ def _drive_cases(path: str, params: PlatformParams, quick_only: bool) -> list[Ca
     fwd_fields = (("actuator_force", TOL_FORWARD), ("motor_torque", TOL_FORWARD),
                   ("motor_speed", TOL_FORWARD), ("passive_rotation", TOL_FORWARD),
                   ("top_joint_force", TOL_FORWARD))
-    h = DRIVE_FORWARD_TIMESTEP
+    # At the default step (1 ms on NSRT) from the settled start: measured on NSRT, 2 s at
+    # 45 deg, 1.9e-6 of peak in actuator_force and top_joint_force, 3.9e-5 in motor_torque
+    # (the timestep's O(h^2) error: 1.0e-5 at 0.5 ms), flat from the first sample on.
     out.append(Case(f"{tag}/forward-upu-drive/{fwd.label}", path, fwd, "forward",
                     Run("analytic", "exact", drive="table"),
-                    Run("mujoco-forward", "upu", options=(("timestep", h),), drive="table"),
+                    Run("mujoco-forward", "upu", drive="table"),
                     fwd_fields, _BOUNDS,
-                    REASON_FORWARD + f"; PD on the motor angle with the exact feed-forward "
-                    f"motor torque, timestep {h * 1e3:g} ms (the start-up transient of the soft "
-                    "gear and nut rows scales with timestep^2)"))
+                    REASON_FORWARD + "; PD on the motor angle with the exact feed-forward "
+                    "motor torque, the settled state including the gear and nut rows"))
     out.append(Case(f"{tag}/effect-drive-train/{default.label}", path, default, "effect",
                     Run("analytic", "exact"), Run("analytic", "exact", drive="table"),
                     effect="drive-train", quick=True,

@@ -41,6 +41,7 @@ import mujoco
 import numpy as np
 
 from ..results import Result
+from . import names
 from .errors import SimulationError
 from .forward_model import MAX_TIMESTEP_DIVISOR
 from .index import ModelIndex
@@ -51,7 +52,10 @@ TRANSITION_EPS = 1e-6
 #: Newton iterations of the fixed point, at most; it stops when the step residual is below
 #: SETTLE_TOLERANCE (m, rad, m/s, rad/s): measured convergence 2e-5 -> 5e-9 -> 2e-12, then
 #: the constraint solver's round-off floor ~2e-13; 1e-11 m/s of velocity is < 1e-5 N of
-#: servo damping force at the default gains.
+#: servo damping force at the default gains. The drive train's rotor and screw hinges are
+#: measured in leg-equivalent units (:func:`_residual_scale`): their rates are the leg's
+#: times 2 pi N / lead (NSRT: 12,566 rad/m, rotors at ~1,100 rad/s), so their round-off floor
+#: in rad/s (measured 5e-11 .. 2e-10) is ~1e-14 m/s of leg rate.
 SETTLE_ITERATIONS = 8
 SETTLE_TOLERANCE = 1e-11
 #: A one-step amplification above this is an instability (the finite-difference transition
@@ -132,11 +136,13 @@ def settled_start(m: mujoco.MjModel, ix: ModelIndex, inv: Result, ctrl: np.ndarr
         return StartState(x0[0], x0[1], rho, np.zeros(2), 0, False)
     n = int(first[j + 1] - first[j])
     step_inv = np.linalg.inv(np.linalg.matrix_power(A, n) - np.eye(2 * m.nv))
-    delta, it = _fixed_point(m, d, inv, ctrl, first, v_at, t, j, 0.0, step_inv)
+    scale = _residual_scale(m, ix)
+    delta, it = _fixed_point(m, d, inv, ctrl, first, v_at, t, j, 0.0, step_inv, scale)
     if j + 2 < t.size and it:  # the offset's drift over the interval, from the next sample
-        delta1, it1 = _fixed_point(m, d, inv, ctrl, first, v_at, t, j + 1, 0.0, step_inv)
+        delta1, it1 = _fixed_point(m, d, inv, ctrl, first, v_at, t, j + 1, 0.0, step_inv,
+                                   scale)
         delta, it = _fixed_point(m, d, inv, ctrl, first, v_at, t, j, delta1 - delta,
-                                 step_inv, start=delta) if it1 else (delta, 0)
+                                 step_inv, scale, start=delta) if it1 else (delta, 0)
     if not it:  # not converged (never seen on a stable model): start rigid
         return StartState(x0[0], x0[1], rho, np.zeros(2), 0, False)
     qpos, qvel = _plus(m, x0, delta)
@@ -181,12 +187,32 @@ def _minus(m: mujoco.MjModel, a: tuple[np.ndarray, np.ndarray],
     return np.concatenate([dq, a[1] - b[1]])
 
 
+def _residual_scale(m: mujoco.MjModel, ix: ModelIndex) -> np.ndarray:
+    """(2 nv,) divisor of each tangent-space component in the convergence test.
+
+    1 for the mechanism's coordinates (m, rad, m/s, rad/s); for the drive train's hinges
+    the radians per metre of leg travel, read from the model: the screw's ``1 / k`` (``k``:
+    m per rad, its coefficient in the nut tendon) and the rotor's ``N / k`` (``N``: the gear
+    equality's ratio), so that the test is in leg-equivalent units.
+    """
+    scale = np.ones(2 * m.nv)
+    for i in range(6 if ix.drive else 0):
+        tid = m.tendon(names.screw_tendon(i)).id
+        wraps = range(m.tendon_adr[tid], m.tendon_adr[tid] + m.tendon_num[tid])
+        jid = m.joint(names.screw(i)).id
+        k = next(abs(float(m.wrap_prm[w])) for w in wraps if m.wrap_objid[w] == jid)
+        ratio = abs(float(m.eq_data[m.equality(names.gear(i)).id, 1]))
+        for dof, per_m in ((ix.screw_dofs[i], 1.0 / k), (ix.rotor_dofs[i], ratio / k)):
+            scale[[dof, m.nv + dof]] = per_m
+    return scale
+
+
 def _fixed_point(m: mujoco.MjModel, d: mujoco.MjData, inv: Result, ctrl: np.ndarray,
                  first: np.ndarray, v_at: float, t: np.ndarray, j: int,
-                 drift: np.ndarray | float, step_inv: np.ndarray,
+                 drift: np.ndarray | float, step_inv: np.ndarray, scale: np.ndarray,
                  start: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """``delta`` with ``Phi_j(x_j + delta) = x_{j+1} + delta + drift`` (Newton), and the
-    iterations used (0: not converged)."""
+    iterations used (0: not converged); ``scale``: :func:`_residual_scale`."""
     xj, xn = _exact_state(m, inv, j, v_at), _exact_state(m, inv, j + 1, v_at)
     delta = np.zeros(2 * m.nv) if start is None else start.copy()
     rows = ctrl[first[j]:first[j + 1]]
@@ -198,7 +224,7 @@ def _fixed_point(m: mujoco.MjModel, d: mujoco.MjData, inv: Result, ctrl: np.ndar
             d.ctrl[:] = c
             mujoco.mj_step(m, d)
         G = _minus(m, (d.qpos, d.qvel), _plus(m, xn, delta + drift))
-        if np.abs(G).max() < SETTLE_TOLERANCE:
+        if np.abs(G / scale).max() < SETTLE_TOLERANCE:
             return delta, it
         delta = delta - step_inv @ G
     return delta, 0  # not converged
