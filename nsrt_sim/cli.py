@@ -75,6 +75,7 @@ exit code: 0, or 1 if the MuJoCo cross-check fails; 2 for bad arguments.""",
   nsrt-sim model --variant upu -o models/nsrt_upu.xml
   nsrt-sim model --variant ups --out out/models     # writes out/models/nsrt_ups.xml
   nsrt-sim model --for forward -o nsrt_forward.xml  # the model mujoco-forward steps
+  nsrt-sim model --drive table -o models/nsrt_upu.xml  # with the screw drive train
   nsrt-sim model --params models/tsai2000.toml --variant ups -o tsai_ups.xml""",
 }
 
@@ -318,11 +319,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="inverse: the generator's model as the inverse dynamics uses it "
                         "(motors, implicitfast; not for stepping); forward: the model "
                         "'simulate --engine mujoco-forward' steps (discrete integrator, pid "
-                        "servos with the gains at home) (default: %(default)s)")
+                        "servos with the gains at home; with the same --drive) (default: "
+                        "%(default)s)")
+    _add_drive(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--out", default=None, metavar="DIR",
-                   help="output folder for SET_VARIANT.xml (--for forward: "
-                        "SET_VARIANT_forward.xml) (default: out/model)")
+                   help="output folder for SET_VARIANT.xml (--drive table / pitch: "
+                        "SET_VARIANT_drive.xml / _pitch.xml; --for forward: ..._forward.xml) "
+                        "(default: out/model)")
     g.add_argument("-o", "--output", default=None, metavar="FILE", help="MJCF file to write")
     return ap
 
@@ -582,13 +586,15 @@ def cmd_model(args: argparse.Namespace) -> int:
     from nsrt_sim.outputs import check_output_file
     from nsrt_sim.params import load_params
 
-    params = load_params(args.params)
-    suffix = "_forward" if args.kind == "forward" else ""
+    # the same --drive as simulate's, so that --for forward is the model it steps
+    params = engines.drive_params(load_params(args.params), args.drive)
+    suffix = ({"ignored": "", "table": "_drive", "pitch": "_pitch"}[args.drive]
+              + ("_forward" if args.kind == "forward" else ""))
     path = (Path(args.output) if args.output
             else Path(args.out or "out/model") / f"{params.name}_{args.variant}{suffix}.xml")
     check_output_file(path, "-o" if args.output else "--out", [("--params", params.source)])
     path = engines.write_mjcf(params, args.variant, path, kind=args.kind)
-    print(f"wrote {path} ({params.name}, variant {args.variant}: "
+    print(f"wrote {path} ({params.name}, variant {args.variant}, drive {args.drive}: "
           f"{engines.MODEL_KINDS[args.kind]})")
     return EXIT_OK
 

@@ -389,21 +389,45 @@ def test_static_fit_needs_three_elevations(tmp_path, capsys, monkeypatch):
 # --------------------------------------------------------------------------- 12: model
 
 def test_model_for_forward_is_the_stepped_model(tmp_path, capsys, nsrt):
+    """``model --for forward`` writes the model ``simulate --engine mujoco-forward`` steps,
+    with the same ``--drive``: prismatic legs by default (leg servos on the slides, N/m),
+    the screw drive train with ``--drive table`` (servos on the rotor hinges, N m/rad).
+    The two sets of leg gains obey the reflection through screw and gear: kp is an
+    effective inertia times w^2, and at the motor that inertia is J_R + J_S / N^2 +
+    m_leg (p / 2 pi N)^2 (docs/drivetrain-notes.md), up to the screw's coupling to the
+    passive rotation (at most ~p / (2 pi x 1 m) ~ 1e-3 relative; measured 3.1e-5). The
+    mount drives' gains barely change (the rotors and screws are ~1e-4 kg m^2 against
+    ~7e4 kg m^2; measured 4.3e-9 relative, asserted at 1e-6)."""
     from nsrt_sim.multibody import forward_model as fm
 
-    rc, _, err = run(["model", "--for", "forward", "--out", tmp_path], capsys)
-    assert rc == 0, err
-    m = mujoco.MjModel.from_xml_path(str(tmp_path / "nsrt_upu_forward.xml"))
-    ref = fm.build_model(nsrt, "upu")
-    assert m.opt.integrator == fm.INTEGRATORS[fm.DEFAULT_INTEGRATOR] == ref.opt.integrator
-    assert m.opt.timestep == ref.opt.timestep
-    gains = fm.servo_gains(ref, mujoco.MjData(ref), servo_frequency=fm.DEFAULT_SERVO_FREQUENCY,
-                           damping_ratio=fm.DEFAULT_DAMPING_RATIO)
-    # MjSpec.to_xml writes 6 significant digits.
-    np.testing.assert_allclose(-m.actuator_biasprm[:, 1], gains.kp, rtol=1e-5)
-    np.testing.assert_allclose(-m.actuator_biasprm[:, 2], gains.kv, rtol=1e-5)
+    written = {}
+    for drive, params, name in (("ignored", nsrt, "nsrt_upu_forward.xml"),
+                                ("table", load_params("nsrt"), "nsrt_upu_drive_forward.xml")):
+        rc, text, err = run(["model", "--for", "forward", "--drive", drive, "--out", tmp_path],
+                            capsys)
+        assert rc == 0 and f"drive {drive}" in text, err
+        m = mujoco.MjModel.from_xml_path(str(tmp_path / name))
+        ref = fm.build_model(params, "upu")
+        assert m.opt.integrator == fm.INTEGRATORS[fm.DEFAULT_INTEGRATOR] == ref.opt.integrator
+        assert m.opt.timestep == ref.opt.timestep and (m.nv, m.neq) == (ref.nv, ref.neq)
+        gains = fm.servo_gains(ref, mujoco.MjData(ref),
+                               servo_frequency=fm.DEFAULT_SERVO_FREQUENCY,
+                               damping_ratio=fm.DEFAULT_DAMPING_RATIO)
+        # MjSpec.to_xml writes 6 significant digits.
+        np.testing.assert_allclose(-m.actuator_biasprm[:, 1], gains.kp, rtol=1e-5)
+        np.testing.assert_allclose(-m.actuator_biasprm[:, 2], gains.kv, rtol=1e-5)
+        written[drive] = -m.actuator_biasprm[:, 1]
+    dp = load_params("nsrt").drive
+    w2 = (2 * np.pi * fm.DEFAULT_SERVO_FREQUENCY) ** 2
+    reflected = ((dp.rotor_inertia + dp.screw_inertia / dp.gear_ratio**2) * w2
+                 + written["ignored"][:6] * (dp.screw_lead / (2 * np.pi * dp.gear_ratio)) ** 2)
+    np.testing.assert_allclose(written["table"][:6], reflected, rtol=1e-3)
+    np.testing.assert_allclose(written["table"][6:], written["ignored"][6:], rtol=1e-6)
     rc, text, _ = run(["model", "--out", tmp_path], capsys)  # the default, named as such
     assert rc == 0 and "mujoco-inverse" in text and "not for stepping" in text
+    rc, _, err = run(["model", "--params", "tsai2000", "--drive", "table", "--out", tmp_path],
+                     capsys)
+    one_line_error(rc, err, "no [drive] table")
 
 
 # --------------------------------------------------------------------------- 13: input files
