@@ -9,6 +9,7 @@ equations, the prismatic model (p -> 0) and the per-sample reference loop.
 
 from __future__ import annotations
 
+import tomllib
 from dataclasses import replace
 
 import numpy as np
@@ -302,13 +303,26 @@ def test_bad_drive_tables_are_named(tmp_path, key, value, problem):
         load_params(path)
 
 
+def _without_table(text: str, name: str) -> str:
+    """TOML ``text`` without the table ``[name]``: its header line up to the next table
+    header, whichever table follows (comments elsewhere kept); checked with tomllib to
+    drop that table and nothing else."""
+    lines = text.splitlines(keepends=True)
+    start = next(i for i, ln in enumerate(lines) if ln.strip() == f"[{name}]")
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("[")),
+               len(lines))
+    out = "".join(lines[:start] + lines[end:])
+    want = tomllib.loads(text)
+    del want[name]
+    assert tomllib.loads(out) == want
+    return out
+
+
 def test_drive_table_optional_and_negative_lead(tmp_path):
     p = load_params("nsrt")
     assert p.drive == DriveParams(0.005, 10.0, 4.0e-5, 2.5e-4)
     text = open(p.source).read()
-    start = text.index("[drive]")
-    end = text.index("[focus_correction]")
-    (tmp_path / "none.toml").write_text(text[:start] + text[end:])
+    (tmp_path / "none.toml").write_text(_without_table(text, "drive"))
     none = load_params(tmp_path / "none.toml")
     assert none.drive is None and without_drive(p).drive is None
     m = default_motion(p, duration=0.5)
