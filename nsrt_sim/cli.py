@@ -301,7 +301,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--motions", default=None, metavar="LIST",
                    help="comma-separated, of slew (full slew up and down), corners (home -> "
                         "each workspace corner -> home at the leg limits), move, default, "
-                        "static (default: slew,corners)")
+                        "static, track (a sky source: --ra, --dec, --start, --duration; "
+                        "once, at the sky's elevations) (default: slew,corners)")
     p.add_argument("--elevations", default=None, metavar="LIST",
                    help="degrees: a list 10,20,30 or a range start:stop:step; default 5:90:5")
     p.add_argument("--engine", default="analytic", choices=("analytic", "mujoco"),
@@ -313,6 +314,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a brake holds the load during the dwell")
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
                    help="sample rate in Hz (default: each motion's)")
+    p.add_argument("--ra", type=float, default=None, metavar="DEG",
+                   help="--motions track: ICRS right ascension in degrees")
+    p.add_argument("--dec", type=float, default=None, metavar="DEG",
+                   help="--motions track: ICRS declination in degrees")
+    p.add_argument("--start", default=None, metavar="ISO8601",
+                   help="--motions track: UTC start time, e.g. 2026-10-15T18:08:22")
+    p.add_argument("--duration", type=float, default=600.0, metavar="S",
+                   help="--motions track: duration in s (default: %(default)s)")
     _add_executor(p)
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -675,8 +684,16 @@ def cmd_size(args: argparse.Namespace) -> int:
     params = load_params(args.params)
     elev = sweep.parse_elevations(args.elevations, params)
     motions = _list(args.motions, "--motions") or size.DEFAULT_MOTIONS
+    given = [o for o, v in (("--ra", args.ra), ("--dec", args.dec), ("--start", args.start))
+             if v is not None]
+    track = None
+    if "track" in motions or given:
+        if len(given) < 3 or "track" not in motions:
+            raise CLIError("--motions track needs --ra, --dec and --start (and --duration), "
+                           "and they go only with it")
+        track = (args.ra, args.dec, args.start, args.duration)
     cfg = size.SizeConfig(args.params, motions, args.engine, args.dwell, args.brake,
-                          args.sample_rate)
+                          args.sample_rate, track=track)
     outcome = size.run_size(cfg, elev, args.out, jobs=args.jobs, scheduler=args.scheduler,
                             plot=not args.no_plots,
                             progress=not args.no_progress)

@@ -251,3 +251,25 @@ def test_mujoco_forward_simulation_confirms_the_predicted_pose_error(params):
         accuracy_check.mujoco_cross_check(params, trajectory.static(
             params, np.zeros(2) + [0, 1], elevation=0.5, pose=trajectory.home_pose(params)
             + [0.01, 0, 0, 0, 0, 0]))
+
+
+def test_track_is_sized_once_at_the_sky_elevations():
+    # A sky track runs once (its elevation comes from the sky, not from the sweep), is the
+    # motion trajectory.track gives, and takes --ra/--dec/--start only together with it.
+    from nsrt_sim import trajectory
+    from validation import size as sz
+
+    spec = (24.422083, 33.15976, "2026-10-15T18:08:22", 60.0)
+    cfg = sz.SizeConfig("nsrt", ("slew", "track"), track=spec, sample_rate=1.0)
+    params = cfg.check()
+    items = sz.work_items(cfg, [30.0, 60.0])
+    assert [it for it in items if it[0] == "track"] == [("track", "sky")]
+    (label, m), = sz.item_motions(cfg, params, ("track", "sky"))
+    ref = trajectory.track(params, np.radians(spec[0]), np.radians(spec[1]), spec[2],
+                           spec[3], 1.0)
+    np.testing.assert_array_equal(m.elevation, ref.elevation)
+    assert 79.0 < np.degrees(m.elevation).min() < 80.0  # 3C 48 near its 79.8 deg transit
+    with pytest.raises(sz.SizeError, match="--motions track needs --ra"):
+        sz.SizeConfig("nsrt", ("track",)).check()
+    with pytest.raises(sz.SizeError, match="--dec must be within"):
+        sz.SizeConfig("nsrt", ("track",), track=(24.0, 95.0, spec[2], 60.0)).check()

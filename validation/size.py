@@ -45,8 +45,11 @@ from nsrt_sim.trajectory import Motion
 from . import motions, sweep
 
 #: Motions ``nsrt-sim size`` knows, and the default set.
-SIZE_MOTIONS = ("slew", "corners", "move", "default", "static")
+SIZE_MOTIONS = ("slew", "corners", "move", "default", "static", "track")
 DEFAULT_MOTIONS = ("slew", "corners")
+#: Sample rate (Hz) of a sky track when --sample-rate is not given: tracking is slow (the
+#: 3C 48 transit's forces vary by < 3 N over 10 min), so 10 Hz resolves it.
+TRACK_SAMPLE_RATE = 10.0
 ENGINES = {"analytic": "exact", "mujoco": "upu"}
 #: Relative tolerance of the leg-speed and leg-acceleration checks: the moves run at the
 #: limits exactly, their computed peaks carry ~1e-15 relative round-off.
@@ -83,6 +86,9 @@ class SizeConfig:
     dwell : s (>= 0), standstill after each motion in the RMS duty cycle
     brake : a brake holds the load during the dwell (0 N m at the motor)
     sample_rate : Hz or None (each motion's default)
+    track : (ra deg, dec deg, start ISO 8601 UTC, duration s) of the ``track`` motion (a sky
+        source followed from the parameter set's ``[site]``; its elevation comes from the
+        sky, so it runs once, not per elevation), or None
     """
 
     params: str
@@ -92,6 +98,7 @@ class SizeConfig:
     brake: bool = False
     sample_rate: float | None = None
     elevations_deg: tuple[float, ...] = field(default=())
+    track: tuple[float, float, str, float] | None = None
 
     def check(self) -> PlatformParams:
         """Validate the settings against the parameter set; returns the parameters."""
@@ -111,6 +118,17 @@ class SizeConfig:
                                                  and self.sample_rate > 0):
             raise SizeError(f"--sample-rate must be a finite number > 0 Hz, got "
                             f"{self.sample_rate}")
+        if ("track" in self.motions) != (self.track is not None):
+            raise SizeError("--motions track needs --ra, --dec and --start (and --duration), "
+                            "and they go only with it")
+        if self.track is not None:
+            ra, dec, _, dur = self.track
+            if not (math.isfinite(ra) and 0.0 <= ra < 360.0):
+                raise SizeError(f"--ra must be within [0, 360) deg, got {ra}")
+            if not (math.isfinite(dec) and -90.0 <= dec <= 90.0):
+                raise SizeError(f"--dec must be within [-90, 90] deg, got {dec}")
+            if not (math.isfinite(dur) and dur > 0):
+                raise SizeError(f"--duration must be a finite number > 0 s, got {dur}")
         params = load_params(self.params)
         missing = [t for t, v in (("[drive]", params.drive), ("[motor]", params.motor))
                    if v is None]
@@ -138,6 +156,8 @@ def work_items(config: SizeConfig, elevations_deg: Sequence[float]) -> list[tupl
     for m in config.motions:
         if m == "slew":
             items += [("slew", "up"), ("slew", "down")]
+        elif m == "track":
+            items.append(("track", "sky"))
         else:
             items += [(m, float(e)) for e in elevations_deg]
     return items
@@ -163,6 +183,11 @@ def item_motions(config: SizeConfig, params: PlatformParams, item: tuple[str, An
         a, b = (lo, hi) if where == "up" else (hi, lo)
         return [(f"slew {math.degrees(a):g}->{math.degrees(b):g} deg",
                  motions.slew(params, a, b, sample_rate=sr))]
+    if name == "track":
+        ra, dec, start, dur = config.track
+        m = trajectory.track(params, math.radians(ra), math.radians(dec), start, dur,
+                             sr or TRACK_SAMPLE_RATE)
+        return [(m.name, m)]
     el = math.radians(where)
     if name == "corners":
         moves = _platform_corner_moves(params.source, params.sha256,
@@ -256,7 +281,7 @@ def _limit_values(params: PlatformParams) -> dict[str, float | None]:
 
 
 def _elevation_of(rec: dict[str, Any]) -> float | None:
-    return None if rec["motion"] == "slew" else float(rec["where"])
+    return None if rec["motion"] in ("slew", "track") else float(rec["where"])
 
 
 def summarize(params: PlatformParams, config: SizeConfig, records: list[dict[str, Any]]
