@@ -29,7 +29,8 @@ FIELDS = ("actuator_force", "leg_length", "leg_rate", "drive_torque", "passive_r
 
 def _nsrt_fast():
     p = load_params("nsrt")
-    return replace(p, mount=replace(p.mount, elevation_rate_max=10.0, elevation_acc_max=10.0))
+    return replace(p, mount=replace(p.mount, elevation_rate_max=10.0, elevation_acc_max=10.0,
+                                    azimuth_rate_max=10.0, azimuth_acc_max=10.0))
 
 
 SETS = {"nsrt_drive": _nsrt_fast, "nsrt_prismatic": lambda: without_drive(_nsrt_fast()),
