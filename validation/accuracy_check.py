@@ -108,6 +108,9 @@ def mujoco_cross_check(params: PlatformParams, motion: Motion | None = None) -> 
     sim = fk.pose_error(unc.extras["platform_position"], unc.extras["platform_rotation"],
                         comp.extras["platform_position"], comp.extras["platform_rotation"],
                         point=vertex).point_um
+    # The encoders are zeroed at home, at the first sample: the two runs are compared from
+    # there (their settled starts differ by ~1 um, docs/drivetrain-notes.md section 8).
+    sim = sim - sim[:1]
     pred = passive_rotation_error(params, m).vertex_um
     peak = float(np.linalg.norm(pred, axis=1).max())
     diff = float(np.linalg.norm(sim - pred, axis=1).max())
