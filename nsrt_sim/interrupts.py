@@ -68,9 +68,15 @@ def exit_code(interrupt: KeyboardInterrupt) -> int:
     return EXIT_SIGTERM if isinstance(interrupt, Terminated) else EXIT_SIGINT
 
 
+def _worker_exit(signum, frame) -> None:
+    # Raised, not a default death: a write under way removes its temporary file
+    # (outputs.atomic_path) before the worker ends.
+    raise SystemExit(128 + signum)
+
+
 def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, _worker_exit)
     _quiet_numpy()
 
 
