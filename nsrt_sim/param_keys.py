@@ -1,12 +1,17 @@
-"""Every key a parameter file may hold, per table (``""``: the top level).
+"""Every key a parameter file may hold, per table (``""``: the top level), and the schemas
+of the parameter file's readers (:mod:`nsrt_sim.toml_table`).
 
 Used for the hint on a missing key: only keys that are *not* valid in their table can be
 misspellings of the missing one (a valid key such as ``[platform] com`` read after the
-missing ``mass`` is not "unknown"). A table's keys read by the loader must all be listed
-here; the loader checks that (so this list cannot fall behind).
+missing ``mass`` is not "unknown"). A table's keys read by the loader (:mod:`nsrt_sim.params`,
+the ``[motor]`` and ``[screw]`` readers of :mod:`nsrt_sim.sizing`) must all be listed here;
+the reader checks that (so this list cannot fall behind). The ``[workspace]`` and
+``[joint_limits]`` tables are read by :mod:`nsrt_sim.workspace`, which checks its own keys.
 """
 
 from __future__ import annotations
+
+from .toml_table import LOADER_WORDING, TABLE_WORDING, Schema
 
 KNOWN_KEYS: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in {
     "": ("meta", "geometry", "home", "stroke", "platform", "cylinder", "piston", "yoke",
@@ -31,4 +36,15 @@ KNOWN_KEYS: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in {
                          "azimuth_cos_coeff"),
     "site": ("latitude_deg", "longitude_deg", "height_m", "note"),
     "drive": ("screw_lead", "gear_ratio", "rotor_inertia", "screw_inertia"),
+    "motor": ("rated_torque", "peak_torque", "max_speed_rpm", "gear_efficiency",
+              "screw_efficiency", "backdrive_efficiency", "coulomb_torque", "viscous"),
+    "screw": ("root_diameter", "youngs_modulus", "end_fixity", "unsupported_length_factor",
+              "unsupported_length_offset"),
 }.items()}
+
+_NAME = "nsrt_sim.param_keys.KNOWN_KEYS"
+#: The loader's tables (:mod:`nsrt_sim.params`).
+LOADER_SCHEMA = Schema(KNOWN_KEYS, _NAME, LOADER_WORDING)
+#: The ``[motor]`` and ``[screw]`` tables (:mod:`nsrt_sim.sizing`), worded as the optional
+#: tables are.
+TABLE_SCHEMA = Schema(KNOWN_KEYS, _NAME, TABLE_WORDING)

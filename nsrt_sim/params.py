@@ -15,7 +15,6 @@ must not exceed :data:`MAX_HOME_CONDITION` (1e8). Accepted on purpose: a fixed m
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import math
 import tomllib
@@ -27,9 +26,10 @@ import numpy as np
 
 from .outputs import OutputError, check_safe_name
 from .param_errors import ParameterError
-from .param_keys import KNOWN_KEYS
+from .param_keys import LOADER_SCHEMA
 from .rotations import rpy_to_matrix
 from .sizing import MotorSpec, ScrewSpec, motor_from_table, screw_from_table
+from .toml_table import TomlTable
 from .workspace import (
     JointLimits,
     Workspace,
@@ -348,90 +348,7 @@ def without_drive(params: PlatformParams) -> PlatformParams:
 
 # --------------------------------------------------------------------------- loading
 
-class _Reader:
-    """Typed access to one TOML table, with errors naming file and key."""
-
-    def __init__(self, path: str, table: dict[str, Any], prefix: str):
-        self.path, self.table, self.prefix, self.used = path, table, prefix, set()
-
-    def err(self, key: str, problem: str) -> ParameterError:
-        name = f"{self.prefix}.{key}" if self.prefix else key
-        return ParameterError(f"{self.path}: [{name}] {problem}")
-
-    def has(self, key: str) -> bool:
-        return key in self.table
-
-    def raw(self, key: str, default: Any = ...) -> Any:
-        if key not in self.table:
-            if default is ...:
-                raise self.err(key, "is missing" + self._misspelt_hint(key))
-            return default
-        self.used.add(key)
-        return self.table[key]
-
-    def _misspelt_hint(self, key: str) -> str:
-        # A missing key is most often a typo of a key that is present: name it. Keys valid
-        # in this table (read later) are not candidates.
-        known = KNOWN_KEYS.get(self.prefix, frozenset())
-        unused = [k for k in self.table if k not in self.used and k not in known]
-        close = difflib.get_close_matches(key, unused, n=1, cutoff=0.6)
-        if close:
-            return f" (found unknown key {close[0]!r}: a misspelling of {key!r}?)"
-        if unused:
-            return f" (unknown keys here: {sorted(unused)})"
-        return ""
-
-    def sub(self, key: str, required: bool = True) -> _Reader | None:
-        v = self.raw(key, ... if required else None)
-        if v is None:
-            return None
-        if not isinstance(v, dict):
-            raise self.err(key, f"must be a table, got {type(v).__name__}")
-        return _Reader(self.path, v, f"{self.prefix}.{key}" if self.prefix else key)
-
-    def number(self, key: str, default: Any = ..., *, positive: bool = False,
-               nonneg: bool = False) -> float:
-        v = self.raw(key, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.err(key, f"must be a number, got {v!r}")
-        v = float(v)
-        if not math.isfinite(v):
-            raise self.err(key, f"must be finite, got {v}")
-        if positive and v <= 0:
-            raise self.err(key, f"must be > 0, got {v}")
-        if nonneg and v < 0:
-            raise self.err(key, f"must be >= 0, got {v}")
-        return v
-
-    def string(self, key: str, default: Any = ...) -> str:
-        v = self.raw(key, default)
-        if not isinstance(v, str):
-            raise self.err(key, f"must be a string, got {v!r}")
-        return v
-
-    def array(self, key: str, shape: tuple[int, ...], default: Any = ...) -> np.ndarray:
-        v = self.raw(key, default)
-        try:
-            a = np.array(v, dtype=float)
-        except (TypeError, ValueError):
-            raise self.err(key, f"must be a numeric array of shape {shape}, got {v!r}") from None
-        if a.shape != shape:
-            raise self.err(key, f"must have shape {shape}, got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise self.err(key, "must be finite")
-        return a
-
-    def check_unknown(self) -> None:
-        unlisted = self.used - KNOWN_KEYS.get(self.prefix, frozenset())
-        if unlisted:  # a loader change without its param_keys entry: a bug, not the user's
-            raise RuntimeError(f"nsrt_sim.param_keys.KNOWN_KEYS[{self.prefix!r}] lacks "
-                               f"{sorted(unlisted)}")
-        unknown = sorted(set(self.table) - self.used)
-        if unknown:
-            raise self.err(unknown[0], f"unknown key (known here: {sorted(self.used)})")
-
-
-def _check_inertia(r: _Reader, key: str, inertia: np.ndarray, allow_zero: bool = False) -> None:
+def _check_inertia(r: TomlTable, key: str, inertia: np.ndarray, allow_zero: bool = False) -> None:
     if not np.allclose(inertia, inertia.T, rtol=1e-9, atol=1e-12 * max(1.0, abs(inertia).max())):
         raise r.err(key, "inertia tensor must be symmetric")
     if allow_zero and not np.any(inertia):
@@ -445,12 +362,12 @@ def _check_inertia(r: _Reader, key: str, inertia: np.ndarray, allow_zero: bool =
                          "(I3 <= I1 + I2)")
 
 
-def _leg_body(r: _Reader, offset_key: str, max_leg: float) -> LegBody:
+def _leg_body(r: TomlTable, offset_key: str, max_leg: float) -> LegBody:
     body = LegBody(
-        mass=r.number("mass", positive=True),
-        com_offset=r.number(offset_key, nonneg=True),
-        inertia_normal=r.number("inertia_normal", positive=True),
-        inertia_axial=r.number("inertia_axial", positive=True),
+        mass=r.number("mass", above=0.0),
+        com_offset=r.number(offset_key, at_least=0.0),
+        inertia_normal=r.number("inertia_normal", above=0.0),
+        inertia_axial=r.number("inertia_axial", above=0.0),
     )
     if body.com_offset > max_leg:
         raise r.err(offset_key, f"{body.com_offset:.6g} m puts the centre of mass beyond the "
@@ -463,7 +380,7 @@ def _leg_body(r: _Reader, offset_key: str, max_leg: float) -> LegBody:
     return body
 
 
-def _drive(r: _Reader | None) -> DriveParams | None:
+def _drive(r: TomlTable | None) -> DriveParams | None:
     """The optional ``[drive]`` table (:class:`DriveParams`); None when absent."""
     if r is None:
         return None
@@ -474,14 +391,14 @@ def _drive(r: _Reader | None) -> DriveParams | None:
     if ratio < 1.0:
         raise r.err("gear_ratio", f"must be >= 1 (motor turns per screw turn), got {ratio}")
     drive = DriveParams(screw_lead=lead, gear_ratio=ratio,
-                        rotor_inertia=r.number("rotor_inertia", nonneg=True),
-                        screw_inertia=r.number("screw_inertia", nonneg=True))
+                        rotor_inertia=r.number("rotor_inertia", at_least=0.0),
+                        screw_inertia=r.number("screw_inertia", at_least=0.0))
     r.check_unknown()
     return drive
 
 
-def _circle(r: _Reader, radius_key: str, angles_key: str) -> np.ndarray:
-    radius = r.number(radius_key, positive=True)
+def _circle(r: TomlTable, radius_key: str, angles_key: str) -> np.ndarray:
+    radius = r.number(radius_key, above=0.0)
     ang = np.deg2rad(r.array(angles_key, (6,)))
     return np.stack([radius * np.cos(ang), radius * np.sin(ang), np.zeros(6)], -1)
 
@@ -495,7 +412,7 @@ def _auto_axes(legs: np.ndarray) -> np.ndarray:
     return ax / n
 
 
-def _axes(r: _Reader, key: str, home_legs_local: np.ndarray) -> np.ndarray:
+def _axes(r: TomlTable, key: str, home_legs_local: np.ndarray) -> np.ndarray:
     v = r.raw(key, "auto")
     if isinstance(v, str):
         if v != "auto":
@@ -519,7 +436,7 @@ def _axes(r: _Reader, key: str, home_legs_local: np.ndarray) -> np.ndarray:
     return ax
 
 
-def _check_separation(r: _Reader, key: str, pts: np.ndarray) -> None:
+def _check_separation(r: TomlTable, key: str, pts: np.ndarray) -> None:
     d = np.linalg.norm(pts[:, None] - pts[None], axis=-1) + np.eye(6) * 1e9
     i, j = np.unravel_index(np.argmin(d), d.shape)
     if d[i, j] < MIN_JOINT_SEPARATION:
@@ -586,7 +503,7 @@ def load_params(path: str | Path = DEFAULT_PARAMS) -> PlatformParams:
 
 def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     """Read the tables in a fixed order (the first bad key is the one reported)."""
-    top = _Reader(path, doc, "")
+    top = TomlTable(path, doc, "", LOADER_SCHEMA)
     name, description, estimate = _read_meta(top.sub("meta"))
     geo = top.sub("geometry")
     b, a = _read_joints(geo)
@@ -673,7 +590,7 @@ def _check_workspace(path: str, ws: Workspace, b: np.ndarray, a: np.ndarray,
                                  f"joint_limits.{key} = {math.degrees(lim):.4g} deg")
 
 
-def _read_meta(meta: _Reader) -> tuple[str, str, bool]:
+def _read_meta(meta: TomlTable) -> tuple[str, str, bool]:
     """[meta]: name, description, estimate."""
     name = meta.string("name")
     try:  # the name becomes part of output file names
@@ -681,14 +598,12 @@ def _read_meta(meta: _Reader) -> tuple[str, str, bool]:
     except OutputError as e:
         raise meta.err("name", str(e)) from None
     description = meta.string("description", "")
-    estimate = meta.raw("estimate", False)
-    if not isinstance(estimate, bool):
-        raise meta.err("estimate", "must be true or false")
+    estimate = meta.boolean("estimate", False)
     meta.check_unknown()
     return name, description, estimate
 
 
-def _read_joints(geo: _Reader) -> tuple[np.ndarray, np.ndarray]:
+def _read_joints(geo: TomlTable) -> tuple[np.ndarray, np.ndarray]:
     """[geometry] joint centres: (6, 3) m b_i in B and a_i in P (lists or circles)."""
     if geo.has("base_joints"):
         b = geo.array("base_joints", (6, 3))
@@ -704,7 +619,7 @@ def _read_joints(geo: _Reader) -> tuple[np.ndarray, np.ndarray]:
     return b, a
 
 
-def _read_home(home: _Reader, geo: _Reader, b: np.ndarray,
+def _read_home(home: TomlTable, geo: TomlTable, b: np.ndarray,
                a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """[home]: position (3,) m, orientation (3,) rad and (3, 3) platform2base; the home
     legs must have a length and J_p must be well conditioned there (:func:`home_condition`)."""
@@ -729,7 +644,7 @@ def _read_home(home: _Reader, geo: _Reader, b: np.ndarray,
     return p0, rpy0, R0
 
 
-def _read_axes(geo: _Reader, legs: np.ndarray, R0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _read_axes(geo: TomlTable, legs: np.ndarray, R0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """[geometry] U-joint axes: h1 (6, 3) in B and h4 (6, 3) in P, unit."""
     h1 = _axes(geo, "base_joint_axes", legs)
     h4 = _axes(geo, "platform_joint_axes", legs @ R0)  # home legs in platform coordinates
@@ -737,21 +652,21 @@ def _read_axes(geo: _Reader, legs: np.ndarray, R0: np.ndarray) -> tuple[np.ndarr
     return h1, h4
 
 
-def _read_stroke(st: _Reader, home: _Reader, l0: np.ndarray
+def _read_stroke(st: TomlTable, home: TomlTable, l0: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, float | None, float | None]:
     """[stroke]: (6,) m leg length limits, which must contain the home lengths ``l0``, and
     the optional leg-speed (m/s) and leg-acceleration (m/s^2) limits (None if absent)."""
     if not (st.has("half_range") or st.has("min_length") or st.has("max_length")):
         raise st.err("half_range", "is missing: give half_range, or min_length and max_length"
-                     + st._misspelt_hint("half_range"))
+                     + st.hint("half_range"))
     if st.has("half_range"):
-        hr = st.number("half_range", positive=True)
+        hr = st.number("half_range", above=0.0)
         lmin, lmax = l0 - hr, l0 + hr
     else:
         lmin = st.array("min_length", (6,))
         lmax = st.array("max_length", (6,))
-    vmax = st.number("max_leg_speed", positive=True) if st.has("max_leg_speed") else None
-    amax = (st.number("max_leg_acceleration", positive=True)
+    vmax = st.number("max_leg_speed", above=0.0) if st.has("max_leg_speed") else None
+    amax = (st.number("max_leg_acceleration", above=0.0)
             if st.has("max_leg_acceleration") else None)
     st.check_unknown()
     if np.any(lmin <= 0):
@@ -769,18 +684,18 @@ def _read_stroke(st: _Reader, home: _Reader, l0: np.ndarray
     return lmin, lmax, vmax, amax
 
 
-def _read_platform(pl: _Reader) -> RigidBody:
+def _read_platform(pl: TomlTable) -> RigidBody:
     """[platform]: mass kg, com (3,) m in P, inertia (3, 3) kg m^2 about the CoM."""
-    platform = RigidBody(pl.number("mass", positive=True), pl.array("com", (3,)),
+    platform = RigidBody(pl.number("mass", above=0.0), pl.array("com", (3,)),
                          pl.array("inertia", (3, 3)))
     _check_inertia(pl, "inertia", platform.inertia)
     pl.check_unknown()
     return platform
 
 
-def _read_yoke(yk: _Reader) -> RigidBody:
+def _read_yoke(yk: TomlTable) -> RigidBody:
     """[yoke]: mass kg (may be 0 with zero inertia), inertia (3, 3) kg m^2 in P axes."""
-    yoke = RigidBody(yk.number("mass", nonneg=True), np.zeros(3), yk.array("inertia", (3, 3)))
+    yoke = RigidBody(yk.number("mass", at_least=0.0), np.zeros(3), yk.array("inertia", (3, 3)))
     _check_inertia(yk, "inertia", yoke.inertia, allow_zero=True)
     if (yoke.mass == 0) != (not np.any(yoke.inertia)):
         raise yk.err("mass", "a massless yoke must have zero inertia and vice versa")
@@ -788,7 +703,7 @@ def _read_yoke(yk: _Reader) -> RigidBody:
     return yoke
 
 
-def _read_mount(mt: _Reader) -> FixedMount | ElevationMount:
+def _read_mount(mt: TomlTable) -> FixedMount | ElevationMount:
     """[mount]: type "fixed" (gravity vector in B) or "elevation" (axis, limits, gravity)."""
     mtype = mt.string("type")
     if mtype == "fixed":
@@ -803,12 +718,12 @@ def _read_mount(mt: _Reader) -> FixedMount | ElevationMount:
             axis_offset=mt.number("axis_offset"),
             elevation_min=emin,
             elevation_max=emax,
-            elevation_rate_max=math.radians(mt.number("elevation_rate_max_deg", positive=True)),
-            elevation_acc_max=math.radians(mt.number("elevation_acc_max_deg", positive=True)),
-            gravity=mt.number("gravity", positive=True),
-            azimuth_rate_max=(math.radians(mt.number("azimuth_rate_max_deg", positive=True))
+            elevation_rate_max=math.radians(mt.number("elevation_rate_max_deg", above=0.0)),
+            elevation_acc_max=math.radians(mt.number("elevation_acc_max_deg", above=0.0)),
+            gravity=mt.number("gravity", above=0.0),
+            azimuth_rate_max=(math.radians(mt.number("azimuth_rate_max_deg", above=0.0))
                               if mt.has("azimuth_rate_max_deg") else math.inf),
-            azimuth_acc_max=(math.radians(mt.number("azimuth_acc_max_deg", positive=True))
+            azimuth_acc_max=(math.radians(mt.number("azimuth_acc_max_deg", above=0.0))
                              if mt.has("azimuth_acc_max_deg") else math.inf),
         )
     else:
@@ -817,7 +732,7 @@ def _read_mount(mt: _Reader) -> FixedMount | ElevationMount:
     return mount
 
 
-def _read_default_motion(dm: _Reader, mount: FixedMount | ElevationMount) -> SinusoidSpec:
+def _read_default_motion(dm: TomlTable, mount: FixedMount | ElevationMount) -> SinusoidSpec:
     """[default_motion]: per-axis sinusoid (amplitude, frequency Hz, phase rad), duration s,
     sample rate Hz and, for an elevation mount only, the elevation (deg in the file)."""
     amp = dm.array("amplitude", (6,))
@@ -825,8 +740,8 @@ def _read_default_motion(dm: _Reader, mount: FixedMount | ElevationMount) -> Sin
     if np.any(freq < 0):
         raise dm.err("frequency", "frequencies must be >= 0")
     phase = dm.array("phase", (6,), default=[0.0] * 6)
-    dur = dm.number("duration", positive=True)
-    rate = dm.number("sample_rate", positive=True)
+    dur = dm.number("duration", above=0.0)
+    rate = dm.number("sample_rate", above=0.0)
     if isinstance(mount, ElevationMount):
         el = math.radians(dm.number("elevation_deg"))
         if not (mount.elevation_min - 1e-12 <= el <= mount.elevation_max + 1e-12):
@@ -839,7 +754,7 @@ def _read_default_motion(dm: _Reader, mount: FixedMount | ElevationMount) -> Sin
     return SinusoidSpec(_ro(amp), _ro(freq), _ro(phase), dur, rate, el)
 
 
-def _read_focus_correction(fc: _Reader | None) -> tuple[np.ndarray, ...]:
+def _read_focus_correction(fc: TomlTable | None) -> tuple[np.ndarray, ...]:
     """[focus_correction] (optional): the look-up table's coefficients, zero when absent.
 
     Returns sin E, cos E coefficients (3,) m, the polynomial rows (K, 3) m (K = 0 when
@@ -862,7 +777,7 @@ def _read_focus_correction(fc: _Reader | None) -> tuple[np.ndarray, ...]:
     return fs, fcos, fpoly, faz_s, faz_c
 
 
-def _read_site(r: _Reader | None) -> Site | None:
+def _read_site(r: TomlTable | None) -> Site | None:
     """[site] (optional): geodetic latitude, longitude (deg) and height (m); None when absent."""
     if r is None:
         return None

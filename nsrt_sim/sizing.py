@@ -37,7 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from .param_errors import ParameterError
+from .param_keys import TABLE_SCHEMA
+from .toml_table import TomlTable
 
 #: Envelope regions of an operating point (|w|, |T_m|) (:func:`envelope_region`).
 CONTINUOUS, INTERMITTENT, OUTSIDE = 0, 1, 2
@@ -376,41 +377,6 @@ def size_actuators(t: np.ndarray, torque: np.ndarray, force: np.ndarray, speed: 
 
 # --------------------------------------------------------------------------- TOML tables
 
-class _Table:
-    """Typed access to one optional TOML table; errors name the file and ``[table.key]``."""
-
-    def __init__(self, table: Any, path: str, name: str):
-        if not isinstance(table, dict):
-            raise ParameterError(f"{path}: [{name}] must be a table, got "
-                                 f"{type(table).__name__}")
-        self.table, self.path, self.name, self.used = table, path, name, set()
-
-    def err(self, key: str, problem: str) -> ParameterError:
-        return ParameterError(f"{self.path}: [{self.name}.{key}] {problem}")
-
-    def number(self, key: str, default: float | None = None, *, low: float | None = None,
-               low_open: bool = False, high: float | None = None) -> float:
-        if key not in self.table:
-            if default is None:
-                raise self.err(key, "is missing")
-            return default
-        self.used.add(key)
-        v = self.table[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.err(key, f"must be a finite number, got {v!r}")
-        v = float(v)
-        if low is not None and (v < low or (low_open and v == low)):
-            raise self.err(key, f"must be {'>' if low_open else '>='} {low:g}, got {v:g}")
-        if high is not None and v > high:
-            raise self.err(key, f"must be <= {high:g}, got {v:g}")
-        return v
-
-    def check_unknown(self) -> None:
-        unknown = sorted(set(self.table) - self.used)
-        if unknown:
-            raise self.err(unknown[0], f"unknown key (known: {sorted(self.used)})")
-
-
 def motor_from_table(table: dict[str, Any], path: str) -> MotorSpec:
     """Parse a ``[motor]`` TOML table.
 
@@ -428,19 +394,19 @@ def motor_from_table(table: dict[str, Any], path: str) -> MotorSpec:
     ParameterError
         Naming the file and the key.
     """
-    r = _Table(table, path, "motor")
-    rated = r.number("rated_torque", low=0.0, low_open=True)
-    peak = r.number("peak_torque", low=0.0, low_open=True)
+    r = TomlTable(path, table, "motor", TABLE_SCHEMA)
+    rated = r.number("rated_torque", above=0.0)
+    peak = r.number("peak_torque", above=0.0)
     if peak < rated:
         raise r.err("peak_torque", f"{peak:g} N m must be >= rated_torque ({rated:g} N m)")
     spec = MotorSpec(
         rated_torque=rated, peak_torque=peak,
-        max_speed_rpm=r.number("max_speed_rpm", low=0.0, low_open=True),
-        gear_efficiency=r.number("gear_efficiency", low=0.0, low_open=True, high=1.0),
-        screw_efficiency=r.number("screw_efficiency", low=0.0, low_open=True, high=1.0),
-        backdrive_efficiency=r.number("backdrive_efficiency", high=1.0),
-        coulomb_torque=r.number("coulomb_torque", 0.0, low=0.0),
-        viscous=r.number("viscous", 0.0, low=0.0),
+        max_speed_rpm=r.number("max_speed_rpm", above=0.0),
+        gear_efficiency=r.number("gear_efficiency", above=0.0, at_most=1.0),
+        screw_efficiency=r.number("screw_efficiency", above=0.0, at_most=1.0),
+        backdrive_efficiency=r.number("backdrive_efficiency", at_most=1.0),
+        coulomb_torque=r.number("coulomb_torque", 0.0, at_least=0.0),
+        viscous=r.number("viscous", 0.0, at_least=0.0),
     )
     r.check_unknown()
     return spec
@@ -459,11 +425,11 @@ def screw_from_table(table: dict[str, Any], path: str) -> ScrewSpec:
     ParameterError
         Naming the file and the key.
     """
-    r = _Table(table, path, "screw")
+    r = TomlTable(path, table, "screw", TABLE_SCHEMA)
     spec = ScrewSpec(
-        root_diameter=r.number("root_diameter", low=0.0, low_open=True),
-        youngs_modulus=r.number("youngs_modulus", low=0.0, low_open=True),
-        end_fixity=r.number("end_fixity", low=0.0, low_open=True),
+        root_diameter=r.number("root_diameter", above=0.0),
+        youngs_modulus=r.number("youngs_modulus", above=0.0),
+        end_fixity=r.number("end_fixity", above=0.0),
         length_factor=r.number("unsupported_length_factor", 1.0),
         length_offset=r.number("unsupported_length_offset", 0.0),
     )

@@ -64,6 +64,7 @@ from typing import Any
 import numpy as np
 
 from .params import MODELS_DIR, ParameterError
+from .toml_table import TABLE_WORDING, Schema, TomlTable
 
 #: Error sources in draw order (the order keys the per-source random streams).
 SOURCES = ("leg_length", "homing", "base_joint", "platform_joint", "ujoint_axis",
@@ -170,100 +171,40 @@ class LoadStudy:
     sample_rate: float | None
 
 
-class _R:
-    """Typed access to one table; errors name the file and ``[table.key]``."""
-
-    def __init__(self, path: str, table: Any, name: str):
-        if not isinstance(table, dict):
-            raise ParameterError(f"{path}: [{name}] must be a table, got "
-                                 f"{type(table).__name__}")
-        self.path, self.t, self.name, self.used = path, table, name, set()
-
-    def err(self, key: str, problem: str) -> ParameterError:
-        full = f"{self.name}.{key}" if self.name else key
-        return ParameterError(f"{self.path}: [{full}] {problem}")
-
-    def has(self, key: str) -> bool:
-        return key in self.t
-
-    def raw(self, key: str, default: Any = ...) -> Any:
-        if key not in self.t:
-            if default is ...:
-                raise self.err(key, "is missing")
-            return default
-        self.used.add(key)
-        return self.t[key]
-
-    def number(self, key: str, default: Any = ..., *, low: float | None = None,
-               low_open: bool = False, high: float | None = None) -> float:
-        v = self.raw(key, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.err(key, f"must be a finite number, got {v!r}")
-        v = float(v)
-        if low is not None and (v < low or (low_open and v == low)):
-            raise self.err(key, f"must be {'>' if low_open else '>='} {low:g}, got {v:g}")
-        if high is not None and v > high:
-            raise self.err(key, f"must be <= {high:g}, got {v:g}")
-        return v
-
-    def string(self, key: str, default: Any = ..., choices: tuple[str, ...] | None = None
-               ) -> str:
-        v = self.raw(key, default)
-        if not isinstance(v, str):
-            raise self.err(key, f"must be a string, got {v!r}")
-        if choices is not None and v not in choices:
-            raise self.err(key, f"must be one of {list(choices)}, got {v!r}")
-        return v
-
-    def boolean(self, key: str, default: Any = ...) -> bool:
-        v = self.raw(key, default)
-        if not isinstance(v, bool):
-            raise self.err(key, f"must be true or false, got {v!r}")
-        return v
-
-    def array(self, key: str, shape: tuple[int | None, ...], default: Any = ...) -> np.ndarray:
-        v = self.raw(key, default)
-        try:
-            a = np.array(v, dtype=float)
-        except (TypeError, ValueError):
-            raise self.err(key, f"must be a numeric array, got {v!r}") from None
-        if a.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, a.shape,
-                                                                                 strict=True)):
-            want = "(" + ", ".join("k" if s is None else str(s) for s in shape) + ")"
-            raise self.err(key, f"must have shape {want}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise self.err(key, "must be finite")
-        return a
-
-    def sub(self, key: str, required: bool = True) -> _R | None:
-        v = self.raw(key, ... if required else None)
-        return None if v is None else _R(self.path, v,
-                                          f"{self.name}.{key}" if self.name else key)
-
-    def done(self) -> None:
-        unknown = sorted(set(self.t) - self.used)
-        if unknown:
-            raise self.err(unknown[0], f"unknown key (known: {sorted(self.used)})")
+#: Every key a tolerance spec may hold, per table (``""``: the top level); the reader checks
+#: that every key it reads is listed (:mod:`nsrt_sim.toml_table`).
+KNOWN_KEYS: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in {
+    "": ("meta", "sources", "evaluation", "loads", "requirement"),
+    "meta": ("name", "description", "estimate", "params"),
+    "sources": SOURCES,
+    **{f"sources.{s}": ("distribution", "sigma", "bound", "per_leg") for s in SOURCES},
+    "evaluation": ("poses", "workspace", "offsets", "motion_stride", "elevations_deg",
+                   "vertex", "passive_rotation_compensation"),
+    "evaluation.workspace": _AXES,
+    "loads": ("motion", "duration", "sample_rate"),
+    "requirement": ("vertex_position_um", "orientation_urad", "percentile"),
+}.items()}
+_SCHEMA = Schema(KNOWN_KEYS, "nsrt_sim.tolerances.KNOWN_KEYS", TABLE_WORDING)
 
 
-def _distribution(r: _R, source: str) -> Distribution:
+def _distribution(r: TomlTable, source: str) -> Distribution:
     kind = r.string("distribution", choices=("normal", "uniform"))
     key, other = ("sigma", "bound") if kind == "normal" else ("bound", "sigma")
     if r.has(other):
         raise r.err(other, f"belongs to the other distribution: a {kind} source takes "
                            f"{key!r}")
-    scale = r.number(key, low=0.0)
+    scale = r.number(key, at_least=0.0)
     if source in LEG_AXIS:
         per_leg = r.boolean("per_leg", True)
     else:
         if r.has("per_leg"):
             raise r.err("per_leg", f"{source} is one value for the platform, not per leg")
         per_leg = False
-    r.done()
+    r.check_unknown()
     return Distribution(kind, scale, per_leg)
 
 
-def _evaluation(r: _R) -> dict[str, Any]:
+def _evaluation(r: TomlTable) -> dict[str, Any]:
     out: dict[str, Any] = {}
     out["poses"] = r.string("poses", "home", POSE_KINDS)
     out["workspace"] = out["offsets"] = None
@@ -275,14 +216,14 @@ def _evaluation(r: _R) -> dict[str, Any]:
             if lo > hi:
                 raise ws.err(ax, f"min {lo:g} > max {hi:g}")
             rows.append((lo, hi))
-        ws.done()
+        ws.check_unknown()
         out["workspace"] = np.array(rows)
     if out["poses"] == "offsets" or r.has("offsets"):
         out["offsets"] = r.array("offsets", (None, 6))
         if out["offsets"].shape[0] == 0:
             raise r.err("offsets", "needs at least one row")
-    out["motion_stride"] = int(r.number("motion_stride", 1, low=1))
-    if out["motion_stride"] != r.t.get("motion_stride", 1):
+    out["motion_stride"] = int(r.number("motion_stride", 1, at_least=1))
+    if out["motion_stride"] != r.table.get("motion_stride", 1):
         raise r.err("motion_stride", "must be an integer")
     el = r.array("elevations_deg", (None,), [90.0])
     if el.size == 0 or np.any(np.abs(el) > 90.0):
@@ -290,7 +231,7 @@ def _evaluation(r: _R) -> dict[str, Any]:
     out["elevations_deg"] = el
     out["vertex"] = r.array("vertex", (3,), [0.0, 0.0, 0.0])
     out["passive_rotation_compensation"] = r.boolean("passive_rotation_compensation", True)
-    r.done()
+    r.check_unknown()
     return out
 
 
@@ -325,7 +266,7 @@ def load_tolerances(path: str | Path) -> ToleranceSpec:
 def spec_from_dict(doc: dict[str, Any], path: str) -> ToleranceSpec:
     """Validate a parsed tolerance document; ``path`` names it in errors and anchors a
     relative ``meta.params`` path. See :func:`load_tolerances`."""
-    top = _R(path, doc, "")
+    top = TomlTable(path, doc, "", _SCHEMA)
     meta = top.sub("meta")
     name = meta.string("name")
     description = meta.string("description", "")
@@ -334,16 +275,16 @@ def spec_from_dict(doc: dict[str, Any], path: str) -> ToleranceSpec:
     rel = Path(path).parent / params
     if Path(params).suffix and rel.is_file():
         params = str(rel)
-    meta.done()
+    meta.check_unknown()
 
     sources: dict[str, Distribution] = {}
     src = top.sub("sources", required=False)
     if src is not None:
-        for key in src.t:
+        for key in src.table:
             if key not in SOURCES:
                 raise src.err(key, f"unknown error source (known: {list(SOURCES)})")
             sources[key] = _distribution(src.sub(key), key)
-        src.done()
+        src.check_unknown()
     ev = _evaluation(top.sub("evaluation"))
     ld = top.sub("loads", required=False)
     loads = None
@@ -351,20 +292,19 @@ def spec_from_dict(doc: dict[str, Any], path: str) -> ToleranceSpec:
         loads = LoadStudy(
             motion=ld.string("motion", "default", LOAD_MOTIONS),
             duration=None if not ld.has("duration")
-            else ld.number("duration", low=0.0, low_open=True),
+            else ld.number("duration", above=0.0),
             sample_rate=None if not ld.has("sample_rate")
-            else ld.number("sample_rate", low=0.0, low_open=True))
-        ld.done()
+            else ld.number("sample_rate", above=0.0))
+        ld.check_unknown()
     req = top.sub("requirement")
     spec = ToleranceSpec(
         name=name, description=description, source=path, estimate=estimate, params=params,
         sources={k: sources[k] for k in SOURCES if k in sources}, **ev,
-        requirement_position_um=req.number("vertex_position_um", low=0.0, low_open=True),
-        requirement_orientation_urad=req.number("orientation_urad", low=0.0, low_open=True),
-        requirement_percentile=req.number("percentile", 95.0, low=0.0, low_open=True,
-                                          high=100.0),
+        requirement_position_um=req.number("vertex_position_um", above=0.0),
+        requirement_orientation_urad=req.number("orientation_urad", above=0.0),
+        requirement_percentile=req.number("percentile", 95.0, above=0.0, at_most=100.0),
         loads=loads,
     )
-    req.done()
-    top.done()
+    req.check_unknown()
+    top.check_unknown()
     return spec

@@ -1,0 +1,235 @@
+"""Typed reading of one TOML table, with errors naming the file and the key (pure numpy).
+
+The one table reader of the parameter files (:mod:`nsrt_sim.params`, and the ``[motor]``
+and ``[screw]`` tables of :mod:`nsrt_sim.sizing`) and of the tolerance specs
+(:mod:`nsrt_sim.tolerances`). Every user error is a :class:`ParameterError` reading
+``FILE: [table.key] problem``.
+
+A :class:`Schema` says what a kind of file may hold and how its errors are worded:
+
+- ``keys``, every key the file may hold per table (``""`` the top level). Only keys not
+  listed can be misspellings of a missing key, and :meth:`TomlTable.check_unknown` raises
+  ``RuntimeError`` when the code read a key that is not listed (a loader change without its
+  list entry: a bug, not the user's), so the list cannot fall behind the readers.
+- ``wording``, the texts of the problems. There are two (:data:`LOADER_WORDING`,
+  :data:`TABLE_WORDING`): the parameter loader's and the optional tables' texts differ in
+  a few words, and tests and users match on the texts as they are.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .param_errors import ParameterError
+
+
+@dataclass(frozen=True)
+class Wording:
+    """The problem texts of one family of readers (``str.format`` templates).
+
+    Attributes
+    ----------
+    hint : bool, "is missing" names a likely misspelling among the table's unknown keys
+    not_number : ``{v!r}`` the value, not an int or float
+    not_finite : ``{v}`` the value as a float, inf or nan
+    bound : ``{op}`` ">", ">=" or "<=", ``{bound}`` the limit, ``{v}`` the value (float)
+    not_bool : ``{v!r}`` the value
+    not_array : ``{shape}`` the wanted shape (a tuple), ``{v!r}`` the value
+    bad_shape : ``{shape}`` the wanted shape (a tuple), ``{want}`` the same with ``k`` for
+        any length, ``{got}`` the shape found
+    unknown : ``{known}`` the sorted keys read from the table
+    """
+
+    hint: bool
+    not_number: str
+    not_finite: str
+    bound: str
+    not_bool: str
+    not_array: str
+    bad_shape: str
+    unknown: str
+
+
+#: The parameter loader's texts (:mod:`nsrt_sim.params`).
+LOADER_WORDING = Wording(
+    hint=True,
+    not_number="must be a number, got {v!r}",
+    not_finite="must be finite, got {v}",
+    bound="must be {op} {bound:g}, got {v}",
+    not_bool="must be true or false",
+    not_array="must be a numeric array of shape {shape}, got {v!r}",
+    bad_shape="must have shape {shape}, got shape {got}",
+    unknown="unknown key (known here: {known})",
+)
+#: The texts of the optional parameter tables (:mod:`nsrt_sim.sizing`) and of the
+#: tolerance specs (:mod:`nsrt_sim.tolerances`).
+TABLE_WORDING = Wording(
+    hint=False,
+    not_number="must be a finite number, got {v!r}",
+    not_finite="must be a finite number, got {v!r}",
+    bound="must be {op} {bound:g}, got {v:g}",
+    not_bool="must be true or false, got {v!r}",
+    not_array="must be a numeric array, got {v!r}",
+    bad_shape="must have shape {want}, got {got}",
+    unknown="unknown key (known: {known})",
+)
+
+
+@dataclass(frozen=True)
+class Schema:
+    """What one kind of file may hold, and the wording of its errors.
+
+    Attributes
+    ----------
+    keys : table name (``""`` the top level, ``"a.b"`` a nested table) -> the keys it may hold
+    keys_name : where ``keys`` is defined (``"nsrt_sim.param_keys.KNOWN_KEYS"``), named by
+        the ``RuntimeError`` of a key read but not listed
+    wording : Wording
+    """
+
+    keys: Mapping[str, frozenset[str]]
+    keys_name: str
+    wording: Wording
+
+
+class TomlTable:
+    """Typed access to one TOML table; errors name the file and ``[table.key]``.
+
+    Parameters
+    ----------
+    path : str, the file, for the error messages
+    table : the parsed table (a dict, else :class:`ParameterError`)
+    name : str, the table's dotted name (``""`` the top level)
+    schema : Schema
+
+    Each getter takes ``default``: without it (``...``) a missing key is an error; with it
+    the default is returned (and checked like a given value). A key read is "used": see
+    :meth:`check_unknown`.
+    """
+
+    def __init__(self, path: str, table: Any, name: str, schema: Schema):
+        if not isinstance(table, dict):
+            raise ParameterError(f"{path}: [{name}] must be a table, got "
+                                 f"{type(table).__name__}")
+        self.path, self.table, self.name, self.schema = path, table, name, schema
+        self.used: set[str] = set()
+
+    def err(self, key: str, problem: str) -> ParameterError:
+        """The error ``PATH: [name.key] problem``."""
+        full = f"{self.name}.{key}" if self.name else key
+        return ParameterError(f"{self.path}: [{full}] {problem}")
+
+    def has(self, key: str) -> bool:
+        """Whether the table holds ``key`` (does not mark it used)."""
+        return key in self.table
+
+    def raw(self, key: str, default: Any = ...) -> Any:
+        """The value as parsed, unchecked."""
+        if key not in self.table:
+            if default is ...:
+                raise self.err(key, "is missing" + self.hint(key))
+            return default
+        self.used.add(key)
+        return self.table[key]
+
+    def hint(self, key: str) -> str:
+        """What to add to "``key`` is missing": the likely misspelling, "" if none (or if
+        the wording gives no hints)."""
+        if not self.schema.wording.hint:
+            return ""
+        # A missing key is most often a typo of a key that is present: name it. Keys valid
+        # in this table (read later) are not candidates.
+        known = self.schema.keys.get(self.name, frozenset())
+        unused = [k for k in self.table if k not in self.used and k not in known]
+        close = difflib.get_close_matches(key, unused, n=1, cutoff=0.6)
+        if close:
+            return f" (found unknown key {close[0]!r}: a misspelling of {key!r}?)"
+        if unused:
+            return f" (unknown keys here: {sorted(unused)})"
+        return ""
+
+    def sub(self, key: str, required: bool = True) -> TomlTable | None:
+        """The nested table ``key`` (same file and schema); None if absent and not required."""
+        v = self.raw(key, ... if required else None)
+        if v is None:
+            return None
+        return TomlTable(self.path, v, f"{self.name}.{key}" if self.name else key,
+                         self.schema)
+
+    def number(self, key: str, default: Any = ..., *, above: float | None = None,
+               at_least: float | None = None, at_most: float | None = None) -> float:
+        """A finite int or float as a float, optionally bounded: ``> above``,
+        ``>= at_least``, ``<= at_most``."""
+        w = self.schema.wording
+        v = self.raw(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.err(key, w.not_number.format(v=v))
+        v = float(v)
+        if not math.isfinite(v):
+            raise self.err(key, w.not_finite.format(v=v))
+        if above is not None and not v > above:
+            raise self.err(key, w.bound.format(op=">", bound=above, v=v))
+        if at_least is not None and not v >= at_least:
+            raise self.err(key, w.bound.format(op=">=", bound=at_least, v=v))
+        if at_most is not None and not v <= at_most:
+            raise self.err(key, w.bound.format(op="<=", bound=at_most, v=v))
+        return v
+
+    def string(self, key: str, default: Any = ..., choices: tuple[str, ...] | None = None
+               ) -> str:
+        """A string, optionally one of ``choices``."""
+        v = self.raw(key, default)
+        if not isinstance(v, str):
+            raise self.err(key, f"must be a string, got {v!r}")
+        if choices is not None and v not in choices:
+            raise self.err(key, f"must be one of {list(choices)}, got {v!r}")
+        return v
+
+    def boolean(self, key: str, default: Any = ...) -> bool:
+        """``true`` or ``false``."""
+        v = self.raw(key, default)
+        if not isinstance(v, bool):
+            raise self.err(key, self.schema.wording.not_bool.format(v=v))
+        return v
+
+    def array(self, key: str, shape: tuple[int | None, ...], default: Any = ...
+              ) -> np.ndarray:
+        """A finite float array of ``shape`` (None: any length along that axis)."""
+        w = self.schema.wording
+        v = self.raw(key, default)
+        try:
+            a = np.array(v, dtype=float)
+        except (TypeError, ValueError):
+            raise self.err(key, w.not_array.format(shape=shape, v=v)) from None
+        if a.ndim != len(shape) or any(s is not None and s != n
+                                       for s, n in zip(shape, a.shape, strict=True)):
+            want = "(" + ", ".join("k" if s is None else str(s) for s in shape) + ")"
+            raise self.err(key, w.bad_shape.format(shape=shape, want=want, got=a.shape))
+        if not np.all(np.isfinite(a)):
+            raise self.err(key, "must be finite")
+        return a
+
+    def check_unknown(self) -> None:
+        """Call after the last read: a key the table holds but no getter read is an error.
+
+        Raises
+        ------
+        RuntimeError
+            If a key read is not in the schema's list for this table (a bug).
+        ParameterError
+            Naming the first unknown key and the keys read.
+        """
+        unlisted = self.used - self.schema.keys.get(self.name, frozenset())
+        if unlisted:  # a loader change without its list entry: a bug, not the user's
+            raise RuntimeError(f"{self.schema.keys_name}[{self.name!r}] lacks "
+                               f"{sorted(unlisted)}")
+        unknown = sorted(set(self.table) - self.used)
+        if unknown:
+            raise self.err(unknown[0],
+                           self.schema.wording.unknown.format(known=sorted(self.used)))
