@@ -12,39 +12,17 @@ Tolerance: 1e-10 of each field's peak, far inside the validation's 1e-8 and far 
 
 import numpy as np
 import pytest
+from random_states import random_states
 
 import analytic
 from nsrt_sim import driver, mjcf
 from nsrt_sim.multibody import names
 from nsrt_sim.params import DriveParams, load_params, without_drive
-from nsrt_sim.rotations import rpy_to_matrix
-from nsrt_sim.trajectory import Motion, check_motion, default_motion, slew, static
+from nsrt_sim.trajectory import Motion, default_motion, slew, static
 
 NSRT = load_params("nsrt")  # with its [drive] table
 PAIRS = [("exact", "upu"), ("exact_ups", "ups")]
 TOL = 1e-10  # of peak; see the module docstring
-
-
-def _random_states(n: int, seed: int) -> Motion:
-    """Independent random states with a fast-moving base (as tests/test_engines_agree_random)."""
-    rng = np.random.default_rng(seed)
-    pose = np.concatenate([NSRT.home_position + rng.uniform(-0.03, 0.03, (n, 3)),
-                           rng.uniform(-0.03, 0.03, (n, 3))], axis=1)
-    u = lambda s, shape: rng.uniform(-s, s, shape)  # noqa: E731
-    m = Motion(t=np.arange(n) * 1e-3, position=pose[:, :3], rotation=rpy_to_matrix(pose[:, 3:]),
-               velocity=u(0.2, (n, 3)), angular_velocity=u(0.3, (n, 3)),
-               acceleration=u(2.0, (n, 3)), angular_acceleration=u(3.0, (n, 3)),
-               elevation=rng.uniform(0.1, 1.5, n), elevation_rate=u(1.0, n),
-               elevation_acc=u(2.0, n), azimuth=u(np.pi, n), azimuth_rate=u(1.0, n),
-               azimuth_acc=u(2.0, n), name="random states")
-    z = np.zeros(n)
-    check_motion(NSRT, Motion(t=m.t, position=m.position, rotation=m.rotation,
-                              velocity=m.velocity, angular_velocity=m.angular_velocity,
-                              acceleration=m.acceleration,
-                              angular_acceleration=m.angular_acceleration,
-                              elevation=np.full(n, 0.8), elevation_rate=z, elevation_acc=z,
-                              azimuth=z, azimuth_rate=z, azimuth_acc=z))
-    return m
 
 
 def _motions() -> dict[str, Motion]:
@@ -52,7 +30,7 @@ def _motions() -> dict[str, Motion]:
         "default-E45": default_motion(NSRT, elevation=np.radians(45.0), duration=2.0),
         "static": static(NSRT, np.arange(10) * 1e-3, elevation=np.radians(30.0)),
         "slew": slew(NSRT, np.radians(20.0), np.radians(23.0), sample_rate=50.0),
-        "random": _random_states(120, seed=20270101),
+        "random": random_states(NSRT, 120, seed=20270101),
     }
 
 
