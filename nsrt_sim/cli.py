@@ -138,13 +138,19 @@ def _add_motion(p: argparse.ArgumentParser, elevation: bool = True,
                    help=f"allow motions above {limits.MAX_SAMPLES} samples and forward "
                         f"simulations above {limits.MAX_FORWARD_DURATION_S:g} s")
     if "track" in choices:
-        p.add_argument("--ra", type=float, default=None, metavar="DEG",
-                       help="--motion track: ICRS right ascension in degrees")
-        p.add_argument("--dec", type=float, default=None, metavar="DEG",
-                       help="--motion track: ICRS declination in degrees")
-        p.add_argument("--start", default=None, metavar="ISO8601",
-                       help="--motion track: UTC start time, e.g. 2026-10-15T18:08:22 "
-                            "(an offset such as +08:00 is honoured); the run needs no network")
+        _add_track(p, "--motion")
+
+
+def _add_track(p: argparse.ArgumentParser, selector: str) -> None:
+    """The sky source of a track motion, chosen by ``selector track`` (``--motion`` or
+    ``--motions``): --ra, --dec, --start (checked where the track is made)."""
+    p.add_argument("--ra", type=float, default=None, metavar="DEG",
+                   help=f"{selector} track: ICRS right ascension in degrees")
+    p.add_argument("--dec", type=float, default=None, metavar="DEG",
+                   help=f"{selector} track: ICRS declination in degrees")
+    p.add_argument("--start", default=None, metavar="ISO8601",
+                   help=f"{selector} track: UTC start time, e.g. 2026-10-15T18:08:22 "
+                        "(an offset such as +08:00 is honoured); the run needs no network")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -314,12 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a brake holds the load during the dwell")
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
                    help="sample rate in Hz (default: each motion's)")
-    p.add_argument("--ra", type=float, default=None, metavar="DEG",
-                   help="--motions track: ICRS right ascension in degrees")
-    p.add_argument("--dec", type=float, default=None, metavar="DEG",
-                   help="--motions track: ICRS declination in degrees")
-    p.add_argument("--start", default=None, metavar="ISO8601",
-                   help="--motions track: UTC start time, e.g. 2026-10-15T18:08:22")
+    _add_track(p, "--motions")
     p.add_argument("--duration", type=float, default=600.0, metavar="S",
                    help="--motions track: duration in s (default: %(default)s)")
     _add_executor(p)
