@@ -195,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params(p)
     p.add_argument("--out", default="out/validate", metavar="DIR",
                    help="output folder (default: %(default)s)")
-    p.add_argument("--quick", action="store_true", help="quick subset (33 checks, about 8 s here)")
+    p.add_argument("--quick", action="store_true", help="quick subset (43 checks, a few seconds)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--case", action="append", default=None, metavar="TEXT",
                    help="only the cases whose name contains TEXT (repeatable)")
