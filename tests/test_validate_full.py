@@ -21,7 +21,7 @@ def test_full_validate_passes_through_console_script(tmp_path):
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
     s = json.loads((tmp_path / "v" / "summary.json").read_text())
     assert s["ok"] and s["counts"]["fail"] == 0 and s["counts"]["error"] == 0
-    assert s["counts"]["pass"] >= 80  # the full catalog, not the quick subset (33 checks)
+    assert s["counts"]["pass"] >= 80  # the full catalog, not the quick subset (43 checks)
     # Every analytic-vs-MuJoCo exact-inverse agreement is within the 1e-8 of peak.
     with open(tmp_path / "v" / "checks.csv", newline="") as f:
         rows = list(csv.DictReader(f))
