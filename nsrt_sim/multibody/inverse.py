@@ -226,50 +226,59 @@ class InverseDriver:
         """
         m, d, ix = self.model, self.data, self.ix
         ne = 6 * ix.neq_rows
-        res, cdof, xpos = out["res"], out["cdof"], out["xpos"]
-        com, xmat = out["com"], out["xmat"]
-        root, base = ix.root, ix.base
-        # The subset of mj_fwdPosition that efc_pos, efc_J and cdof need (no mass matrix,
-        # no collision: the mechanism has no contacts).
+        # The subset of mj_fwdPosition that efc_pos, efc_J, cdof and cinert need (no mass
+        # matrix, no collision: the mechanism has no contacts).
         kin, cpos, mkc = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_makeConstraint
-        # Views into MjData, bound once (attribute access costs more than the copy).
-        q_v, pos_v, cdof_v, xpos_v = d.qpos, d.efc_pos[:ne], d.cdof, d.xpos
-        com_v, xmat_v = d.subtree_com[root], d.xmat[base]
+        # Views into MjData, bound once (attribute access costs more than the copy);
+        # ``a[...] = b`` on row views is the cheapest copy from Python.
+        q_v = d.qpos
         if jac is not None:
-            jac_v = d.efc_J[:ne * ix.nv].reshape(ne, ix.nv)
+            # Only the residuals and the Jacobian: the pass without jac that follows every
+            # Newton update stores everything else.
+            pos_v, jac_v = d.efc_pos[:ne], d.efc_J[:ne * ix.nv].reshape(ne, ix.nv)
+            res = out["res"]
             for k in rows:
-                q_v[:] = qpos[k]
+                q_v[...] = qpos[k]
                 kin(m, d)
                 cpos(m, d)
                 mkc(m, d)
                 res[k] = pos_v
-                cdof[k] = cdof_v
-                xpos[k] = xpos_v
-                com[k] = com_v
-                xmat[k] = xmat_v
                 jac[k] = jac_v
             return
         nr = len(rows)
+        every = nr == qpos.shape[0]  # all rows (the first pass): write out[...] in place
+        cdof, xpos, cinert = ((out["cdof"], out["xpos"], out["cinert"]) if every else
+                              (np.empty((nr,) + out[f].shape[1:]) for f in
+                               ("cdof", "xpos", "cinert")))
+        com = out["com"] if every else np.empty((nr, 3))
         xm = np.empty((nr, m.nbody, 9))
-        xq = np.empty((nr, m.nbody, 4))
-        xmat_v, xquat_v = d.xmat, d.xquat
-        for j, k in enumerate(rows):
-            q_v[:] = qpos[k]
+        weld = ix.neq_rows == 6  # the weld rotation residual needs the quaternions
+        xq = np.empty((nr, m.nbody, 4)) if weld else [None] * nr
+        cdof_v, xpos_v, com_v, xmat_v, xquat_v, ci_v = (
+            d.cdof, d.xpos, d.subtree_com[ix.root], d.xmat, d.xquat, d.cinert)
+        for k, cd, xp, cm, xmk, xqk, ci in zip(rows, cdof, xpos, com, xm, xq, cinert, strict=True):
+            q_v[...] = qpos[k]
             kin(m, d)
             cpos(m, d)
-            cdof[k] = cdof_v
-            xpos[k] = xpos_v
-            com[k] = com_v
-            xm[j] = xmat_v
-            xq[j] = xquat_v
-        xmat[rows] = xm[:, base]
-        res[rows] = self._closure_residual(xpos[rows], xm, xq)
+            cd[...] = cdof_v
+            xp[...] = xpos_v
+            cm[...] = com_v
+            xmk[...] = xmat_v
+            if weld:
+                xqk[...] = xquat_v
+            ci[...] = ci_v
+        if not every:
+            for f, a in (("cdof", cdof), ("xpos", xpos), ("cinert", cinert), ("com", com)):
+                out[f][rows] = a
+        out["xmat"][rows] = xm[:, ix.base]
+        out["res"][rows] = self._closure_residual(xpos, xm, xq if weld else None)
 
     def _closure_residual(self, xpos: np.ndarray, xmat: np.ndarray,
-                          xquat: np.ndarray) -> np.ndarray:
+                          xquat: np.ndarray | None) -> np.ndarray:
         """MuJoCo's equality residuals efc_pos (n, 6 * rows per closure) from body frames.
 
-        Shapes: xpos (n, nbody, 3), xmat (n, nbody, 9), xquat (n, nbody, 4). As
+        Shapes: xpos (n, nbody, 3), xmat (n, nbody, 9), xquat (n, nbody, 4) (only for
+        welds; None for connects). As
         ``mj_makeConstraint``: connect p = x1 + R1 a1 - (x2 + R2 a2) (anchors eq_data[0:3]
         on body 1, [3:6] on body 2); weld p = x1 + R1 eq_data[3:6] - (x2 + R2 eq_data[0:3])
         and rotation error ``torquescale * Im(conj(q2) q1 q_rel)``. Checked against
@@ -304,10 +313,12 @@ class InverseDriver:
             raise DriverError(f"assembly failed at t = {motion.t[k]:.6g} s (leg direction at "
                               "a U-joint singularity)")
         qpos[:, ix.leg_qpos] = start
+        if ix.drive:
+            self._drive_states(qpos)
         nb = self.model.nbody
         out = {"res": np.zeros((n, 6 * ix.neq_rows)), "cdof": np.zeros((n, ix.nv, 6)),
                "xpos": np.zeros((n, nb, 3)), "com": np.zeros((n, 3)),
-               "xmat": np.zeros((n, 9))}
+               "xmat": np.zeros((n, 9)), "cinert": np.zeros((n, nb, 10))}
         rows = np.arange(n)
         self._position_pass(qpos, rows, out, None)
         for _ in range(ASSEMBLY_MAX_ITER):
@@ -326,6 +337,8 @@ class InverseDriver:
                 raise DriverError(f"assembly failed at t = {motion.t[bad[0]]:.6g} s: singular "
                                   "closure Jacobian") from None
             qpos[bad[:, None, None], ix.leg_qpos[None]] += dq
+            if ix.drive:
+                self._drive_states(qpos)
             self._position_pass(qpos, bad, out, None)
         else:
             resid = np.abs(out["res"]).max(axis=1)
@@ -336,54 +349,72 @@ class InverseDriver:
         return qpos, out
 
     def _inverse_pass(self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray,
-                      cdof: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                      cdof: np.ndarray | None = None, cinert: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
         """Tree forces F = M qacc + c (constraints disabled) and interaction wrenches.
 
-        Per sample: kinematics, com, velocities and ``mj_rnePostConstraint`` (cacc and the
-        body interaction wrenches cfrc_int with the RNE recursion of ``mj_rne``, gravity
-        included; no closure forces, constraints being disabled). Then, batched, the last
-        step of the RNE: F_j = cdof_j . cfrc_int[body of dof j] (the same sums, so ``mj_rne``
-        is not called). Identical to ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` for this model,
-        which has no passive forces and no armature (checked at construction, and compared
-        with :meth:`tree_forces_mj_inverse` in the tests), at less than half the cost.
-        ``cdof`` (n, nv, 6) of these ``qpos`` if already at hand (gathered otherwise).
+        Per sample: velocities and ``mj_rnePostConstraint`` (cacc and the body interaction
+        wrenches cfrc_int with the RNE recursion of ``mj_rne``, gravity included; no
+        closure forces, constraints being disabled). Then, batched, the last step of the
+        RNE: F_j = cdof_j . cfrc_int[body of dof j] (the same sums, so ``mj_rne`` is not
+        called). Identical to ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` for this model, which
+        has no passive forces and no armature (checked at construction, and compared with
+        :meth:`tree_forces_mj_inverse` in the tests), at less than half the cost.
+
+        ``cdof`` (n, nv, 6) and ``cinert`` (n, nbody, 10) of these ``qpos`` from the
+        position pass: ``mj_comVel`` and ``mj_rnePostConstraint`` read no other
+        position-stage field here (no contacts, no applied forces, constraints disabled),
+        so they are copied in instead of running kinematics and com again (bitwise the same
+        values: the same model and qpos). Without them, kinematics and com run here.
         """
         m, d = self.model_free, self.data_free
         n = qpos.shape[0]
-        cfrc = np.zeros((n, m.nbody, 6))
-        gather = cdof is None
-        if gather:
-            cdof = np.zeros((n, m.nv, 6))
-        kin, cpos, cv = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel
-        post = mujoco.mj_rnePostConstraint
-        q_v, v_v, a_v, c_v, cdof_v = d.qpos, d.qvel, d.qacc, d.cfrc_int, d.cdof
-        for k in range(n):
-            q_v[:] = qpos[k]
-            v_v[:] = qvel[k]
-            a_v[:] = qacc[k]
-            kin(m, d)
-            cpos(m, d)
-            cv(m, d)
-            post(m, d)
-            cfrc[k] = c_v
-            if gather:
-                cdof[k] = cdof_v
+        cfrc = np.empty((n, m.nbody, 6))
+        cv, post = mujoco.mj_comVel, mujoco.mj_rnePostConstraint
+        v_v, a_v, c_v, cdof_v, ci_v = d.qvel, d.qacc, d.cfrc_int, d.cdof, d.cinert
+        if cdof is None or cinert is None:
+            kin, cpos, q_v = mujoco.mj_kinematics, mujoco.mj_comPos, d.qpos
+            cdof = np.empty((n, m.nv, 6))
+            for qp, qv, qa, cf, cd in zip(qpos, qvel, qacc, cfrc, cdof, strict=True):
+                q_v[...] = qp
+                v_v[...] = qv
+                a_v[...] = qa
+                kin(m, d)
+                cpos(m, d)
+                cv(m, d)
+                post(m, d)
+                cf[...] = c_v
+                cd[...] = cdof_v
+        else:
+            for qv, qa, cd, ci, cf in zip(qvel, qacc, cdof, cinert, cfrc, strict=True):
+                v_v[...] = qv
+                a_v[...] = qa
+                cdof_v[...] = cd
+                ci_v[...] = ci
+                cv(m, d)
+                post(m, d)
+                cf[...] = c_v
         F = np.einsum("njc,njc->nj", cdof, cfrc[:, m.dof_bodyid])
         return F, cfrc
 
-    def _drive_states(self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray) -> None:
-        """Rotor and screw hinge coordinates from the assembled leg joints (in place).
+    def _drive_states(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
+                      qacc: np.ndarray | None = None) -> None:
+        """Rotor and screw hinge coordinates from the leg joints (in place, each array given).
 
         The nut equality ``l - l_0 = (p / 2 pi)(theta_s - phi)`` and the gear
         ``theta_m = N theta_s`` are linear with constant coefficients, so
         ``theta_s = (2 pi / p)(l - l_0) + phi`` and its rates follow term by term (phi: the
         spin hinge, zero for ``ups``). The hinges are leaves of the tree on the leg axis:
-        their angles change neither the closures nor the motion subspaces (``cdof``).
+        their angles change neither the closures nor the leg and platform motion subspaces
+        (``cdof``); they are set before the position pass all the same, so that its
+        ``cinert`` (reused by :meth:`_inverse_pass`) is that of the full ``qpos``.
         """
         ix, dp = self.ix, self.params.drive
         k = 2 * np.pi / dp.screw_lead
         l0 = self.model.qpos0[ix.slide_qpos]
         for arr, off in ((qpos, l0), (qvel, 0.0), (qacc, 0.0)):
+            if arr is None:
+                continue
             adr = ix.slide_qpos if arr is qpos else ix.slide_dofs
             th = k * (arr[:, adr] - off)
             if ix.spin >= 0:
@@ -544,9 +575,9 @@ class InverseDriver:
             rhs = rhs - cross(wl - vplat[:, None, :3], v_x)
         qacc[:, ix.leg_dofs] = (Cinv @ rhs[..., None])[..., 0]
         if ix.drive:
-            self._drive_states(qpos, qvel, qacc)
+            self._drive_states(None, qvel, qacc)
 
-        F, cfrc = self._inverse_pass(qpos, qvel, qacc, cdof)
+        F, cfrc = self._inverse_pass(qpos, qvel, qacc, cdof, pos["cinert"])
 
         # Solve [G J^T][tau; lam] = F by blocks. Leg rows: C^T lam + e_slide tau = F_leg,
         # so lam_i = u_i - tau_i w_i (about x_i). With the drive train tau is the nut
