@@ -3,6 +3,14 @@
 The starting point of the exact inverse's assembly (:mod:`.inverse`): the U-joint angles
 follow from the leg direction and, for ``upu``, from the top U-joint axis h4, so the Newton
 steps on the closure residuals start at the solution up to round-off.
+
+The U-joint angles (ta, tb) with ``Rot(e1, ta) Rot(e2, tb) v0 = v`` (unit e1, e2 = v0 x e1 /
+|.|, e3 = e1 x e2) are ``tb = arcsin(v . e1) - atan2(v0 . e1, v0 . e3)`` and
+``ta = atan2(-v . e2, v . e3)``: only dot products of v with constant axes. So every vector
+here is a tuple of three (6, n) component arrays (legs first, samples contiguous: numpy's
+inner loops then run over the samples, not over six legs), rotated only where a rotation
+depends on the sample, and dotted with per-leg constants (6, 1) otherwise (a dot with a
+rotated constant equals the dot of the inversely rotated vector).
 """
 
 from __future__ import annotations
@@ -12,36 +20,43 @@ import numpy as np
 from ..params import PlatformParams
 from . import mjcf
 
+# A vector: a tuple (x, y, z) of equal-shape arrays, or of (6,) per-leg constants.
+Vec = tuple[np.ndarray, np.ndarray, np.ndarray]
 
-def _dot0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Dot product of component-first (3, ...) arrays (broadcasting)."""
+
+def _dot(a: Vec, b: Vec) -> np.ndarray:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def _cross0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of component-first (3, ...) arrays (broadcasting)."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+def _cross(a: Vec, b: Vec) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def _rotate0(axis: np.ndarray, angle: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rodrigues: rotate vectors v (3, ...) about unit axes (3, ...) by angle (...) rad."""
-    c, s = np.cos(angle), np.sin(angle)
-    return v * c + _cross0(axis, v) * s + axis * (_dot0(axis, v) * (1 - c))
+def _rotate(axis: Vec, c: np.ndarray, s: np.ndarray, v: Vec) -> Vec:
+    """Rodrigues: v rotated about the unit axis by the angle of cosine c and sine s."""
+    k = _cross(axis, v)
+    f = _dot(axis, v) * (1 - c)
+    return tuple(v[i] * c + k[i] * s + axis[i] * f for i in range(3))
 
 
-def _u_angles0(e1: np.ndarray, e2: np.ndarray, v0: np.ndarray,
-               v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Angles (ta, tb) with Rot(e1, ta) Rot(e2, tb) v0 = v for unit e1, e2 = v0 x e1 / |.|.
+def _rotate_const(axis: Vec, c: np.ndarray, s: np.ndarray, a: Vec) -> Vec:
+    """:func:`_rotate` of a constant vector a: three precomputed terms per component."""
+    k = _cross(axis, a)
+    f = _dot(axis, a)
+    return tuple(a[i] * c + k[i] * s + axis[i] * f * (1 - c) for i in range(3))
 
-    Component-first shapes: e1, e2, v0 (3, ...) broadcast against v (3, ...); returns (...)
-    rad.
-    """
-    e3 = _cross0(e1, e2)
-    phi0 = np.arctan2(_dot0(v0, e1), _dot0(v0, e3))
-    tb = np.arcsin(np.clip(_dot0(v, e1), -1.0, 1.0)) - phi0
-    ta = np.arctan2(-_dot0(v, e2), _dot0(v, e3))
-    return ta, tb
+
+def _u_angles(e1: Vec, e2: Vec, v0: Vec, d1: np.ndarray, d2: np.ndarray,
+              d3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """U-joint angles (ta, tb) from v . e1, v . e2, v . e3 (module docstring), rad."""
+    e3 = _cross(e1, e2)
+    phi0 = np.arctan2(_dot(v0, e1), _dot(v0, e3))
+    return np.arctan2(-d2, d3), np.arcsin(np.clip(d1, -1.0, 1.0)) - phi0
+
+
+def _cols(a: np.ndarray) -> Vec:
+    """(6, 3) per-leg constant vectors -> a tuple of three (6, 1) components."""
+    return tuple(np.ascontiguousarray(a[:, i, None]) for i in range(3))
 
 
 def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
@@ -59,39 +74,56 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
     (N, 6, k) joint positions per leg in the order base_u_a, base_u_b, slide (m), spin,
     top_u_a, top_u_b (rad; ``ups``: the first three).
     """
-    # Component-first layout (3, n, 6[, 2]): every vector component is a contiguous array
-    # (strided (..., 3) views made this function ~2x slower).
     g = mjcf.leg_frames(params) if frames is None else frames
-    Rc0 = g["R_c0"]  # (6, 3, 3) cylinder2base at home
-
-    def loc(v: np.ndarray, R: np.ndarray = Rc0) -> np.ndarray:
-        # base -> home cylinder coordinates R^T v, v (3, n, 6[, 1]), R (6[, 1], 3, 3)
-        return np.stack([v[0] * R[..., 0, k] + v[1] * R[..., 1, k] + v[2] * R[..., 2, k]
-                         for k in range(3)])
-
-    def const(name: str) -> np.ndarray:  # (6, 3) leg constant -> (3, 1, 6) home cylinder
-        return loc(g[name].T[:, None, :])
-
-    h1, g2 = const("h1"), const("g2")
-    z = np.array([0.0, 0.0, 1.0]).reshape(3, 1, 1)
-    d = (np.moveaxis(rotation @ params.platform_joints.T, 1, 0) + position.T[:, :, None]
-         - params.base_joints.T[:, None, :])  # (3, n, 6)
-    length = np.sqrt(_dot0(d, d))
-    ta, tb = _u_angles0(h1, g2, z, loc(d / length))
+    Rc0 = g["R_c0"]  # (6, 3, 3) cylinder2base at home (columns x0, y0, s0)
+    h1, g2, s0 = _cols(g["h1"]), _cols(g["g2"]), _cols(Rc0[:, :, 2])
+    n = position.shape[0]
+    Rflat = rotation.reshape(n, 9).T  # (9, n)
+    # Leg vectors d = R p + x - b, components (6, n); all constants in B (home).
+    rp = (_block_const(params.platform_joints) @ Rflat).reshape(3, 6, n)
+    d = tuple(rp[i] + (position[:, i] - params.base_joints[:, i, None]) for i in range(3))
+    length = np.sqrt(_dot(d, d))
+    u = tuple(di / length for di in d)
+    # Base U: Rot(h1, ta) Rot(g2, tb) s0 = u (in B: the home cylinder frame's axes rotated).
+    ta, tb = _u_angles(h1, g2, s0, _dot(u, h1), _dot(u, g2), _dot(u, _cross(h1, g2)))
     cols = [ta, tb, length]
     if variant == "upu":
-        h4l, k3l = const("h4"), const("k3")
+        # The yoke's h4 and k3 now, in B: R R0^T (h4, k3) (the yoke moves with the platform).
         R0t = params.home_rotation.T
-        # h4 and k3 (carried by the yoke) now, in B, stacked on the last axis: (3, n, 6, 2)
-        hk = np.moveaxis(rotation @ (R0t @ np.concatenate([g["h4"], g["k3"]]).T), 1, 0)
-        hk = np.swapaxes(hk.reshape(3, -1, 2, 6), 2, 3)
-        # R_c^T v with R_c = R_c0 Rot(h1, ta) Rot(g2, tb) (cylinder2base now), both at once
-        hk = loc(hk, Rc0[:, None])
-        hk = _rotate0(g2[..., None], -tb[..., None],
-                      _rotate0(h1[..., None], -ta[..., None], hk))
-        phi, t3 = _u_angles0(z, k3l, h4l, hk[..., 0])
-        # The yoke's k3 after spin and top_u_a, in yoke-home coordinates: a turn about h4.
-        u = _rotate0(k3l, -t3, _rotate0(z, -phi, hk[..., 1]))
-        t4 = np.arctan2(_dot0(_cross0(k3l, u), h4l), _dot0(k3l, u))
+        hk = (_block_const(np.concatenate([g["h4"], g["k3"]]) @ R0t.T) @ Rflat).reshape(
+            3, 12, n)
+        h4, k3 = (hk[0, :6], hk[1, :6], hk[2, :6]), (hk[0, 6:], hk[1, 6:], hk[2, 6:])
+        # Cylinder coordinates v_c = R_c^T v with R_c = Rot(h1, ta) Rot(g2, tb) Rc0:
+        # v_c[j] = Rot(h1, -ta) v . Rot(g2, tb) Rc0[:, j].
+        ca, sa, cb, sb = np.cos(ta), np.sin(ta), np.cos(tb), np.sin(tb)
+        axes = [_rotate_const(g2, cb, sb, _cols(Rc0[:, :, j])) for j in range(3)]
+        h4r, k3r = _rotate(h1, ca, -sa, h4), _rotate(h1, ca, -sa, k3)
+        hc = tuple(_dot(h4r, a) for a in axes)  # h4 now, cylinder coordinates
+        kc = tuple(_dot(k3r, a) for a in axes)  # k3 now, cylinder coordinates
+        # Spin and top_u_a: Rot(z, phi) Rot(k3l, t3) h4l = hc (home constants in the
+        # home cylinder frame); top_u_b: the turn about h4l that brings k3l to
+        # Rot(k3l, -t3) Rot(z, -phi) kc.
+        z = (np.zeros((6, 1)), np.zeros((6, 1)), np.ones((6, 1)))
+        h4l, k3l = (_cols(np.einsum("lji,lj->li", Rc0, g[k])) for k in ("h4", "k3"))
+        phi, t3 = _u_angles(z, k3l, h4l, hc[2], _dot(hc, k3l), _dot(hc, _cross(z, k3l)))
+        cp, sp, c3, s3 = np.cos(phi), np.sin(phi), np.cos(t3), np.sin(t3)
+        kz = (kc[0] * cp + kc[1] * sp, kc[1] * cp - kc[0] * sp, kc[2])  # Rot(z, -phi) kc
+        v = _rotate(k3l, c3, -s3, kz)
+        t4 = np.arctan2(_dot(v, _cross(h4l, k3l)), _dot(v, k3l))
         cols += [phi, t3, t4]
-    return np.stack(cols, -1)
+    out = np.empty((n, 6, len(cols)))
+    for j, c in enumerate(cols):
+        out[:, :, j] = c.T
+    return out
+
+
+def _block_const(vectors: np.ndarray) -> np.ndarray:
+    """(m, 3) constant vectors v_l -> (3 m, 9) matrix B for rotating them by many R at once.
+
+    ``(B @ R.reshape(n, 9).T).reshape(3, m, n)[i, l] = (R v_l)_i``: one matrix product.
+    """
+    m = vectors.shape[0]
+    B = np.zeros((3, m, 3, 3))
+    for i in range(3):
+        B[i, :, i, :] = vectors
+    return B.reshape(3 * m, 9)
