@@ -79,11 +79,7 @@ from .index import ModelIndex, model_index
 from .leg_start import leg_joint_start
 from .linalg import (
     blas_one_thread,
-    cross,
-    cross_motion_sum,
     dot,
-    inv3,
-    inv_leg,
     norm_inf,
     quat_mul,
 )
@@ -122,6 +118,54 @@ def _actuator_map(m: mujoco.MjModel, d: mujoco.MjData, ix: ModelIndex) -> None:
             raise RuntimeError(f"actuator {a} does not map to dof {want[a]} with gear 1")
 
 
+class _Spans:
+    """MjData fields copied per sample as few contiguous spans of MjData's memory.
+
+    MuJoCo allocates the arrays of one stage next to each other, each padded to 64 bytes
+    (xpos, xquat, xmat; subtree_com, cdof, cinert): a group of fields that are neighbours
+    is copied by one row copy instead of one per field (each copy from Python costs a few
+    hundred ns, as much as a short MuJoCo call). A group whose fields are not neighbours
+    (another MuJoCo layout) is copied field by field: the same code with more spans.
+
+    ``spans[i]`` are live 1-D views of MjData; ``layout[name] = (i, offset, shape)`` the
+    place of a field in the rows of the per-sample buffers ``(n, widths[i])``.
+    """
+
+    MAX_GAP = 8  # float64 words of padding between neighbours (64-byte alignment)
+
+    def __init__(self, d: mujoco.MjData, groups: list[list[str]]):
+        self.spans: list[np.ndarray] = []
+        self.layout: dict[str, tuple[int, int, tuple[int, ...]]] = {}
+        for group in groups:
+            arrs = [getattr(d, f) for f in group]
+            adr = [a.ctypes.data for a in arrs]
+            ok = all(a.dtype == np.float64 and a.flags.c_contiguous for a in arrs) and all(
+                0 <= adr[i + 1] - (adr[i] + 8 * arrs[i].size) < 8 * self.MAX_GAP
+                for i in range(len(arrs) - 1))
+            parts = [list(zip(group, arrs, strict=True))] if ok else [
+                [(f, a)] for f, a in zip(group, arrs, strict=True)]
+            for part in parts:
+                first, last = part[0][1], part[-1][1]
+                width = (last.ctypes.data + 8 * last.size - first.ctypes.data) // 8
+                # one view over the neighbours (and their padding), through the first field
+                self.spans.append(np.lib.stride_tricks.as_strided(
+                    first.reshape(-1), shape=(width,), strides=(8,)))
+                for f, a in part:
+                    off = (a.ctypes.data - first.ctypes.data) // 8
+                    self.layout[f] = (len(self.spans) - 1, off, a.shape)
+        self.widths = [s.size for s in self.spans]
+
+    def buffers(self, n: int) -> list[np.ndarray]:
+        """Empty per-sample buffers (n, width) for the spans."""
+        return [np.empty((n, w)) for w in self.widths]
+
+    def field(self, bufs: list[np.ndarray], name: str) -> np.ndarray:
+        """The (n, *shape) view of field ``name`` in per-sample buffers."""
+        i, off, shape = self.layout[name]
+        size = int(np.prod(shape))
+        return bufs[i][:, off:off + size].reshape((-1,) + shape)
+
+
 class InverseDriver:
     """Reusable exact inverse solver for one parameter set and variant.
 
@@ -141,6 +185,10 @@ class InverseDriver:
         self.data_free = mujoco.MjData(self.model_free)
         self.ix = model_index(self.model)
         self.frames = mjcf.leg_frames(params)
+        # What the position pass keeps per sample, and what the force pass copies back.
+        self._pos_spans = _Spans(self.data, [["xpos", "xquat", "xmat"],
+                                             ["subtree_com", "cdof", "cinert"]])
+        self._free_spans = _Spans(self.data_free, [["cdof", "cinert"]])
         m = self.model
         if (np.any(m.dof_armature) or np.any(m.dof_damping) or np.any(m.jnt_stiffness)
                 or np.any(m.dof_frictionloss) or np.any(m.body_gravcomp)):
@@ -245,33 +293,32 @@ class InverseDriver:
                 res[k] = pos_v
                 jac[k] = jac_v
             return
-        nr = len(rows)
-        every = nr == qpos.shape[0]  # all rows (the first pass): write out[...] in place
-        cdof, xpos, cinert = ((out["cdof"], out["xpos"], out["cinert"]) if every else
-                              (np.empty((nr,) + out[f].shape[1:]) for f in
-                               ("cdof", "xpos", "cinert")))
-        com = out["com"] if every else np.empty((nr, 3))
-        xm = np.empty((nr, m.nbody, 9))
-        weld = ix.neq_rows == 6  # the weld rotation residual needs the quaternions
-        xq = np.empty((nr, m.nbody, 4)) if weld else [None] * nr
-        cdof_v, xpos_v, com_v, xmat_v, xquat_v, ci_v = (
-            d.cdof, d.xpos, d.subtree_com[ix.root], d.xmat, d.xquat, d.cinert)
-        for k, cd, xp, cm, xmk, xqk, ci in zip(rows, cdof, xpos, com, xm, xq, cinert, strict=True):
-            q_v[...] = qpos[k]
-            kin(m, d)
-            cpos(m, d)
-            cd[...] = cdof_v
-            xp[...] = xpos_v
-            cm[...] = com_v
-            xmk[...] = xmat_v
-            if weld:
-                xqk[...] = xquat_v
-            ci[...] = ci_v
+        every = len(rows) == qpos.shape[0]  # all rows (the first pass): write in place
+        sp = self._pos_spans
+        bufs = out["bufs"] if every else sp.buffers(len(rows))
+        src = qpos if every else qpos[rows]
+        if len(sp.spans) == 2:  # MuJoCo's layout: two row copies per sample
+            s0, s1 = sp.spans
+            for qk, b0, b1 in zip(src, *bufs, strict=True):
+                q_v[...] = qk
+                kin(m, d)
+                cpos(m, d)
+                b0[...] = s0
+                b1[...] = s1
+        else:
+            for qk, *bk in zip(src, *bufs, strict=True):
+                q_v[...] = qk
+                kin(m, d)
+                cpos(m, d)
+                for b, s in zip(bk, sp.spans, strict=True):
+                    b[...] = s
         if not every:
-            for f, a in (("cdof", cdof), ("xpos", xpos), ("cinert", cinert), ("com", com)):
-                out[f][rows] = a
-        out["xmat"][rows] = xm[:, ix.base]
-        out["res"][rows] = self._closure_residual(xpos, xm, xq if weld else None)
+            for whole, part in zip(out["bufs"], bufs, strict=True):
+                whole[rows] = part
+        weld = ix.neq_rows == 6  # the weld rotation residual needs the quaternions
+        out["res"][rows] = self._closure_residual(
+            sp.field(bufs, "xpos"), sp.field(bufs, "xmat"),
+            sp.field(bufs, "xquat") if weld else None)
 
     def _closure_residual(self, xpos: np.ndarray, xmat: np.ndarray,
                           xquat: np.ndarray | None) -> np.ndarray:
@@ -302,7 +349,14 @@ class InverseDriver:
     def _assemble(self, motion: Motion, qpos: np.ndarray | None = None
                   ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Assembled qpos (n, nq) and position-stage data; ``qpos``: the independent
-        coordinates (:meth:`_qpos_independent`) if already at hand (updated in place)."""
+        coordinates (:meth:`_qpos_independent`) if already at hand (updated in place).
+
+        The data: ``res`` (n, 6 * rows per closure) closure residuals, the per-sample
+        buffers ``bufs`` of :class:`_Spans` and views into them: xpos (n, nbody, 3), xquat
+        (n, nbody, 4), xmat (n, nbody, 9), subtree_com (n, nbody, 3), com (n, 3) (the
+        root's subtree com c, MuJoCo's reference point of cdof), cdof (n, nv, 6), cinert
+        (n, nbody, 10).
+        """
         ix, n = self.ix, len(motion)
         if qpos is None:
             qpos = self._qpos_independent(motion)
@@ -315,10 +369,11 @@ class InverseDriver:
         qpos[:, ix.leg_qpos] = start
         if ix.drive:
             self._drive_states(qpos)
-        nb = self.model.nbody
-        out = {"res": np.zeros((n, 6 * ix.neq_rows)), "cdof": np.zeros((n, ix.nv, 6)),
-               "xpos": np.zeros((n, nb, 3)), "com": np.zeros((n, 3)),
-               "xmat": np.zeros((n, 9)), "cinert": np.zeros((n, nb, 10))}
+        sp = self._pos_spans
+        bufs = sp.buffers(n)
+        out = {"res": np.zeros((n, 6 * ix.neq_rows)), "bufs": bufs,
+               **{f: sp.field(bufs, f) for f in sp.layout}}
+        out["com"] = out["subtree_com"][:, ix.root]
         rows = np.arange(n)
         self._position_pass(qpos, rows, out, None)
         for _ in range(ASSEMBLY_MAX_ITER):
@@ -349,7 +404,7 @@ class InverseDriver:
         return qpos, out
 
     def _inverse_pass(self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray,
-                      cdof: np.ndarray | None = None, cinert: np.ndarray | None = None
+                      pos: dict[str, np.ndarray] | None = None
                       ) -> tuple[np.ndarray, np.ndarray]:
         """Tree forces F = M qacc + c (constraints disabled) and interaction wrenches.
 
@@ -361,19 +416,19 @@ class InverseDriver:
         has no passive forces and no armature (checked at construction, and compared with
         :meth:`tree_forces_mj_inverse` in the tests), at less than half the cost.
 
-        ``cdof`` (n, nv, 6) and ``cinert`` (n, nbody, 10) of these ``qpos`` from the
-        position pass: ``mj_comVel`` and ``mj_rnePostConstraint`` read no other
-        position-stage field here (no contacts, no applied forces, constraints disabled),
-        so they are copied in instead of running kinematics and com again (bitwise the same
-        values: the same model and qpos). Without them, kinematics and com run here.
+        ``pos``: the position-stage data of these ``qpos`` (:meth:`_assemble`). Its cdof and
+        cinert are copied in instead of running kinematics and com again: ``mj_comVel``
+        and ``mj_rnePostConstraint`` read no other position-stage field here (no contacts,
+        no applied forces, constraints disabled), and the values are bitwise those of
+        kinematics and com at the same qpos. Without ``pos``, kinematics and com run here.
         """
         m, d = self.model_free, self.data_free
         n = qpos.shape[0]
         cfrc = np.empty((n, m.nbody, 6))
         cv, post = mujoco.mj_comVel, mujoco.mj_rnePostConstraint
-        v_v, a_v, c_v, cdof_v, ci_v = d.qvel, d.qacc, d.cfrc_int, d.cdof, d.cinert
-        if cdof is None or cinert is None:
-            kin, cpos, q_v = mujoco.mj_kinematics, mujoco.mj_comPos, d.qpos
+        v_v, a_v, c_v = d.qvel, d.qacc, d.cfrc_int
+        if pos is None:
+            kin, cpos, q_v, cdof_v = mujoco.mj_kinematics, mujoco.mj_comPos, d.qpos, d.cdof
             cdof = np.empty((n, m.nv, 6))
             for qp, qv, qa, cf, cd in zip(qpos, qvel, qacc, cfrc, cdof, strict=True):
                 q_v[...] = qp
@@ -386,16 +441,53 @@ class InverseDriver:
                 cf[...] = c_v
                 cd[...] = cdof_v
         else:
-            for qv, qa, cd, ci, cf in zip(qvel, qacc, cdof, cinert, cfrc, strict=True):
-                v_v[...] = qv
-                a_v[...] = qa
-                cdof_v[...] = cd
-                ci_v[...] = ci
-                cv(m, d)
-                post(m, d)
-                cf[...] = c_v
+            cdof = pos["cdof"]
+            src = self._free_sources(pos)
+            if len(src) == 1:  # MuJoCo's layout: cdof and cinert in one row copy
+                (s0,), (b0,) = self._free_spans.spans, src
+                for qv, qa, bk, cf in zip(qvel, qacc, b0, cfrc, strict=True):
+                    v_v[...] = qv
+                    a_v[...] = qa
+                    s0[...] = bk
+                    cv(m, d)
+                    post(m, d)
+                    cf[...] = c_v
+            else:
+                for qv, qa, cf, *bk in zip(qvel, qacc, cfrc, *src, strict=True):
+                    v_v[...] = qv
+                    a_v[...] = qa
+                    for sk, b in zip(self._free_spans.spans, bk, strict=True):
+                        sk[...] = b
+                    cv(m, d)
+                    post(m, d)
+                    cf[...] = c_v
         F = np.einsum("njc,njc->nj", cdof, cfrc[:, m.dof_bodyid])
         return F, cfrc
+
+    def _free_sources(self, pos: dict[str, np.ndarray]) -> list[np.ndarray]:
+        """Per-sample rows (n, width) for the force pass's spans, from the position data.
+
+        Views of the position pass's buffers where the fields lie there as in the force
+        pass's span (MuJoCo's layout: the same model sizes); copies otherwise.
+        """
+        ps, fs = self._pos_spans, self._free_spans
+        out = []
+        for i, w in enumerate(fs.widths):
+            names = [f for f, (j, _, _) in fs.layout.items() if j == i]
+            first = names[0]
+            pi, poff, _ = ps.layout[first]
+            same = all(ps.layout[f][0] == pi
+                       and ps.layout[f][1] - poff == fs.layout[f][1] - fs.layout[first][1]
+                       for f in names) and fs.layout[first][1] == 0
+            buf = pos["bufs"][pi]
+            if same and poff + w <= buf.shape[1]:
+                out.append(buf[:, poff:poff + w])
+                continue
+            rows = np.zeros((buf.shape[0], w))
+            for f in names:
+                fs.field([rows] * len(fs.widths), f)[...] = pos[f]
+            out.append(rows)
+        return out
 
     def _drive_states(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
                       qacc: np.ndarray | None = None) -> None:
@@ -505,26 +597,28 @@ class InverseDriver:
         )
 
     def _run_chunk(self, motion: Motion, qpos: np.ndarray) -> dict[str, np.ndarray]:
-        """Result arrays (and unchecked ``condition``) of :meth:`run` for a few samples."""
-        ix, n, nr = self.ix, len(motion), self.ix.neq_rows
+        """Result arrays (and unchecked ``condition``) of :meth:`run` for a few samples.
+
+        Layout: every per-leg quantity is component-first with the legs and the samples
+        last, ``(..., 6, n)`` (a vector (3 | 6, 6, n), a leg matrix (rows, cols, 6, n)), so
+        that each numpy operation runs its inner loop over contiguous samples; per-sample
+        quantities are (..., n) and broadcast over the legs for free.
+        """
+        ix, n, nr, k = self.ix, len(motion), self.ix.neq_rows, self.ix.k
         qpos, pos = self._assemble(motion, qpos)
         cdof, xpos, c = pos["cdof"], pos["xpos"], pos["com"]
-        x = xpos[:, ix.pistons]  # (n, 6, 3) top joint centres (world)
-        r = x - c[:, None, :]  # lever from the com point c (MuJoCo's reference) to x_i
+        cT = cdof.transpose(2, 1, 0)  # (6, nv, n) view
+        Lc = cT[:, ix.leg_dofs.T]  # (6 comps, k dofs, 6 legs, n) about c
+        Pc = cT[:, ix.plat_dofs]  # (6 comps, 6 dofs, n) about c
+        r = (xpos[:, ix.pistons] - c[:, None, :]).T  # (3, 6, n) lever c -> top joint x_i
 
-        def shift(mv: np.ndarray) -> np.ndarray:
-            """Motion vectors [w; v_c] about c -> [w; v_c + w x r_i] about x_i (axis 1 = leg)."""
-            rr = r.reshape(r.shape[:2] + (1,) * (mv.ndim - 3) + (3,))
-            w = mv[..., :3]
-            return np.concatenate([w, mv[..., 3:] + cross(w, rr)], -1)
-
+        # Leg motion subspaces about x_i: [w; v_c + w x r_i].
+        L = Lc.copy()
+        L[3:] += _cross0(Lc[:3], r[:, None])
         rows = slice(0, 6) if nr == 6 else slice(3, 6)  # ups: point velocity rows only
-        leg_cdof_c = cdof[:, ix.leg_dofs]  # (n, 6 legs, k dofs, 6) about c
-        leg_cdof = shift(leg_cdof_c)  # about x_i
-        C = np.swapaxes(leg_cdof[..., rows], -1, -2)  # (n, 6, nr, k)
+        C = L[rows]  # (nr rows, k cols, 6, n)
         # 3x3 closed-form blocks: far cheaper than a batched LAPACK inverse of 6x6 blocks.
-        Cinv = inv_leg(C) if nr == 6 else inv3(C)
-        plat_cdof = cdof[:, ix.plat_dofs]  # (n, 6 dofs, 6) about c
+        Cinv = _inv_leg0(C) if nr == 6 else _inv30(C)  # (k, nr, 6, n)
 
         # Independent velocities and accelerations.
         qvel = np.zeros((n, ix.nv))
@@ -538,95 +632,95 @@ class InverseDriver:
         qvel[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_velocity[..., None])[..., 0]
         qacc[:, ix.plat_dofs[:3]] = motion.acceleration
         qacc[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_acceleration[..., None])[..., 0]
-        qv_plat, qa_plat = qvel[:, ix.plat_dofs], qacc[:, ix.plat_dofs]
+        qv_plat, qa_plat = qvel[:, ix.plat_dofs].T, qacc[:, ix.plat_dofs].T  # (6, n)
 
         # Velocity closure: the yoke (ups: the top joint point) moves with the platform.
-        vplat = (qv_plat[:, None, :] @ plat_cdof)[:, 0]  # (n, 6) platform twist part, about c
-        vp = shift(np.broadcast_to(vplat[:, None], (n, 6, 6)))[..., rows]
-        qd_leg = (Cinv @ vp[..., None])[..., 0]  # (n, 6, k)
-        qvel[:, ix.leg_dofs] = qd_leg
+        vplat = _sum_products(Pc, qv_plat, 1)  # (6, n) platform twist part, about c
+        vp = _shift0(np.broadcast_to(vplat[:, None], (6, 6, n)), r)[rows]
+        qd_leg = _sum_products(Cinv, vp, 1)  # (k, 6, n)
+        qvel[:, ix.leg_dofs] = qd_leg.T
 
         # Velocity-product terms sum_j cdof_dot_j qvel_j, with MuJoCo's own recursion
         # (mj_comVel): cdof_dot_j = V_before_j x cdof_j (spatial motion cross product),
         # V_before_j the body velocity before dof j; a ball's three dofs all use the
         # velocity before the ball. Computed here about c, batched.
-        vbase = np.zeros((n, 6))
+        vbase = np.zeros((6, n))
         if not self.fixed:
-            vbase = (qvel[:, ix.mount_dofs][:, None, :] @ cdof[:, ix.mount_dofs])[:, 0]
-        u_leg = leg_cdof_c * qd_leg[..., None]  # (n, 6, k, 6)
-        vb_leg = np.empty_like(u_leg)  # running sums over the chain (cumsum on axis 2 is slow)
-        vb_leg[:, :, 0] = vbase[:, None]
-        for j in range(1, ix.k):
-            np.add(vb_leg[:, :, j - 1], u_leg[:, :, j - 1], out=vb_leg[:, :, j])
-        vp_leg = cross_motion_sum(vb_leg, u_leg)  # (n, 6, 6)
-        u_pl = plat_cdof * qv_plat[..., None]  # (n, 6 dofs, 6)
-        vb_pl = vbase[:, None, :] + np.cumsum(u_pl, axis=1) - u_pl
+            vbase = _sum_products(cT[:, ix.mount_dofs], qvel[:, ix.mount_dofs].T, 1)
+        u_leg = Lc * qd_leg  # (6, k, 6, n)
+        vb_leg = np.empty_like(u_leg)  # running sums over the chain
+        vb_leg[:, 0] = vbase[:, None]
+        for j in range(1, k):
+            np.add(vb_leg[:, j - 1], u_leg[:, j - 1], out=vb_leg[:, j])
+        vp_leg = _cross_motion_sum0(vb_leg, u_leg)  # (6, 6, n)
+        u_pl = Pc * qv_plat  # (6, 6 dofs, n)
+        vb_pl = vbase[:, None] + np.cumsum(u_pl, axis=1) - u_pl
         vb_pl[:, 4:] = vb_pl[:, 3:4]  # ball dofs: velocity before the ball
-        vp_pl = cross_motion_sum(vb_pl, u_pl)  # (n, 6)
+        vp_pl = _cross_motion_sum0(vb_pl, u_pl)  # (6, n)
         # Platform spatial acceleration (without the common mount part) minus the leg
         # chain's velocity-product terms, about c, then about x_i.
-        aplat = (qa_plat[:, None, :] @ plat_cdof)[:, 0] + vp_pl
-        rhs = shift(aplat[:, None] - vp_leg)[..., rows]
+        aplat = _sum_products(Pc, qa_plat, 1) + vp_pl
+        rhs = _shift0(aplat[:, None] - vp_leg, r)[rows]
         if nr == 3:
             # Classical acceleration of coincident points: subtract (w_leg - w_plat) x v_x.
-            wl = (qd_leg[..., None, :] @ leg_cdof[..., :3])[..., 0, :]
+            wl = _sum_products(L[:3], qd_leg, 1)  # (3, 6, n)
             vb = vbase + vplat  # platform twist about c, mount included
-            v_x = vb[:, None, 3:] + cross(vb[:, None, :3], r)
-            rhs = rhs - cross(wl - vplat[:, None, :3], v_x)
-        qacc[:, ix.leg_dofs] = (Cinv @ rhs[..., None])[..., 0]
+            v_x = vb[3:, None] + _cross0(vb[:3, None], r)
+            rhs = rhs - _cross0(wl - vplat[:3, None], v_x)
+        qacc[:, ix.leg_dofs] = _sum_products(Cinv, rhs, 1).T
         if ix.drive:
             self._drive_states(None, qvel, qacc)
 
-        F, cfrc = self._inverse_pass(qpos, qvel, qacc, cdof, pos["cinert"])
+        F, cfrc = self._inverse_pass(qpos, qvel, qacc, pos)
 
         # Solve [G J^T][tau; lam] = F by blocks. Leg rows: C^T lam + e_slide tau = F_leg,
         # so lam_i = u_i - tau_i w_i (about x_i). With the drive train tau is the nut
         # multiplier (axial force of the nut on the piston) and acts through the tendon row
         # [slide 1, spin p/2pi] on the leg dofs (see _drive_outputs).
-        CinvT = np.swapaxes(Cinv, -1, -2)
-        u = (CinvT @ F[:, ix.leg_dofs][..., None])[..., 0]  # (n, 6, nr)
-        w = CinvT[..., ix.slide]  # (n, 6, nr)
+        u = _sum_products(Cinv, F[:, ix.leg_dofs].T[:, None], 0)  # (nr, 6, n)
+        w = Cinv[ix.slide]  # (nr, 6, n)
         if ix.drive and ix.spin >= 0:
-            w = w + (self.params.drive.screw_lead / (2 * np.pi)) * CinvT[..., ix.spin]
+            w = w + (self.params.drive.screw_lead / (2 * np.pi)) * Cinv[ix.spin]
 
         def about_c(wr: np.ndarray) -> np.ndarray:
-            """Wrenches about x_i ([m; f], ups: f) -> about c ([m + r x f; f])."""
+            """Wrenches about x_i ([m; f], ups: f) -> about c ([m + r x f; f]), (6, 6, n)."""
             if nr == 3:
-                return np.concatenate([cross(r, wr), wr], -1)
-            return np.concatenate([wr[..., :3] + cross(r, wr[..., 3:]), wr[..., 3:]], -1)
+                return np.concatenate([_cross0(r, wr), wr])
+            return np.concatenate([wr[:3] + _cross0(r, wr[3:]), wr[3:]])
 
         # Platform rows: F_plat = -sum_i P^T lam_i (about c).
-        S = plat_cdof @ np.swapaxes(about_c(w), 1, 2)  # (n, 6 dofs, 6 legs)
-        b = F[:, ix.plat_dofs] + (plat_cdof @ about_c(u).sum(1)[..., None])[..., 0]
+        S = np.einsum("cjn,cin->nji", Pc, about_c(w))  # (n, 6 dofs, 6 legs)
+        b = F[:, ix.plat_dofs] + _sum_products(Pc, about_c(u).sum(1)[:, None], 0).T
         Sinv = np.linalg.inv(S)
-        tau = (Sinv @ b[..., None])[..., 0]
-        lam = u - tau[..., None] * w  # closure wrench about x_i on the yoke (ups: piston)
+        tau = (Sinv @ b[..., None])[..., 0]  # (n, 6)
+        lam = u - tau.T * w  # (nr, 6, n) closure wrench about x_i on the yoke (ups: piston)
 
         # infinity-norm condition numbers
-        cond_leg = (norm_inf(C) * norm_inf(Cinv)).max(-1)
+        cond_leg = (_norm_inf0(C) * _norm_inf0(Cinv)).max(0)
         cond_s = norm_inf(S) * norm_inf(Sinv)
         cond = np.maximum(cond_leg, cond_s)
 
         # Reactions from the interaction wrenches (about c: [moment; force]).
-        Rbase = pos["xmat"].reshape(n, 3, 3)
+        Rbase = pos["xmat"][:, ix.base].reshape(n, 3, 3).T  # (3, 3, n): Rbase[j, i] = R_ij
 
         def to_base(v: np.ndarray) -> np.ndarray:
-            return v @ Rbase  # row vectors: (R^T v)^T = v^T R
+            """(3, 6, n) world vectors -> (n, 6, 3) in base coordinates, R^T v."""
+            return _sum_products(Rbase[:, :, None], v[None], 1).T
 
         ext = about_c(lam)  # closure wrench on the leg subtree, about c
         if nr == 6:
-            top = cfrc[:, ix.yokes] - ext
-            top_f = top[..., 3:]
-            top_m = top[..., :3] - cross(r, top_f)
+            top = cfrc[:, ix.yokes].T - ext
+            top_f = top[3:]
+            top_m = top[:3] - _cross0(r, top_f)
         else:
             top_f = -lam
             top_m = np.zeros_like(lam)
-        cyl = cfrc[:, ix.cylinders] - ext
-        base_f = cyl[..., 3:]
-        base_m = cyl[..., :3] + cross(c[:, None] - xpos[:, ix.cylinders], base_f)
+        cyl = cfrc[:, ix.cylinders].T - ext
+        base_f = cyl[3:]
+        base_m = cyl[:3] + _cross0(c.T[:, None] - xpos[:, ix.cylinders].T, base_f)
         drive = None if self.fixed else F[:, ix.mount_dofs]  # a fixed mount has no drives
         resid_pos = np.abs(pos["res"].reshape(n, 6, nr)[..., :3]).max(axis=(1, 2))
-        extras = {"closure_multiplier": lam}
+        extras = {"closure_multiplier": lam.T}
         if nr == 6:
             extras["closure_rotation_residual"] = np.abs(
                 pos["res"].reshape(n, 6, nr)[..., 3:]).max(axis=(1, 2))
@@ -641,6 +735,107 @@ class InverseDriver:
             base_joint_force=to_base(base_f), base_joint_moment=to_base(base_m),
             passive_rotation_rate=spin, closure_residual=resid_pos, condition=cond,
             **extras, qpos=qpos, qvel=qvel, qacc=qacc)
+
+
+# ---------------------------------------------------------------- component-first algebra
+# Arrays indexed component-first, the batch (legs, samples) on the trailing axes.
+
+def _cross0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of (3, ...) arrays (broadcasting)."""
+    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+def _shift0(mv: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Motion vectors [w; v_c] (6, 6, n) about c -> [w; v_c + w x r_i] about x_i."""
+    return np.concatenate([mv[:3], mv[3:] + _cross0(mv[:3], r)])
+
+
+def _sum_products(a: np.ndarray, b: np.ndarray, axis: int) -> np.ndarray:
+    """sum over ``axis`` of a * b (broadcasting): small matrix products, entries first.
+
+    Unrolled adds over the short axis (numpy's reduction over a non-trailing short axis
+    and ``einsum`` are slower on these shapes).
+    """
+    a, b = np.broadcast_arrays(a, b)
+    a, b = np.moveaxis(a, axis, 0), np.moveaxis(b, axis, 0)
+    s = a[0] * b[0]
+    for i in range(1, a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+def _cross_motion_sum0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Sum over axis 1 of the spatial motion cross products a_j x b_j: (6, k, ...) -> (6, ...).
+
+    [w; v] x [w'; v'] = [w x w'; w x v' + v x w'].
+    """
+    w0, w1, w2, v0, v1, v2 = a
+    x0, x1, x2, y0, y1, y2 = b
+    return np.stack([(w1 * x2 - w2 * x1).sum(0), (w2 * x0 - w0 * x2).sum(0),
+                     (w0 * x1 - w1 * x0).sum(0),
+                     (w1 * y2 - w2 * y1 + v1 * x2 - v2 * x1).sum(0),
+                     (w2 * y0 - w0 * y2 + v2 * x0 - v0 * x2).sum(0),
+                     (w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0).sum(0)])
+
+
+def _norm_inf0(A: np.ndarray) -> np.ndarray:
+    """Infinity norms (max row sum of |A_ij|) of (r, c, ...) matrices, as (...)."""
+    return np.abs(A).sum(1).max(0)
+
+
+def _mm30(a: list, b: list) -> list:
+    """Product of 3x3 matrices held as nested lists of equal-shape arrays (batched)."""
+    return [[a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3)]
+            for i in range(3)]
+
+
+def _inv3_lists0(a: list) -> list:
+    """Inverse (adjugate / det) of a 3x3 matrix held as nested lists of arrays (batched)."""
+    c = [[a[1][1] * a[2][2] - a[1][2] * a[2][1], a[0][2] * a[2][1] - a[0][1] * a[2][2],
+          a[0][1] * a[1][2] - a[0][2] * a[1][1]],
+         [a[1][2] * a[2][0] - a[1][0] * a[2][2], a[0][0] * a[2][2] - a[0][2] * a[2][0],
+          a[0][2] * a[1][0] - a[0][0] * a[1][2]],
+         [a[1][0] * a[2][1] - a[1][1] * a[2][0], a[0][1] * a[2][0] - a[0][0] * a[2][1],
+          a[0][0] * a[1][1] - a[0][1] * a[1][0]]]
+    rdet = 1.0 / (a[0][0] * c[0][0] + a[0][1] * c[1][0] + a[0][2] * c[2][0])
+    return [[cij * rdet for cij in row] for row in c]
+
+
+def _inv30(A: np.ndarray) -> np.ndarray:
+    """Inverse of (3, 3, ...) matrices (entries first), adjugate / det."""
+    return np.array(_inv3_lists0([[A[i, j] for j in range(3)] for i in range(3)]))
+
+
+def _inv_leg0(A: np.ndarray) -> np.ndarray:
+    """Inverse of the (6, 6, ...) U-C-U leg blocks (entries first) by 3x3 blocks.
+
+    The exact block formula of :func:`.linalg.inv_leg` on entries-first arrays (no
+    transposes): rows (angular; linear about x_i), columns (base_u_a, base_u_b, slide |
+    spin, top_u_a, top_u_b), C = [[P, Q], [R, S]], Q the angular part of the hinges
+    through x_i and the Schur complement T = R - S Q^-1 P invertible away from
+    singularities (S ~ 0 here).
+    """
+    def blk(r: int, c: int) -> list:
+        return [[A[r + i, c + j] for j in range(3)] for i in range(3)]
+
+    P, Q, R, S = blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3)
+    Qi = _inv3_lists0(Q)
+    SQi = _mm30(S, Qi)
+    SQiP = _mm30(SQi, P)
+    Ti = _inv3_lists0([[R[i][j] - SQiP[i][j] for j in range(3)] for i in range(3)])
+    QiP = _mm30(Qi, P)
+    TiSQi = _mm30(Ti, SQi)
+    QiPTi = _mm30(QiP, Ti)
+    X = _mm30(QiPTi, SQi)
+    out = np.empty(A.shape)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = -TiSQi[i][j]
+            out[i, 3 + j] = Ti[i][j]
+            out[3 + i, j] = Qi[i][j] + X[i][j]
+            out[3 + i, 3 + j] = -QiPTi[i][j]
+    return out
 
 
 def inverse(params: PlatformParams, motion: Motion, variant: str = DEFAULT_VARIANT) -> Result:
