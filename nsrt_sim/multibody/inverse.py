@@ -194,6 +194,8 @@ class InverseDriver:
                 or np.any(m.dof_frictionloss) or np.any(m.body_gravcomp)):
             raise RuntimeError("the exact inverse assumes no armature, damping, stiffness, "
                                "friction loss or gravity compensation in the model")
+        if not np.array_equal(np.repeat(np.arange(m.nbody), m.body_dofnum), m.dof_bodyid):
+            raise RuntimeError("expected the dofs in body order")
         _actuator_map(self.model, self.data, self.ix)
         mujoco.mj_fwdPosition(self.model, self.data)
         # closures first, then (drive train) the gear and nut rows
@@ -461,7 +463,9 @@ class InverseDriver:
                     cv(m, d)
                     post(m, d)
                     cf[...] = c_v
-        F = np.einsum("njc,njc->nj", cdof, cfrc[:, m.dof_bodyid])
+        # cfrc_int of each dof's body (dofs are in body order: a repeat, not a gather),
+        # the 6-term dots summed by one matrix-vector product.
+        F = ((cdof * np.repeat(cfrc, m.body_dofnum, axis=1)) @ np.ones(6))
         return F, cfrc
 
     def _free_sources(self, pos: dict[str, np.ndarray]) -> list[np.ndarray]:
@@ -607,7 +611,7 @@ class InverseDriver:
         ix, n, nr, k = self.ix, len(motion), self.ix.neq_rows, self.ix.k
         qpos, pos = self._assemble(motion, qpos)
         cdof, xpos, c = pos["cdof"], pos["xpos"], pos["com"]
-        cT = cdof.transpose(2, 1, 0)  # (6, nv, n) view
+        cT = np.ascontiguousarray(cdof.transpose(2, 1, 0))  # (6, nv, n): row gathers
         Lc = cT[:, ix.leg_dofs.T]  # (6 comps, k dofs, 6 legs, n) about c
         Pc = cT[:, ix.plat_dofs]  # (6 comps, 6 dofs, n) about c
         r = (xpos[:, ix.pistons] - c[:, None, :]).T  # (3, 6, n) lever c -> top joint x_i
@@ -635,9 +639,9 @@ class InverseDriver:
         qv_plat, qa_plat = qvel[:, ix.plat_dofs].T, qacc[:, ix.plat_dofs].T  # (6, n)
 
         # Velocity closure: the yoke (ups: the top joint point) moves with the platform.
-        vplat = _sum_products(Pc, qv_plat, 1)  # (6, n) platform twist part, about c
+        vplat = _sum_products(Pc, qv_plat[None], 1)  # (6, n) platform twist part, about c
         vp = _shift0(np.broadcast_to(vplat[:, None], (6, 6, n)), r)[rows]
-        qd_leg = _sum_products(Cinv, vp, 1)  # (k, 6, n)
+        qd_leg = _sum_products(Cinv, vp[None], 1)  # (k, 6, n)
         qvel[:, ix.leg_dofs] = qd_leg.T
 
         # Velocity-product terms sum_j cdof_dot_j qvel_j, with MuJoCo's own recursion
@@ -646,7 +650,7 @@ class InverseDriver:
         # velocity before the ball. Computed here about c, batched.
         vbase = np.zeros((6, n))
         if not self.fixed:
-            vbase = _sum_products(cT[:, ix.mount_dofs], qvel[:, ix.mount_dofs].T, 1)
+            vbase = _sum_products(cT[:, ix.mount_dofs], qvel[:, ix.mount_dofs].T[None], 1)
         u_leg = Lc * qd_leg  # (6, k, 6, n)
         vb_leg = np.empty_like(u_leg)  # running sums over the chain
         vb_leg[:, 0] = vbase[:, None]
@@ -659,15 +663,15 @@ class InverseDriver:
         vp_pl = _cross_motion_sum0(vb_pl, u_pl)  # (6, n)
         # Platform spatial acceleration (without the common mount part) minus the leg
         # chain's velocity-product terms, about c, then about x_i.
-        aplat = _sum_products(Pc, qa_plat, 1) + vp_pl
+        aplat = _sum_products(Pc, qa_plat[None], 1) + vp_pl
         rhs = _shift0(aplat[:, None] - vp_leg, r)[rows]
         if nr == 3:
             # Classical acceleration of coincident points: subtract (w_leg - w_plat) x v_x.
-            wl = _sum_products(L[:3], qd_leg, 1)  # (3, 6, n)
+            wl = _sum_products(L[:3], qd_leg[None], 1)  # (3, 6, n)
             vb = vbase + vplat  # platform twist about c, mount included
             v_x = vb[3:, None] + _cross0(vb[:3, None], r)
             rhs = rhs - _cross0(wl - vplat[:3, None], v_x)
-        qacc[:, ix.leg_dofs] = _sum_products(Cinv, rhs, 1).T
+        qacc[:, ix.leg_dofs] = _sum_products(Cinv, rhs[None], 1).T
         if ix.drive:
             self._drive_states(None, qvel, qacc)
 
@@ -689,7 +693,8 @@ class InverseDriver:
             return np.concatenate([wr[:3] + _cross0(r, wr[3:]), wr[3:]])
 
         # Platform rows: F_plat = -sum_i P^T lam_i (about c).
-        S = np.einsum("cjn,cin->nji", Pc, about_c(w))  # (n, 6 dofs, 6 legs)
+        # (n, 6 dofs, 6 legs)
+        S = _sum_products(Pc[:, :, None], about_c(w)[:, None], 0).transpose(2, 0, 1)
         b = F[:, ix.plat_dofs] + _sum_products(Pc, about_c(u).sum(1)[:, None], 0).T
         Sinv = np.linalg.inv(S)
         tau = (Sinv @ b[..., None])[..., 0]  # (n, 6)
@@ -703,9 +708,11 @@ class InverseDriver:
         # Reactions from the interaction wrenches (about c: [moment; force]).
         Rbase = pos["xmat"][:, ix.base].reshape(n, 3, 3).T  # (3, 3, n): Rbase[j, i] = R_ij
 
-        def to_base(v: np.ndarray) -> np.ndarray:
-            """(3, 6, n) world vectors -> (n, 6, 3) in base coordinates, R^T v."""
-            return _sum_products(Rbase[:, :, None], v[None], 1).T
+        def to_base(*vs: np.ndarray) -> list[np.ndarray]:
+            """(3, 6, n) world vectors -> (n, 6, 3) in base coordinates, R^T v (one pass)."""
+            v = np.stack(vs, 1)  # (3, m, 6, n)
+            return list(np.moveaxis(_sum_products(Rbase[:, :, None, None], v[None], 1).T,
+                                    2, 0))
 
         ext = about_c(lam)  # closure wrench on the leg subtree, about c
         if nr == 6:
@@ -727,12 +734,13 @@ class InverseDriver:
         spin = (qvel[:, ix.leg_dofs[:, ix.spin]] if ix.spin >= 0 else np.zeros((n, 6)))
         phi = (wrap_angle(qpos[:, ix.leg_qpos[:, ix.spin]]) if ix.spin >= 0
                else np.zeros((n, 6)))
+        top_f, top_m, base_f, base_m = to_base(top_f, top_m, base_f, base_m)
         return dict(
             actuator_force=tau, passive_rotation=phi,
             **self._drive_outputs(F, tau, qvel), leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
             leg_rate=qvel[:, ix.leg_dofs[:, ix.slide]], drive_torque=drive,
-            top_joint_force=to_base(top_f), top_joint_moment=to_base(top_m),
-            base_joint_force=to_base(base_f), base_joint_moment=to_base(base_m),
+            top_joint_force=top_f, top_joint_moment=top_m,
+            base_joint_force=base_f, base_joint_moment=base_m,
             passive_rotation_rate=spin, closure_residual=resid_pos, condition=cond,
             **extras, qpos=qpos, qvel=qvel, qacc=qacc)
 
@@ -752,16 +760,17 @@ def _shift0(mv: np.ndarray, r: np.ndarray) -> np.ndarray:
 
 
 def _sum_products(a: np.ndarray, b: np.ndarray, axis: int) -> np.ndarray:
-    """sum over ``axis`` of a * b (broadcasting): small matrix products, entries first.
+    """sum over ``axis`` of a * b (broadcasting, a and b of one ndim): small matrix
+    products, entries first.
 
     Unrolled adds over the short axis (numpy's reduction over a non-trailing short axis
     and ``einsum`` are slower on these shapes).
     """
-    a, b = np.broadcast_arrays(a, b)
-    a, b = np.moveaxis(a, axis, 0), np.moveaxis(b, axis, 0)
-    s = a[0] * b[0]
-    for i in range(1, a.shape[0]):
-        s += a[i] * b[i]
+    pre = (slice(None),) * axis
+    na, nb = a.shape[axis], b.shape[axis]
+    s = a[pre + (0,)] * b[pre + (0,)]
+    for i in range(1, max(na, nb)):
+        s += a[pre + (i if na > 1 else 0,)] * b[pre + (i if nb > 1 else 0,)]
     return s
 
 
