@@ -72,7 +72,7 @@ import numpy as np
 from ..params import PlatformParams, RigidBody
 from ..results import Result
 from ..rotations import matrix_to_quat_wxyz
-from ..trajectory import Motion
+from ..trajectory import ARRAY_FIELDS, Motion
 from . import mjcf
 from .errors import DriverError
 from .index import ModelIndex, model_index
@@ -116,6 +116,28 @@ def _actuator_map(m: mujoco.MjModel, d: mujoco.MjData, ix: ModelIndex) -> None:
         vals = d.actuator_moment[adr:adr + nnz]
         if list(cols) != [want[a]] or not np.allclose(vals, 1.0, rtol=0, atol=1e-15):
             raise RuntimeError(f"actuator {a} does not map to dof {want[a]} with gear 1")
+
+
+class _Chunk:
+    """The samples ``sl`` of a motion's arrays (a light :meth:`Motion.select`, unchecked)."""
+
+    def __init__(self, motion: Motion, sl: slice):
+        for k in ARRAY_FIELDS:
+            setattr(self, k, getattr(motion, k)[sl])
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def _leg_vectors(params: PlatformParams, position: np.ndarray,
+                 rotation: np.ndarray) -> np.ndarray:
+    """Leg vectors d = R p + x - b (3, 6, n) m for poses (n, 3), (n, 3, 3): one product."""
+    n = position.shape[0]
+    B = np.zeros((3, 6, 3, 3))
+    for i in range(3):
+        B[i, :, i, :] = params.platform_joints
+    rp = (B.reshape(18, 9) @ rotation.reshape(n, 9).T).reshape(3, 6, n)
+    return rp + (position.T[:, None, :] - params.base_joints.T[:, :, None])
 
 
 class _Spans:
@@ -557,9 +579,7 @@ class InverseDriver:
                            or np.any(motion.azimuth)):
             raise DriverError(f"{p.name} has a fixed mount: the motion must not move the base")
         # Stroke check before any MuJoCo work (names the first violating sample).
-        dleg = (motion.position[:, None, :]
-                + np.einsum("nij,kj->nki", motion.rotation, p.platform_joints) - p.base_joints)
-        length = np.linalg.norm(dleg, axis=-1)
+        length = np.sqrt((_leg_vectors(p, motion.position, motion.rotation) ** 2).sum(0)).T
         bad = (length < p.leg_length_min - STROKE_TOL) | (length > p.leg_length_max + STROKE_TOL)
         if np.any(bad):
             k, i = np.argwhere(bad)[0]
@@ -567,16 +587,26 @@ class InverseDriver:
                               f"{length[k, i]:.6g} m not in [{p.leg_length_min[i]:.6g}, "
                               f"{p.leg_length_max[i]:.6g}] m")
 
-        # The batched numpy work runs in chunks of CHUNK samples: its (chunk, 6, 6, 6)
-        # temporaries then stay in cache and below malloc's mmap threshold (whole-motion
-        # temporaries cost a page-fault storm per operation, ~30 % of the run time).
+        # The batched numpy work runs in chunks of CHUNK samples: its temporaries then stay
+        # in cache and below malloc's mmap threshold (whole-motion temporaries cost a
+        # page-fault storm per operation, ~30 % of the run time). qpos, qvel and qacc are
+        # filled in place by the chunks; the other outputs are copied into place.
         qpos = self._qpos_independent(motion)  # once: scipy's quaternion call has overhead
+        qvel, qacc = np.zeros((n, self.ix.nv)), np.zeros((n, self.ix.nv))
+        whole = {"qpos": qpos, "qvel": qvel, "qacc": qacc}
+        out: dict[str, np.ndarray | None] = {}
         with blas_one_thread():  # speed independent of the caller's thread settings
-            parts = [self._run_chunk(motion.select(slice(k, k + CHUNK)), qpos[k:k + CHUNK])
-                     for k in range(0, max(n, 1), CHUNK)]
-        out = {k: (np.concatenate([q[k] for q in parts])
-                   if len(parts) > 1 and parts[0][k] is not None else parts[0][k])
-               for k in parts[0]}
+            for k in range(0, max(n, 1), CHUNK):
+                sl = slice(k, k + CHUNK)
+                part = self._run_chunk(_Chunk(motion, sl), qpos[sl], qvel[sl], qacc[sl])
+                for key, v in part.items():
+                    if key in whole:
+                        continue
+                    if key not in out:
+                        out[key] = None if v is None else np.empty((n,) + v.shape[1:])
+                    if v is not None:
+                        out[key][sl] = v
+        out.update(whole)
         # Condition check after all chunks: assembly errors anywhere come first, as before.
         cond = out.pop("condition")
         if np.any(~np.isfinite(cond) | (cond > MAX_CONDITION)):
@@ -600,8 +630,12 @@ class InverseDriver:
                       "screw_inertia_kg_m2": p.drive.screw_inertia}},
         )
 
-    def _run_chunk(self, motion: Motion, qpos: np.ndarray) -> dict[str, np.ndarray]:
+    def _run_chunk(self, motion: _Chunk, qpos: np.ndarray, qvel: np.ndarray,
+                   qacc: np.ndarray) -> dict[str, np.ndarray]:
         """Result arrays (and unchecked ``condition``) of :meth:`run` for a few samples.
+
+        ``qpos`` (n, nq): the independent coordinates, assembled in place; ``qvel``,
+        ``qacc`` (n, nv) zeros, filled in place.
 
         Layout: every per-leg quantity is component-first with the legs and the samples
         last, ``(..., 6, n)`` (a vector (3 | 6, 6, n), a leg matrix (rows, cols, 6, n)), so
@@ -625,8 +659,6 @@ class InverseDriver:
         Cinv = _inv_leg0(C) if nr == 6 else _inv30(C)  # (k, nr, 6, n)
 
         # Independent velocities and accelerations.
-        qvel = np.zeros((n, ix.nv))
-        qacc = np.zeros((n, ix.nv))
         if not self.fixed:
             qvel[:, ix.mount_dofs] = np.stack([motion.elevation_rate, motion.azimuth_rate], -1)
             qacc[:, ix.mount_dofs] = np.stack([motion.elevation_acc, motion.azimuth_acc], -1)
