@@ -79,9 +79,7 @@ from .index import ModelIndex, model_index
 from .leg_start import leg_joint_start
 from .linalg import (
     blas_one_thread,
-    dot,
     norm_inf,
-    quat_mul,
 )
 from .names import DEFAULT_VARIANT, VARIANTS
 
@@ -361,14 +359,20 @@ class InverseDriver:
         weld = self.ix.neq_rows == 6
         a1, a2 = (D[:, 3:6], D[:, 0:3]) if weld else (D[:, 0:3], D[:, 3:6])
         n = xpos.shape[0]
-        R1 = xmat[:, b1].reshape(n, 6, 3, 3)
-        R2 = xmat[:, b2].reshape(n, 6, 3, 3)
-        p = (xpos[:, b1] + dot(R1, a1[:, None, :]) - (xpos[:, b2] + dot(R2, a2[:, None, :])))
+        # Component-first copies of the twelve bodies' frames: (comps, 6 closures, n).
+        x1, x2 = xpos[:, b1].T, xpos[:, b2].T
+        R1, R2 = xmat[:, b1].T, xmat[:, b2].T  # R[3 i + j] = R_ij
+        a1, a2 = a1.T[:, :, None], a2.T[:, :, None]  # (3, 6, 1)
+        p = np.stack([x1[i] + (R1[3 * i] * a1[0] + R1[3 * i + 1] * a1[1] + R1[3 * i + 2] * a1[2])
+                      - (x2[i] + (R2[3 * i] * a2[0] + R2[3 * i + 1] * a2[1]
+                                  + R2[3 * i + 2] * a2[2])) for i in range(3)])
         if not weld:
-            return p.reshape(n, 18)
-        q = quat_mul(xquat[:, b2] * np.array([1.0, -1.0, -1.0, -1.0]),
-                      quat_mul(xquat[:, b1], D[:, 6:10]))
-        return np.concatenate([p, q[..., 1:] * D[:, 10:11]], -1).reshape(n, 36)
+            return p.T.reshape(n, 18)
+        q1, q2 = xquat[:, b1].T, xquat[:, b2].T
+        qr = D[:, 6:10].T[:, :, None]
+        q = _quat_mul0(q2 * np.array([1.0, -1.0, -1.0, -1.0])[:, None, None],
+                       _quat_mul0(q1, qr))
+        return np.concatenate([p, q[1:] * D[:, 10][:, None]]).T.reshape(n, 36)
 
     def _assemble(self, motion: Motion, qpos: np.ndarray | None = None
                   ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -579,7 +583,9 @@ class InverseDriver:
                            or np.any(motion.azimuth)):
             raise DriverError(f"{p.name} has a fixed mount: the motion must not move the base")
         # Stroke check before any MuJoCo work (names the first violating sample).
-        length = np.sqrt((_leg_vectors(p, motion.position, motion.rotation) ** 2).sum(0)).T
+        with blas_one_thread():
+            d = _leg_vectors(p, motion.position, motion.rotation)
+        length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).T
         bad = (length < p.leg_length_min - STROKE_TOL) | (length > p.leg_length_max + STROKE_TOL)
         if np.any(bad):
             k, i = np.argwhere(bad)[0]
@@ -784,6 +790,14 @@ def _cross0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross products of (3, ...) arrays (broadcasting)."""
     return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])
+
+
+def _quat_mul0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products of (4, ...) quaternions (w, x, y, z), as mju_mulQuat."""
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    return np.stack([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0])
 
 
 def _shift0(mv: np.ndarray, r: np.ndarray) -> np.ndarray:
