@@ -47,11 +47,19 @@ def _rotate_const(axis: Vec, c: np.ndarray, s: np.ndarray, a: Vec) -> Vec:
 
 
 def _u_angles(e1: Vec, e2: Vec, v0: Vec, d1: np.ndarray, d2: np.ndarray,
-              d3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """U-joint angles (ta, tb) from v . e1, v . e2, v . e3 (module docstring), rad."""
+              d3: np.ndarray) -> tuple[np.ndarray, ...]:
+    """U-joint angles (ta, tb) from v . e1, v . e2, v . e3 (module docstring), rad, and
+    their cosines and sines (cos ta, sin ta, cos tb, sin tb) by algebra, not by trigonometric
+    calls (each costs ~10 ns a value here)."""
     e3 = _cross(e1, e2)
-    phi0 = np.arctan2(_dot(v0, e1), _dot(v0, e3))
-    return np.arctan2(-d2, d3), np.arcsin(np.clip(d1, -1.0, 1.0)) - phi0
+    x0, y0 = _dot(v0, e3), _dot(v0, e1)
+    h0 = np.sqrt(x0 * x0 + y0 * y0)
+    c0, s0 = x0 / h0, y0 / h0  # cos, sin of phi0 = atan2(v0 . e1, v0 . e3)
+    d1 = np.clip(d1, -1.0, 1.0)
+    ha = np.sqrt(d2 * d2 + d3 * d3)
+    cb1 = np.sqrt(1.0 - d1 * d1)  # cos(arcsin d1): |arcsin| <= pi / 2
+    return (np.arctan2(-d2, d3), np.arcsin(d1) - np.arctan2(y0, x0),
+            d3 / ha, -d2 / ha, cb1 * c0 + d1 * s0, d1 * c0 - cb1 * s0)
 
 
 def _cols(a: np.ndarray) -> Vec:
@@ -85,7 +93,8 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
     length = np.sqrt(_dot(d, d))
     u = tuple(di / length for di in d)
     # Base U: Rot(h1, ta) Rot(g2, tb) s0 = u (in B: the home cylinder frame's axes rotated).
-    ta, tb = _u_angles(h1, g2, s0, _dot(u, h1), _dot(u, g2), _dot(u, _cross(h1, g2)))
+    ta, tb, ca, sa, cb, sb = _u_angles(h1, g2, s0, _dot(u, h1), _dot(u, g2),
+                                       _dot(u, _cross(h1, g2)))
     cols = [ta, tb, length]
     if variant == "upu":
         # The yoke's h4 and k3 now, in B: R R0^T (h4, k3) (the yoke moves with the platform).
@@ -95,7 +104,6 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
         h4, k3 = (hk[0, :6], hk[1, :6], hk[2, :6]), (hk[0, 6:], hk[1, 6:], hk[2, 6:])
         # Cylinder coordinates v_c = R_c^T v with R_c = Rot(h1, ta) Rot(g2, tb) Rc0:
         # v_c[j] = Rot(h1, -ta) v . Rot(g2, tb) Rc0[:, j].
-        ca, sa, cb, sb = np.cos(ta), np.sin(ta), np.cos(tb), np.sin(tb)
         axes = [_rotate_const(g2, cb, sb, _cols(Rc0[:, :, j])) for j in range(3)]
         h4r, k3r = _rotate(h1, ca, -sa, h4), _rotate(h1, ca, -sa, k3)
         hc = tuple(_dot(h4r, a) for a in axes)  # h4 now, cylinder coordinates
@@ -105,8 +113,8 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
         # Rot(k3l, -t3) Rot(z, -phi) kc.
         z = (np.zeros((6, 1)), np.zeros((6, 1)), np.ones((6, 1)))
         h4l, k3l = (_cols(np.einsum("lji,lj->li", Rc0, g[k])) for k in ("h4", "k3"))
-        phi, t3 = _u_angles(z, k3l, h4l, hc[2], _dot(hc, k3l), _dot(hc, _cross(z, k3l)))
-        cp, sp, c3, s3 = np.cos(phi), np.sin(phi), np.cos(t3), np.sin(t3)
+        phi, t3, cp, sp, c3, s3 = _u_angles(z, k3l, h4l, hc[2], _dot(hc, k3l),
+                                            _dot(hc, _cross(z, k3l)))
         kz = (kc[0] * cp + kc[1] * sp, kc[1] * cp - kc[0] * sp, kc[2])  # Rot(z, -phi) kc
         v = _rotate(k3l, c3, -s3, kz)
         t4 = np.arctan2(_dot(v, _cross(h4l, k3l)), _dot(v, k3l))
