@@ -54,10 +54,16 @@ raises :class:`DriverError`.
 
 The residuals of converged samples come from MuJoCo's connect/weld formulas applied to the
 body frames (batched; checked against ``mj_makeConstraint`` at construction), so
-``mj_makeConstraint`` runs only for Newton steps. Per sample, MuJoCo runs
-kinematics + com (position stage) and kinematics + com + velocities +
-``mj_rnePostConstraint`` (forces); everything else is numpy, batched over chunks of
-:data:`CHUNK` samples so that the temporaries stay in cache.
+``mj_makeConstraint`` runs only for Newton steps (none where the closed-form start already
+meets :data:`ASSEMBLY_TOL`, the usual case). Per sample, MuJoCo runs kinematics + com
+(position stage, the rotor and screw hinges already set) and, on the constraint-free copy,
+velocities + ``mj_rnePostConstraint`` (forces) on the position stage's ``cdof`` and
+``cinert`` copied back in (bitwise what kinematics + com would give again; nothing else of
+the position stage is read there). The per-sample copies move contiguous spans of MjData
+(neighbouring fields in one copy, :class:`_Spans`). Everything else is numpy, batched over
+chunks of :data:`CHUNK` samples so that the temporaries stay in cache, on component-first
+arrays with the legs and samples last, ``(..., 6, n)`` (inner loops over contiguous
+samples), with the 3x3-block closed forms for the per-leg inverses.
 
 The batched numpy work runs with one BLAS thread (:func:`.linalg.blas_one_thread`), whatever
 the caller's thread settings. Speed: ``python -m benchmarks`` (README, Performance); reuse an
