@@ -18,6 +18,17 @@ axial balances of the rotor and screw, ``F = (2 pi / p)[N (T - J_R lamdot_R) -
 J_S lamdot_S]``. This arrangement (explicit rotor bodies, the motor-torque solve, one
 sample at a time) is independent of the vectorised one, and the tests compare the two.
 
+Sums are grouped to keep the operation count low (about 4.9e3 floating-point operations
+per sample for ``exact`` with a drive table), each grouping exact in real arithmetic: the
+platform and its six yokes are one rigid body (physics-notes section 4; mass, centre and
+inertia computed once per call, the parallel-axis part as ``tr(R D R^T) 1 - R D R^T`` so
+that no orthonormality of ``R`` is assumed); the base's rotation terms of a point's
+acceleration are one matrix per sample (``A x = Omdot x x + Om x (Om x x)``); the four
+axisymmetric bodies of a leg share ``w_b x s`` (their spins about ``s`` drop out of it), so
+their moments are summed before the one ``J_w^T`` product, and the ``J_b^T`` moment rows
+of a leg are one ``r x`` product of its summed force row. Orthogonality of ``s``, ``sdot``
+and ``w_perp``, and ``|s| = 1``, hold to rounding and are used where they remove a term.
+
 Compiled path: with numba installed (``pip install -e ".[fast]"``) the loop is compiled
 once (``numba.njit(cache=True)``: the first call in a fresh environment compiles for a few
 seconds and writes the machine code to ``__pycache__``; later processes load it) and
@@ -55,6 +66,13 @@ def _v(a, i):
     return (a[i, 0], a[i, 1], a[i, 2])
 
 
+def _m33(a, k):
+    """Sample ``k`` of an (N, 3, 3) array as a tuple of its rows (no array view: a view in
+    the compiled loop costs a reference count per sample)."""
+    return ((a[k, 0, 0], a[k, 0, 1], a[k, 0, 2]), (a[k, 1, 0], a[k, 1, 1], a[k, 1, 2]),
+            (a[k, 2, 0], a[k, 2, 1], a[k, 2, 2]))
+
+
 def _add(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
@@ -67,6 +85,10 @@ def _mul(c, a):
     return (c * a[0], c * a[1], c * a[2])
 
 
+def _neg(a):
+    return (-a[0], -a[1], -a[2])
+
+
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
@@ -76,26 +98,69 @@ def _cross(a, b):
 
 
 def _matvec(m, a):
-    return (m[0, 0] * a[0] + m[0, 1] * a[1] + m[0, 2] * a[2],
-            m[1, 0] * a[0] + m[1, 1] * a[1] + m[1, 2] * a[2],
-            m[2, 0] * a[0] + m[2, 1] * a[1] + m[2, 2] * a[2])
+    """``m a`` for m a tuple of rows."""
+    return (_dot(m[0], a), _dot(m[1], a), _dot(m[2], a))
 
 
 def _tmatvec(m, a):
-    return (m[0, 0] * a[0] + m[1, 0] * a[1] + m[2, 0] * a[2],
-            m[0, 1] * a[0] + m[1, 1] * a[1] + m[2, 1] * a[2],
-            m[0, 2] * a[0] + m[1, 2] * a[1] + m[2, 2] * a[2])
+    """``m^T a`` for m a tuple of rows."""
+    return (m[0][0] * a[0] + m[1][0] * a[1] + m[2][0] * a[2],
+            m[0][1] * a[0] + m[1][1] * a[1] + m[2][1] * a[2],
+            m[0][2] * a[0] + m[1][2] * a[1] + m[2][2] * a[2])
 
 
 # ------------------------------------------------------------------- bodies
 
-def _absolute(x, r_eb, v_rel, a_rel, om, omd):
-    """Absolute acceleration of a point at ``x`` (B) moving at ``v_rel``, ``a_rel`` relative
-    to the base, which turns at ``om``, ``omd`` about ``r_eb``; and ``X = x - r_eb``."""
-    X = _sub(x, r_eb)
-    a = _add(_add(_cross(omd, X), _cross(om, _cross(om, X))),
-             _add(_mul(2.0, _cross(om, v_rel)), a_rel))
-    return a, X
+def _composite(pl_mass, pl_com, pl_inertia, yk_mass, yk_inertia, platform_joints):
+    """The platform and its six yokes as one rigid body (physics-notes section 4), once per
+    call: mass kg, centre of mass ``c`` (P) m, ``B = I_sum - D`` (rows, P axes) kg m^2 and
+    the six terms of ``D`` for :func:`_trace`, where ``I_sum`` is the sum of the bodies' own
+    inertias and ``D = sum_j m_j d_j d_j^T`` (``d_j`` from ``c`` to body j's centre). Its
+    inertia in B is ``R B R^T + tr(R D R^T) 1``: the parallel-axis terms without assuming
+    ``R`` orthonormal, so the sum equals that of the seven bodies for any ``R``."""
+    mass = pl_mass + 6.0 * yk_mass
+    com = (pl_com[0], pl_com[1], pl_com[2])
+    c = _mul(pl_mass, com)
+    for j in range(6):
+        c = _add(c, _mul(yk_mass, _v(platform_joints, j)))
+    c = _mul(1.0 / mass, c) if mass > 0.0 else (0.0, 0.0, 0.0)
+    b = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            b[i, j] = pl_inertia[i, j] + 6.0 * yk_inertia[i, j]
+    for j in range(7):
+        mj, x = (pl_mass, com) if j == 0 else (yk_mass, _v(platform_joints, j - 1))
+        d = _sub(x, c)
+        for i in range(3):
+            for jj in range(3):
+                b[i, jj] -= mj * d[i] * d[jj]
+    dd = (pl_inertia[0, 0] + 6.0 * yk_inertia[0, 0] - b[0, 0],
+          pl_inertia[1, 1] + 6.0 * yk_inertia[1, 1] - b[1, 1],
+          pl_inertia[2, 2] + 6.0 * yk_inertia[2, 2] - b[2, 2],
+          2.0 * (pl_inertia[0, 1] + 6.0 * yk_inertia[0, 1] - b[0, 1]),
+          2.0 * (pl_inertia[0, 2] + 6.0 * yk_inertia[0, 2] - b[0, 2]),
+          2.0 * (pl_inertia[1, 2] + 6.0 * yk_inertia[1, 2] - b[1, 2]))
+    rows = ((b[0, 0], b[0, 1], b[0, 2]), (b[1, 0], b[1, 1], b[1, 2]), (b[2, 0], b[2, 1], b[2, 2]))
+    return mass, c, rows, dd
+
+
+def _trace(R, dd):
+    """``tr(R D R^T) = sum_ab D_ab (R^T R)_ab``, D given as (D00, D11, D22, 2 D01, 2 D02,
+    2 D12)."""
+    c0 = (R[0][0], R[1][0], R[2][0])
+    c1 = (R[0][1], R[1][1], R[2][1])
+    c2 = (R[0][2], R[1][2], R[2][2])
+    return (dd[0] * _dot(c0, c0) + dd[1] * _dot(c1, c1) + dd[2] * _dot(c2, c2)
+            + dd[3] * _dot(c0, c1) + dd[4] * _dot(c0, c2) + dd[5] * _dot(c1, c2))
+
+
+def _base_matrix(om, omd):
+    """Rows of ``A`` with ``A x = omd x x + om x (om x x)`` (physics-notes section 5): the
+    base's rotation terms of a point's absolute acceleration, linear in the point."""
+    o0, o1, o2 = om
+    return ((-(o1 * o1 + o2 * o2), o0 * o1 - omd[2], o0 * o2 + omd[1]),
+            (o1 * o0 + omd[2], -(o0 * o0 + o2 * o2), o1 * o2 - omd[0]),
+            (o2 * o0 - omd[1], o2 * o1 + omd[0], -(o0 * o0 + o1 * o1)))
 
 
 def _spin(w_rel, wd_rel, om, omd):
@@ -103,19 +168,11 @@ def _spin(w_rel, wd_rel, om, omd):
     return _add(om, w_rel), _add(_add(omd, _cross(om, w_rel)), wd_rel)
 
 
-def _axisym_moment(i_n, i_a, s, w, wd):
-    """``-(I wd + w x I w)`` with ``I = i_n (1 - s s^T) + i_a s s^T``."""
-    ws, wds = _dot(s, w), _dot(s, wd)
-    iw = _add(_mul(i_n, _sub(w, _mul(ws, s))), _mul(i_a * ws, s))
-    iwd = _add(_mul(i_n, _sub(wd, _mul(wds, s))), _mul(i_a * wds, s))
-    return _mul(-1.0, _add(iwd, _cross(w, iw)))
-
-
-def _rigid_moment(R, inertia, w, wd):
-    """``-(I wd + w x I w)`` with ``I = R inertia R^T`` (inertia in platform axes)."""
-    iw = _matvec(R, _matvec(inertia, _tmatvec(R, w)))
-    iwd = _matvec(R, _matvec(inertia, _tmatvec(R, wd)))
-    return _mul(-1.0, _add(iwd, _cross(w, iw)))
+def _rigid_moment(R, inertia, trace, w, wd):
+    """``-(I wd + w x I w)`` with ``I x = R inertia R^T x + trace x``."""
+    iw = _add(_matvec(R, _matvec(inertia, _tmatvec(R, w))), _mul(trace, w))
+    iwd = _add(_matvec(R, _matvec(inertia, _tmatvec(R, wd))), _mul(trace, wd))
+    return _neg(_add(iwd, _cross(w, iw)))
 
 
 # ------------------------------------------------------------------- linear algebra
@@ -165,12 +222,15 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
     zero = (0.0, 0.0, 0.0)
     ce = se = 0.0
     kk = 2.0 * math.pi / lead if has_drive else 0.0
+    mass, com, inertia, dd = _composite(pl_mass, pl_com, pl_inertia, yk_mass, yk_inertia,
+                                        platform_joints)
+    cy_d, pi_d = cy_ia - cy_in, pi_ia - pi_in  # I = i_n 1 + (i_a - i_n) s s^T
     a = np.empty((6, 6))  # (N J_theta)^T or J_p^T, column i of leg i
     x = np.empty(6)
     axial = np.empty((6, 2))  # s.n of the rotor and screw groups
     for k in range(P.shape[0]):
         p, v, w, vd, wd = _v(P, k), _v(V, k), _v(W, k), _v(VD, k), _v(WD, k)
-        Rk = R[k]
+        Rk = _m33(R, k)
         if elev:
             ce, se = math.cos(E[k]), math.sin(E[k])
             om = (ED[k], AD[k] * ce, -AD[k] * se)
@@ -180,39 +240,38 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
         else:
             om = omd = zero
             g = (g_fixed[0], g_fixed[1], g_fixed[2])
-        qf = qm = mo = zero  # Q = [qf; qm]; moment of all bodies about the world origin
-        # Platform and yokes: rigid with the platform, J = J_b at the body's point c.
-        for j in range(7):
-            if j == 0:
-                mass, c = pl_mass, _matvec(Rk, (pl_com[0], pl_com[1], pl_com[2]))
-            else:
-                mass, c = yk_mass, _matvec(Rk, _v(platform_joints, j - 1))
-            acc, X = _absolute(_add(p, c), r_eb, _add(v, _cross(w, c)),
-                               _add(_add(vd, _cross(wd, c)), _cross(w, _cross(w, c))), om, omd)
-            f = _mul(mass, _sub(g, acc))
-            wa, wda = _spin(w, wd, om, omd)
-            n = _rigid_moment(Rk, pl_inertia if j == 0 else yk_inertia, wa, wda)
-            qf = _add(qf, f)
-            qm = _add(qm, _add(_cross(c, f), n))
-            mo = _add(mo, _add(_cross(X, f), n))
-        xdot_f, xdot_m = v, w
+        # a_abs = A (x - r_eb) + 2 om x v_rel + a_rel (physics-notes section 5)
+        am = _base_matrix(om, omd)
+        # Platform with its yokes (rigid with it): J = J_b at its centre of mass c.
+        c = _matvec(Rk, com)
+        wc = _cross(w, c)
+        X = _sub(_add(p, c), r_eb)
+        acc = _add(_add(_matvec(am, X), _mul(2.0, _cross(om, _add(v, wc)))),
+                   _add(_add(vd, _cross(wd, c)), _cross(w, wc)))
+        f = _mul(mass, _sub(g, acc))
+        wa, wda = _spin(w, wd, om, omd)
+        n = _rigid_moment(Rk, inertia, _trace(Rk, dd), wa, wda)
+        qf = f  # Q = [qf; qm]
+        qm = _add(_cross(c, f), n)
+        mo = _add(_cross(X, f), n)  # moment of all bodies about the world origin
         for i in range(6):
             b, r = _v(base_joints, i), _matvec(Rk, _v(platform_joints, i))
             d = _sub(_add(p, r), b)
             ln = math.sqrt(_dot(d, d))
             s = _mul(1.0 / ln, d)
-            va = _add(v, _cross(w, r))
-            aa = _add(_add(vd, _cross(wd, r)), _cross(w, _cross(w, r)))
+            wr = _cross(w, r)
+            va = _add(v, wr)
+            aa = _add(_add(vd, _cross(wd, r)), _cross(w, wr))
             ld = _dot(s, va)
             wp = _mul(1.0 / ln, _cross(s, va))
             ldd = _dot(s, aa) + ln * _dot(wp, wp)
             wdp = _mul(1.0 / ln, _sub(_cross(s, aa), _mul(2.0 * ld, wp)))
             sd = _cross(wp, s)
             sdd = _add(_cross(wdp, s), _cross(wp, sd))
-            rs = _cross(r, s)
-            # spin Jacobian rows k = [k_f; k_m] (lam = k.xdot) and spin rates
-            kc_f = kc_m = zero
-            lc = lcd = 0.0
+            # spin Jacobian rows k = [k_f; k_m] (lam = k.xdot): k_c = [k_c,f; r x k_c,f],
+            # k_p = [k_p,f; r x k_p,f + k_x]; and the spin rates
+            kc_f = kp_f = kx = zero
+            lc = lcd = lp = lpd = 0.0
             h1 = _v(base_axes, i)
             c1 = _dot(h1, s)
             if base_spin:
@@ -220,16 +279,16 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
                 if d1 < min_sin2:
                     status[0], status[1], status[2] = _BASE_SINGULAR, k, i
                     return
-                lc = c1 * _dot(h1, wp) / d1
+                h1wp = _dot(h1, wp)
+                lc = c1 * h1wp / d1
                 c1d = _dot(h1, sd)
-                lcd = (c1d * _dot(h1, wp) + c1 * _dot(h1, wdp) + 2.0 * c1 * c1d * lc) / d1
+                lcd = (c1d * h1wp + c1 * _dot(h1, wdp) + 2.0 * c1 * c1d * lc) / d1
                 # k_c = c1/(1 - c1^2) J_w^T h1 = J_b^T (c1/(1 - c1^2) (h1 x s)/l)
                 kc_f = _mul(c1 / (d1 * ln), _cross(h1, s))
-                kc_m = _cross(r, kc_f)
             h4 = _matvec(Rk, _v(platform_axes, i))
             c4 = _dot(h4, s)
             if with_cyl:
-                kp_f, kp_m, lp, lpd = kc_f, kc_m, lc, lcd
+                kp_f, lp, lpd = kc_f, lc, lcd
             elif top_spin:
                 d4 = 1.0 - c4 * c4
                 if d4 < min_sin2:
@@ -237,73 +296,80 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
                     return
                 h4d = _cross(w, h4)
                 u = _sub(wp, w)
-                lp = (c4 * _dot(h4, u) + _dot(w, s)) / d4
+                h4u = _dot(h4, u)
+                lp = (c4 * h4u + _dot(w, s)) / d4
                 c4d = _dot(h4d, s) + _dot(h4, sd)
-                num_d = (c4d * _dot(h4, u) + c4 * (_dot(h4d, u) + _dot(h4, _sub(wdp, wd)))
+                num_d = (c4d * h4u + c4 * (_dot(h4d, u) + _dot(h4, _sub(wdp, wd)))
                          + _dot(wd, s) + _dot(w, sd))
                 lpd = (num_d + 2.0 * c4 * c4d * lp) / d4
                 # k_p = [c4 (J_w^T h4 - [0; h4]) + [0; s]] / (1 - c4^2)
                 kp_f = _mul(c4 / (d4 * ln), _cross(h4, s))
-                kp_m = _add(_cross(r, kp_f), _mul(1.0 / d4, _sub(s, _mul(c4, h4))))
-            else:
-                kp_f = kp_m = zero
-                lp = lpd = 0.0
-            # cylinder (CoM b + e1 s) and piston (CoM b + (l - e2) s)
-            le = ln - e2
-            acc1, X1 = _absolute(_add(b, _mul(e1, s)), r_eb, _mul(e1, sd), _mul(e1, sdd),
-                                 om, omd)
-            f1 = _mul(cy_mass, _sub(g, acc1))
-            w1, wd1 = _spin(_add(wp, _mul(lc, s)), _add(_add(wdp, _mul(lcd, s)), _mul(lc, sd)),
-                            om, omd)
-            n1 = _axisym_moment(cy_in, cy_ia, s, w1, wd1)
-            acc2, X2 = _absolute(_add(b, _mul(le, s)), r_eb,
-                                 _add(_mul(le, sd), _mul(ld, s)),
-                                 _add(_add(_mul(le, sdd), _mul(2.0 * ld, sd)), _mul(ldd, s)),
-                                 om, omd)
-            f2 = _mul(pi_mass, _sub(g, acc2))
-            w2, wd2 = _spin(_add(wp, _mul(lp, s)), _add(_add(wdp, _mul(lpd, s)), _mul(lp, sd)),
-                            om, omd)
-            n2 = _axisym_moment(pi_in, pi_ia, s, w2, wd2)
-            # J_c1^T f1 + J_c2^T f2 + J_w^T (n1 + n2) = J_b^T y, plus k_c (s.n1) + k_p (s.n2)
-            y = _add(_add(_mul(e1 / ln, _sub(f1, _mul(_dot(s, f1), s))),
-                          _mul(le / ln, _sub(f2, _mul(_dot(s, f2), s)))),
-                     _add(_mul(_dot(s, f2), s), _mul(1.0 / ln, _cross(_add(n1, n2), s))))
-            sn1, sn2 = _dot(s, n1), _dot(s, n2)
-            qf = _add(qf, _add(y, _add(_mul(sn1, kc_f), _mul(sn2, kp_f))))
-            qm = _add(qm, _add(_cross(r, y), _add(_mul(sn1, kc_m), _mul(sn2, kp_m))))
-            mo = _add(mo, _add(_add(_cross(X1, f1), n1), _add(_cross(X2, f2), n2)))
+                kx = _mul(1.0 / d4, _sub(s, _mul(c4, h4)))
             length[k, i], rate[k, i] = ln, ld
             prr[k, i], prr_dot[k, i] = lp - lc, lpd - lcd
             # passive rotation before the home offset (analytic.drive.cross_axis_angle)
             angle[k, i] = math.atan2(_dot(s, _cross(h1, h4)), _dot(h1, h4) - c1 * c4)
+            lr = lrd = ls = lsd = 0.0
             if has_drive:
-                # J_theta = (2 pi / p) J_p,row + (k_p - k_c)^T
+                # J_theta = (2 pi / p) J_p,row + (k_p - k_c)^T = [jt_f; r x jt_f + k_x]
                 jt_f = _add(_mul(kk, s), _sub(kp_f, kc_f))
-                jt_m = _add(_mul(kk, rs), _sub(kp_m, kc_m))
-                ths_d = _dot(jt_f, xdot_f) + _dot(jt_m, xdot_m)
+                jt_m = _add(_cross(r, jt_f), kx)
+                ths_d = _dot(jt_f, v) + _dot(jt_m, w)
                 ths_dd = kk * ldd + (lpd - lcd)
                 motor_w[k, i] = ratio * ths_d
-                for col in range(2):
-                    # rotor group (col 0) turns at N thetadot_s, screw group (col 1) at it
-                    gear = ratio if col == 0 else 1.0
-                    inertia = j_rotor if col == 0 else j_screw
-                    lam_g = lc + gear * ths_d
-                    wg, wdg = _spin(_add(wp, _mul(lam_g, s)),
-                                    _add(_add(wdp, _mul(lcd + gear * ths_dd, s)),
-                                         _mul(lam_g, sd)), om, omd)
-                    n_g = _axisym_moment(0.0, inertia, s, wg, wdg)
-                    sng = _dot(s, n_g)
-                    # (J_w + s (k_c + gear J_theta)^T)^T n_g
-                    yg = _mul(1.0 / ln, _cross(n_g, s))
-                    qf = _add(qf, _add(yg, _mul(sng, _add(kc_f, _mul(gear, jt_f)))))
-                    qm = _add(qm, _add(_cross(r, yg), _mul(sng, _add(kc_m, _mul(gear, jt_m)))))
-                    mo = _add(mo, n_g)
-                    axial[i, col] = sng
-                row_f, row_m = _mul(ratio, jt_f), _mul(ratio, jt_m)
+                # rotor group turns at N thetadot_s, screw group at it (relative to C)
+                lr, lrd = lc + ratio * ths_d, lcd + ratio * ths_dd
+                ls, lsd = lc + ths_d, lcd + ths_dd
+                col_f, col_m = _mul(ratio, jt_f), _mul(ratio, jt_m)
             else:
-                row_f, row_m = s, rs
+                col_f, col_m = s, _cross(r, s)
             for j in range(3):
-                a[j, i], a[3 + j, i] = row_f[j], row_m[j]
+                a[j, i], a[3 + j, i] = col_f[j], col_m[j]
+            # Cylinder (CoM b + e1 s) and piston (CoM b + (l - e2) s): with
+            # e = om x s + sd and z = A s + 2 om x sd + sdd, a_1 = A (b - r_eb) + e1 z and
+            # a_2 = A (b - r_eb) + (l - e2) z + 2 ldot e + lddot s.
+            le = ln - e2
+            bx = _sub(b, r_eb)
+            gb = _sub(g, _matvec(am, bx))
+            e = _add(_cross(om, s), sd)
+            z = _add(_add(_matvec(am, s), _mul(2.0, _cross(om, sd))), sdd)
+            f1 = _mul(cy_mass, _sub(gb, _mul(e1, z)))
+            f2 = _mul(pi_mass, _sub(gb, _add(_add(_mul(le, z), _mul(2.0 * ld, e)),
+                                                _mul(ldd, s))))
+            # Every body of the leg (cylinder, piston, rotor, screw) is axisymmetric about s
+            # and turns at w_b = om + wp + lam_b s (absolute): w_b x s = t, s.w_b = s.om +
+            # lam_b, wdot_b = wn + lam_b e + lamdot_b s, s.wdot_b = sigma + lamdot_b, and
+            # -n_b = i_n wdot_b + (i_a - i_n)((s.wdot_b) s + (s.w_b) t), s.n_b = -i_a s.wdot_b.
+            t = _cross(_add(om, wp), s)
+            so = _dot(s, om)
+            sigma = _dot(s, omd) + _dot(om, sd)
+            wn = _add(_add(omd, _cross(om, wp)), wdp)
+            s1, s2 = sigma + lcd, sigma + lpd
+            c_s = cy_in * lcd + pi_in * lpd + cy_d * s1 + pi_d * s2
+            c_t = cy_d * (so + lc) + pi_d * (so + lp)
+            sn1, sn2 = -cy_ia * s1, -pi_ia * s2
+            snr = sns = gam = 0.0
+            if has_drive:
+                sr, ss = sigma + lrd, sigma + lsd
+                c_s += j_rotor * sr + j_screw * ss
+                c_t += j_rotor * (so + lr) + j_screw * (so + ls)
+                snr, sns = -j_rotor * sr, -j_screw * ss
+                axial[i, 0], axial[i, 1] = snr, sns
+                gam = ratio * snr + sns  # coefficient of J_theta (rotor: N J_theta)
+            nsum = _neg(_add(_add(_mul(cy_in + pi_in, wn), _mul(cy_in * lc + pi_in * lp, e)),
+                             _add(_mul(c_s, s), _mul(c_t, t))))
+            # J_c1^T f1 + J_c2^T f2 + sum_b J_w^T n_b = J_b^T y, plus the spin rows k_c, k_p
+            # and J_theta times s.n_b (the rotor's and screw's rotation Jacobians)
+            fm = _add(_mul(e1, f1), _mul(le, f2))
+            sf2 = _dot(s, f2)
+            y = _add(_mul(1.0 / ln, _add(_sub(fm, _mul(_dot(s, fm), s)), _cross(nsum, s))),
+                     _mul(sf2, s))
+            ycol = _add(_add(y, _mul(kk * gam, s)),
+                        _add(_mul(sn1 + snr + sns - gam, kc_f), _mul(sn2 + gam, kp_f)))
+            qf = _add(qf, ycol)
+            qm = _add(qm, _add(_cross(r, ycol), _mul(sn2 + gam, kx)))
+            if elev:
+                mo = _add(mo, _add(_add(_cross(bx, _add(f1, f2)), _cross(s, fm)), nsum))
         for j in range(3):
             x[j], x[3 + j] = -qf[j], -qm[j]
         if not _solve_in_place(a, x):
@@ -321,8 +387,8 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
             drive[k, 1] = -(ce * mo[1] - se * mo[2])
 
 
-_PLAIN = (_v, _add, _sub, _mul, _dot, _cross, _matvec, _tmatvec, _absolute, _spin,
-          _axisym_moment, _rigid_moment, _solve_in_place, _loop)
+_PLAIN = (_v, _m33, _add, _sub, _mul, _neg, _dot, _cross, _matvec, _tmatvec, _composite,
+          _trace, _base_matrix, _spin, _rigid_moment, _solve_in_place, _loop)
 _COMPILED_LOOP = None
 
 
