@@ -18,16 +18,23 @@ axial balances of the rotor and screw, ``F = (2 pi / p)[N (T - J_R lamdot_R) -
 J_S lamdot_S]``. This arrangement (explicit rotor bodies, the motor-torque solve, one
 sample at a time) is independent of the vectorised one, and the tests compare the two.
 
-Sums are grouped to keep the operation count low (about 4.9e3 floating-point operations
-per sample for ``exact`` with a drive table), each grouping exact in real arithmetic: the
-platform and its six yokes are one rigid body (physics-notes section 4; mass, centre and
-inertia computed once per call, the parallel-axis part as ``tr(R D R^T) 1 - R D R^T`` so
-that no orthonormality of ``R`` is assumed); the base's rotation terms of a point's
+Sums are grouped to keep the operation count low, each grouping exact in real arithmetic:
+the platform and its six yokes are one rigid body (physics-notes section 4; mass, centre
+and inertia computed once per call, the parallel-axis part as ``tr(R D R^T) 1 - R D R^T``
+so that no orthonormality of ``R`` is assumed); the base's rotation terms of a point's
 acceleration are one matrix per sample (``A x = Omdot x x + Om x (Om x x)``); the four
 axisymmetric bodies of a leg share ``w_b x s`` (their spins about ``s`` drop out of it), so
 their moments are summed before the one ``J_w^T`` product, and the ``J_b^T`` moment rows
 of a leg are one ``r x`` product of its summed force row. Orthogonality of ``s``, ``sdot``
 and ``w_perp``, and ``|s| = 1``, hold to rounding and are used where they remove a term.
+
+Each sample runs in three steps: the per-sample terms (base motion, gravity); the legs
+(:func:`_legs`), lane by lane over a flat work array with no branch on the lane, no call
+and no sum across lanes, so that the compiled loop runs in SIMD vectors (six legs padded
+to eight lanes; the cross-axis angle by :func:`_atan2`, selects instead of libm's call);
+then, one leg after the other, the singularity checks, the platform and the sums of ``Q``
+in leg order, and the solve. ``exact`` with a drive table: about 6.5e3 floating-point
+operations per sample, 5.8e3 of them in the leg loop (8 lanes).
 
 Compiled path: with numba installed (``pip install -e ".[fast]"``) the loop is compiled
 once (``numba.njit(cache=True)``: the first call in a fresh environment compiles for a few
@@ -109,6 +116,43 @@ def _tmatvec(m, a):
             m[0][2] * a[0] + m[1][2] * a[1] + m[2][2] * a[2])
 
 
+# ------------------------------------------------------------------- arctangent
+
+# Cephes' arctangent (S. L. Moshier): atan(u) = u + u^3 P(u^2) / Q(u^2) for |u| <= 0.66,
+# Q monic. pi/4 in two parts; k pi/4 = k _PIO4 + k _PIO4_LO with k _PIO4 exact for k <= 4.
+_ATAN_P = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+           -1.228866684490136173410e2, -6.485021904942025371773e1)
+_ATAN_Q = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+           4.853903996359136964868e2, 1.945506571482613964425e2)
+_PIO4, _PIO4_LO = 0.7853981633974483, 3.061616997868383e-17
+
+
+def _atan2(y, x):
+    """``atan2(y, x)`` rad in [-pi, pi] from selects and two divisions, so that the leg loop
+    stays in SIMD vectors (libm's atan2 is a call). With ``mn, mx`` the smaller and larger
+    of ``|x|, |y|``, ``u = mn / mx``, or ``(mn - mx) / (mn + mx)`` above ``mn = 0.66 mx``;
+    the angle is ``k pi/4 +- atan(u)`` for a whole k in 0..4 (octant and quadrant, signed
+    zeros as libm), rounded once after the arctangent: within 4.5e-16 of libm's atan2
+    (95 % of 4e6 random arguments give libm's value)."""
+    ay, ax = abs(y), abs(x)
+    swap = ay > ax
+    neg = math.copysign(1.0, x) < 0.0
+    mx = ay if swap else ax
+    mn = ax if swap else ay
+    big = mn > 0.66 * mx
+    num = mn - mx if big else mn
+    den = mn + mx if big else mx
+    u = num / den if den > 0.0 else 0.0
+    z = u * u
+    p = (((_ATAN_P[0] * z + _ATAN_P[1]) * z + _ATAN_P[2]) * z + _ATAN_P[3]) * z + _ATAN_P[4]
+    q = ((((z + _ATAN_Q[0]) * z + _ATAN_Q[1]) * z + _ATAN_Q[2]) * z + _ATAN_Q[3]) * z + _ATAN_Q[4]
+    r = u + u * z * (p / q)
+    b = 1.0 if big else 0.0
+    flip = swap != neg  # the angle is k pi/4 - atan(u)
+    k = (2.0 if swap else (4.0 if neg else 0.0)) + (-b if flip else b)
+    return math.copysign(k * _PIO4 + ((-r if flip else r) + k * _PIO4_LO), y)
+
+
 # ------------------------------------------------------------------- bodies
 
 def _composite(pl_mass, pl_com, pl_inertia, yk_mass, yk_inertia, platform_joints):
@@ -178,34 +222,197 @@ def _rigid_moment(R, inertia, trace, w, wd):
 # ------------------------------------------------------------------- linear algebra
 
 def _solve_in_place(a, x):
-    """Solve ``a y = x`` (6x6, partial pivoting), y into x; a is overwritten. False if a
-    pivot is zero or the result is not finite."""
-    m = a.shape[0]
-    for k in range(m):
-        p = k
-        for i in range(k + 1, m):
-            if abs(a[i, k]) > abs(a[p, k]):
-                p = i
-        if a[p, k] == 0.0:
+    """Solve ``a y = x`` (6x6, partial pivoting), y into x; a is overwritten (its diagonal
+    by the pivots' reciprocals). False if a pivot is zero or the result is not finite.
+
+    The size is fixed so that the compiled loops unroll; the pivot row swap is done
+    unconditionally (a no-op when the pivot is on the diagonal) and only on the columns
+    still in use; one division per pivot."""
+    for k in range(6):
+        p, piv = k, a[k, k]
+        for i in range(k + 1, 6):
+            if abs(a[i, k]) > abs(piv):
+                p, piv = i, a[i, k]
+        if piv == 0.0:
             return False
-        if p != k:
-            for j in range(m):
-                a[k, j], a[p, j] = a[p, j], a[k, j]
-            x[k], x[p] = x[p], x[k]
-        for i in range(k + 1, m):
-            f = a[i, k] / a[k, k]
-            for j in range(k + 1, m):
+        for j in range(k + 1, 6):
+            a[k, j], a[p, j] = a[p, j], a[k, j]
+        a[p, k] = a[k, k]
+        x[k], x[p] = x[p], x[k]
+        inv = 1.0 / piv
+        a[k, k] = inv
+        for i in range(k + 1, 6):
+            f = a[i, k] * inv
+            for j in range(k + 1, 6):
                 a[i, j] -= f * a[k, j]
             x[i] -= f * x[k]
-    for k in range(m - 1, -1, -1):
+    for k in range(5, -1, -1):
         acc = x[k]
-        for j in range(k + 1, m):
+        for j in range(k + 1, 6):
             acc -= a[k, j] * x[j]
-        x[k] = acc / a[k, k]
-    for k in range(m):
+        x[k] = acc * a[k, k]
+    for k in range(6):
         if not math.isfinite(x[k]):
             return False
     return True
+
+
+# ------------------------------------------------------------------- the legs
+
+#: Lanes of the leg loop: the six legs and two copies of leg 1 (computed and discarded), so
+#: that the compiled leg loop runs in whole SIMD vectors of 4 doubles with no remainder.
+_LANES = 8
+# Rows of the work array (``_ROWS`` x ``_LANES``, flat): the legs' parameters (base joint
+# and axis in B, platform joint and axis in P), then one sample's leg results.
+_B, _H1, _A, _H4 = 0, 3, 6, 9
+_COL, _QF, _QM, _MO = 12, 18, 21, 24  # column of J_p^T or (N J_theta)^T; Q and moment parts
+_LEN, _RATE, _PRR, _PRRD, _MW, _AXR, _AXS, _D1, _D4, _ANG = range(27, 37)
+_ROWS = 37
+
+
+def _col(wk, row, i):
+    return (wk[row * _LANES + i], wk[(row + 1) * _LANES + i], wk[(row + 2) * _LANES + i])
+
+
+def _put(wk, row, i, a):
+    wk[row * _LANES + i] = a[0]
+    wk[(row + 1) * _LANES + i] = a[1]
+    wk[(row + 2) * _LANES + i] = a[2]
+
+
+def _work(base_joints, base_axes, platform_joints, platform_axes):
+    """The work array with the legs' parameter rows filled (lanes past the sixth: leg 1)."""
+    wk = np.zeros(_ROWS * _LANES)
+    for i in range(_LANES):
+        leg = i if i < 6 else 0
+        _put(wk, _B, i, _v(base_joints, leg))
+        _put(wk, _H1, i, _v(base_axes, leg))
+        _put(wk, _A, i, _v(platform_joints, leg))
+        _put(wk, _H4, i, _v(platform_axes, leg))
+    return wk
+
+
+def _legs(wk, p, v, w, vd, wd, Rk, om, omd, g, am, r_eb,
+          cy_mass, e1, cy_in, cy_ia, pi_mass, e2, pi_in, pi_ia,
+          has_drive, kk, ratio, j_rotor, j_screw, base_spin, top_spin, with_cyl, min_sin2):
+    """One sample's legs, lane by lane: reads the parameter rows of ``wk``, writes its
+    result rows. Nothing in the body depends on the lane but the data (no early exit, no
+    call, no sum across lanes), so the compiled loop runs in SIMD vectors; a U-joint
+    singularity is recorded (rows ``_D1``, ``_D4``) and reported by the caller."""
+    zero = (0.0, 0.0, 0.0)
+    cy_d, pi_d = cy_ia - cy_in, pi_ia - pi_in  # I = i_n 1 + (i_a - i_n) s s^T
+    for i in range(_LANES):
+        b, r = _col(wk, _B, i), _matvec(Rk, _col(wk, _A, i))
+        d = _sub(_add(p, r), b)
+        ln = math.sqrt(_dot(d, d))
+        il = 1.0 / ln
+        s = _mul(il, d)
+        wr = _cross(w, r)
+        va = _add(v, wr)
+        aa = _add(_add(vd, _cross(wd, r)), _cross(w, wr))
+        ld = _dot(s, va)
+        wp = _mul(il, _cross(s, va))
+        ldd = _dot(s, aa) + ln * _dot(wp, wp)
+        wdp = _mul(il, _sub(_cross(s, aa), _mul(2.0 * ld, wp)))
+        sd = _cross(wp, s)
+        sdd = _add(_cross(wdp, s), _cross(wp, sd))
+        # spin Jacobian rows k = [k_f; k_m] (lam = k.xdot): k_c = [k_c,f; r x k_c,f],
+        # k_p = [k_p,f; r x k_p,f + k_x]; and the spin rates. Inside the singularity margin
+        # the reciprocals are 0 (the caller raises before any result is used).
+        kc_f = kp_f = kx = zero
+        lc = lcd = lp = lpd = 0.0
+        h1 = _col(wk, _H1, i)
+        c1 = _dot(h1, s)
+        d1 = 1.0 - c1 * c1
+        if base_spin:
+            id1 = 1.0 / d1 if d1 >= min_sin2 else 0.0
+            h1wp = _dot(h1, wp)
+            lc = c1 * h1wp * id1
+            c1d = _dot(h1, sd)
+            lcd = (c1d * h1wp + c1 * _dot(h1, wdp) + 2.0 * c1 * c1d * lc) * id1
+            # k_c = c1/(1 - c1^2) J_w^T h1 = J_b^T (c1/(1 - c1^2) (h1 x s)/l)
+            kc_f = _mul(c1 * id1 * il, _cross(h1, s))
+        h4 = _matvec(Rk, _col(wk, _H4, i))
+        c4 = _dot(h4, s)
+        d4 = 1.0 - c4 * c4
+        if with_cyl:
+            kp_f, lp, lpd = kc_f, lc, lcd
+        elif top_spin:
+            id4 = 1.0 / d4 if d4 >= min_sin2 else 0.0
+            h4d = _cross(w, h4)
+            u = _sub(wp, w)
+            h4u = _dot(h4, u)
+            lp = (c4 * h4u + _dot(w, s)) * id4
+            c4d = _dot(h4d, s) + _dot(h4, sd)
+            num_d = (c4d * h4u + c4 * (_dot(h4d, u) + _dot(h4, _sub(wdp, wd)))
+                     + _dot(wd, s) + _dot(w, sd))
+            lpd = (num_d + 2.0 * c4 * c4d * lp) * id4
+            # k_p = [c4 (J_w^T h4 - [0; h4]) + [0; s]] / (1 - c4^2)
+            kp_f = _mul(c4 * id4 * il, _cross(h4, s))
+            kx = _mul(id4, _sub(s, _mul(c4, h4)))
+        lr = lrd = ls = lsd = ths_d = 0.0
+        if has_drive:
+            # J_theta = (2 pi / p) J_p,row + (k_p - k_c)^T = [jt_f; r x jt_f + k_x]
+            jt_f = _add(_mul(kk, s), _sub(kp_f, kc_f))
+            jt_m = _add(_cross(r, jt_f), kx)
+            ths_d = _dot(jt_f, v) + _dot(jt_m, w)
+            ths_dd = kk * ldd + (lpd - lcd)
+            # rotor group turns at N thetadot_s, screw group at it (relative to C)
+            lr, lrd = lc + ratio * ths_d, lcd + ratio * ths_dd
+            ls, lsd = lc + ths_d, lcd + ths_dd
+            col_f, col_m = _mul(ratio, jt_f), _mul(ratio, jt_m)
+        else:
+            col_f, col_m = s, _cross(r, s)
+        # Cylinder (CoM b + e1 s) and piston (CoM b + (l - e2) s): with
+        # e = om x s + sd and z = A s + 2 om x sd + sdd, a_1 = A (b - r_eb) + e1 z and
+        # a_2 = A (b - r_eb) + (l - e2) z + 2 ldot e + lddot s.
+        le = ln - e2
+        bx = _sub(b, r_eb)
+        gb = _sub(g, _matvec(am, bx))
+        e = _add(_cross(om, s), sd)
+        z = _add(_add(_matvec(am, s), _mul(2.0, _cross(om, sd))), sdd)
+        f1 = _mul(cy_mass, _sub(gb, _mul(e1, z)))
+        f2 = _mul(pi_mass, _sub(gb, _add(_add(_mul(le, z), _mul(2.0 * ld, e)), _mul(ldd, s))))
+        # Every body of the leg (cylinder, piston, rotor, screw) is axisymmetric about s
+        # and turns at w_b = om + wp + lam_b s (absolute): w_b x s = t, s.w_b = s.om +
+        # lam_b, wdot_b = wn + lam_b e + lamdot_b s, s.wdot_b = sigma + lamdot_b, and
+        # -n_b = i_n wdot_b + (i_a - i_n)((s.wdot_b) s + (s.w_b) t), s.n_b = -i_a s.wdot_b.
+        t = _cross(_add(om, wp), s)
+        so = _dot(s, om)
+        sigma = _dot(s, omd) + _dot(om, sd)
+        wn = _add(_add(omd, _cross(om, wp)), wdp)
+        s1, s2 = sigma + lcd, sigma + lpd
+        c_s = cy_in * lcd + pi_in * lpd + cy_d * s1 + pi_d * s2
+        c_t = cy_d * (so + lc) + pi_d * (so + lp)
+        sn1, sn2 = -cy_ia * s1, -pi_ia * s2
+        snr = sns = gam = 0.0
+        if has_drive:
+            sr, ss = sigma + lrd, sigma + lsd
+            c_s += j_rotor * sr + j_screw * ss
+            c_t += j_rotor * (so + lr) + j_screw * (so + ls)
+            snr, sns = -j_rotor * sr, -j_screw * ss
+            gam = ratio * snr + sns  # coefficient of J_theta (rotor: N J_theta)
+        nsum = _neg(_add(_add(_mul(cy_in + pi_in, wn), _mul(cy_in * lc + pi_in * lp, e)),
+                         _add(_mul(c_s, s), _mul(c_t, t))))
+        # J_c1^T f1 + J_c2^T f2 + sum_b J_w^T n_b = J_b^T y, plus the spin rows k_c, k_p
+        # and J_theta times s.n_b (the rotor's and screw's rotation Jacobians)
+        fm = _add(_mul(e1, f1), _mul(le, f2))
+        y = _add(_mul(il, _add(_sub(fm, _mul(_dot(s, fm), s)), _cross(nsum, s))),
+                 _mul(_dot(s, f2), s))
+        ycol = _add(_add(y, _mul(kk * gam, s)),
+                    _add(_mul(sn1 + snr + sns - gam, kc_f), _mul(sn2 + gam, kp_f)))
+        _put(wk, _COL, i, col_f)
+        _put(wk, _COL + 3, i, col_m)
+        _put(wk, _QF, i, ycol)
+        _put(wk, _QM, i, _add(_cross(r, ycol), _mul(sn2 + gam, kx)))
+        _put(wk, _MO, i, _add(_add(_cross(bx, _add(f1, f2)), _cross(s, fm)), nsum))
+        wk[_LEN * _LANES + i], wk[_RATE * _LANES + i] = ln, ld
+        wk[_PRR * _LANES + i], wk[_PRRD * _LANES + i] = lp - lc, lpd - lcd
+        wk[_MW * _LANES + i] = ratio * ths_d
+        wk[_AXR * _LANES + i], wk[_AXS * _LANES + i] = snr, sns
+        wk[_D1 * _LANES + i], wk[_D4 * _LANES + i] = d1, d4
+        # passive rotation before the home offset (analytic.drive.cross_axis_angle)
+        wk[_ANG * _LANES + i] = _atan2(_dot(s, _cross(h1, h4)), _dot(h1, h4) - c1 * c4)
 
 
 # ------------------------------------------------------------------- the loop
@@ -224,10 +431,9 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
     kk = 2.0 * math.pi / lead if has_drive else 0.0
     mass, com, inertia, dd = _composite(pl_mass, pl_com, pl_inertia, yk_mass, yk_inertia,
                                         platform_joints)
-    cy_d, pi_d = cy_ia - cy_in, pi_ia - pi_in  # I = i_n 1 + (i_a - i_n) s s^T
+    wk = _work(base_joints, base_axes, platform_joints, platform_axes)
     a = np.empty((6, 6))  # (N J_theta)^T or J_p^T, column i of leg i
     x = np.empty(6)
-    axial = np.empty((6, 2))  # s.n of the rotor and screw groups
     for k in range(P.shape[0]):
         p, v, w, vd, wd = _v(P, k), _v(V, k), _v(W, k), _v(VD, k), _v(WD, k)
         Rk = _m33(R, k)
@@ -242,6 +448,16 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
             g = (g_fixed[0], g_fixed[1], g_fixed[2])
         # a_abs = A (x - r_eb) + 2 om x v_rel + a_rel (physics-notes section 5)
         am = _base_matrix(om, omd)
+        _legs(wk, p, v, w, vd, wd, Rk, om, omd, g, am, r_eb,
+              cy_mass, e1, cy_in, cy_ia, pi_mass, e2, pi_in, pi_ia,
+              has_drive, kk, ratio, j_rotor, j_screw, base_spin, top_spin, with_cyl, min_sin2)
+        for i in range(6):
+            if base_spin and wk[_D1 * _LANES + i] < min_sin2:
+                status[0], status[1], status[2] = _BASE_SINGULAR, k, i
+                return
+            if top_spin and not with_cyl and wk[_D4 * _LANES + i] < min_sin2:
+                status[0], status[1], status[2] = _TOP_SINGULAR, k, i
+                return
         # Platform with its yokes (rigid with it): J = J_b at its centre of mass c.
         c = _matvec(Rk, com)
         wc = _cross(w, c)
@@ -255,121 +471,15 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
         qm = _add(_cross(c, f), n)
         mo = _add(_cross(X, f), n)  # moment of all bodies about the world origin
         for i in range(6):
-            b, r = _v(base_joints, i), _matvec(Rk, _v(platform_joints, i))
-            d = _sub(_add(p, r), b)
-            ln = math.sqrt(_dot(d, d))
-            s = _mul(1.0 / ln, d)
-            wr = _cross(w, r)
-            va = _add(v, wr)
-            aa = _add(_add(vd, _cross(wd, r)), _cross(w, wr))
-            ld = _dot(s, va)
-            wp = _mul(1.0 / ln, _cross(s, va))
-            ldd = _dot(s, aa) + ln * _dot(wp, wp)
-            wdp = _mul(1.0 / ln, _sub(_cross(s, aa), _mul(2.0 * ld, wp)))
-            sd = _cross(wp, s)
-            sdd = _add(_cross(wdp, s), _cross(wp, sd))
-            # spin Jacobian rows k = [k_f; k_m] (lam = k.xdot): k_c = [k_c,f; r x k_c,f],
-            # k_p = [k_p,f; r x k_p,f + k_x]; and the spin rates
-            kc_f = kp_f = kx = zero
-            lc = lcd = lp = lpd = 0.0
-            h1 = _v(base_axes, i)
-            c1 = _dot(h1, s)
-            if base_spin:
-                d1 = 1.0 - c1 * c1
-                if d1 < min_sin2:
-                    status[0], status[1], status[2] = _BASE_SINGULAR, k, i
-                    return
-                h1wp = _dot(h1, wp)
-                lc = c1 * h1wp / d1
-                c1d = _dot(h1, sd)
-                lcd = (c1d * h1wp + c1 * _dot(h1, wdp) + 2.0 * c1 * c1d * lc) / d1
-                # k_c = c1/(1 - c1^2) J_w^T h1 = J_b^T (c1/(1 - c1^2) (h1 x s)/l)
-                kc_f = _mul(c1 / (d1 * ln), _cross(h1, s))
-            h4 = _matvec(Rk, _v(platform_axes, i))
-            c4 = _dot(h4, s)
-            if with_cyl:
-                kp_f, lp, lpd = kc_f, lc, lcd
-            elif top_spin:
-                d4 = 1.0 - c4 * c4
-                if d4 < min_sin2:
-                    status[0], status[1], status[2] = _TOP_SINGULAR, k, i
-                    return
-                h4d = _cross(w, h4)
-                u = _sub(wp, w)
-                h4u = _dot(h4, u)
-                lp = (c4 * h4u + _dot(w, s)) / d4
-                c4d = _dot(h4d, s) + _dot(h4, sd)
-                num_d = (c4d * h4u + c4 * (_dot(h4d, u) + _dot(h4, _sub(wdp, wd)))
-                         + _dot(wd, s) + _dot(w, sd))
-                lpd = (num_d + 2.0 * c4 * c4d * lp) / d4
-                # k_p = [c4 (J_w^T h4 - [0; h4]) + [0; s]] / (1 - c4^2)
-                kp_f = _mul(c4 / (d4 * ln), _cross(h4, s))
-                kx = _mul(1.0 / d4, _sub(s, _mul(c4, h4)))
-            length[k, i], rate[k, i] = ln, ld
-            prr[k, i], prr_dot[k, i] = lp - lc, lpd - lcd
-            # passive rotation before the home offset (analytic.drive.cross_axis_angle)
-            angle[k, i] = math.atan2(_dot(s, _cross(h1, h4)), _dot(h1, h4) - c1 * c4)
-            lr = lrd = ls = lsd = 0.0
-            if has_drive:
-                # J_theta = (2 pi / p) J_p,row + (k_p - k_c)^T = [jt_f; r x jt_f + k_x]
-                jt_f = _add(_mul(kk, s), _sub(kp_f, kc_f))
-                jt_m = _add(_cross(r, jt_f), kx)
-                ths_d = _dot(jt_f, v) + _dot(jt_m, w)
-                ths_dd = kk * ldd + (lpd - lcd)
-                motor_w[k, i] = ratio * ths_d
-                # rotor group turns at N thetadot_s, screw group at it (relative to C)
-                lr, lrd = lc + ratio * ths_d, lcd + ratio * ths_dd
-                ls, lsd = lc + ths_d, lcd + ths_dd
-                col_f, col_m = _mul(ratio, jt_f), _mul(ratio, jt_m)
-            else:
-                col_f, col_m = s, _cross(r, s)
-            for j in range(3):
-                a[j, i], a[3 + j, i] = col_f[j], col_m[j]
-            # Cylinder (CoM b + e1 s) and piston (CoM b + (l - e2) s): with
-            # e = om x s + sd and z = A s + 2 om x sd + sdd, a_1 = A (b - r_eb) + e1 z and
-            # a_2 = A (b - r_eb) + (l - e2) z + 2 ldot e + lddot s.
-            le = ln - e2
-            bx = _sub(b, r_eb)
-            gb = _sub(g, _matvec(am, bx))
-            e = _add(_cross(om, s), sd)
-            z = _add(_add(_matvec(am, s), _mul(2.0, _cross(om, sd))), sdd)
-            f1 = _mul(cy_mass, _sub(gb, _mul(e1, z)))
-            f2 = _mul(pi_mass, _sub(gb, _add(_add(_mul(le, z), _mul(2.0 * ld, e)),
-                                                _mul(ldd, s))))
-            # Every body of the leg (cylinder, piston, rotor, screw) is axisymmetric about s
-            # and turns at w_b = om + wp + lam_b s (absolute): w_b x s = t, s.w_b = s.om +
-            # lam_b, wdot_b = wn + lam_b e + lamdot_b s, s.wdot_b = sigma + lamdot_b, and
-            # -n_b = i_n wdot_b + (i_a - i_n)((s.wdot_b) s + (s.w_b) t), s.n_b = -i_a s.wdot_b.
-            t = _cross(_add(om, wp), s)
-            so = _dot(s, om)
-            sigma = _dot(s, omd) + _dot(om, sd)
-            wn = _add(_add(omd, _cross(om, wp)), wdp)
-            s1, s2 = sigma + lcd, sigma + lpd
-            c_s = cy_in * lcd + pi_in * lpd + cy_d * s1 + pi_d * s2
-            c_t = cy_d * (so + lc) + pi_d * (so + lp)
-            sn1, sn2 = -cy_ia * s1, -pi_ia * s2
-            snr = sns = gam = 0.0
-            if has_drive:
-                sr, ss = sigma + lrd, sigma + lsd
-                c_s += j_rotor * sr + j_screw * ss
-                c_t += j_rotor * (so + lr) + j_screw * (so + ls)
-                snr, sns = -j_rotor * sr, -j_screw * ss
-                axial[i, 0], axial[i, 1] = snr, sns
-                gam = ratio * snr + sns  # coefficient of J_theta (rotor: N J_theta)
-            nsum = _neg(_add(_add(_mul(cy_in + pi_in, wn), _mul(cy_in * lc + pi_in * lp, e)),
-                             _add(_mul(c_s, s), _mul(c_t, t))))
-            # J_c1^T f1 + J_c2^T f2 + sum_b J_w^T n_b = J_b^T y, plus the spin rows k_c, k_p
-            # and J_theta times s.n_b (the rotor's and screw's rotation Jacobians)
-            fm = _add(_mul(e1, f1), _mul(le, f2))
-            sf2 = _dot(s, f2)
-            y = _add(_mul(1.0 / ln, _add(_sub(fm, _mul(_dot(s, fm), s)), _cross(nsum, s))),
-                     _mul(sf2, s))
-            ycol = _add(_add(y, _mul(kk * gam, s)),
-                        _add(_mul(sn1 + snr + sns - gam, kc_f), _mul(sn2 + gam, kp_f)))
-            qf = _add(qf, ycol)
-            qm = _add(qm, _add(_cross(r, ycol), _mul(sn2 + gam, kx)))
-            if elev:
-                mo = _add(mo, _add(_add(_cross(bx, _add(f1, f2)), _cross(s, fm)), nsum))
+            qf = _add(qf, _col(wk, _QF, i))
+            qm = _add(qm, _col(wk, _QM, i))
+            mo = _add(mo, _col(wk, _MO, i))
+            for j in range(6):
+                a[j, i] = wk[(_COL + j) * _LANES + i]
+            length[k, i], rate[k, i] = wk[_LEN * _LANES + i], wk[_RATE * _LANES + i]
+            prr[k, i], prr_dot[k, i] = wk[_PRR * _LANES + i], wk[_PRRD * _LANES + i]
+            angle[k, i] = wk[_ANG * _LANES + i]
+            motor_w[k, i] = wk[_MW * _LANES + i]
         for j in range(3):
             x[j], x[3 + j] = -qf[j], -qm[j]
         if not _solve_in_place(a, x):
@@ -379,7 +489,8 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
             if has_drive:
                 motor_t[k, i] = x[i]
                 # F = (2 pi / p)[N (T + s.n_R) + s.n_S], s.n = -J lamdot (absolute)
-                tau[k, i] = kk * (ratio * (x[i] + axial[i, 0]) + axial[i, 1])
+                tau[k, i] = kk * (ratio * (x[i] + wk[_AXR * _LANES + i])
+                                  + wk[_AXS * _LANES + i])
             else:
                 tau[k, i] = x[i]
         if elev:
@@ -388,7 +499,8 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
 
 
 _PLAIN = (_v, _m33, _add, _sub, _mul, _neg, _dot, _cross, _matvec, _tmatvec, _composite,
-          _trace, _base_matrix, _spin, _rigid_moment, _solve_in_place, _loop)
+          _trace, _atan2, _base_matrix, _spin, _rigid_moment, _solve_in_place, _col, _put, _work,
+          _legs, _loop)
 _COMPILED_LOOP = None
 
 
