@@ -428,6 +428,7 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
     :func:`loop_arrays`); ``status`` (3,) int: code, sample, leg of the first failure."""
     zero = (0.0, 0.0, 0.0)
     ce = se = 0.0
+    e_last = math.nan  # elevation of ce, se (kept while the elevation does not change)
     kk = 2.0 * math.pi / lead if has_drive else 0.0
     mass, com, inertia, dd = _composite(pl_mass, pl_com, pl_inertia, yk_mass, yk_inertia,
                                         platform_joints)
@@ -438,7 +439,9 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
         p, v, w, vd, wd = _v(P, k), _v(V, k), _v(W, k), _v(VD, k), _v(WD, k)
         Rk = _m33(R, k)
         if elev:
-            ce, se = math.cos(E[k]), math.sin(E[k])
+            if E[k] != e_last:
+                e_last = E[k]
+                ce, se = math.cos(e_last), math.sin(e_last)
             om = (ED[k], AD[k] * ce, -AD[k] * se)
             omd = (EDD[k], ADD[k] * ce - AD[k] * ED[k] * se,
                    -ADD[k] * se - AD[k] * ED[k] * ce)
@@ -570,10 +573,12 @@ def loop_arrays(params: PlatformParams, motion: Motion, variant: str = "exact", 
     def arr(x, shape):
         return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=f64), shape))
 
-    out = {k: np.zeros((n, 6)) for k in (
+    # every sample of these is written by the loop (or the call raises)
+    out = {k: np.empty((n, 6)) for k in (
         "actuator_force", "leg_length", "leg_rate", "passive_rotation_rate",
-        "passive_rotation_acc", "cross_axis_angle", "motor_torque", "motor_speed")}
-    out["drive_torque"] = np.zeros((n, 2))
+        "passive_rotation_acc", "cross_axis_angle", "motor_speed")}
+    out["motor_torque"] = (np.empty if dp is not None else np.zeros)((n, 6))
+    out["drive_torque"] = (np.empty if elev else np.zeros)((n, 2))
     status = np.zeros(3, dtype=np.int64)
     use = compiled_enabled() if compiled is None else bool(compiled)
     loop = _compiled_loop() if use else _loop
