@@ -270,14 +270,16 @@ _LEN, _RATE, _PRR, _PRRD, _MW, _AXR, _AXS, _D1, _D4, _ANG = range(27, 37)
 _ROWS = 37
 
 
-def _col(wk, row, i):
-    return (wk[row * _LANES + i], wk[(row + 1) * _LANES + i], wk[(row + 2) * _LANES + i])
+def _col(wk, at):
+    """The 3-vector of rows ``r, r + 1, r + 2`` of a lane, ``at = r * _LANES + lane`` (an
+    offset, not the row: a literal row argument would compile once per row)."""
+    return (wk[at], wk[at + _LANES], wk[at + 2 * _LANES])
 
 
-def _put(wk, row, i, a):
-    wk[row * _LANES + i] = a[0]
-    wk[(row + 1) * _LANES + i] = a[1]
-    wk[(row + 2) * _LANES + i] = a[2]
+def _put(wk, at, a):
+    wk[at] = a[0]
+    wk[at + _LANES] = a[1]
+    wk[at + 2 * _LANES] = a[2]
 
 
 def _work(base_joints, base_axes, platform_joints, platform_axes):
@@ -285,10 +287,10 @@ def _work(base_joints, base_axes, platform_joints, platform_axes):
     wk = np.zeros(_ROWS * _LANES)
     for i in range(_LANES):
         leg = i if i < 6 else 0
-        _put(wk, _B, i, _v(base_joints, leg))
-        _put(wk, _H1, i, _v(base_axes, leg))
-        _put(wk, _A, i, _v(platform_joints, leg))
-        _put(wk, _H4, i, _v(platform_axes, leg))
+        _put(wk, _B * _LANES + i, _v(base_joints, leg))
+        _put(wk, _H1 * _LANES + i, _v(base_axes, leg))
+        _put(wk, _A * _LANES + i, _v(platform_joints, leg))
+        _put(wk, _H4 * _LANES + i, _v(platform_axes, leg))
     return wk
 
 
@@ -302,7 +304,7 @@ def _legs(wk, p, v, w, vd, wd, Rk, om, omd, g, am, r_eb,
     zero = (0.0, 0.0, 0.0)
     cy_d, pi_d = cy_ia - cy_in, pi_ia - pi_in  # I = i_n 1 + (i_a - i_n) s s^T
     for i in range(_LANES):
-        b, r = _col(wk, _B, i), _matvec(Rk, _col(wk, _A, i))
+        b, r = _col(wk, _B * _LANES + i), _matvec(Rk, _col(wk, _A * _LANES + i))
         d = _sub(_add(p, r), b)
         ln = math.sqrt(_dot(d, d))
         il = 1.0 / ln
@@ -321,7 +323,7 @@ def _legs(wk, p, v, w, vd, wd, Rk, om, omd, g, am, r_eb,
         # the reciprocals are 0 (the caller raises before any result is used).
         kc_f = kp_f = kx = zero
         lc = lcd = lp = lpd = 0.0
-        h1 = _col(wk, _H1, i)
+        h1 = _col(wk, _H1 * _LANES + i)
         c1 = _dot(h1, s)
         d1 = 1.0 - c1 * c1
         if base_spin:
@@ -332,7 +334,7 @@ def _legs(wk, p, v, w, vd, wd, Rk, om, omd, g, am, r_eb,
             lcd = (c1d * h1wp + c1 * _dot(h1, wdp) + 2.0 * c1 * c1d * lc) * id1
             # k_c = c1/(1 - c1^2) J_w^T h1 = J_b^T (c1/(1 - c1^2) (h1 x s)/l)
             kc_f = _mul(c1 * id1 * il, _cross(h1, s))
-        h4 = _matvec(Rk, _col(wk, _H4, i))
+        h4 = _matvec(Rk, _col(wk, _H4 * _LANES + i))
         c4 = _dot(h4, s)
         d4 = 1.0 - c4 * c4
         if with_cyl:
@@ -401,11 +403,11 @@ def _legs(wk, p, v, w, vd, wd, Rk, om, omd, g, am, r_eb,
                  _mul(_dot(s, f2), s))
         ycol = _add(_add(y, _mul(kk * gam, s)),
                     _add(_mul(sn1 + snr + sns - gam, kc_f), _mul(sn2 + gam, kp_f)))
-        _put(wk, _COL, i, col_f)
-        _put(wk, _COL + 3, i, col_m)
-        _put(wk, _QF, i, ycol)
-        _put(wk, _QM, i, _add(_cross(r, ycol), _mul(sn2 + gam, kx)))
-        _put(wk, _MO, i, _add(_add(_cross(bx, _add(f1, f2)), _cross(s, fm)), nsum))
+        _put(wk, _COL * _LANES + i, col_f)
+        _put(wk, (_COL + 3) * _LANES + i, col_m)
+        _put(wk, _QF * _LANES + i, ycol)
+        _put(wk, _QM * _LANES + i, _add(_cross(r, ycol), _mul(sn2 + gam, kx)))
+        _put(wk, _MO * _LANES + i, _add(_add(_cross(bx, _add(f1, f2)), _cross(s, fm)), nsum))
         wk[_LEN * _LANES + i], wk[_RATE * _LANES + i] = ln, ld
         wk[_PRR * _LANES + i], wk[_PRRD * _LANES + i] = lp - lc, lpd - lcd
         wk[_MW * _LANES + i] = ratio * ths_d
@@ -474,9 +476,9 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
         qm = _add(_cross(c, f), n)
         mo = _add(_cross(X, f), n)  # moment of all bodies about the world origin
         for i in range(6):
-            qf = _add(qf, _col(wk, _QF, i))
-            qm = _add(qm, _col(wk, _QM, i))
-            mo = _add(mo, _col(wk, _MO, i))
+            qf = _add(qf, _col(wk, _QF * _LANES + i))
+            qm = _add(qm, _col(wk, _QM * _LANES + i))
+            mo = _add(mo, _col(wk, _MO * _LANES + i))
             for j in range(6):
                 a[j, i] = wk[(_COL + j) * _LANES + i]
             length[k, i], rate[k, i] = wk[_LEN * _LANES + i], wk[_RATE * _LANES + i]
