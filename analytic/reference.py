@@ -1,9 +1,10 @@
 """Per-sample implementation of the virtual-work model; compiled by numba when installed.
 
 The same physics as :mod:`analytic.dynamics`, written from physics-notes sections 2-5 one
-sample and one leg at a time, with 3-vectors as plain tuples. Each body's velocity
-Jacobian with respect to the platform twist ``xdot = [v; w]`` is applied through its
-transpose as written in the notes (``J_b^T y = [y; r x y]`` for a force at ``r``):
+sample at a time and, within it, as the formulas of one leg (3-vectors as plain tuples).
+Each body's velocity Jacobian with respect to the platform twist ``xdot = [v; w]`` is
+applied through its transpose as written in the notes (``J_b^T y = [y; r x y]`` for a
+force at ``r``):
 
     J_c1 = (e1/l) P J_b,   J_c2 = ((l-e2)/l) P J_b + s s^T J_b,   P = 1 - s s^T,
     J_w = [s]x J_b / l  (so J_w^T n = J_b^T ((n x s)/l)),
@@ -37,12 +38,12 @@ in leg order, and the solve. ``exact`` with a drive table: about 6.5e3 floating-
 operations per sample, 5.8e3 of them in the leg loop (8 lanes).
 
 Compiled path: with numba installed (``pip install -e ".[fast]"``) the loop is compiled
-once (``numba.njit(cache=True)``: the first call in a fresh environment compiles for a few
-seconds and writes the machine code to ``__pycache__``; later processes load it) and
+once (``numba.njit(cache=True)``: the first call in a fresh environment compiles for 5-10 s
+and writes the machine code to ``__pycache__``; later processes load it in about 1 s) and
 :func:`analytic.inverse_dynamics` uses it for forces-only calls (``reactions=False,
 extras=False, condition_norm=None``). Setting the environment variable
 ``NSRT_SIM_NO_NUMBA=1`` (read at each call) switches it off: the same functions then run as
-plain Python (a few thousand samples/s).
+plain Python (1e3 to 2e3 samples/s).
 """
 
 from __future__ import annotations
