@@ -125,7 +125,6 @@ from .index import ModelIndex, model_index
 from .inverse import inverse
 from .names import DEFAULT_VARIANT, VARIANTS
 from .record import Recorder
-from .record_drive import DriveRecorder
 from .rollout import check_closure_rows_only, rollout
 from .settle import StartState, deflection_timestep, settled_start
 
@@ -269,9 +268,7 @@ def simulate(
                                           prep.start)
     timestep = m.opt.timestep
     nstep = int(first[-1])
-    # Drive train: the per-sample recorder (the batched one covers the prismatic legs).
-    rec = (DriveRecorder(m, ix, ix.closure_rows(m, d), n) if ix.drive
-           else Recorder(m, ix, n))
+    rec = Recorder(m, ix, n)
     d.ctrl[:] = ctrl_sample[0]
     mujoco.mj_forward(m, d)
     t_rollout_call = clock()

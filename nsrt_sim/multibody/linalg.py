@@ -1,4 +1,5 @@
-"""Batched small linear algebra of the exact inverse (numpy, unrolled for speed).
+"""Batched small linear algebra of the MuJoCo engine (exact inverse, recorder; numpy,
+unrolled for speed).
 
 Vectors are (..., 3) arrays and matrices (..., 3, 3) or (..., 6, 6), batched over the
 leading axes; the unrolled forms are measured faster than numpy's generic reductions and
@@ -86,19 +87,12 @@ def _inv3_lists(a: list) -> list:
     return [[cij * rdet for cij in row] for row in c]
 
 
-def inv_leg(C: np.ndarray) -> np.ndarray:
-    """Inverse of the (..., 6, 6) U-C-U leg blocks by 3x3 blocks (exact block formula).
-
-    Rows are (angular; linear about x_i), columns (base_u_a, base_u_b, slide | spin, top_u_a,
-    top_u_b): C = [[P, Q], [R, S]] with Q (angular part of the hinges through x_i) and the
-    Schur complement T = R - S Q^-1 P invertible away from singularities (S ~ 0 here).
-    The 3x3 algebra runs on contiguous per-entry arrays (``A[r, c]``, shape (...)): about
-    half the time of batched (..., 3, 3) matmuls.
-    """
-    A = np.moveaxis(C, (-2, -1), (0, 1)).copy()  # (6, 6, ...)
+def _inv_leg_blocks(A: np.ndarray | list) -> tuple[list, list, list, list]:
+    """The 3x3 blocks (nested lists of arrays) of the inverse of per-entry leg blocks A[r][c]
+    (see :func:`inv_leg`): (top-left, top-right, bottom-left, bottom-right)."""
 
     def blk(r: int, c: int) -> list:
-        return [[A[r + i, c + j] for j in range(3)] for i in range(3)]
+        return [[A[r + i][c + j] for j in range(3)] for i in range(3)]
 
     P, Q, R, S = blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3)
     Qi = _inv3_lists(Q)
@@ -109,14 +103,45 @@ def inv_leg(C: np.ndarray) -> np.ndarray:
     TiSQi = _mm3(Ti, SQi)
     QiPTi = _mm3(QiP, Ti)
     X = _mm3(QiPTi, SQi)
+    return ([[-TiSQi[i][j] for j in range(3)] for i in range(3)], Ti,
+            [[Qi[i][j] + X[i][j] for j in range(3)] for i in range(3)],
+            [[-QiPTi[i][j] for j in range(3)] for i in range(3)])
+
+
+def inv_leg(C: np.ndarray) -> np.ndarray:
+    """Inverse of the (..., 6, 6) U-C-U leg blocks by 3x3 blocks (exact block formula).
+
+    Rows are (angular; linear about x_i), columns (base_u_a, base_u_b, slide | spin, top_u_a,
+    top_u_b): C = [[P, Q], [R, S]] with Q (angular part of the hinges through x_i) and the
+    Schur complement T = R - S Q^-1 P invertible away from singularities (S ~ 0 here).
+    The 3x3 algebra runs on contiguous per-entry arrays (``A[r, c]``, shape (...)): about
+    half the time of batched (..., 3, 3) matmuls.
+    """
+    A = np.moveaxis(C, (-2, -1), (0, 1)).copy()  # (6, 6, ...)
     out = np.empty(C.shape)
-    for i in range(3):
-        for j in range(3):
-            out[..., i, j] = -TiSQi[i][j]
-            out[..., i, 3 + j] = Ti[i][j]
-            out[..., 3 + i, j] = Qi[i][j] + X[i][j]
-            out[..., 3 + i, 3 + j] = -QiPTi[i][j]
+    for bi, b in enumerate(_inv_leg_blocks(A)):
+        r0, c0 = 3 * (bi // 2), 3 * (bi % 2)
+        for i in range(3):
+            for j in range(3):
+                out[..., r0 + i, c0 + j] = b[i][j]
     return out
+
+
+def inv_leg_entries(A: np.ndarray) -> np.ndarray:
+    """:func:`inv_leg` in the per-entry layout: (6, 6, ...) -> (6, 6, ...) (contiguous
+    (...) arrays per entry in and out, no transposition)."""
+    out = np.empty(A.shape)
+    for bi, b in enumerate(_inv_leg_blocks(A)):
+        r0, c0 = 3 * (bi // 2), 3 * (bi % 2)
+        for i in range(3):
+            for j in range(3):
+                out[r0 + i, c0 + j] = b[i][j]
+    return out
+
+
+def inv3_entries(A: np.ndarray) -> np.ndarray:
+    """Inverses of 3x3 matrices in the per-entry layout: (3, 3, ...) -> (3, 3, ...)."""
+    return np.array(_inv3_lists([[A[i, j] for j in range(3)] for i in range(3)]))
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -141,3 +166,84 @@ def cross_motion_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      (w1 * y2 - w2 * y1 + v1 * x2 - v2 * x1).sum(0),
                      (w2 * y0 - w0 * y2 + v2 * x0 - v0 * x2).sum(0),
                      (w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0).sum(0)], -1)
+
+
+def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Batched matrix-vector products (..., r, c) @ (..., c) -> (..., r), broadcasting."""
+    return (A @ x[..., None])[..., 0]
+
+
+def rmul(X: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """``X @ A`` for (..., n) X and one constant (n, m) A, as a single matrix product.
+
+    Reshaped to (prod(...), n) @ (n, m): one BLAS call instead of numpy's loop of small
+    products over the leading axes.
+    """
+    return (X.reshape(-1, X.shape[-1]) @ A).reshape(X.shape[:-1] + (A.shape[1],))
+
+
+def cross_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of vectors with their components first: (3, ...) x (3, ...), broadcasting
+    over the trailing axes (contiguous component arrays: no strided access)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+def mul_inert_c(i: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """MuJoCo's ``mju_mulInertVec`` with the components first: (10, ...) com-based inertias
+    times (6, ...) motion vectors [ang; lin] -> (6, ...) force vectors [torque; force].
+
+    Inertia layout of ``cinert``: (I_xx, I_yy, I_zz, I_xy, I_xz, I_yz, m c_x, m c_y, m c_z,
+    m) about the subtree com (c: the body's com offset from it).
+    """
+    return np.array([i[0] * v[0] + i[3] * v[1] + i[4] * v[2] - i[8] * v[4] + i[7] * v[5],
+                     i[3] * v[0] + i[1] * v[1] + i[5] * v[2] + i[8] * v[3] - i[6] * v[5],
+                     i[4] * v[0] + i[5] * v[1] + i[2] * v[2] - i[7] * v[3] + i[6] * v[4],
+                     i[8] * v[1] - i[7] * v[2] + i[9] * v[3],
+                     i[6] * v[2] - i[8] * v[0] + i[9] * v[4],
+                     i[7] * v[0] - i[6] * v[1] + i[9] * v[5]])
+
+
+def quat_mul_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products of quaternions (w, x, y, z) with the components first: (4, ...) x
+    (4, ...), broadcasting over the trailing axes (as mju_mulQuat)."""
+    return np.array([a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+                     a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+                     a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+                     a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]])
+
+
+def cross_force_c(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """MuJoCo's ``mju_crossForce`` with the components first: motion (6, ...) x* force
+    (6, ...) -> [w x t + u x f; w x f] for v = [w; u], f = [t; f]."""
+    w, u, t, fl = v[:3], v[3:], f[:3], f[3:]
+    return np.concatenate([cross_c(w, t) + cross_c(u, fl), cross_c(w, fl)])
+
+
+def closure_residual(xpos: np.ndarray, xmat: np.ndarray, xquat: np.ndarray, b1: np.ndarray,
+                     b2: np.ndarray, eq_data: np.ndarray, weld: bool
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MuJoCo's position residuals of connect or weld equalities from body frames.
+
+    As ``mj_makeConstraint`` (the same operations in the same order: bit-identical to
+    ``efc_pos`` here): connect anchors ``eq_data[0:3]`` on body 1 and ``[3:6]`` on body 2,
+    weld anchors ``eq_data[3:6]`` on body 1 and ``[0:3]`` on body 2;
+    ``p = x1 + R1 a1 - (x2 + R2 a2)``.
+
+    Parameters
+    ----------
+    xpos (n, nbody, 3), xmat (n, nbody, 9), xquat (n, nbody, 4) : body frames
+    b1, b2 : (e,) body ids of the equalities; eq_data : (e, 11) their data
+    weld : True for welds, False for connects
+
+    Returns
+    -------
+    residual p1 - p2 (n, e, 3) m, and the world anchor points p1, p2 (n, e, 3) m
+    """
+    n = xpos.shape[0]
+    a1, a2 = (eq_data[:, 3:6], eq_data[:, 0:3]) if weld else (eq_data[:, 0:3], eq_data[:, 3:6])
+    R1 = xmat[:, b1].reshape(n, -1, 3, 3)
+    R2 = xmat[:, b2].reshape(n, -1, 3, 3)
+    p1 = xpos[:, b1] + dot(R1, a1[:, None, :])
+    p2 = xpos[:, b2] + dot(R2, a2[:, None, :])
+    return p1 - p2, p1, p2

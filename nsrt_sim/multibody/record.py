@@ -9,28 +9,51 @@ state under its actuator forces, not MuJoCo's soft ``efc_force``: that one lacks
 ``Jdot qvel`` term and gets it, during stepping, from its Baumgarte spring
 ``-b J qvel - k r``, whose value at one state is not the constraint acceleration the steps
 realised (measured on the Tsai set: 0.6 % of peak off at every sample, for any timestep).
+One recorder serves every model: prismatic legs and the screw drive train (the gear and nut
+equalities after the six closures, docs/drivetrain-notes.md section 7).
 
-Method (per chunk of samples; MuJoCo in two lean passes per sample, the rest batched)
---------------------------------------------------------------------------------------
-1. MuJoCo per sample: ``mj_fwdPosition``, ``mj_fwdVelocity``, ``mj_fwdActuation``,
-   ``mj_fwdAcceleration`` (no constraint solve): closure rows ``J`` and residuals, the mass
-   matrix ``M``, ``qfrc_smooth`` (actuators, gravity, bias), ``cvel``, ``cdof_dot``.
-2. ``Jdot qvel`` of the closure rows, exactly: the bodies' spatial accelerations at
-   ``qacc = 0`` are ``sum cdof_dot qvel`` over their ancestor dofs (MuJoCo's recursion of
-   ``mj_rnePostConstraint``), from which the classical accelerations of the anchor points
-   and, for a weld, the second derivative of its rotation residual
-   ``ts Im(q2* q1 q_rel)``: ``ts Im(q2* [-|w|^2/4, (alpha + w1 x w2)/2] q1 q_rel)`` with
-   ``w = w1 - w2``, ``alpha = alpha1 - alpha2`` (world angular velocities and
-   accelerations of the two bodies).
-3. Rigid closures, ``M qacc = qfrc_smooth + J^T f``, ``J qacc = -Jdot qvel``: each closure's
-   block ``B_i`` (its rows, leg i's dofs) is square, so ``qacc_leg = T qacc_ind + g`` with
-   the independent dofs (mount, platform); projecting on ``T`` gives the small system
-   ``T^T M T qacc_ind = T^T (qfrc_smooth - M g)``, and each leg's rows give
-   ``f_i = B_i^-T (M qacc - qfrc_smooth)_leg i``. The same equations as
-   ``(J M^-1 J^T) f = -Jdot qvel - J qacc_smooth`` (the direct form, kept in the tests as
-   the reference), solved by blocks.
-4. MuJoCo per sample: kinematics, com, velocities and ``mj_rnePostConstraint`` with those
-   ``qacc`` and ``f``: the body interaction wrenches ``cfrc_int`` (closure forces included).
+Method (per chunk of :data:`CHUNK` samples: MuJoCo once per sample in C, the rest batched)
+------------------------------------------------------------------------------------------
+1. MuJoCo: one :meth:`mujoco.batch.Batch.forward` call per chunk (no Python per sample)
+   on a copy of the model with ``mjDSBL_CONSTRAINT`` (no ``mj_makeConstraint``, collision
+   or constraint solve): body frames, ``cdof``, ``cdof_dot``, ``cvel``, ``cinert``, the
+   mass matrix ``M`` (CSR), ``qfrc_smooth`` (actuators, gravity, bias) and the actuator
+   forces.
+2. Closure rows from ``cdof``: residuals by MuJoCo's connect/weld formulas (bit-identical to
+   ``efc_pos``) and, per closure, the twist rows ``(twist of body 1 at its anchor p1) -
+   (twist of body 2 at p2)`` (angular; linear), which MuJoCo's rows are up to an
+   invertible map ``W`` (identity on the position rows, ``E w = ts/2 Im(q2* [0, w] q1
+   q_rel)`` on a weld's rotation rows; checked against ``efc_J`` at construction). The
+   accelerations do not depend on ``W``; the twist-row multipliers are the closure wrench
+   (torque, force) at p1 that ``mj_rnePostConstraint`` applies (MuJoCo's rows: ``W^-T``).
+3. ``Jdot qvel`` of MuJoCo's rows, exactly: the bodies' spatial accelerations at
+   ``qacc = 0`` are ``sum cdof_dot qvel`` over their ancestor dofs (the recursion of
+   ``mj_rnePostConstraint``), from which the classical accelerations of the anchors and,
+   for a weld, the second derivative of its rotation residual ``ts Im(q2* q1 q_rel)``,
+   ``ts Im(q2* [-|w|^2/4, (alpha + w1 x w2)/2] q1 q_rel)`` with ``w = w1 - w2``,
+   ``alpha = alpha1 - alpha2``; in twist rows (``W^-1``, with the residual quaternion
+   ``e = q2* q1 q_rel``): ``alpha + w1 x w2 - |w|^2 / (2 e_0) R2 e_vec``. The gear and nut
+   rows are linear with constant coefficients (checked): their ``Jdot qvel`` is 0.
+4. Rigid closures, ``M qacc = qfrc_smooth + J^T f``, ``J qacc = -Jdot qvel``. Drive train:
+   the gear and nut rows fix the rotor and screw accelerations as a constant map of the leg
+   joints' (``q_aug = Q q_leg``), so each leg is reduced to its joint chain with ``Q^T M Q``
+   and ``Q^T qfrc_smooth`` (one product with constant coefficients on the gathered entries
+   of ``M``). Each closure's twist block ``C_i`` (its rows, leg i's joints) is square
+   (inverted by 3x3 blocks), so ``qacc_leg = T qacc_ind + g`` with the independent dofs
+   (mount, platform); projecting on ``T`` gives the small system
+   ``(M_ii + sum_i M_il T + T^T M_li + T^T M_ll T) qacc_ind = ...``, each leg's rows give
+   ``f_i = C_i^-T (M qacc - qfrc_smooth)_leg i``, the rotor and screw rows the gear and nut
+   multipliers. The same equations as ``(J M^-1 J^T) f = -Jdot qvel - J qacc_smooth`` (the
+   direct form, tests/reference_recorder.py), solved by blocks.
+5. Body interaction wrenches ``cfrc_int`` of the cylinders and the yokes, batched: the
+   Newton-Euler sums of ``mj_rnePostConstraint`` over each leg's subtree,
+   ``sum (cinert cacc + cvel x* cinert cvel) - cfrc_ext``, with ``cacc`` from ``qacc`` and
+   gravity and ``cfrc_ext`` the closure wrench on body 1 (checked against
+   ``mj_rnePostConstraint`` at construction).
+
+Layout: per-leg quantities are batched as (6 legs, K samples, ...) for the small matrix
+products and, for the elementwise work, with the components first and the samples last,
+(components, 6 legs, [bodies,] K), so that every operation reads contiguous arrays.
 """
 
 from __future__ import annotations
@@ -39,13 +62,38 @@ import copy
 
 import mujoco
 import numpy as np
+from mujoco import batch as mjbatch
 
 from .index import ModelIndex
-from .linalg import blas_one_thread, cross, inv3, inv_leg, quat_mul
+from .linalg import (
+    blas_one_thread,
+    closure_residual,
+    cross_c,
+    cross_force_c,
+    inv3_entries,
+    inv_leg_entries,
+    mul_inert_c,
+    quat_mul_c,
+    rmul,
+)
 
-#: Samples per batched block: keeps the (K, 6, 6, 8) temporaries in cache.
+#: Samples per batched block (one ``Batch.forward`` call).
 CHUNK = 256
-_PERM_WELD = np.array([3, 4, 5, 0, 1, 2])  # weld rows (pos; rot) -> (rot; pos) for inv_leg
+#: Relative agreement of the batched closure rows and wrenches with MuJoCo's own values,
+#: checked at construction.
+CHECK_RTOL = 1e-10
+_ACC = int(mujoco.mjtStage.mjSTAGE_ACC)
+_FIELDS = ("xpos", "xmat", "xquat", "cdof", "cdof_dot", "cvel", "cinert", "M", "qfrc_smooth",
+           "actuator_force", "subtree_com")
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def _csr_position(m: mujoco.MjModel, i: int, j: int) -> int:
+    """Position of the dense entry (i, j) in MuJoCo's CSR mass matrix ``M``, or -1."""
+    i, j = max(i, j), min(i, j)
+    adr, nnz = m.M_rowadr[i], m.M_rownnz[i]
+    hit = np.flatnonzero(m.M_colind[adr:adr + nnz] == j)
+    return int(adr + hit[0]) if hit.size else -1
 
 
 class Recorder:
@@ -53,8 +101,8 @@ class Recorder:
 
     Parameters
     ----------
-    m : the forward model (copied; the copy evaluates with "implicitfast" and a dense
-        constraint Jacobian)
+    m : the forward model (copied; the copies evaluate with "implicitfast", the batched one
+        with constraints disabled)
     ix : its :class:`~.index.ModelIndex`
     n : number of samples
 
@@ -62,15 +110,23 @@ class Recorder:
     ----------
     out : dict of (n, ...) arrays: actuator (N or N m), leg_length (m), leg_rate (m/s),
         position (m) and rotation of the platform in the base frame, top_f, top_m, base_f,
-        base_m (N, N m, base axes), residual (m), spin (rad/s), mount (rad)
+        base_m (N, N m, base axes), residual (m), spin (rad/s), phi (rad), mount (rad);
+        with a drive train also nut (N: the nut row's multiplier, the axial force of the
+        nut on the piston) and motor_speed (rad/s)
     """
 
     def __init__(self, m: mujoco.MjModel, ix: ModelIndex, n: int):
-        m = copy.deepcopy(m)
-        m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-        m.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE  # efc_J as an (nefc, nv) block
-        self.m, self.d, self.ix = m, mujoco.MjData(m), ix
-        self._layout()
+        mc = copy.deepcopy(m)
+        mc.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        mc.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE  # efc_J as an (nefc, nv) block
+        mf = copy.deepcopy(mc)
+        mf.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        self.m, self.ix = mf, ix
+        self._layout(mc)
+        self.batch = mjbatch.Batch(mf, nsim=max(1, min(CHUNK, n)), nthread=1)
+        self._state = tuple(self.batch.bind(f) for f in ("qpos", "qvel", "ctrl"))
+        self._out = {f: self.batch.bind(f) for f in _FIELDS}
+        self._check(mc)
         z3 = np.zeros((n, 6, 3))
         self.out = {
             "actuator": np.zeros((n, m.nactuator)), "leg_length": np.zeros((n, 6)),
@@ -79,199 +135,298 @@ class Recorder:
             "base_f": z3.copy(), "base_m": z3.copy(), "residual": np.zeros(n),
             "spin": np.zeros((n, 6)), "mount": np.zeros((n, 2)), "phi": np.zeros((n, 6)),
         }
+        if ix.drive:
+            self.out["nut"] = np.zeros((n, 6))
+            self.out["motor_speed"] = np.zeros((n, 6))
 
-    def _layout(self) -> None:
-        """Row and dof layout; checks the structure that the block solve relies on."""
-        m, d, ix = self.m, self.d, self.ix
-        mujoco.mj_fwdPosition(m, d)
-        nr = ix.neq_rows
-        eq_ids = [m.equality(f"closure{i + 1}").id for i in range(6)]
-        want = np.repeat(eq_ids, nr)
-        if (d.nefc != 6 * nr or np.any(d.efc_type[:d.nefc] != mujoco.mjtConstraint.mjCNSTR_EQUALITY)
-                or np.any(d.efc_id[:d.nefc] != want)):
-            raise RuntimeError("recorder: expected only the six closures' rows, in order")
+    # ------------------------------------------------------------------ layout
+
+    def _layout(self, mc: mujoco.MjModel) -> None:
+        """Row, dof and body layout; checks the structure that the block solve relies on."""
+        ix, m = self.ix, self.m
+        dc = mujoco.MjData(mc)
+        mujoco.mj_fwdPosition(mc, dc)
+        nr, k = ix.neq_rows, ix.k
+        nclose = 6 * nr
+        eq_ids = [mc.equality(f"closure{i + 1}").id for i in range(6)]
+        eqrow = dc.efc_type[:dc.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        if (dc.nefc != nclose + (12 if ix.drive else 0) or not np.all(eqrow)
+                or np.any(dc.efc_id[:nclose] != np.repeat(eq_ids, nr))):
+            raise RuntimeError("recorder: expected the six closures' rows, in order, then "
+                               "(drive train) the gear and nut rows, and nothing else")
+        self.nm = ix.mount_dofs.size
         self.ind = np.concatenate([ix.mount_dofs, ix.plat_dofs]).astype(int)
-        # Ancestor dofs of each body (the body's own included): cacc0 = A @ (cdof_dot qvel).
-        anc = np.zeros((m.nbody, m.nv))
-        for b in range(1, m.nbody):
+        nv, nb = m.nv, m.nbody
+        anc = np.zeros((nb, nv), dtype=bool)  # ancestor dofs of each body (its own included)
+        for b in range(1, nb):
             a = b
             while a > 0:
-                adr, num = m.body_dofadr[a], m.body_dofnum[a]
-                anc[b, adr:adr + num] = 1.0
+                anc[b, m.body_dofadr[a]:m.body_dofadr[a] + m.body_dofnum[a]] = True
                 a = m.body_parentid[a]
-        self.anc = anc
-        # Block structure: leg i's dofs see only the mount dofs and themselves (M_{Li,Lj} = 0,
-        # M_{Li,platform} = 0), and closure i's rows only leg i's and the independent dofs.
         legs = ix.leg_dofs
+        aug = legs if not ix.drive else np.concatenate(
+            [legs, ix.rotor_dofs[:, None], ix.screw_dofs[:, None]], 1)
+        self.aug = aug  # (6, ka): leg i's joints [, rotor, screw]
+        b1, b2 = mc.eq_obj1id[eq_ids], mc.eq_obj2id[eq_ids]
+        if np.any(b2 != ix.platform) or np.any(m.body_rootid[1:] != ix.root):
+            raise RuntimeError("recorder: expected closures to the platform, in one tree")
+        mount = np.zeros(nv, dtype=bool)
+        mount[ix.mount_dofs] = True
+        plat = mount.copy()
+        plat[ix.plat_dofs] = True
+        if np.any(anc[ix.platform] != plat):
+            raise RuntimeError("recorder: the platform's dofs are not its slides and ball")
+        # Leg i's subtree (the cylinder's): its bodies see the mount dofs and leg i's only,
+        # with the same structure on every leg (A: ancestors among the leg's dofs).
+        subs, A = [], []
         for i in range(6):
-            others = np.setdiff1d(np.arange(m.nv), np.concatenate([legs[i], ix.mount_dofs]))
-            if np.any(anc[m.dof_bodyid[legs[i]]][:, others]):
+            sub = [b for b in range(nb) if anc[b, legs[i, 0]]]
+            allowed = mount.copy()
+            allowed[aug[i]] = True
+            if np.any(anc[sub] & ~allowed) or not np.all(anc[sub][:, ix.mount_dofs]):
                 raise RuntimeError("recorder: a leg's dofs are not a chain under the mount")
-        self.b1, self.b2 = m.eq_obj1id[eq_ids], m.eq_obj2id[eq_ids]
-        D = m.eq_data[eq_ids]
+            subs.append(sub)
+            A.append(anc[np.ix_(sub, aug[i])])
+        if any(not np.array_equal(a, A[0]) for a in A):
+            raise RuntimeError("recorder: the legs differ in structure")
+        self.sub = np.array(subs)  # (6, nbl) body ids
+        self.A = A[0].astype(float)  # (nbl, ka)
+        pos = [list(s).index(b) for s, b in zip(subs, b1, strict=True)]
+        if len(set(pos)) != 1 or not np.all(A[0][pos[0]][:k]):
+            raise RuntimeError("recorder: a closure's body 1 is not at the end of its leg")
+        self.i_b1 = pos[0]  # body 1 (yoke; ups: piston) within the leg's subtree
+        self.i_yoke = list(subs[0]).index(ix.yokes[0]) if ix.weld else -1
+        self.b1 = b1
+        D = mc.eq_data[eq_ids]
         self.eq_data = D
-        if ix.weld:
-            self.a1, self.a2 = D[:, 3:6], D[:, 0:3]
-        else:
-            self.a1, self.a2 = D[:, 0:3], D[:, 3:6]
+        self.gravity = np.zeros(6)
+        if not m.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_GRAVITY):
+            self.gravity[3:] = -m.opt.gravity  # MuJoCo's world acceleration
+        self.Q, self.nh = None, 0
+        if ix.drive:
+            self.Q, self.nh = self._drive_layout(mc, dc), 2
+        self._mass_layout()
+
+    def _drive_layout(self, mc: mujoco.MjModel, dc: mujoco.MjData) -> np.ndarray:
+        """Gear and nut rows: constant, on leg i's joints and hinges only. Returns Q."""
+        ix, k = self.ix, self.ix.k
+        gear, nut = ix.drive_rows(mc, dc)
+        nc = 6 * ix.neq_rows
+        if gear.min() < nc or nut.min() < nc:
+            raise RuntimeError("recorder: expected the drive-train rows after the closures")
+        rows = np.stack([gear, nut], 1)  # (6, 2)
+        self.drive_rows = rows
+        J0 = dc.efc_J[:dc.nefc * mc.nv].reshape(dc.nefc, mc.nv)[rows].copy()
+        dc.qpos[:] = mc.qpos0 + 0.01 * np.arange(1, mc.nq + 1) / mc.nq  # another state
+        mujoco.mj_fwdPosition(mc, dc)
+        J1 = dc.efc_J[:dc.nefc * mc.nv].reshape(dc.nefc, mc.nv)[rows]
+        G = np.take_along_axis(J0, self.aug[:, None, :], axis=2)  # (6, 2, ka)
+        rest = J0.copy()
+        np.put_along_axis(rest, self.aug[:, None, :], 0.0, axis=2)
+        if not np.array_equal(J0, J1) or np.any(rest):
+            raise RuntimeError("recorder: the gear and nut rows are not constant rows on "
+                               "their leg's joints and hinges")
+        H = -np.linalg.solve(G[:, :, k:], G[:, :, :k])  # hinge accelerations = H leg's
+        if np.abs(H - H[0]).max() > 1e-15 * np.abs(H).max():
+            raise RuntimeError("recorder: the legs' drive trains differ")
+        self.Gd_inv = np.linalg.inv(G[0, :, k:])  # (2, 2): rows gear, nut; cols rotor, screw
+        return np.concatenate([np.eye(k), H[0]])  # (ka, k): q_aug = Q q_leg
+
+    def _mass_layout(self) -> None:
+        """Gathers of the mass matrix from MuJoCo's CSR ``M``: per leg the rows of its
+        (augmented) dofs and of the mount, over its dofs, (6, ka + nm, ka), and the
+        independent block (nI, nI); index 0 and mask 0 where M is structurally zero."""
+        m, aug, ix = self.m, self.aug, self.ix
+        rows = np.concatenate([aug, np.broadcast_to(ix.mount_dofs, (6, self.nm))], 1)
+        leg = np.array([[[_csr_position(m, a, b) for b in aug[i]] for a in rows[i]]
+                        for i in range(6)])
+        ii = np.array([[_csr_position(m, a, b) for b in self.ind] for a in self.ind])
+        self.m_leg, self.m_leg_mask = np.maximum(leg, 0), (leg >= 0).astype(float)
+        self.m_ind, self.m_ind_mask = np.maximum(ii, 0), (ii >= 0).astype(float)
 
     # ------------------------------------------------------------------ passes
 
     def record(self, j0: int, state: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray) -> None:
         """Fill samples ``j0 .. j0 + K - 1`` from (K, FULLPHYSICS) states, their synchronised
         velocities (K, nv) and controls (K, nu)."""
-        for k in range(0, state.shape[0], CHUNK):
-            self._record(j0 + k, state[k:k + CHUNK], qvel[k:k + CHUNK], ctrl[k:k + CHUNK])
-
-    def _record(self, j0: int, state: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray) -> None:
-        m, d, ix = self.m, self.d, self.ix
-        K, nv, nq, nb = state.shape[0], m.nv, m.nq, m.nbody
-        nc = d.nefc
-        qpos = state[:, 1:1 + nq]
-        J = np.empty((K, nc, nv))
-        res = np.empty((K, nc))
-        M = np.empty((K, nv, nv))
-        fs = np.empty((K, nv))
-        cdd = np.empty((K, nv, 6))
-        cvel = np.empty((K, nb, 6))
-        xpos = np.empty((K, nb, 3))
-        xmat = np.empty((K, nb, 9))
-        xquat = np.empty((K, nb, 4))
-        com = np.empty((K, 3))
-        act = np.empty((K, m.nactuator))
-        # Views bound once (attribute access costs more than the copies).
-        q_v, v_v, c_v = d.qpos, d.qvel, d.ctrl
-        J_v, r_v = d.efc_J[:nc * nv].reshape(nc, nv), d.efc_pos[:nc]
-        fs_v, cdd_v, cvel_v, xpos_v, xmat_v, xq_v = (d.qfrc_smooth, d.cdof_dot, d.cvel, d.xpos,
-                                                    d.xmat, d.xquat)
-        com_v, act_v = d.subtree_com[ix.root], d.actuator_force
-        fpos, fvel, fact, facc, fullM = (mujoco.mj_fwdPosition, mujoco.mj_fwdVelocity,
-                                         mujoco.mj_fwdActuation, mujoco.mj_fwdAcceleration,
-                                         mujoco.mj_fullM)
-        for k in range(K):
-            q_v[:] = qpos[k]
-            v_v[:] = qvel[k]
-            c_v[:] = ctrl[k]
-            fpos(m, d)
-            fvel(m, d)
-            fact(m, d)
-            facc(m, d)
-            J[k] = J_v
-            res[k] = r_v
-            fullM(m, d, M[k])
-            fs[k] = fs_v
-            cdd[k] = cdd_v
-            cvel[k] = cvel_v
-            xpos[k] = xpos_v
-            xmat[k] = xmat_v
-            xquat[k] = xq_v
-            com[k] = com_v
-            act[k] = act_v
+        nq, nsim = self.m.nq, self.batch.nsim
         with blas_one_thread():
-            jdot = self._jdot_qvel(qvel, cdd, cvel, xpos, xmat, xquat, com)
-            qacc, f = self._rigid(J, M, fs, jdot)
-        # Second pass: body interaction wrenches with the rigid closure forces.
-        cfrc = np.empty((K, nb, 6))
-        a_v, f_v, cf_v = d.qacc, d.efc_force[:nc], d.cfrc_int
-        kin, cpos, cv, post = (mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_comVel,
-                               mujoco.mj_rnePostConstraint)
-        for k in range(K):
-            q_v[:] = qpos[k]
-            v_v[:] = qvel[k]
-            a_v[:] = qacc[k]
-            f_v[:] = f[k]
-            kin(m, d)
-            cpos(m, d)
-            cv(m, d)
-            post(m, d)
-            cfrc[k] = cf_v
-        self._outputs(slice(j0, j0 + K), qpos, qvel, act, res, f, cfrc, xpos, xmat, com)
+            for k in range(0, state.shape[0], nsim):
+                s = slice(k, k + nsim)
+                fr = self._evaluate(state[s, 1:1 + nq], qvel[s], ctrl[s])
+                g = self._frames(fr)
+                qacc, ft, fd = self._solve(fr, g)
+                self._outputs(slice(j0 + k, j0 + k + fr["K"]), fr, g, qacc, ft, fd)
+
+    def _evaluate(self, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray
+                  ) -> dict[str, np.ndarray]:
+        """MuJoCo's forward stages (constraints disabled) at K <= nsim states, in C; the
+        fields as (K, ...) views and, transposed, with the components first (``*T``)."""
+        K = qpos.shape[0]
+        qp, qv, ct = self._state
+        qp[:K], qv[:K], ct[:K] = qpos, qvel, ctrl
+        self.batch.forward(None if K == self.batch.nsim else np.arange(K), stage=_ACC)
+        fr = {f: a[:K] for f, a in self._out.items()}
+        for f in ("xpos", "xmat", "xquat", "cdof", "cdof_dot", "cvel", "cinert"):
+            fr[f + "T"] = fr[f].transpose(2, 1, 0)  # (components, n, K)
+        fr["com"] = fr["subtree_com"][:, self.ix.root]
+        fr["qpos"], fr["qvel"], fr["K"] = qpos, qvel, K
+        return fr
 
     # ------------------------------------------------------------------ batched parts
 
-    def _jdot_qvel(self, qvel: np.ndarray, cdd: np.ndarray, cvel: np.ndarray,
-                   xpos: np.ndarray, xmat: np.ndarray, xquat: np.ndarray,
-                   com: np.ndarray) -> np.ndarray:
-        """``Jdot qvel`` (K, nc) of the closure rows (module docstring, step 2)."""
-        K, nv = qvel.shape
-        # cacc0 = A (cdof_dot qvel): one matrix product over all samples.
-        x = (cdd * qvel[..., None]).transpose(1, 0, 2).reshape(nv, K * 6)
-        cacc = (self.anc @ x).reshape(-1, K, 6).transpose(1, 0, 2)  # (K, nb, 6)
+    def _frames(self, fr: dict) -> dict[str, np.ndarray]:
+        """Residuals, anchors, twist blocks (module docstring, step 2), the bodies'
+        accelerations at qacc = 0 and ``Jdot qvel`` in twist rows (step 3)."""
+        ix, b1, D, K = self.ix, self.b1, self.eq_data, fr["K"]
+        nm, nI, nr = self.nm, self.ind.size, ix.neq_rows
+        res, p1, p2 = closure_residual(fr["xpos"], fr["xmat"], fr["xquat"], b1,
+                                       np.full(6, ix.platform), D, ix.weld)
+        c = fr["com"][:, None]
+        r1 = np.ascontiguousarray((p1 - c).transpose(2, 1, 0))  # (3, 6, K): about c
+        r2 = np.ascontiguousarray((p2 - c).transpose(2, 1, 0))
+        g = {"res": res, "r1": r1, "r2": r2}
+        cdT = fr["cdofT"]
+        # Twist block per entry, (nr, k, 6, K): angular rows; linear rows at p1.
+        cl = cdT[:, ix.leg_dofs.T]
+        lin = cl[3:] + cross_c(cl[:3], r1[:, None])
+        C = np.concatenate([cl[:3], lin]) if ix.weld else lin
+        g["C"] = C
+        g["Cinv"] = np.ascontiguousarray(  # (K, 6, k, nr)
+            (inv_leg_entries(C) if ix.weld else inv3_entries(C)).transpose(3, 2, 0, 1))
+        # Accelerations at qacc = 0 (no gravity): leg bodies (6, 6, nbl, K), platform (6, K).
+        u = fr["cdof_dotT"] * fr["qvel"].T  # (6, nv, K)
+        base = u[:, ix.mount_dofs].sum(1)
+        cacc0 = self.A @ u[:, self.aug] + base[:, None, None]
+        plat = base + u[:, ix.plat_dofs].sum(1)
+        g["cacc0"] = cacc0
+        cvT = fr["cvelT"]
+        v1, c1 = cvT[:, b1], cacc0[:, :, self.i_b1]  # (6, 6, K)
+        v2, c2 = cvT[:, ix.platform, None], plat[:, None]  # (6, 1, K)
 
-        def point_acc(b: np.ndarray, a: np.ndarray) -> np.ndarray:
-            """Classical acceleration (K, 6, 3) at qacc = 0 of anchors a (6, 3) on bodies b."""
-            R = xmat[:, b].reshape(K, 6, 3, 3)
-            p = xpos[:, b] + (R @ a[..., None])[..., 0]
-            r = p - com[:, None]
-            w, v = cvel[:, b, :3], cvel[:, b, 3:]
-            al, acc = cacc[:, b, :3], cacc[:, b, 3:]
-            return acc + cross(al, r) + cross(w, v + cross(w, r))
+        def point_acc(v: np.ndarray, a: np.ndarray, r: np.ndarray) -> np.ndarray:
+            """Classical acceleration at qacc = 0 of the points r (about c) of the bodies."""
+            w = v[:3]
+            return a[3:] + cross_c(a[:3], r) + cross_c(w, v[3:] + cross_c(w, r))
 
-        kpos = point_acc(self.b1, self.a1) - point_acc(self.b2, self.a2)
-        if not self.ix.weld:
-            return kpos.reshape(K, -1)
-        w1, w2 = cvel[:, self.b1, :3], cvel[:, self.b2, :3]
-        w = w1 - w2
-        alpha = cacc[:, self.b1, :3] - cacc[:, self.b2, :3]
-        Q = np.concatenate([-0.25 * np.sum(w * w, -1, keepdims=True),
-                            0.5 * (alpha + cross(w1, w2))], -1)
-        D = self.eq_data
-        q2c = xquat[:, self.b2] * np.array([1.0, -1.0, -1.0, -1.0])
-        krot = quat_mul(q2c, quat_mul(Q, quat_mul(xquat[:, self.b1], D[:, 6:10])))[..., 1:]
-        krot = krot * D[:, 10:11]
-        return np.concatenate([kpos, krot], -1).reshape(K, -1)
-
-    def _rigid(self, J: np.ndarray, M: np.ndarray, fs: np.ndarray,
-               jdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rigid-closure accelerations (K, nv) and multipliers (K, nc) (module docstring,
-        step 3)."""
-        ix, ind = self.ix, self.ind
-        K, nv = fs.shape
-        nr, L = ix.neq_rows, ix.leg_dofs  # L (6, k)
-        Jr = J.reshape(K, 6, nr, nv)
-        B = np.take_along_axis(Jr, L[None, :, None, :], axis=3)  # (K, 6, nr, k)
-        JI = Jr[..., ind]  # (K, 6, nr, nI)
+        kpos = point_acc(v1, c1, r1) - point_acc(v2, c2, r2)  # (3, 6, K)
+        jd = kpos
         if ix.weld:
-            Binv = inv_leg(B[:, :, _PERM_WELD])[..., _PERM_WELD]  # B^-1 = (P B)^-1 P
-        else:
-            Binv = inv3(B)
-        T = -Binv @ JI  # (K, 6, k, nI)
-        g = -(Binv @ jdot.reshape(K, 6, nr, 1))  # (K, 6, k, 1)
-        Mll = M[:, L[:, :, None], L[:, None, :]]  # (K, 6, k, k)
-        Mil = M[:, ind[None, :, None], L[:, None, :]]  # (K, 6, nI, k)
-        Mii = M[:, ind[:, None], ind[None, :]]  # (K, nI, nI)
-        Tt = np.swapaxes(T, -1, -2)
-        W = Mil @ T  # (K, 6, nI, nI)
-        Mr = Mii + (W + np.swapaxes(W, -1, -2) + Tt @ (Mll @ T)).sum(1)
-        Mg_l = Mll @ g  # (K, 6, k, 1): (M g) on the legs
-        Mg_i = (Mil @ g).sum(1)[..., 0]  # (K, nI)
-        fs_l = fs[:, L][..., None]  # (K, 6, k, 1)
-        rhs = fs[:, ind] - Mg_i + (Tt @ (fs_l - Mg_l)).sum(1)[..., 0]
-        qi = np.linalg.solve(Mr, rhs[..., None])  # (K, nI, 1)
-        ql = T @ qi[:, None] + g  # (K, 6, k, 1)
-        qacc = np.zeros((K, nv))
-        qacc[:, ind] = qi[..., 0]
-        qacc[:, L] = ql[..., 0]
-        # Leg rows: B^T f = (M qacc - fs)_leg.
-        resid = np.swapaxes(Mil, -1, -2) @ qi[:, None] + Mll @ ql - fs_l
-        f = (np.swapaxes(Binv, -1, -2) @ resid)[..., 0]  # (K, 6, nr)
-        return qacc, f.reshape(K, -1)
+            w1, w2 = v1[:3], v2[:3]
+            w = w1 - w2
+            xqT = fr["xquatT"]
+            a = xqT[:, ix.platform, None] * _CONJ[:, None, None]
+            b = quat_mul_c(xqT[:, b1], D[:, 6:10].T[..., None])
+            e = quat_mul_c(a, b)  # the residual rotation
+            R2 = fr["xmatT"][:, ix.platform, None]  # (9, 1, K)
+            Re = [R2[3 * i] * e[1] + R2[3 * i + 1] * e[2] + R2[3 * i + 2] * e[3]
+                  for i in range(3)]
+            s = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) / (2.0 * e[0])
+            ang = c1[:3] - c2[:3] + cross_c(w1, w2) - s * np.array(Re)
+            jd = np.concatenate([ang, kpos])
+            g["a"], g["b"] = a, b
+        g["jd"] = jd  # (nr, 6, K) twist rows
+        # Independent columns (mount, platform) of the twist rows, negated, and -Jdot qvel:
+        # R (nr, nI + 1, 6, K), so that qacc_leg = C^-1 R [qacc_ind; 1].
+        R = np.zeros((nr, nI + 1, 6, K))
+        lo = 3 if ix.weld else 0  # first linear row
+        if nm:
+            cm = cdT[:, ix.mount_dofs, None]  # (6, nm, 1, K)
+            R[lo:, :nm] = cross_c(cm[:3], r2[:, None]) - cross_c(cm[:3], r1[:, None])
+        cp = cdT[:, ix.plat_dofs, None]  # (6, 6 dofs, 1, K)
+        R[lo:, nm:nI] = cp[3:] + cross_c(cp[:3], r2[:, None])
+        if ix.weld:
+            R[:3, nm:nI] = cp[:3]
+        R[:, nI] = -jd
+        g["R"] = R
+        return g
 
-    def _outputs(self, js: slice, qpos: np.ndarray, qvel: np.ndarray, act: np.ndarray,
-                 res: np.ndarray, f: np.ndarray, cfrc: np.ndarray, xpos: np.ndarray,
-                 xmat: np.ndarray, com: np.ndarray) -> None:
-        ix, o = self.ix, self.out
-        K, nr = qpos.shape[0], ix.neq_rows
+    def _solve(self, fr: dict, g: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """Rigid-closure accelerations and multipliers (module docstring, step 4).
+
+        Returns qacc (K, nv), the twist-row closure multipliers ft (K, 6, nr) (weld:
+        torque, force at p1; connect: force) and, with a drive train, the gear and nut
+        multipliers (K, 6, 2), else None.
+        """
+        ix, nm, nI, nh, K = self.ix, self.nm, self.ind.size, self.nh, fr["K"]
+        k, ka = ix.k, self.aug.shape[1]
+        M, fs = fr["M"], fr["qfrc_smooth"]
+        Cinv = g["Cinv"]  # (K, 6, k, nr)
+        X = Cinv @ np.ascontiguousarray(g["R"].transpose(3, 2, 0, 1))  # (K, 6, k, nI + 1)
+        if nh:  # rotor and screw follow the leg joints: [T, g] of all the leg's dofs
+            X = np.ascontiguousarray(rmul(np.swapaxes(X, -1, -2), self.Q.T).swapaxes(-1, -2))
+        MY = M[:, self.m_leg] * self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml]
+        fl = fs[:, self.aug]  # (K, 6, ka)
+        Y = MY @ X  # (K, 6, ka + nm, nI + 1): [M_ll; M_ml] [T, g]
+        Yl = Y[:, :, :ka]
+        Z = np.swapaxes(X, -1, -2) @ np.concatenate([Yl, fl[..., None]], -1)
+        S = Z.sum(1)  # (K, nI + 1, nI + 2): [T, g]^T [M_ll T, M_ll g, f_l]
+        W = Y[:, :, ka:].sum(1)  # (K, nm, nI + 1): M_ml [T, g]
+        Mr = M[:, self.m_ind] * self.m_ind_mask + S[:, :nI, :nI]
+        Mr[:, :nm] += W[..., :nI]
+        Mr[:, :, :nm] += np.swapaxes(W[..., :nI], 1, 2)
+        rhs = fs[:, self.ind] + S[:, :nI, nI + 1] - S[:, :nI, nI]
+        rhs[:, :nm] -= W[..., nI]
+        qi = np.linalg.solve(Mr, rhs[..., None])[..., 0]  # (K, nI)
+        e = np.concatenate([qi, np.ones((K, 1))], 1)
+        qa = np.einsum("klij,kj->kli", X, e)  # (K, 6, ka)
+        # Leg rows: B^T [ft; fd] = (M qacc - qfrc_smooth)_leg, with B = [[C, 0], [G_l, G_d]]
+        # for the drive train: C^T ft = Q^T r, G_d^T fd = r_hinges.
+        r = np.einsum("klij,kj->kli", Yl, e) - fl
+        if nm:
+            r += np.einsum("klmi,km->kli", MY[:, :, ka:], qi[:, :nm])
+        fd = None
+        if nh:
+            fd = rmul(r[..., k:], self.Gd_inv)  # fd^T = r_h^T Gd^-1
+            r = rmul(r, self.Q)
+        ft = np.einsum("klji,klj->kli", Cinv, r)  # (K, 6, nr)
+        qacc = np.zeros((K, self.m.nv))
+        qacc[:, self.ind] = qi
+        qacc[:, self.aug] = qa
+        g["qa"] = qa
+        return qacc, ft, fd
+
+    def _wrenches(self, fr: dict, g: dict[str, np.ndarray], qacc: np.ndarray,
+                  ft: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """cfrc_int (6, 6 legs, K) of the cylinders and (upu) the yokes (module docstring,
+        step 5): [moment about c; force], world axes, of the parent on the body."""
+        ix, sub, cdT = self.ix, self.sub, fr["cdofT"]
+        s = cdT[:, self.aug] * g["qa"].transpose(1, 2, 0)  # (6, 6, ka, K)
+        base = (cdT[:, ix.mount_dofs] * qacc[:, ix.mount_dofs].T).sum(1)
+        base += self.gravity[:, None]
+        cacc = g["cacc0"] + self.A @ s + base[:, None, None]  # (6, 6, nbl, K)
+        ci = fr["cinertT"][:, sub]  # (10, 6, nbl, K)
+        cv = fr["cvelT"][:, sub]
+        h = mul_inert_c(ci[:, None], np.array([cacc, cv]).swapaxes(0, 1))
+        F = h[:, 0] + cross_force_c(cv, h[:, 1])  # (6, 6, nbl, K)
+        # The closure wrench on body 1 at p1 (twist-row multipliers), moved to c.
+        f = ft.transpose(2, 1, 0)  # (nr, 6, K)
+        fpos = f[3:] if ix.weld else f
+        ext = cross_c(g["r1"], fpos)
+        if ix.weld:
+            ext += f[:3]
+        ext = np.concatenate([ext, fpos])
+        cyl = F.sum(2) - ext
+        yoke = F[:, :, self.i_yoke] - ext if ix.weld else None
+        return cyl, yoke
+
+    def _outputs(self, js: slice, fr: dict, g: dict[str, np.ndarray], qacc: np.ndarray,
+                 ft: np.ndarray, fd: np.ndarray | None) -> None:
+        ix, o, K = self.ix, self.out, fr["K"]
+        qpos, qvel, xpos, xmat = fr["qpos"], fr["qvel"], fr["xpos"], fr["xmat"]
+        cyl, yk = self._wrenches(fr, g, qacc, ft)
         Rb = xmat[:, ix.base].reshape(K, 3, 3)
         xb = xpos[:, ix.base]
+        RbT = fr["xmatT"][:, ix.base]  # (9, K)
 
-        def to_base(v: np.ndarray) -> np.ndarray:  # (K, ..., 3) world -> base axes, v^T R
-            return (v.reshape(K, -1, 3) @ Rb).reshape(v.shape)
+        def to_base(v: np.ndarray) -> np.ndarray:  # (3, 6, K) world -> (K, 6, 3) base, v^T R
+            return np.array([v[0] * RbT[j] + v[1] * RbT[3 + j] + v[2] * RbT[6 + j]
+                             for j in range(3)]).transpose(2, 1, 0)
 
-        o["actuator"][js] = act
+        o["actuator"][js] = fr["actuator_force"]
         o["leg_length"][js] = qpos[:, ix.slide_qpos]
         o["leg_rate"][js] = qvel[:, ix.slide_dofs]
-        o["position"][js] = to_base(xpos[:, ix.platform] - xb)
+        o["position"][js] = ((xpos[:, ix.platform] - xb)[:, None] @ Rb)[:, 0]
         o["rotation"][js] = np.swapaxes(Rb, 1, 2) @ xmat[:, ix.platform].reshape(K, 3, 3)
         if ix.spin_dofs is not None:
             o["spin"][js] = qvel[:, ix.spin_dofs]
@@ -279,18 +434,108 @@ class Recorder:
             o["phi"][js] = np.arctan2(np.sin(a), np.cos(a))
         if ix.mount_qpos.size:
             o["mount"][js] = qpos[:, ix.mount_qpos]
+        if fd is not None:
+            o["nut"][js] = fd[..., 1]
+            o["motor_speed"][js] = qvel[:, ix.rotor_dofs]
         # cfrc_int: [moment about the subtree com c of the tree root; force], world axes,
-        # of the parent on the body, closure forces included (mj_rnePostConstraint).
-        c = com[:, None]
-        cyl = cfrc[:, ix.cylinders]
-        o["base_f"][js] = to_base(cyl[..., 3:])
-        o["base_m"][js] = to_base(cyl[..., :3] + cross(c - xpos[:, ix.cylinders], cyl[..., 3:]))
-        fr = f.reshape(K, 6, nr)
+        # of the parent on the body, closure forces included (as mj_rnePostConstraint).
+        c = fr["com"].T[:, None]  # (3, 1, K)
+        xpT = fr["xposT"]
+        o["base_f"][js] = to_base(cyl[3:])
+        o["base_m"][js] = to_base(cyl[:3] + cross_c(c - xpT[:, ix.cylinders], cyl[3:]))
         if ix.weld:
-            yk = cfrc[:, ix.yokes]  # piston on yoke through the top U-joint
-            o["top_f"][js] = to_base(yk[..., 3:])
-            o["top_m"][js] = to_base(yk[..., :3] + cross(c - xpos[:, ix.yokes], yk[..., 3:]))
+            o["top_f"][js] = to_base(yk[3:])  # piston on yoke through the top U-joint
+            o["top_m"][js] = to_base(yk[:3] + cross_c(c - xpT[:, ix.yokes], yk[3:]))
         else:
             # connect rows: world force on body1 (the piston) from the platform.
-            o["top_f"][js] = to_base(-fr[..., :3])
-        o["residual"][js] = np.abs(res.reshape(K, 6, nr)[..., :3]).max(axis=(1, 2))
+            o["top_f"][js] = to_base(-ft.transpose(2, 1, 0))
+        o["residual"][js] = np.abs(g["res"]).max(axis=(1, 2))
+
+    # ------------------------------------------------------------------ MuJoCo's rows
+
+    def weld_rotation_map(self, g: dict[str, np.ndarray]) -> np.ndarray:
+        """E (3, 3, 6, K) of the weld rotation rows (entries first): ``E w = ts/2 Im(a [0, w]
+        b)`` with ``a = q2*``, ``b = q1 q_rel``, i.e. ts/2 ((a0 b0 + a.b) I - b a^T - a b^T
+        + [b0 a - a0 b]x)."""
+        a, b = np.broadcast_arrays(g["a"], g["b"])
+        av, bv = a[1:], b[1:]
+        sk = b[0] * av - a[0] * bv
+        z = np.zeros(sk.shape[1:])
+        E = -(bv[:, None] * av[None] + av[:, None] * bv[None])
+        E += np.array([[z, -sk[2], sk[1]], [sk[2], z, -sk[0]], [-sk[1], sk[0], z]])
+        diag = a[0] * b[0] + av[0] * bv[0] + av[1] * bv[1] + av[2] * bv[2]
+        for j in range(3):
+            E[j, j] += diag
+        return E * (0.5 * self.eq_data[:, 10])[:, None]
+
+    def mujoco_rows(self, fr: dict, g: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """The closure rows as MuJoCo forms them, from the twist rows (``W`` of the module
+        docstring): J (K, 6 nr, nv) and Jdot qvel (K, 6 nr), for checks and tests."""
+        ix, K, nr, nI = self.ix, fr["K"], self.ix.neq_rows, self.ind.size
+        Jt = np.zeros((nr, 6, K, self.m.nv))
+        for i in range(6):
+            Jt[:, i][..., ix.leg_dofs[i]] = g["C"][:, :, i].transpose(0, 2, 1)
+            Jt[:, i][..., self.ind] = -g["R"][:, :nI, i].transpose(0, 2, 1)
+        jd = g["jd"]
+        if ix.weld:
+            E = self.weld_rotation_map(g)  # (3, 3, 6, K)
+            Jt = np.concatenate([Jt[3:], np.einsum("ijlk,jlkv->ilkv", E, Jt[:3])])
+            jd = np.concatenate([jd[3:], np.einsum("ijlk,jlk->ilk", E, jd[:3])])
+        return Jt.transpose(2, 1, 0, 3).reshape(K, 6 * nr, -1), jd.transpose(2, 1, 0).reshape(
+            K, -1)
+
+    def mujoco_multipliers(self, g: dict[str, np.ndarray], ft: np.ndarray,
+                           fd: np.ndarray | None) -> np.ndarray:
+        """The multipliers of MuJoCo's rows (K, nefc), efc order: closures (``W^-T ft``),
+        then (drive train) the gear and nut rows."""
+        ix = self.ix
+        f = ft  # (K, 6, nr)
+        if ix.weld:
+            E = self.weld_rotation_map(g).transpose(3, 2, 0, 1)  # (K, 6, 3, 3)
+            rot = np.linalg.solve(np.swapaxes(E, -1, -2), f[..., :3, None])[..., 0]
+            f = np.concatenate([f[..., 3:], rot], -1)
+        f = f.reshape(f.shape[0], -1)
+        if fd is None:
+            return f
+        out = np.zeros((f.shape[0], f.shape[1] + 12))
+        out[:, :f.shape[1]] = f
+        out[:, self.drive_rows] = fd
+        return out
+
+    def _check(self, mc: mujoco.MjModel) -> None:
+        """The batched formulas against MuJoCo at a deformed, moving state: residuals and
+        closure rows against ``mj_makeConstraint``, wrenches against
+        ``mj_rnePostConstraint`` (with arbitrary accelerations and closure forces)."""
+        ix, m = self.ix, self.m
+        rng = np.random.default_rng(1)
+        d = mujoco.MjData(mc)
+        d.qpos[:] = mc.qpos0
+        d.qpos[ix.leg_qpos] += 1e-3 * rng.standard_normal(ix.leg_qpos.shape)  # off closure
+        if ix.mount_qpos.size:
+            d.qpos[ix.mount_qpos] += rng.uniform(0.2, 0.8, ix.mount_qpos.size)
+        d.qvel[:] = rng.standard_normal(m.nv)
+        mujoco.mj_fwdPosition(mc, d)
+        mujoco.mj_fwdVelocity(mc, d)
+        fr = self._evaluate(d.qpos[None].copy(), d.qvel[None].copy(), d.ctrl[None].copy())
+        g = self._frames(fr)
+        nc = 6 * ix.neq_rows
+        want_r = d.efc_pos[:nc].reshape(6, ix.neq_rows)[:, :3]
+        want_J = d.efc_J[:nc * m.nv].reshape(nc, m.nv)
+        J = self.mujoco_rows(fr, g)[0][0]
+        if (not np.array_equal(g["res"][0], want_r)
+                or np.abs(J - want_J).max() > CHECK_RTOL * np.abs(want_J).max()):
+            raise RuntimeError("recorder: closure rows disagree with mj_makeConstraint")
+        qacc = rng.standard_normal(m.nv)
+        ft = rng.standard_normal((1, 6, ix.neq_rows))
+        g["qa"] = qacc[self.aug][None]
+        d.qacc[:] = qacc
+        d.efc_force[:] = 0.0
+        d.efc_force[:nc] = self.mujoco_multipliers(g, ft, None)[0]
+        mujoco.mj_rnePostConstraint(mc, d)
+        cyl, yk = self._wrenches(fr, g, qacc[None], ft)
+        want = [(cyl[..., 0].T, d.cfrc_int[ix.cylinders])]
+        if yk is not None:
+            want.append((yk[..., 0].T, d.cfrc_int[ix.yokes]))
+        for got, ref in want:
+            if np.abs(got - ref).max() > CHECK_RTOL * np.abs(ref).max():
+                raise RuntimeError("recorder: body wrenches disagree with mj_rnePostConstraint")
