@@ -66,19 +66,19 @@ from mujoco import batch as mjbatch
 
 from .index import ModelIndex
 from .linalg import (
+    _inv3_lists,
+    _inv_leg_blocks,
     blas_one_thread,
     closure_residual,
     cross_c,
     cross_force_c,
-    inv3_entries,
-    inv_leg_entries,
     mul_inert_c,
     quat_mul_c,
     rmul,
 )
 
 #: Samples per batched block (one ``Batch.forward`` call).
-CHUNK = 256
+CHUNK = 512
 #: Relative agreement of the batched closure rows and wrenches with MuJoCo's own values,
 #: checked at construction.
 CHECK_RTOL = 1e-10
@@ -261,14 +261,15 @@ class Recorder:
     def _evaluate(self, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray
                   ) -> dict[str, np.ndarray]:
         """MuJoCo's forward stages (constraints disabled) at K <= nsim states, in C; the
-        fields as (K, ...) views and, transposed, with the components first (``*T``)."""
+        fields as (K, ...) views and, components first, as (components, K, n) views
+        (``*T``)."""
         K = qpos.shape[0]
         qp, qv, ct = self._state
         qp[:K], qv[:K], ct[:K] = qpos, qvel, ctrl
         self.batch.forward(None if K == self.batch.nsim else np.arange(K), stage=_ACC)
         fr = {f: a[:K] for f, a in self._out.items()}
         for f in ("xpos", "xmat", "xquat", "cdof", "cdof_dot", "cvel", "cinert"):
-            fr[f + "T"] = fr[f].transpose(2, 1, 0)  # (components, n, K)
+            fr[f + "T"] = fr[f].transpose(2, 0, 1)
         fr["com"] = fr["subtree_com"][:, self.ix.root]
         fr["qpos"], fr["qvel"], fr["K"] = qpos, qvel, K
         return fr
@@ -277,67 +278,87 @@ class Recorder:
 
     def _frames(self, fr: dict) -> dict[str, np.ndarray]:
         """Residuals, anchors, twist blocks (module docstring, step 2), the bodies'
-        accelerations at qacc = 0 and ``Jdot qvel`` in twist rows (step 3)."""
+        accelerations at qacc = 0 and ``Jdot qvel`` in twist rows (step 3).
+
+        Leg matrices are (rows, K, 6 legs, cols): row slices are contiguous and
+        ``.transpose(1, 2, 0, 3)`` is a (K, 6, rows, cols) matrix view for matmul.
+        """
         ix, b1, D, K = self.ix, self.b1, self.eq_data, fr["K"]
-        nm, nI, nr = self.nm, self.ind.size, ix.neq_rows
+        nm, nI, nr, k = self.nm, self.ind.size, ix.neq_rows, ix.k
         res, p1, p2 = closure_residual(fr["xpos"], fr["xmat"], fr["xquat"], b1,
                                        np.full(6, ix.platform), D, ix.weld)
         c = fr["com"][:, None]
-        r1 = np.ascontiguousarray((p1 - c).transpose(2, 1, 0))  # (3, 6, K): about c
-        r2 = np.ascontiguousarray((p2 - c).transpose(2, 1, 0))
+        r1 = (p1 - c).transpose(2, 0, 1)  # (3, K, 6): anchors about c
+        r2 = (p2 - c).transpose(2, 0, 1)
         g = {"res": res, "r1": r1, "r2": r2}
-        cdT = fr["cdofT"]
-        # Twist block per entry, (nr, k, 6, K): angular rows; linear rows at p1.
-        cl = cdT[:, ix.leg_dofs.T]
-        lin = cl[3:] + cross_c(cl[:3], r1[:, None])
+        cd = fr["cdofT"]  # (6, K, nv)
+        ca = cd[:, :, self.aug]  # (6, K, 6, ka): the legs' dofs [, rotor, screw]
+        g["cd_aug"] = ca
+        # Twist block (nr, K, 6, k): angular rows; linear rows at p1.
+        cl = ca[..., :k]
+        lin = cl[3:] + cross_c(cl[:3], r1[..., None])
         C = np.concatenate([cl[:3], lin]) if ix.weld else lin
         g["C"] = C
-        g["Cinv"] = np.ascontiguousarray(  # (K, 6, k, nr)
-            (inv_leg_entries(C) if ix.weld else inv3_entries(C)).transpose(3, 2, 0, 1))
-        # Accelerations at qacc = 0 (no gravity): leg bodies (6, 6, nbl, K), platform (6, K).
-        u = fr["cdof_dotT"] * fr["qvel"].T  # (6, nv, K)
-        base = u[:, ix.mount_dofs].sum(1)
-        cacc0 = self.A @ u[:, self.aug] + base[:, None, None]
-        plat = base + u[:, ix.plat_dofs].sum(1)
-        g["cacc0"] = cacc0
-        cvT = fr["cvelT"]
-        v1, c1 = cvT[:, b1], cacc0[:, :, self.i_b1]  # (6, 6, K)
-        v2, c2 = cvT[:, ix.platform, None], plat[:, None]  # (6, 1, K)
+        A = [[C[r, :, :, j] for j in range(k)] for r in range(nr)]
+        Cinv = np.empty((k, K, 6, nr))
+        if ix.weld:
+            for bi, blk in enumerate(_inv_leg_blocks(A)):
+                for i in range(3):
+                    for j in range(3):
+                        Cinv[3 * (bi // 2) + i, :, :, 3 * (bi % 2) + j] = blk[i][j]
+        else:
+            for i, row in enumerate(_inv3_lists(A)):
+                for j, v in enumerate(row):
+                    Cinv[i, :, :, j] = v
+        g["Cinv"] = Cinv  # (k, K, 6, nr)
+        # Accelerations at qacc = 0, no gravity (sum cdof_dot qvel over the ancestor dofs):
+        # the base (6, K), body 1 (6, K, 6) and the platform (6, K, 1).
+        cdd, qvel = fr["cdof_dotT"], fr["qvel"]
+        u = cdd[:, :, self.aug] * qvel[:, self.aug]  # (6, K, 6, ka)
+        base = (cdd[:, :, ix.mount_dofs] * qvel[:, ix.mount_dofs]).sum(-1)
+        g["u_aug"], g["base0"] = u, base
+        c1 = rmul(u, self.A[self.i_b1][:, None])[..., 0] + base[..., None]
+        c2 = (base + (cdd[:, :, ix.plat_dofs] * qvel[:, ix.plat_dofs]).sum(-1))[..., None]
+        cv = fr["cvelT"]
+        v1, v2 = cv[:, :, b1], cv[:, :, ix.platform, None]
 
         def point_acc(v: np.ndarray, a: np.ndarray, r: np.ndarray) -> np.ndarray:
             """Classical acceleration at qacc = 0 of the points r (about c) of the bodies."""
             w = v[:3]
             return a[3:] + cross_c(a[:3], r) + cross_c(w, v[3:] + cross_c(w, r))
 
-        kpos = point_acc(v1, c1, r1) - point_acc(v2, c2, r2)  # (3, 6, K)
+        kpos = point_acc(v1, c1, r1) - point_acc(v2, c2, r2)  # (3, K, 6)
         jd = kpos
         if ix.weld:
             w1, w2 = v1[:3], v2[:3]
             w = w1 - w2
-            xqT = fr["xquatT"]
-            a = xqT[:, ix.platform, None] * _CONJ[:, None, None]
-            b = quat_mul_c(xqT[:, b1], D[:, 6:10].T[..., None])
+            xq = fr["xquatT"]
+            a = xq[:, :, ix.platform, None] * _CONJ[:, None, None]
+            b = quat_mul_c(xq[:, :, b1], D[:, 6:10].T[:, None])
             e = quat_mul_c(a, b)  # the residual rotation
-            R2 = fr["xmatT"][:, ix.platform, None]  # (9, 1, K)
-            Re = [R2[3 * i] * e[1] + R2[3 * i + 1] * e[2] + R2[3 * i + 2] * e[3]
-                  for i in range(3)]
-            s = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) / (2.0 * e[0])
-            ang = c1[:3] - c2[:3] + cross_c(w1, w2) - s * np.array(Re)
+            R2 = fr["xmatT"][:, :, ix.platform, None]  # (9, K, 1)
+            Re = np.array([R2[3 * i] * e[1] + R2[3 * i + 1] * e[2] + R2[3 * i + 2] * e[3]
+                           for i in range(3)])
+            ang = (c1[:3] - c2[:3] + cross_c(w1, w2)
+                   - (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) / (2.0 * e[0]) * Re)
             jd = np.concatenate([ang, kpos])
             g["a"], g["b"] = a, b
-        g["jd"] = jd  # (nr, 6, K) twist rows
+        g["jd"] = jd  # (nr, K, 6) twist rows
         # Independent columns (mount, platform) of the twist rows, negated, and -Jdot qvel:
-        # R (nr, nI + 1, 6, K), so that qacc_leg = C^-1 R [qacc_ind; 1].
-        R = np.zeros((nr, nI + 1, 6, K))
+        # R (nr, K, 6, nI + 1), so that qacc_leg = C^-1 R [qacc_ind; 1].
+        R = np.empty((nr, K, 6, nI + 1))
         lo = 3 if ix.weld else 0  # first linear row
         if nm:
-            cm = cdT[:, ix.mount_dofs, None]  # (6, nm, 1, K)
-            R[lo:, :nm] = cross_c(cm[:3], r2[:, None]) - cross_c(cm[:3], r1[:, None])
-        cp = cdT[:, ix.plat_dofs, None]  # (6, 6 dofs, 1, K)
-        R[lo:, nm:nI] = cp[3:] + cross_c(cp[:3], r2[:, None])
+            cm = cd[:, :, None, ix.mount_dofs]  # (6, K, 1, nm)
+            R[lo:, ..., :nm] = (cross_c(cm[:3], r2[..., None])
+                                - cross_c(cm[:3], r1[..., None]))
+            if ix.weld:
+                R[:3, ..., :nm] = 0.0
+        cp = cd[:, :, None, ix.plat_dofs]  # (6, K, 1, 6 dofs)
+        R[lo:, ..., nm:nI] = cp[3:] + cross_c(cp[:3], r2[..., None])
         if ix.weld:
-            R[:3, nm:nI] = cp[:3]
-        R[:, nI] = -jd
+            R[:3, ..., nm:nI] = cp[:3]
+        R[..., nI] = -jd
         g["R"] = R
         return g
 
@@ -348,18 +369,19 @@ class Recorder:
         torque, force at p1; connect: force) and, with a drive train, the gear and nut
         multipliers (K, 6, 2), else None.
         """
-        ix, nm, nI, nh, K = self.ix, self.nm, self.ind.size, self.nh, fr["K"]
-        k, ka = ix.k, self.aug.shape[1]
+        nm, nI, K, k, nh = self.nm, self.ind.size, fr["K"], self.ix.k, self.nh
+        ka = k + nh
         M, fs = fr["M"], fr["qfrc_smooth"]
-        Cinv = g["Cinv"]  # (K, 6, k, nr)
-        X = Cinv @ np.ascontiguousarray(g["R"].transpose(3, 2, 0, 1))  # (K, 6, k, nI + 1)
-        if nh:  # rotor and screw follow the leg joints: [T, g] of all the leg's dofs
-            X = np.ascontiguousarray(rmul(np.swapaxes(X, -1, -2), self.Q.T).swapaxes(-1, -2))
-        MY = M[:, self.m_leg] * self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml]
-        fl = fs[:, self.aug]  # (K, 6, ka)
-        Y = MY @ X  # (K, 6, ka + nm, nI + 1): [M_ll; M_ml] [T, g]
+        Cinv = g["Cinv"]  # (k, K, 6, nr)
+        X = Cinv.transpose(1, 2, 0, 3) @ g["R"].transpose(1, 2, 0, 3)  # (K, 6, k, nI + 1)
+        if nh:  # rotor and screw follow the leg joints (Q = [I; H]): [T, g] of all the dofs
+            H = self.Q[k:]
+            X = np.concatenate([X, np.einsum("hi,klij->klhj", H, X)], 2)
+        MA = M[:, self.m_leg] * self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml]
+        fa = fs[:, self.aug]  # (K, 6, ka)
+        Y = MA @ X  # (K, 6, ka + nm, nI + 1): [M_ll; M_ml] [T, g]
         Yl = Y[:, :, :ka]
-        Z = np.swapaxes(X, -1, -2) @ np.concatenate([Yl, fl[..., None]], -1)
+        Z = np.swapaxes(X, -1, -2) @ np.concatenate([Yl, fa[..., None]], -1)
         S = Z.sum(1)  # (K, nI + 1, nI + 2): [T, g]^T [M_ll T, M_ll g, f_l]
         W = Y[:, :, ka:].sum(1)  # (K, nm, nI + 1): M_ml [T, g]
         Mr = M[:, self.m_ind] * self.m_ind_mask + S[:, :nI, :nI]
@@ -370,16 +392,16 @@ class Recorder:
         qi = np.linalg.solve(Mr, rhs[..., None])[..., 0]  # (K, nI)
         e = np.concatenate([qi, np.ones((K, 1))], 1)
         qa = np.einsum("klij,kj->kli", X, e)  # (K, 6, ka)
-        # Leg rows: B^T [ft; fd] = (M qacc - qfrc_smooth)_leg, with B = [[C, 0], [G_l, G_d]]
-        # for the drive train: C^T ft = Q^T r, G_d^T fd = r_hinges.
-        r = np.einsum("klij,kj->kli", Yl, e) - fl
+        # Leg rows: B^T [ft; fd] = r = (M qacc - qfrc_smooth)_leg with, for the drive train,
+        # B = [[C, 0], [G_l, G_d]]: G_d^T fd = r_hinges and C^T ft = Q^T r.
+        r = np.einsum("klij,kj->kli", Yl, e) - fa
         if nm:
-            r += np.einsum("klmi,km->kli", MY[:, :, ka:], qi[:, :nm])
+            r += np.einsum("klmi,km->kli", MA[:, :, ka:], qi[:, :nm])
         fd = None
         if nh:
             fd = rmul(r[..., k:], self.Gd_inv)  # fd^T = r_h^T Gd^-1
-            r = rmul(r, self.Q)
-        ft = np.einsum("klji,klj->kli", Cinv, r)  # (K, 6, nr)
+            r = r[..., :k] + rmul(r[..., k:], H)
+        ft = np.einsum("iklj,kli->klj", Cinv, r)  # (K, 6, nr)
         qacc = np.zeros((K, self.m.nv))
         qacc[:, self.ind] = qi
         qacc[:, self.aug] = qa
@@ -388,26 +410,25 @@ class Recorder:
 
     def _wrenches(self, fr: dict, g: dict[str, np.ndarray], qacc: np.ndarray,
                   ft: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-        """cfrc_int (6, 6 legs, K) of the cylinders and (upu) the yokes (module docstring,
+        """cfrc_int (6, K, 6 legs) of the cylinders and (upu) the yokes (module docstring,
         step 5): [moment about c; force], world axes, of the parent on the body."""
-        ix, sub, cdT = self.ix, self.sub, fr["cdofT"]
-        s = cdT[:, self.aug] * g["qa"].transpose(1, 2, 0)  # (6, 6, ka, K)
-        base = (cdT[:, ix.mount_dofs] * qacc[:, ix.mount_dofs].T).sum(1)
+        ix, sub, cd = self.ix, self.sub, fr["cdofT"]
+        s = g["u_aug"] + g["cd_aug"] * g["qa"]  # (6, K, 6, ka): cdof_dot qvel + cdof qacc
+        base = (cd[:, :, ix.mount_dofs] * qacc[:, ix.mount_dofs]).sum(-1) + g["base0"]
         base += self.gravity[:, None]
-        cacc = g["cacc0"] + self.A @ s + base[:, None, None]  # (6, 6, nbl, K)
-        ci = fr["cinertT"][:, sub]  # (10, 6, nbl, K)
-        cv = fr["cvelT"][:, sub]
-        h = mul_inert_c(ci[:, None], np.array([cacc, cv]).swapaxes(0, 1))
-        F = h[:, 0] + cross_force_c(cv, h[:, 1])  # (6, 6, nbl, K)
+        cacc = rmul(s, self.A.T) + base[..., None, None]  # (6, K, 6, nbl)
+        ci = fr["cinertT"][:, :, sub]  # (10, K, 6, nbl)
+        cv = fr["cvelT"][:, :, sub]
+        F = mul_inert_c(ci, cacc) + cross_force_c(cv, mul_inert_c(ci, cv))
         # The closure wrench on body 1 at p1 (twist-row multipliers), moved to c.
-        f = ft.transpose(2, 1, 0)  # (nr, 6, K)
+        f = ft.transpose(2, 0, 1)  # (nr, K, 6)
         fpos = f[3:] if ix.weld else f
         ext = cross_c(g["r1"], fpos)
         if ix.weld:
             ext += f[:3]
         ext = np.concatenate([ext, fpos])
-        cyl = F.sum(2) - ext
-        yoke = F[:, :, self.i_yoke] - ext if ix.weld else None
+        cyl = F.sum(-1) - ext
+        yoke = F[..., self.i_yoke] - ext if ix.weld else None
         return cyl, yoke
 
     def _outputs(self, js: slice, fr: dict, g: dict[str, np.ndarray], qacc: np.ndarray,
@@ -417,11 +438,11 @@ class Recorder:
         cyl, yk = self._wrenches(fr, g, qacc, ft)
         Rb = xmat[:, ix.base].reshape(K, 3, 3)
         xb = xpos[:, ix.base]
-        RbT = fr["xmatT"][:, ix.base]  # (9, K)
+        RbT = fr["xmatT"][:, :, ix.base, None]  # (9, K, 1)
 
-        def to_base(v: np.ndarray) -> np.ndarray:  # (3, 6, K) world -> (K, 6, 3) base, v^T R
+        def to_base(v: np.ndarray) -> np.ndarray:  # (3, K, 6) world -> (K, 6, 3) base, v^T R
             return np.array([v[0] * RbT[j] + v[1] * RbT[3 + j] + v[2] * RbT[6 + j]
-                             for j in range(3)]).transpose(2, 1, 0)
+                             for j in range(3)]).transpose(1, 2, 0)
 
         o["actuator"][js] = fr["actuator_force"]
         o["leg_length"][js] = qpos[:, ix.slide_qpos]
@@ -439,22 +460,22 @@ class Recorder:
             o["motor_speed"][js] = qvel[:, ix.rotor_dofs]
         # cfrc_int: [moment about the subtree com c of the tree root; force], world axes,
         # of the parent on the body, closure forces included (as mj_rnePostConstraint).
-        c = fr["com"].T[:, None]  # (3, 1, K)
-        xpT = fr["xposT"]
+        c = fr["com"].T[..., None]  # (3, K, 1)
+        xp = fr["xposT"]
         o["base_f"][js] = to_base(cyl[3:])
-        o["base_m"][js] = to_base(cyl[:3] + cross_c(c - xpT[:, ix.cylinders], cyl[3:]))
+        o["base_m"][js] = to_base(cyl[:3] + cross_c(c - xp[:, :, ix.cylinders], cyl[3:]))
         if ix.weld:
             o["top_f"][js] = to_base(yk[3:])  # piston on yoke through the top U-joint
-            o["top_m"][js] = to_base(yk[:3] + cross_c(c - xpT[:, ix.yokes], yk[3:]))
+            o["top_m"][js] = to_base(yk[:3] + cross_c(c - xp[:, :, ix.yokes], yk[3:]))
         else:
             # connect rows: world force on body1 (the piston) from the platform.
-            o["top_f"][js] = to_base(-ft.transpose(2, 1, 0))
+            o["top_f"][js] = -ft @ Rb
         o["residual"][js] = np.abs(g["res"]).max(axis=(1, 2))
 
     # ------------------------------------------------------------------ MuJoCo's rows
 
     def weld_rotation_map(self, g: dict[str, np.ndarray]) -> np.ndarray:
-        """E (3, 3, 6, K) of the weld rotation rows (entries first): ``E w = ts/2 Im(a [0, w]
+        """E (3, 3, K, 6) of the weld rotation rows (entries first): ``E w = ts/2 Im(a [0, w]
         b)`` with ``a = q2*``, ``b = q1 q_rel``, i.e. ts/2 ((a0 b0 + a.b) I - b a^T - a b^T
         + [b0 a - a0 b]x)."""
         a, b = np.broadcast_arrays(g["a"], g["b"])
@@ -466,32 +487,31 @@ class Recorder:
         diag = a[0] * b[0] + av[0] * bv[0] + av[1] * bv[1] + av[2] * bv[2]
         for j in range(3):
             E[j, j] += diag
-        return E * (0.5 * self.eq_data[:, 10])[:, None]
+        return E * (0.5 * self.eq_data[:, 10])
 
     def mujoco_rows(self, fr: dict, g: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
         """The closure rows as MuJoCo forms them, from the twist rows (``W`` of the module
         docstring): J (K, 6 nr, nv) and Jdot qvel (K, 6 nr), for checks and tests."""
         ix, K, nr, nI = self.ix, fr["K"], self.ix.neq_rows, self.ind.size
-        Jt = np.zeros((nr, 6, K, self.m.nv))
+        Jt = np.zeros((nr, K, 6, self.m.nv))
         for i in range(6):
-            Jt[:, i][..., ix.leg_dofs[i]] = g["C"][:, :, i].transpose(0, 2, 1)
-            Jt[:, i][..., self.ind] = -g["R"][:, :nI, i].transpose(0, 2, 1)
+            Jt[:, :, i][..., ix.leg_dofs[i]] = g["C"][:, :, i]
+            Jt[:, :, i][..., self.ind] = -g["R"][:, :, i, :nI]
         jd = g["jd"]
         if ix.weld:
-            E = self.weld_rotation_map(g)  # (3, 3, 6, K)
-            Jt = np.concatenate([Jt[3:], np.einsum("ijlk,jlkv->ilkv", E, Jt[:3])])
-            jd = np.concatenate([jd[3:], np.einsum("ijlk,jlk->ilk", E, jd[:3])])
-        return Jt.transpose(2, 1, 0, 3).reshape(K, 6 * nr, -1), jd.transpose(2, 1, 0).reshape(
-            K, -1)
+            E = self.weld_rotation_map(g)  # (3, 3, K, 6)
+            Jt = np.concatenate([Jt[3:], np.einsum("ijkl,jklv->iklv", E, Jt[:3])])
+            jd = np.concatenate([jd[3:], np.einsum("ijkl,jkl->ikl", E, jd[:3])])
+        return (Jt.transpose(1, 2, 0, 3).reshape(K, 6 * nr, -1),
+                jd.transpose(1, 2, 0).reshape(K, -1))
 
     def mujoco_multipliers(self, g: dict[str, np.ndarray], ft: np.ndarray,
                            fd: np.ndarray | None) -> np.ndarray:
         """The multipliers of MuJoCo's rows (K, nefc), efc order: closures (``W^-T ft``),
         then (drive train) the gear and nut rows."""
-        ix = self.ix
         f = ft  # (K, 6, nr)
-        if ix.weld:
-            E = self.weld_rotation_map(g).transpose(3, 2, 0, 1)  # (K, 6, 3, 3)
+        if self.ix.weld:
+            E = self.weld_rotation_map(g).transpose(2, 3, 0, 1)  # (K, 6, 3, 3)
             rot = np.linalg.solve(np.swapaxes(E, -1, -2), f[..., :3, None])[..., 0]
             f = np.concatenate([f[..., 3:], rot], -1)
         f = f.reshape(f.shape[0], -1)
@@ -533,9 +553,9 @@ class Recorder:
         d.efc_force[:nc] = self.mujoco_multipliers(g, ft, None)[0]
         mujoco.mj_rnePostConstraint(mc, d)
         cyl, yk = self._wrenches(fr, g, qacc[None], ft)
-        want = [(cyl[..., 0].T, d.cfrc_int[ix.cylinders])]
+        want = [(cyl[:, 0].T, d.cfrc_int[ix.cylinders])]
         if yk is not None:
-            want.append((yk[..., 0].T, d.cfrc_int[ix.yokes]))
+            want.append((yk[:, 0].T, d.cfrc_int[ix.yokes]))
         for got, ref in want:
             if np.abs(got - ref).max() > CHECK_RTOL * np.abs(ref).max():
                 raise RuntimeError("recorder: body wrenches disagree with mj_rnePostConstraint")
