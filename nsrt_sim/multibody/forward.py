@@ -40,14 +40,16 @@ Recording
 The rollout runs one step past the last sample. The recorded state of sample j is the
 integrator's position at ``t_j`` with its velocity synchronised to ``t_j`` (for leapfrog the
 mean of the half-step velocities before and after ``t_j``, second order; recorded
-``leg_rate`` is that velocity), re-evaluated in continuous time (``mj_forward`` on a copy of
-the model with "implicitfast"; see :class:`.record.Recorder`) with the setpoints at ``t_j``, so the
-recorded actuator forces are feed-forward plus the PD response to the actual tracking
-errors. The closure forces are those of rigid closures at that state under those
-actuator forces (``J qacc = -Jdot qvel``, :mod:`.record`), which match the
-momentum change the integrator realises over the step; MuJoCo's soft ``efc_force`` at a
-state is not that force (its Baumgarte terms supply ``Jdot qvel`` only on average over the
-steps: 0.6 % of peak off on the Tsai set at every timestep).
+``leg_rate`` is that velocity), re-evaluated in continuous time with the setpoints at
+``t_j`` (:class:`.record.Recorder`: one ``mujoco.batch`` forward call per chunk of samples,
+in C, on a copy of the model with "implicitfast" and constraints disabled; the closure
+rows, the rigid solve and the joint wrenches batched in numpy), so the recorded actuator
+forces are feed-forward plus the PD response to the actual tracking errors. The closure
+forces are those of rigid closures at that state under those actuator forces
+(``J qacc = -Jdot qvel``, gear and nut rows included with a drive train; :mod:`.record`),
+which match the momentum change the integrator realises over the step; MuJoCo's soft
+``efc_force`` at a state is not that force (its Baumgarte terms supply ``Jdot qvel`` only
+on average over the steps: 0.6 % of peak off on the Tsai set at every timestep).
 
 Defaults (they meet the targets of tests/test_simulate.py)
 ----------------------------------------------------------

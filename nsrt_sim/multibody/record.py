@@ -88,12 +88,15 @@ _FIELDS = ("xpos", "xmat", "xquat", "cdof", "cdof_dot", "cvel", "cinert", "M", "
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])
 
 
-def _csr_position(m: mujoco.MjModel, i: int, j: int) -> int:
-    """Position of the dense entry (i, j) in MuJoCo's CSR mass matrix ``M``, or -1."""
-    i, j = max(i, j), min(i, j)
-    adr, nnz = m.M_rowadr[i], m.M_rownnz[i]
-    hit = np.flatnonzero(m.M_colind[adr:adr + nnz] == j)
-    return int(adr + hit[0]) if hit.size else -1
+def _csr_table(m: mujoco.MjModel) -> np.ndarray:
+    """(nv, nv) positions of the dense entries in MuJoCo's CSR mass matrix ``M`` (lower
+    triangle stored, rows over their ancestor dofs), -1 where M is structurally zero."""
+    table = np.full((m.nv, m.nv), -1, dtype=int)
+    for i in range(m.nv):
+        adr, nnz = m.M_rowadr[i], m.M_rownnz[i]
+        cols = m.M_colind[adr:adr + nnz]
+        table[i, cols] = table[cols, i] = adr + np.arange(nnz)
+    return table
 
 
 class Recorder:
@@ -238,9 +241,9 @@ class Recorder:
         independent block (nI, nI); index 0 and mask 0 where M is structurally zero."""
         m, aug, ix = self.m, self.aug, self.ix
         rows = np.concatenate([aug, np.broadcast_to(ix.mount_dofs, (6, self.nm))], 1)
-        leg = np.array([[[_csr_position(m, a, b) for b in aug[i]] for a in rows[i]]
-                        for i in range(6)])
-        ii = np.array([[_csr_position(m, a, b) for b in self.ind] for a in self.ind])
+        table = _csr_table(m)
+        leg = table[rows[:, :, None], aug[:, None, :]]  # (6, ka + nm, ka)
+        ii = table[self.ind[:, None], self.ind[None, :]]
         self.m_leg, self.m_leg_mask = np.maximum(leg, 0), (leg >= 0).astype(float)
         self.m_ind, self.m_ind_mask = np.maximum(ii, 0), (ii >= 0).astype(float)
 
