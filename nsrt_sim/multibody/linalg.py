@@ -75,8 +75,9 @@ def _mm3(a: list, b: list) -> list:
             for i in range(3)]
 
 
-def _inv3_lists(a: list) -> list:
-    """Inverse (adjugate / det) of a 3x3 matrix held as nested lists of arrays (batched)."""
+def inv3_lists(a: list) -> list:
+    """Inverse (adjugate / det) of a 3x3 matrix held as nested lists of equal-shape arrays
+    (batched per entry): ``a[r][c]`` in, the inverse's entries as nested lists out."""
     c = [[a[1][1] * a[2][2] - a[1][2] * a[2][1], a[0][2] * a[2][1] - a[0][1] * a[2][2],
           a[0][1] * a[1][2] - a[0][2] * a[1][1]],
          [a[1][2] * a[2][0] - a[1][0] * a[2][2], a[0][0] * a[2][2] - a[0][2] * a[2][0],
@@ -87,18 +88,19 @@ def _inv3_lists(a: list) -> list:
     return [[cij * rdet for cij in row] for row in c]
 
 
-def _inv_leg_blocks(A: np.ndarray | list) -> tuple[list, list, list, list]:
-    """The 3x3 blocks (nested lists of arrays) of the inverse of per-entry leg blocks A[r][c]
-    (see :func:`inv_leg`): (top-left, top-right, bottom-left, bottom-right)."""
+def inv_leg_blocks(A: np.ndarray | list) -> tuple[list, list, list, list]:
+    """The inverse of leg blocks given per entry, ``A[r][c]`` equal-shape arrays (views
+    allowed), as its four 3x3 blocks (top-left, top-right, bottom-left, bottom-right) of
+    nested lists of arrays: the block formula of :func:`inv_leg`."""
 
     def blk(r: int, c: int) -> list:
         return [[A[r + i][c + j] for j in range(3)] for i in range(3)]
 
     P, Q, R, S = blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3)
-    Qi = _inv3_lists(Q)
+    Qi = inv3_lists(Q)
     SQi = _mm3(S, Qi)
     SQiP = _mm3(SQi, P)
-    Ti = _inv3_lists([[R[i][j] - SQiP[i][j] for j in range(3)] for i in range(3)])
+    Ti = inv3_lists([[R[i][j] - SQiP[i][j] for j in range(3)] for i in range(3)])
     QiP = _mm3(Qi, P)
     TiSQi = _mm3(Ti, SQi)
     QiPTi = _mm3(QiP, Ti)
@@ -119,29 +121,12 @@ def inv_leg(C: np.ndarray) -> np.ndarray:
     """
     A = np.moveaxis(C, (-2, -1), (0, 1)).copy()  # (6, 6, ...)
     out = np.empty(C.shape)
-    for bi, b in enumerate(_inv_leg_blocks(A)):
+    for bi, b in enumerate(inv_leg_blocks(A)):
         r0, c0 = 3 * (bi // 2), 3 * (bi % 2)
         for i in range(3):
             for j in range(3):
                 out[..., r0 + i, c0 + j] = b[i][j]
     return out
-
-
-def inv_leg_entries(A: np.ndarray) -> np.ndarray:
-    """:func:`inv_leg` in the per-entry layout: (6, 6, ...) -> (6, 6, ...) (contiguous
-    (...) arrays per entry in and out, no transposition)."""
-    out = np.empty(A.shape)
-    for bi, b in enumerate(_inv_leg_blocks(A)):
-        r0, c0 = 3 * (bi // 2), 3 * (bi % 2)
-        for i in range(3):
-            for j in range(3):
-                out[r0 + i, c0 + j] = b[i][j]
-    return out
-
-
-def inv3_entries(A: np.ndarray) -> np.ndarray:
-    """Inverses of 3x3 matrices in the per-entry layout: (3, 3, ...) -> (3, 3, ...)."""
-    return np.array(_inv3_lists([[A[i, j] for j in range(3)] for i in range(3)]))
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -34,26 +34,26 @@ Method (per chunk of :data:`CHUNK` samples: MuJoCo once per sample in C, the res
    ``alpha = alpha1 - alpha2``; in twist rows (``W^-1``, with the residual quaternion
    ``e = q2* q1 q_rel``): ``alpha + w1 x w2 - |w|^2 / (2 e_0) R2 e_vec``. The gear and nut
    rows are linear with constant coefficients (checked): their ``Jdot qvel`` is 0.
-4. Rigid closures, ``M qacc = qfrc_smooth + J^T f``, ``J qacc = -Jdot qvel``. Drive train:
-   the gear and nut rows fix the rotor and screw accelerations as a constant map of the leg
-   joints' (``q_aug = Q q_leg``), so each leg is reduced to its joint chain with ``Q^T M Q``
-   and ``Q^T qfrc_smooth`` (one product with constant coefficients on the gathered entries
-   of ``M``). Each closure's twist block ``C_i`` (its rows, leg i's joints) is square
-   (inverted by 3x3 blocks), so ``qacc_leg = T qacc_ind + g`` with the independent dofs
-   (mount, platform); projecting on ``T`` gives the small system
-   ``(M_ii + sum_i M_il T + T^T M_li + T^T M_ll T) qacc_ind = ...``, each leg's rows give
-   ``f_i = C_i^-T (M qacc - qfrc_smooth)_leg i``, the rotor and screw rows the gear and nut
-   multipliers. The same equations as ``(J M^-1 J^T) f = -Jdot qvel - J qacc_smooth`` (the
-   direct form, tests/reference_recorder.py), solved by blocks.
+4. Rigid closures, ``M qacc = qfrc_smooth + J^T f``, ``J qacc = -Jdot qvel``. Each
+   closure's twist block ``C_i`` (its rows, leg i's joints) is square (inverted by 3x3
+   blocks), so ``qacc_leg = T qacc_ind + g`` with the independent dofs (mount, platform).
+   Drive train: the gear and nut rows fix the rotor and screw accelerations as a constant
+   map of the leg joints' (``Q = [I; H]``, checked constant), so ``[T, g]`` extends to
+   them by ``H``. Projecting on ``T`` gives the small system
+   ``(M_ii + sum_i M_il T + T^T M_li + T^T M_ll T) qacc_ind = ...``; the leg rows then give
+   ``C_i^T f_i = Q^T (M qacc - qfrc_smooth)_leg i`` and the rotor and screw rows the gear
+   and nut multipliers. The same equations as ``(J M^-1 J^T) f = -Jdot qvel -
+   J qacc_smooth`` (the direct form, tests/reference_recorder.py), solved by blocks.
 5. Body interaction wrenches ``cfrc_int`` of the cylinders and the yokes, batched: the
    Newton-Euler sums of ``mj_rnePostConstraint`` over each leg's subtree,
    ``sum (cinert cacc + cvel x* cinert cvel) - cfrc_ext``, with ``cacc`` from ``qacc`` and
    gravity and ``cfrc_ext`` the closure wrench on body 1 (checked against
    ``mj_rnePostConstraint`` at construction).
 
-Layout: per-leg quantities are batched as (6 legs, K samples, ...) for the small matrix
-products and, for the elementwise work, with the components first and the samples last,
-(components, 6 legs, [bodies,] K), so that every operation reads contiguous arrays.
+Layout: the small matrix products run on (K samples, 6 legs, rows, cols) matrices; the
+elementwise work on arrays with the components first, (components, K, 6 legs[, ...]), whose
+component slices are contiguous (leg matrices are built as (rows, K, 6, cols), of which
+``.transpose(1, 2, 0, 3)`` is the matrix view, without a copy).
 """
 
 from __future__ import annotations
@@ -66,12 +66,12 @@ from mujoco import batch as mjbatch
 
 from .index import ModelIndex
 from .linalg import (
-    _inv3_lists,
-    _inv_leg_blocks,
     blas_one_thread,
     closure_residual,
     cross_c,
     cross_force_c,
+    inv3_lists,
+    inv_leg_blocks,
     mul_inert_c,
     quat_mul_c,
     rmul,
@@ -305,12 +305,12 @@ class Recorder:
         A = [[C[r, :, :, j] for j in range(k)] for r in range(nr)]
         Cinv = np.empty((k, K, 6, nr))
         if ix.weld:
-            for bi, blk in enumerate(_inv_leg_blocks(A)):
+            for bi, blk in enumerate(inv_leg_blocks(A)):
                 for i in range(3):
                     for j in range(3):
                         Cinv[3 * (bi // 2) + i, :, :, 3 * (bi % 2) + j] = blk[i][j]
         else:
-            for i, row in enumerate(_inv3_lists(A)):
+            for i, row in enumerate(inv3_lists(A)):
                 for j, v in enumerate(row):
                     Cinv[i, :, :, j] = v
         g["Cinv"] = Cinv  # (k, K, 6, nr)
