@@ -1,7 +1,8 @@
 """The MuJoCo model set up for forward simulation: servo actuators, solver, gains.
 
 :func:`build_model` turns the generator's motors into ``pid`` actuators (inputs
-``pos vel ff``) and sets the integrator, the Newton solver and the closure softness;
+``pos vel ff``) and sets the integrator, the Newton solver and the closure softness, and
+turns off the MuJoCo stages the model has nothing for (:func:`unused_stages`);
 :func:`servo_gains` derives the PD gains from each actuator's effective inertia of the
 closed chain. The defaults of the forward simulation are defined here (the timestep and
 the closure softness are the generator's, :mod:`.mjcf`).
@@ -56,6 +57,12 @@ INTEGRATORS = {
     "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
 }
 _PID_POS_VEL_FF = 7  # ctrlspec bits: pos | vel | ff
+_D = mujoco.mjtDisableBit
+#: Passive-force inputs (MjModel fields) that must all be zero to skip MuJoCo's passive stage
+#: (spring and damper disabled also skip gravity compensation and fluid forces).
+_PASSIVE_FIELDS = ("jnt_stiffness", "jnt_stiffnesspoly", "dof_damping", "dof_dampingpoly",
+                   "tendon_stiffness", "tendon_stiffnesspoly", "tendon_damping",
+                   "tendon_dampingpoly", "actuator_damping", "body_gravcomp", "geom_fluid")
 
 
 @dataclass(frozen=True)
@@ -80,24 +87,56 @@ def build_model(params: PlatformParams, variant: str, *, timestep: float = DEFAU
                 closure_dampratio: float = DEFAULT_CLOSURE_DAMPRATIO,
                 closure_solimp: tuple[float, ...] = DEFAULT_CLOSURE_SOLIMP,
                 solver_tolerance: float = DEFAULT_SOLVER_TOLERANCE) -> mujoco.MjModel:
-    """The compiled :func:`forward_spec` (same options)."""
-    return forward_spec(params, variant, timestep=timestep, integrator=integrator,
-                        closure_timeconst=closure_timeconst,
-                        closure_dampratio=closure_dampratio, closure_solimp=closure_solimp,
-                        solver_tolerance=solver_tolerance).compile()
+    """The compiled :func:`forward_spec` (same options), with :func:`unused_stages` off."""
+    m = forward_spec(params, variant, timestep=timestep, integrator=integrator,
+                     closure_timeconst=closure_timeconst,
+                     closure_dampratio=closure_dampratio, closure_solimp=closure_solimp,
+                     solver_tolerance=solver_tolerance).compile()
+    m.opt.disableflags |= unused_stages(m)
+    return m
+
+
+def unused_stages(m: mujoco.MjModel) -> int:
+    """``opt.disableflags`` bits of the MuJoCo stages for which ``m`` has nothing.
+
+    Contacts (no contact pair, no flex, and no geom's ``contype`` meets any geom's
+    ``conaffinity``), passive forces (no stiffness, damping, gravity compensation or fluid:
+    ``_PASSIVE_FIELDS`` zero, no medium), limits (no limited joint or tendon), friction loss
+    (none) and, without contacts, island discovery: the constraints are then the closures
+    alone, a fixed set (one island on the NSRT and Tsai models), whose Newton solve is exact
+    in one iteration on each island or on all. A skipped stage computes zeros (or the same
+    partition) at every step: the states stay bit-identical (measured over 10 s of the NSRT
+    sinusoid, both variants, and on Tsai's set), ~6 % fewer instructions per step.
+    """
+    flags = 0
+    either = np.bitwise_or.reduce
+    if m.npair == 0 and m.nflex == 0 and not (either(m.geom_contype, initial=0)
+                                              & either(m.geom_conaffinity, initial=0)):
+        flags |= _D.mjDSBL_CONTACT | _D.mjDSBL_ISLAND
+    medium = m.opt.density != 0 or m.opt.viscosity != 0
+    if m.nflex == 0 and not medium and not any(
+            np.any(getattr(m, f, np.zeros(0))) for f in _PASSIVE_FIELDS):
+        flags |= _D.mjDSBL_SPRING | _D.mjDSBL_DAMPER
+    if not (np.any(m.jnt_limited) or np.any(m.tendon_limited)):
+        flags |= _D.mjDSBL_LIMIT
+    if not (np.any(m.dof_frictionloss) or np.any(m.tendon_frictionloss)):
+        flags |= _D.mjDSBL_FRICTIONLOSS
+    return int(flags)
 
 
 def forward_xml(params: PlatformParams, variant: str) -> str:
     """MJCF text of the model the forward simulation steps, with its default settings.
 
     :func:`forward_spec` with the defaults (integrator "discrete", timestep, closure
-    softness, Newton solver) and PD gains from :func:`servo_gains` at the model's
+    softness, Newton solver), the stages it has nothing for off (:func:`unused_stages`) and
+    PD gains from :func:`servo_gains` at the model's
     reference pose (the assembled home at azimuth = elevation = 0) with the default servo
     bandwidth and damping. ``simulate`` derives its gains at the motion's first state, so
     its gains differ from these by the change of the effective inertias over the motion.
     """
     spec = forward_spec(params, variant)
     m = spec.compile()
+    spec.option.disableflags |= unused_stages(m)
     d = mujoco.MjData(m)
     gains = servo_gains(m, d, servo_frequency=DEFAULT_SERVO_FREQUENCY,
                         damping_ratio=DEFAULT_DAMPING_RATIO)
