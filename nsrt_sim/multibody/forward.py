@@ -275,8 +275,9 @@ def simulate(
     d.ctrl[:] = ctrl_sample[0]
     mujoco.mj_forward(m, d)
     t_rollout_call = clock()
-    t_batch, t_roll = rollout(m, d, rec, motion, ctrl, ctrl_sample, first, h, v_at,
-                              max_position_error, max_orientation_error)
+    t_batch, t_roll, t_rec = rollout(m, d, rec, motion, ctrl, ctrl_sample, first, h, v_at,
+                                     max_position_error, max_orientation_error)
+    t_rollout_end = clock()
     t_setup_end = t_rollout_call + t_batch  # setup includes creating the batch
 
     o = rec.out
@@ -305,8 +306,8 @@ def simulate(
             "platform_offset": start.platform_offset.tolist(),
             "iterations": start.iterations, "settled": start.settled},
         # wall times: feed-forward (inverse), model/controls setup, C stepping, recording
-        "timing_s": {"feedforward": t_ff - t_start, "setup": t_setup_end - t_ff,
-                     "rollout": t_roll, "record": clock() - t_setup_end - t_roll},
+        # (and assembly); "overlap": the recording done while the next chunk stepped (.rollout)
+        "timing_s": _timing(t_start, t_ff, t_setup_end, t_roll, t_rec, t_rollout_end, clock),
     }
     legs = o["actuator"][:, :na]
     drv = {"motor_torque": None, "motor_speed": None}
@@ -329,6 +330,16 @@ def simulate(
                 **({} if fixed else {"mount_error": o["mount"] - mount_ref})},
         meta=meta,
     )
+
+
+def _timing(t_start: float, t_ff: float, t_setup_end: float, t_roll: float, t_rec: float,
+            t_rollout_end: float, clock) -> dict[str, float]:
+    """Wall times (s) of the parts; their sum less "overlap" is the call's wall time."""
+    record = t_rec + clock() - t_rollout_end
+    wall = clock() - t_ff
+    setup = t_setup_end - t_ff
+    return {"feedforward": t_ff - t_start, "setup": setup, "rollout": t_roll,
+            "record": record, "overlap": max(setup + t_roll + record - wall, 0.0)}
 
 
 @dataclass(frozen=True)

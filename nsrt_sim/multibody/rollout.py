@@ -11,6 +11,7 @@ non-finite states and tracking errors above the limits raise :class:`SimulationE
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import numpy as np
@@ -47,8 +48,14 @@ def synchronised_velocity(v_k: np.ndarray, v_next: np.ndarray, v_at: float) -> n
 def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
             ctrl: np.ndarray, ctrl_sample: np.ndarray, first: np.ndarray, h: np.ndarray,
             v_at: float, max_position_error: float,
-            max_orientation_error: float) -> tuple[float, float]:
+            max_orientation_error: float) -> tuple[float, float, float]:
     """Step ``m`` from the state of ``d`` under the ``ctrl`` rows and record every sample.
+
+    The steps run in chunks of :data:`_CHUNK_STEPS` on a worker thread (``Batch.rollout``
+    runs in C without the GIL) while this thread checks and records the chunk before:
+    the recording overlaps the stepping. The chunks are checked and recorded in order, so
+    an error names the same first time as a sequential run, and the values are those of
+    the sequential run (the same calls on the same data).
 
     Parameters
     ----------
@@ -63,7 +70,9 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
 
     Returns
     -------
-    (setup, rollout) wall times, s: batch creation and the C stepping.
+    (setup, rollout, record) wall times, s: batch creation, the C stepping (summed over the
+    chunks, on the worker thread) and the checks and recording of the chunks (on this
+    thread, overlapping the stepping).
     """
     clock = time.perf_counter
     t = motion.t
@@ -73,37 +82,50 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
     mujoco.mj_getState(m, d, state, _FULLPHYSICS)
     b = mjbatch.Batch(m, nsim=1, nthread=1)
     t_setup = clock() - t0
-    t_roll = 0.0
     mujoco.mj_getState(m, d, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
     nwarn = b.warning[0, :, 1].copy()
+    step_end = t[0] + np.cumsum(h)  # time after each step
+    chunks = [(c0, min(c0 + _CHUNK_STEPS, nstep + 1))
+              for c0 in range(0, nstep + 1, _CHUNK_STEPS)]
+
+    def step(c0: int, c1: int) -> tuple[np.ndarray, np.ndarray, float]:
+        """States after steps c0 + 1 .. c1, the warning counters after them, wall time."""
+        ts = clock()
+        st = b.rollout(c1 - c0, ctrl[None, c0:c1], record=[_FULLPHYSICS])[_FULLPHYSICS][0]
+        return st, b.warning[0, :, 1].copy(), clock() - ts
+
+    t_roll = t_rec = 0.0
     j_done = 0
     prev = state[None]  # the state after step c0 (here: the initial state)
-    for c0 in range(0, nstep + 1, _CHUNK_STEPS):
-        c1 = min(c0 + _CHUNK_STEPS, nstep + 1)
-        t0 = clock()
-        out = b.rollout(c1 - c0, ctrl[None, c0:c1], record=[_FULLPHYSICS])
-        t_roll += clock() - t0
-        st = out[_FULLPHYSICS][0]
-        _check_rollout(m, b, nwarn, st, t[0] + np.cumsum(np.r_[0, h])[c0 + 1:c1 + 1])
-        st = np.concatenate([prev, st])  # states after steps c0 .. c1
-        # sample j is the state after step first[j]; its velocity needs the next state.
-        j_end = int(np.searchsorted(first, c1 - 1, side="right"))
-        if j_end > j_done:
-            k = first[j_done:j_end] - c0
-            vel = slice(1 + nq, 1 + nq + m.nv)
-            qv = synchronised_velocity(st[k, vel], st[k + 1, vel], v_at)
-            rec.record(j_done, st[k], qv, ctrl_sample[j_done:j_end])
-        _check_tracking(rec, motion, j_done, j_end, max_position_error,
-                        max_orientation_error)
-        j_done = j_end
-        prev = st[-1:]
-    return t_setup, t_roll
+    vel = slice(1 + nq, 1 + nq + m.nv)
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        pending = pool.submit(step, *chunks[0])
+        for i, (c0, c1) in enumerate(chunks):
+            st, now, dt = pending.result()
+            t_roll += dt
+            if i + 1 < len(chunks):  # the next chunk steps while this one is recorded
+                pending = pool.submit(step, *chunks[i + 1])
+            tr = clock()
+            _check_rollout(m, nwarn, now, st, step_end[c0:c1])
+            st = np.concatenate([prev, st])  # states after steps c0 .. c1
+            # sample j is the state after step first[j]; its velocity needs the next state.
+            j_end = int(np.searchsorted(first, c1 - 1, side="right"))
+            if j_end > j_done:
+                k = first[j_done:j_end] - c0
+                qv = synchronised_velocity(st[k, vel], st[k + 1, vel], v_at)
+                rec.record(j_done, st[k], qv, ctrl_sample[j_done:j_end])
+            _check_tracking(rec, motion, j_done, j_end, max_position_error,
+                            max_orientation_error)
+            j_done = j_end
+            prev = st[-1:]
+            t_rec += clock() - tr
+    return t_setup, t_roll, t_rec
 
 
-def _check_rollout(m: mujoco.MjModel, b: mjbatch.Batch, nwarn: np.ndarray, st: np.ndarray,
+def _check_rollout(m: mujoco.MjModel, nwarn: np.ndarray, now: np.ndarray, st: np.ndarray,
                    times: np.ndarray) -> None:
-    """Raise SimulationError if MuJoCo warned or the recorded states are not finite."""
-    now = b.warning[0, :, 1]
+    """Raise SimulationError if MuJoCo warned (warning counters ``now`` above ``nwarn`` at
+    the start) or the recorded states (K, ns) at ``times`` (K,) are not finite."""
     # A simulation whose warning counters rise stops: its time stops advancing.
     stalled = np.flatnonzero(np.abs(st[:, 0] - times) > 0.5 * m.opt.timestep)
     if np.any(now > nwarn) or stalled.size:
