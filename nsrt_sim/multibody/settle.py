@@ -45,6 +45,7 @@ from . import names
 from .errors import SimulationError
 from .forward_model import MAX_TIMESTEP_DIVISOR
 from .index import ModelIndex
+from .linalg import blas_one_thread
 
 #: Step of the finite-difference transition matrix (m, rad, m/s, rad/s): truncation
 #: ~eps^2, solver round-off ~1e-13 / eps ~1e-7 in the matrix.
@@ -120,6 +121,12 @@ def settled_start(m: mujoco.MjModel, ix: ModelIndex, inv: Result, ctrl: np.ndarr
     SimulationError
         The one-step transition matrix has an eigenvalue above 1 in magnitude (unstable).
     """
+    with blas_one_thread():  # 112 x 112 eigenvalues and solves: BLAS threads only contend
+        return _settled_start(m, ix, inv, ctrl, first, v_at, t, sample)
+
+
+def _settled_start(m: mujoco.MjModel, ix: ModelIndex, inv: Result, ctrl: np.ndarray,
+                   first: np.ndarray, v_at: float, t: np.ndarray, sample: int) -> StartState:
     d = mujoco.MjData(m)
     j = int(sample)
     x0 = _exact_state(m, inv, j, v_at)
@@ -235,13 +242,18 @@ def _transition(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
 
     Central differences of ``mj_step`` in the tangent space (``mj_integratePos``), step
     TRANSITION_EPS (m, rad, m/s, rad/s), the constraint solver warm-started alike for every
-    column (MuJoCo's ``mjd_transitionFD`` does the same but not for RK4). ``d`` is left
-    unchanged.
+    column: MuJoCo's ``mjd_transitionFD`` in C (it skips the position stage for the
+    velocity columns; the same matrix to 1e-16 of its largest entry), except for RK4 and
+    activation states, which it does not cover, where the same differences run here.
+    ``d``'s state is left unchanged.
     """
     nv = m.nv
+    A = np.zeros((2 * nv, 2 * nv))
+    if m.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4 and m.na == 0:
+        mujoco.mjd_transitionFD(m, d, TRANSITION_EPS, True, A, None, None, None)
+        return A
     x = (d.qpos.copy(), d.qvel.copy())
     warm, ctrl, t = d.qacc_warmstart.copy(), d.ctrl.copy(), d.time
-    A = np.zeros((2 * nv, 2 * nv))
     e = np.zeros(2 * nv)
     for i in range(2 * nv):
         out = []
