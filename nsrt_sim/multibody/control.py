@@ -66,19 +66,26 @@ def hermite(t: np.ndarray, y: np.ndarray, ydot: np.ndarray,
     -------
     value, rate : (K, k)
     """
+    return _hermite(t, y, ydot, tau, False), _hermite(t, y, ydot, tau, True)
+
+
+def _hermite(t: np.ndarray, y: np.ndarray, ydot: np.ndarray, tau: np.ndarray,
+             rate: bool) -> np.ndarray:
+    """The value (``rate`` False) or the rate of :func:`hermite`, (K, k): each costs only
+    its own terms."""
     if t.size == 1:
-        return (np.broadcast_to(y[0], (tau.size,) + y.shape[1:]).copy(),
-                np.broadcast_to(ydot[0], (tau.size,) + y.shape[1:]).copy())
+        return np.broadcast_to((ydot if rate else y)[0], (tau.size,) + y.shape[1:]).copy()
     k = np.clip(np.searchsorted(t, tau, side="right") - 1, 0, t.size - 2)
     h = (t[k + 1] - t[k])[:, None]
     s = (tau - t[k])[:, None] / h
     y0, y1, d0, d1 = y[k], y[k + 1], ydot[k] * h, ydot[k + 1] * h
-    s2, s3 = s * s, s * s * s
-    val = ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * d0 + (3 * s2 - 2 * s3) * y1
-           + (s3 - s2) * d1)
-    der = ((6 * s2 - 6 * s) * (y0 - y1) + (3 * s2 - 4 * s + 1) * d0
-           + (3 * s2 - 2 * s) * d1) / h
-    return val, der
+    s2 = s * s
+    if rate:
+        return ((6 * s2 - 6 * s) * (y0 - y1) + (3 * s2 - 4 * s + 1) * d0
+                + (3 * s2 - 2 * s) * d1) / h
+    s3 = s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * d0 + (3 * s2 - 2 * s3) * y1
+            + (s3 - s2) * d1)
 
 
 def spline(t: np.ndarray, y: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -130,16 +137,13 @@ def references(motion: Motion, inv: Result, fixed: bool, t_pos: np.ndarray,
         value, rate, force = inv.leg_length, inv.leg_rate, inv.actuator_force
     else:
         value, rate, force = inv.extras["qpos"][:, rotor_qpos], inv.motor_speed, inv.motor_torque
-    pos = hermite(t, value, rate, t_pos)[0]
-    vel = hermite(t, value, rate, t_vel)[1]
-    ff = spline(t, force, t_ff)
-    if not fixed:
-        ang = np.stack([motion.elevation, motion.azimuth], -1)
-        rate = np.stack([motion.elevation_rate, motion.azimuth_rate], -1)
-        pos = np.concatenate([pos, hermite(t, ang, rate, t_pos)[0]], -1)
-        vel = np.concatenate([vel, hermite(t, ang, rate, t_vel)[1]], -1)
-        ff = np.concatenate([ff, spline(t, inv.drive_torque, t_ff)], -1)
-    return pos, vel, ff
+    if not fixed:  # the mount drives' columns after the legs' (one interpolation of each)
+        value = np.concatenate([value, np.stack([motion.elevation, motion.azimuth], -1)], -1)
+        rate = np.concatenate([rate, np.stack([motion.elevation_rate, motion.azimuth_rate],
+                                              -1)], -1)
+        force = np.concatenate([force, inv.drive_torque], -1)
+    return (_hermite(t, value, rate, t_pos, False), _hermite(t, value, rate, t_vel, True),
+            spline(t, force, t_ff))
 
 
 def ctrl_table(m: mujoco.MjModel, pos: np.ndarray, vel: np.ndarray,
