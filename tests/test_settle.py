@@ -94,3 +94,30 @@ def test_drive_hinges_are_settled_in_leg_units():
     np.testing.assert_allclose(scale, np.concatenate([want, want]), rtol=1e-12)
     plain = mjcf.compile_model(without_drive(p), "upu")
     np.testing.assert_array_equal(_residual_scale(plain, model_index(plain)), 1.0)
+
+
+@pytest.mark.parametrize("drive", [False, True])
+def test_transition_in_c_matches_the_python_differences(drive):
+    """MuJoCo's mjd_transitionFD (used for every integrator but RK4) and the Python central
+    differences of mj_step give the same one-step transition matrix: the same steps, only
+    the last division differs (measured 6e-17 of the largest entry; asserted 1e-13), and
+    both leave the state of ``d`` as it was."""
+    import mujoco
+
+    from nsrt_sim.multibody import forward_model as fm
+    from nsrt_sim.multibody import settle
+
+    p = load_params("nsrt") if drive else without_drive(load_params("nsrt"))
+    m = fm.build_model(p, "upu")
+    motion = default_motion(p, duration=0.1, sample_rate=100.0)
+    inv = driver.inverse(p, motion, "upu")
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:] = settle._exact_state(m, inv, 0, -0.5)
+    d.ctrl[0::3] = d.actuator_length  # servo setpoints at the state (pos, vel, ff rows)
+    before = (d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.ctrl.copy())
+    a_c = settle._transition(m, d)
+    after = (d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.ctrl.copy())
+    a_py = settle._transition_differences(m, d)
+    for x, y in zip(before, after, strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert np.abs(a_c - a_py).max() <= 1e-13 * np.abs(a_py).max()

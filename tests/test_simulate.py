@@ -193,6 +193,44 @@ def test_unknown_variant(nsrt):
         simulate(nsrt, trajectory.default_motion(nsrt, duration=0.1), "upx")
 
 
+@pytest.mark.parametrize("params, variant", [("nsrt", "upu"), ("tsai2000", "ups")])
+def test_skipped_stages_leave_the_steps_unchanged(params, variant):
+    """The forward model skips the stages it has nothing for (contacts, passive forces,
+    limits, friction loss, island discovery): 300 steps from a perturbed state are
+    bit-identical with and without the skip; a model that has a limit or a colliding geom
+    keeps that stage."""
+    import mujoco
+
+    from nsrt_sim.multibody import forward_model as fm
+    from nsrt_sim.params import load_params
+
+    D = mujoco.mjtDisableBit
+    m = fm.build_model(load_params(params), variant)
+    skipped = fm.unused_stages(m)
+    for bit in (D.mjDSBL_CONTACT, D.mjDSBL_SPRING, D.mjDSBL_DAMPER, D.mjDSBL_LIMIT,
+                D.mjDSBL_FRICTIONLOSS, D.mjDSBL_ISLAND):
+        assert m.opt.disableflags & skipped & bit
+    full = fm.build_model(load_params(params), variant)
+    full.opt.disableflags &= ~skipped
+    states = []
+    for model in (m, full):
+        d = mujoco.MjData(model)
+        mujoco.mj_forward(model, d)
+        d.qvel[:] = np.linspace(-1e-2, 1e-2, model.nv)  # closures and servos both act
+        d.ctrl[0::3] = d.actuator_length + 1e-4
+        for _ in range(300):
+            mujoco.mj_step(model, d)
+        states.append(np.concatenate([d.qpos, d.qvel]))
+    assert np.all(np.isfinite(states[0]))
+    np.testing.assert_array_equal(states[0], states[1])
+    limited = fm.build_model(load_params(params), variant)
+    limited.jnt_limited[0] = 1
+    assert not fm.unused_stages(limited) & D.mjDSBL_LIMIT
+    colliding = fm.build_model(load_params(params), variant)
+    colliding.geom_contype[0] = colliding.geom_conaffinity[1] = 1
+    assert not fm.unused_stages(colliding) & (D.mjDSBL_CONTACT | D.mjDSBL_ISLAND)
+
+
 def test_step_grid():
     t = np.array([0.0, 0.01, 0.03, 0.035])
     assert step_grid(t, 0.005).tolist() == [2, 4, 1]

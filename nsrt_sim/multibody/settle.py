@@ -247,11 +247,17 @@ def _transition(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
     activation states, which it does not cover, where the same differences run here.
     ``d``'s state is left unchanged.
     """
+    if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 or m.na:
+        return _transition_differences(m, d)
+    A = np.zeros((2 * m.nv, 2 * m.nv))
+    mujoco.mjd_transitionFD(m, d, TRANSITION_EPS, True, A, None, None, None)
+    return A
+
+
+def _transition_differences(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
+    """:func:`_transition` by differences of ``mj_step`` calls from Python (any integrator)."""
     nv = m.nv
     A = np.zeros((2 * nv, 2 * nv))
-    if m.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4 and m.na == 0:
-        mujoco.mjd_transitionFD(m, d, TRANSITION_EPS, True, A, None, None, None)
-        return A
     x = (d.qpos.copy(), d.qvel.copy())
     warm, ctrl, t = d.qacc_warmstart.copy(), d.ctrl.copy(), d.time
     e = np.zeros(2 * nv)
