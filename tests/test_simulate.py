@@ -231,6 +231,23 @@ def test_skipped_stages_leave_the_steps_unchanged(params, variant):
     assert not fm.unused_stages(colliding) & (D.mjDSBL_CONTACT | D.mjDSBL_ISLAND)
 
 
+def test_rollout_chunks_cover_the_steps_with_short_ends():
+    """The rollout's chunks tile the steps in order, none longer than _CHUNK_STEPS, the first
+    and (past two edge lengths) the last one _EDGE_CHUNK_STEPS long: the stepping of the
+    first and the recording of the last are the parts that overlap nothing."""
+    from nsrt_sim.multibody import rollout as ro
+
+    edge = ro._EDGE_CHUNK_STEPS
+    for n in (1, edge, edge + 1, 2 * edge + 1, ro._CHUNK_STEPS + 3 * edge, 10001, 100001):
+        c = ro._chunks(n)
+        assert c[0][0] == 0 and c[-1][1] == n
+        assert all(a[1] == b[0] for a, b in zip(c, c[1:], strict=False))
+        assert all(0 < e - s <= ro._CHUNK_STEPS for s, e in c)
+        assert c[0][1] == min(edge, n)
+        if n > 2 * edge:
+            assert c[-1][1] - c[-1][0] == edge
+
+
 def test_step_grid():
     t = np.array([0.0, 0.01, 0.03, 0.035])
     assert step_grid(t, 0.005).tolist() == [2, 4, 1]

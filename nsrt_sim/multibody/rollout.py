@@ -24,6 +24,9 @@ from .record import Recorder
 
 #: Steps per rollout call: bounds the memory of the recorded states.
 _CHUNK_STEPS = 2000
+#: Steps of the first and the last chunk: the recording waits for the first chunk's
+#: stepping and the return for the last chunk's recording (neither overlaps).
+_EDGE_CHUNK_STEPS = 250
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
@@ -51,7 +54,7 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
             max_orientation_error: float) -> tuple[float, float, float]:
     """Step ``m`` from the state of ``d`` under the ``ctrl`` rows and record every sample.
 
-    The steps run in chunks of :data:`_CHUNK_STEPS` on a worker thread (``Batch.rollout``
+    The steps run in chunks (:func:`_chunks`) on a worker thread (``Batch.rollout``
     runs in C without the GIL) while this thread checks and records the chunk before:
     the recording overlaps the stepping. The chunks are checked and recorded in order, so
     an error names the same first time as a sequential run, and the values are those of
@@ -85,8 +88,7 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
     mujoco.mj_getState(m, d, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
     nwarn = b.warning[0, :, 1].copy()
     step_end = t[0] + np.cumsum(h)  # time after each step
-    chunks = [(c0, min(c0 + _CHUNK_STEPS, nstep + 1))
-              for c0 in range(0, nstep + 1, _CHUNK_STEPS)]
+    chunks = _chunks(nstep + 1)
 
     def step(c0: int, c1: int) -> tuple[np.ndarray, np.ndarray, float]:
         """States after steps c0 + 1 .. c1, the warning counters after them, wall time."""
@@ -120,6 +122,18 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
             prev = st[-1:]
             t_rec += clock() - tr
     return t_setup, t_roll, t_rec
+
+
+def _chunks(n: int) -> list[tuple[int, int]]:
+    """(start, end) step ranges covering ``n`` steps: short first and last chunks
+    (:data:`_EDGE_CHUNK_STEPS`), :data:`_CHUNK_STEPS` between them."""
+    edge = _EDGE_CHUNK_STEPS
+    edges = [0, min(edge, n)]
+    while edges[-1] < n:
+        rest = n - edges[-1]
+        step = rest if rest <= 2 * edge else min(_CHUNK_STEPS, rest - edge)
+        edges.append(edges[-1] + step)
+    return list(zip(edges[:-1], edges[1:], strict=True))
 
 
 def _check_rollout(m: mujoco.MjModel, nwarn: np.ndarray, now: np.ndarray, st: np.ndarray,
