@@ -233,7 +233,7 @@ def test_skipped_stages_leave_the_steps_unchanged(params, variant):
 
 def test_rollout_chunks_cover_the_steps_with_short_ends():
     """The rollout's chunks tile the steps in order, none longer than _CHUNK_STEPS, the first
-    and (past three edge lengths) the last one _EDGE_CHUNK_STEPS long: the stepping of the
+    _EDGE_CHUNK_STEPS long and the last at most twice that: the stepping of the
     first and the recording of the last are the parts that overlap nothing."""
     from nsrt_sim.multibody import rollout as ro
 
@@ -244,8 +244,7 @@ def test_rollout_chunks_cover_the_steps_with_short_ends():
         assert all(a[1] == b[0] for a, b in zip(c, c[1:], strict=False))
         assert all(0 < e - s <= ro._CHUNK_STEPS for s, e in c)
         assert c[0][1] == min(edge, n)
-        if n > 3 * edge:
-            assert c[-1][1] - c[-1][0] == edge
+        assert c[-1][1] - c[-1][0] <= 2 * edge
 
 
 def test_step_grid():

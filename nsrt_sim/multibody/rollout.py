@@ -125,8 +125,8 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
 
 
 def _chunks(n: int) -> list[tuple[int, int]]:
-    """(start, end) step ranges covering ``n`` steps: short first and last chunks
-    (:data:`_EDGE_CHUNK_STEPS`), :data:`_CHUNK_STEPS` between them."""
+    """(start, end) step ranges covering ``n`` steps: the first :data:`_EDGE_CHUNK_STEPS`
+    long, the last at most twice that, :data:`_CHUNK_STEPS` at most between them."""
     edge = _EDGE_CHUNK_STEPS
     edges = [0, min(edge, n)]
     while edges[-1] < n:
