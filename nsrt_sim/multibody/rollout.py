@@ -4,8 +4,9 @@ The rollout runs one step past the last sample. The recorded state of sample j i
 integrator's position at ``t_j`` with its velocity synchronised to ``t_j``, re-evaluated in
 continuous time with the setpoints at ``t_j`` (:class:`.record.Recorder`, batched over the
 samples of each rollout chunk); the closure forces are those of rigid closures at that
-state. MuJoCo warnings,
-non-finite states and tracking errors above the limits raise :class:`SimulationError`.
+state. The next chunk steps on a worker thread while the chunk before is recorded
+(:func:`rollout`). MuJoCo warnings, non-finite states and tracking errors above the limits
+raise :class:`SimulationError`.
 """
 
 from __future__ import annotations
