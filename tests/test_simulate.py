@@ -193,6 +193,60 @@ def test_unknown_variant(nsrt):
         simulate(nsrt, trajectory.default_motion(nsrt, duration=0.1), "upx")
 
 
+@pytest.mark.parametrize("params, variant", [("nsrt", "upu"), ("tsai2000", "ups")])
+def test_skipped_stages_leave_the_steps_unchanged(params, variant):
+    """The forward model skips the stages it has nothing for (contacts, passive forces,
+    limits, friction loss, island discovery): 300 steps from a perturbed state are
+    bit-identical with and without the skip; a model that has a limit or a colliding geom
+    keeps that stage."""
+    import mujoco
+
+    from nsrt_sim.multibody import forward_model as fm
+    from nsrt_sim.params import load_params
+
+    D = mujoco.mjtDisableBit
+    m = fm.build_model(load_params(params), variant)
+    skipped = fm.unused_stages(m)
+    for bit in (D.mjDSBL_CONTACT, D.mjDSBL_SPRING, D.mjDSBL_DAMPER, D.mjDSBL_LIMIT,
+                D.mjDSBL_FRICTIONLOSS, D.mjDSBL_ISLAND):
+        assert m.opt.disableflags & skipped & bit
+    full = fm.build_model(load_params(params), variant)
+    full.opt.disableflags &= ~skipped
+    states = []
+    for model in (m, full):
+        d = mujoco.MjData(model)
+        mujoco.mj_forward(model, d)
+        d.qvel[:] = np.linspace(-1e-2, 1e-2, model.nv)  # closures and servos both act
+        d.ctrl[0::3] = d.actuator_length + 1e-4
+        for _ in range(300):
+            mujoco.mj_step(model, d)
+        states.append(np.concatenate([d.qpos, d.qvel]))
+    assert np.all(np.isfinite(states[0]))
+    np.testing.assert_array_equal(states[0], states[1])
+    limited = fm.build_model(load_params(params), variant)
+    limited.jnt_limited[0] = 1
+    assert not fm.unused_stages(limited) & D.mjDSBL_LIMIT
+    colliding = fm.build_model(load_params(params), variant)
+    colliding.geom_contype[0] = colliding.geom_conaffinity[1] = 1
+    assert not fm.unused_stages(colliding) & (D.mjDSBL_CONTACT | D.mjDSBL_ISLAND)
+
+
+def test_rollout_chunks_cover_the_steps_with_short_ends():
+    """The rollout's chunks tile the steps in order, none longer than _CHUNK_STEPS, the first
+    _EDGE_CHUNK_STEPS long and the last at most twice that: the stepping of the
+    first and the recording of the last are the parts that overlap nothing."""
+    from nsrt_sim.multibody import rollout as ro
+
+    edge = ro._EDGE_CHUNK_STEPS
+    for n in (1, edge, edge + 1, 2 * edge + 1, ro._CHUNK_STEPS + 3 * edge, 10001, 100001):
+        c = ro._chunks(n)
+        assert c[0][0] == 0 and c[-1][1] == n
+        assert all(a[1] == b[0] for a, b in zip(c, c[1:], strict=False))
+        assert all(0 < e - s <= ro._CHUNK_STEPS for s, e in c)
+        assert c[0][1] == min(edge, n)
+        assert c[-1][1] - c[-1][0] <= 2 * edge
+
+
 def test_step_grid():
     t = np.array([0.0, 0.01, 0.03, 0.035])
     assert step_grid(t, 0.005).tolist() == [2, 4, 1]
