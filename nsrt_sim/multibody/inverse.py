@@ -80,14 +80,14 @@ from ..results import Result
 from ..rotations import matrix_to_quat_wxyz
 from ..trajectory import ARRAY_FIELDS, Motion
 from . import mjcf
+from .closure_forces import reactions, solve_forces
+from .closure_kinematics import leg_motion
 from .errors import DriverError
 from .index import ModelIndex, model_index
 from .leg_start import leg_joint_start
-from .linalg import (
-    blas_one_thread,
-    norm_inf,
-)
+from .linalg import blas_one_thread
 from .names import DEFAULT_VARIANT, VARIANTS
+from .passes import Spans, closure_rows, force_pass, position_pass
 
 __all__ = ["ASSEMBLY_TOL", "ASSEMBLY_MAX_ITER", "MAX_CONDITION", "STROKE_TOL", "CHUNK",
            "DriverError", "InverseDriver", "inverse", "leg_joint_start"]
@@ -144,52 +144,6 @@ def _leg_vectors(params: PlatformParams, position: np.ndarray,
     return rp + (position.T[:, None, :] - params.base_joints.T[:, :, None])
 
 
-class _Spans:
-    """MjData fields copied per sample as few contiguous spans of MjData's memory.
-
-    MuJoCo allocates the arrays of one stage next to each other, each padded to 64 bytes
-    (xpos, xquat, xmat; subtree_com, cdof, cinert): a group of fields that are neighbours
-    is copied by one row copy instead of one per field (each copy from Python costs a few
-    hundred ns, as much as a short MuJoCo call). A group whose fields are not neighbours
-    (another MuJoCo layout) is copied field by field: the same code with more spans.
-
-    ``spans[i]`` are live 1-D views of MjData; ``layout[name] = (i, offset, shape)`` the
-    place of a field in the rows of the per-sample buffers ``(n, widths[i])``.
-    """
-
-    MAX_GAP = 8  # float64 words of padding between neighbours (64-byte alignment)
-
-    def __init__(self, d: mujoco.MjData, groups: list[list[str]]):
-        self.spans: list[np.ndarray] = []
-        self.layout: dict[str, tuple[int, int, tuple[int, ...]]] = {}
-        for group in groups:
-            arrs = [getattr(d, f) for f in group]
-            adr = [a.ctypes.data for a in arrs]
-            ok = all(a.dtype == np.float64 and a.flags.c_contiguous for a in arrs) and all(
-                0 <= adr[i + 1] - (adr[i] + 8 * arrs[i].size) < 8 * self.MAX_GAP
-                for i in range(len(arrs) - 1))
-            parts = [list(zip(group, arrs, strict=True))] if ok else [
-                [(f, a)] for f, a in zip(group, arrs, strict=True)]
-            for part in parts:
-                first, last = part[0][1], part[-1][1]
-                width = (last.ctypes.data + 8 * last.size - first.ctypes.data) // 8
-                # one view over the neighbours (and their padding), through the first field
-                self.spans.append(np.lib.stride_tricks.as_strided(
-                    first.reshape(-1), shape=(width,), strides=(8,)))
-                for f, a in part:
-                    off = (a.ctypes.data - first.ctypes.data) // 8
-                    self.layout[f] = (len(self.spans) - 1, off, a.shape)
-        self.widths = [s.size for s in self.spans]
-
-    def buffers(self, n: int) -> list[np.ndarray]:
-        """Empty per-sample buffers (n, width) for the spans."""
-        return [np.empty((n, w)) for w in self.widths]
-
-    def field(self, bufs: list[np.ndarray], name: str) -> np.ndarray:
-        """The (n, *shape) view of field ``name`` in per-sample buffers."""
-        i, off, shape = self.layout[name]
-        size = int(np.prod(shape))
-        return bufs[i][:, off:off + size].reshape((-1,) + shape)
 
 
 class InverseDriver:
@@ -212,9 +166,9 @@ class InverseDriver:
         self.ix = model_index(self.model)
         self.frames = mjcf.leg_frames(params)
         # What the position pass keeps per sample, and what the force pass copies back.
-        self._pos_spans = _Spans(self.data, [["xpos", "xquat", "xmat"],
+        self._pos_spans = Spans(self.data, [["xpos", "xquat", "xmat"],
                                              ["subtree_com", "cdof", "cinert"]])
-        self._free_spans = _Spans(self.data_free, [["cdof", "cinert"]])
+        self._free_spans = Spans(self.data_free, [["cdof", "cinert"]])
         m = self.model
         if (np.any(m.dof_armature) or np.any(m.dof_damping) or np.any(m.jnt_stiffness)
                 or np.any(m.dof_frictionloss) or np.any(m.body_gravcomp)):
@@ -294,91 +248,14 @@ class InverseDriver:
 
     def _position_pass(self, qpos: np.ndarray, rows: np.ndarray, out: dict[str, np.ndarray],
                        jac: np.ndarray | None) -> None:
-        """Position stage at qpos[rows]; store residuals, cdof and the frames needed.
-
-        With ``jac`` (Newton steps): kinematics, com and ``mj_makeConstraint`` (efc_pos and
-        efc_J). Without: kinematics and com only, the residuals from
-        :meth:`_closure_residual`, batched (``mj_makeConstraint`` was the costliest call).
-        """
-        m, d, ix = self.model, self.data, self.ix
-        ne = 6 * ix.neq_rows
-        # The subset of mj_fwdPosition that efc_pos, efc_J, cdof and cinert need (no mass
-        # matrix, no collision: the mechanism has no contacts).
-        kin, cpos, mkc = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_makeConstraint
-        # Views into MjData, bound once (attribute access costs more than the copy);
-        # ``a[...] = b`` on row views is the cheapest copy from Python.
-        q_v = d.qpos
-        if jac is not None:
-            # Only the residuals and the Jacobian: the pass without jac that follows every
-            # Newton update stores everything else.
-            pos_v, jac_v = d.efc_pos[:ne], d.efc_J[:ne * ix.nv].reshape(ne, ix.nv)
-            res = out["res"]
-            for k in rows:
-                q_v[...] = qpos[k]
-                kin(m, d)
-                cpos(m, d)
-                mkc(m, d)
-                res[k] = pos_v
-                jac[k] = jac_v
-            return
-        every = len(rows) == qpos.shape[0]  # all rows (the first pass): write in place
-        sp = self._pos_spans
-        bufs = out["bufs"] if every else sp.buffers(len(rows))
-        src = qpos if every else qpos[rows]
-        if len(sp.spans) == 2:  # MuJoCo's layout: two row copies per sample
-            s0, s1 = sp.spans
-            for qk, b0, b1 in zip(src, *bufs, strict=True):
-                q_v[...] = qk
-                kin(m, d)
-                cpos(m, d)
-                b0[...] = s0
-                b1[...] = s1
-        else:
-            for qk, *bk in zip(src, *bufs, strict=True):
-                q_v[...] = qk
-                kin(m, d)
-                cpos(m, d)
-                for b, s in zip(bk, sp.spans, strict=True):
-                    b[...] = s
-        if not every:
-            for whole, part in zip(out["bufs"], bufs, strict=True):
-                whole[rows] = part
-        weld = ix.neq_rows == 6  # the weld rotation residual needs the quaternions
-        out["res"][rows] = self._closure_residual(
-            sp.field(bufs, "xpos"), sp.field(bufs, "xmat"),
-            sp.field(bufs, "xquat") if weld else None)
+        """Position stage at qpos[rows] (:func:`.passes.position_pass`)."""
+        position_pass(self.model, self.data, self.ix, self._pos_spans, qpos, rows, out, jac)
 
     def _closure_residual(self, xpos: np.ndarray, xmat: np.ndarray,
                           xquat: np.ndarray | None) -> np.ndarray:
-        """MuJoCo's equality residuals efc_pos (n, 6 * rows per closure) from body frames.
-
-        Shapes: xpos (n, nbody, 3), xmat (n, nbody, 9), xquat (n, nbody, 4) (only for
-        welds; None for connects). As
-        ``mj_makeConstraint``: connect p = x1 + R1 a1 - (x2 + R2 a2) (anchors eq_data[0:3]
-        on body 1, [3:6] on body 2); weld p = x1 + R1 eq_data[3:6] - (x2 + R2 eq_data[0:3])
-        and rotation error ``torquescale * Im(conj(q2) q1 q_rel)``. Checked against
-        ``mj_makeConstraint`` at construction.
-        """
-        m = self.model
-        # the six closures are the first equalities (drive-train rows follow)
-        b1, b2, D = m.eq_obj1id[:6], m.eq_obj2id[:6], m.eq_data[:6]
-        weld = self.ix.neq_rows == 6
-        a1, a2 = (D[:, 3:6], D[:, 0:3]) if weld else (D[:, 0:3], D[:, 3:6])
-        n = xpos.shape[0]
-        # Component-first copies of the twelve bodies' frames: (comps, 6 closures, n).
-        x1, x2 = xpos[:, b1].T, xpos[:, b2].T
-        R1, R2 = xmat[:, b1].T, xmat[:, b2].T  # R[3 i + j] = R_ij
-        a1, a2 = a1.T[:, :, None], a2.T[:, :, None]  # (3, 6, 1)
-        p = np.stack([x1[i] + (R1[3 * i] * a1[0] + R1[3 * i + 1] * a1[1] + R1[3 * i + 2] * a1[2])
-                      - (x2[i] + (R2[3 * i] * a2[0] + R2[3 * i + 1] * a2[1]
-                                  + R2[3 * i + 2] * a2[2])) for i in range(3)])
-        if not weld:
-            return p.T.reshape(n, 18)
-        q1, q2 = xquat[:, b1].T, xquat[:, b2].T
-        qr = D[:, 6:10].T[:, :, None]
-        q = _quat_mul0(q2 * np.array([1.0, -1.0, -1.0, -1.0])[:, None, None],
-                       _quat_mul0(q1, qr))
-        return np.concatenate([p, q[1:] * D[:, 10][:, None]]).T.reshape(n, 36)
+        """MuJoCo's equality residuals efc_pos (n, 6 * rows per closure) from body frames
+        (:func:`.passes.closure_rows`)."""
+        return closure_rows(self.model, self.ix.neq_rows == 6, xpos, xmat, xquat)
 
     def _assemble(self, motion: Motion, qpos: np.ndarray | None = None
                   ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -386,7 +263,7 @@ class InverseDriver:
         coordinates (:meth:`_qpos_independent`) if already at hand (updated in place).
 
         The data: ``res`` (n, 6 * rows per closure) closure residuals, the per-sample
-        buffers ``bufs`` of :class:`_Spans` and views into them: xpos (n, nbody, 3), xquat
+        buffers ``bufs`` of :class:`.passes.Spans` and views into them: xpos (n, nbody, 3), xquat
         (n, nbody, 4), xmat (n, nbody, 9), subtree_com (n, nbody, 3), com (n, 3) (the
         root's subtree com c, MuJoCo's reference point of cdof), cdof (n, nv, 6), cinert
         (n, nbody, 10).
@@ -440,90 +317,11 @@ class InverseDriver:
     def _inverse_pass(self, qpos: np.ndarray, qvel: np.ndarray, qacc: np.ndarray,
                       pos: dict[str, np.ndarray] | None = None
                       ) -> tuple[np.ndarray, np.ndarray]:
-        """Tree forces F = M qacc + c (constraints disabled) and interaction wrenches.
-
-        Per sample: velocities and ``mj_rnePostConstraint`` (cacc and the body interaction
-        wrenches cfrc_int with the RNE recursion of ``mj_rne``, gravity included; no
-        closure forces, constraints being disabled). Then, batched, the last step of the
-        RNE: F_j = cdof_j . cfrc_int[body of dof j] (the same sums, so ``mj_rne`` is not
-        called). Identical to ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` for this model, which
-        has no passive forces and no armature (checked at construction, and compared with
-        :meth:`tree_forces_mj_inverse` in the tests), at less than half the cost.
-
-        ``pos``: the position-stage data of these ``qpos`` (:meth:`_assemble`). Its cdof and
-        cinert are copied in instead of running kinematics and com again: ``mj_comVel``
-        and ``mj_rnePostConstraint`` read no other position-stage field here (no contacts,
-        no applied forces, constraints disabled), and the values are bitwise those of
-        kinematics and com at the same qpos. Without ``pos``, kinematics and com run here.
-        """
-        m, d = self.model_free, self.data_free
-        n = qpos.shape[0]
-        cfrc = np.empty((n, m.nbody, 6))
-        cv, post = mujoco.mj_comVel, mujoco.mj_rnePostConstraint
-        v_v, a_v, c_v = d.qvel, d.qacc, d.cfrc_int
-        if pos is None:
-            kin, cpos, q_v, cdof_v = mujoco.mj_kinematics, mujoco.mj_comPos, d.qpos, d.cdof
-            cdof = np.empty((n, m.nv, 6))
-            for qp, qv, qa, cf, cd in zip(qpos, qvel, qacc, cfrc, cdof, strict=True):
-                q_v[...] = qp
-                v_v[...] = qv
-                a_v[...] = qa
-                kin(m, d)
-                cpos(m, d)
-                cv(m, d)
-                post(m, d)
-                cf[...] = c_v
-                cd[...] = cdof_v
-        else:
-            cdof = pos["cdof"]
-            src = self._free_sources(pos)
-            if len(src) == 1:  # MuJoCo's layout: cdof and cinert in one row copy
-                (s0,), (b0,) = self._free_spans.spans, src
-                for qv, qa, bk, cf in zip(qvel, qacc, b0, cfrc, strict=True):
-                    v_v[...] = qv
-                    a_v[...] = qa
-                    s0[...] = bk
-                    cv(m, d)
-                    post(m, d)
-                    cf[...] = c_v
-            else:
-                for qv, qa, cf, *bk in zip(qvel, qacc, cfrc, *src, strict=True):
-                    v_v[...] = qv
-                    a_v[...] = qa
-                    for sk, b in zip(self._free_spans.spans, bk, strict=True):
-                        sk[...] = b
-                    cv(m, d)
-                    post(m, d)
-                    cf[...] = c_v
-        # cfrc_int of each dof's body (dofs are in body order: a repeat, not a gather),
-        # the 6-term dots summed by one matrix-vector product.
-        F = ((cdof * np.repeat(cfrc, m.body_dofnum, axis=1)) @ np.ones(6))
-        return F, cfrc
-
-    def _free_sources(self, pos: dict[str, np.ndarray]) -> list[np.ndarray]:
-        """Per-sample rows (n, width) for the force pass's spans, from the position data.
-
-        Views of the position pass's buffers where the fields lie there as in the force
-        pass's span (MuJoCo's layout: the same model sizes); copies otherwise.
-        """
-        ps, fs = self._pos_spans, self._free_spans
-        out = []
-        for i, w in enumerate(fs.widths):
-            names = [f for f, (j, _, _) in fs.layout.items() if j == i]
-            first = names[0]
-            pi, poff, _ = ps.layout[first]
-            same = all(ps.layout[f][0] == pi
-                       and ps.layout[f][1] - poff == fs.layout[f][1] - fs.layout[first][1]
-                       for f in names) and fs.layout[first][1] == 0
-            buf = pos["bufs"][pi]
-            if same and poff + w <= buf.shape[1]:
-                out.append(buf[:, poff:poff + w])
-                continue
-            rows = np.zeros((buf.shape[0], w))
-            for f in names:
-                fs.field([rows] * len(fs.widths), f)[...] = pos[f]
-            out.append(rows)
-        return out
+        """Tree forces F = M qacc + c (n, nv) (constraints disabled) and interaction wrenches
+        cfrc_int (n, nbody, 6) (:func:`.passes.force_pass`); ``pos``: the position-stage
+        data of these ``qpos`` (:meth:`_assemble`), whose cdof and cinert are reused."""
+        return force_pass(self.model_free, self.data_free, qpos, qvel, qacc, pos,
+                          self._free_spans, self._pos_spans)
 
     def _drive_states(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
                       qacc: np.ndarray | None = None) -> None:
@@ -654,21 +452,9 @@ class InverseDriver:
         that each numpy operation runs its inner loop over contiguous samples; per-sample
         quantities are (..., n) and broadcast over the legs for free.
         """
-        ix, n, nr, k = self.ix, len(motion), self.ix.neq_rows, self.ix.k
+        ix, n, nr = self.ix, len(motion), self.ix.neq_rows
         qpos, pos = self._assemble(motion, qpos)
-        cdof, xpos, c = pos["cdof"], pos["xpos"], pos["com"]
-        cT = np.ascontiguousarray(cdof.transpose(2, 1, 0))  # (6, nv, n): row gathers
-        Lc = cT[:, ix.leg_dofs.T]  # (6 comps, k dofs, 6 legs, n) about c
-        Pc = cT[:, ix.plat_dofs]  # (6 comps, 6 dofs, n) about c
-        r = (xpos[:, ix.pistons] - c[:, None, :]).T  # (3, 6, n) lever c -> top joint x_i
-
-        # Leg motion subspaces about x_i: [w; v_c + w x r_i].
-        L = Lc.copy()
-        L[3:] += _cross0(Lc[:3], r[:, None])
-        rows = slice(0, 6) if nr == 6 else slice(3, 6)  # ups: point velocity rows only
-        C = L[rows]  # (nr rows, k cols, 6, n)
-        # 3x3 closed-form blocks: far cheaper than a batched LAPACK inverse of 6x6 blocks.
-        Cinv = _inv_leg0(C) if nr == 6 else _inv30(C)  # (k, nr, 6, n)
+        xpos, c = pos["xpos"], pos["com"]
 
         # Independent velocities and accelerations.
         if not self.fixed:
@@ -680,95 +466,15 @@ class InverseDriver:
         qvel[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_velocity[..., None])[..., 0]
         qacc[:, ix.plat_dofs[:3]] = motion.acceleration
         qacc[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_acceleration[..., None])[..., 0]
-        qv_plat, qa_plat = qvel[:, ix.plat_dofs].T, qacc[:, ix.plat_dofs].T  # (6, n)
-
-        # Velocity closure: the yoke (ups: the top joint point) moves with the platform.
-        vplat = _sum_products(Pc, qv_plat[None], 1)  # (6, n) platform twist part, about c
-        vp = _shift0(np.broadcast_to(vplat[:, None], (6, 6, n)), r)[rows]
-        qd_leg = _sum_products(Cinv, vp[None], 1)  # (k, 6, n)
-        qvel[:, ix.leg_dofs] = qd_leg.T
-
-        # Velocity-product terms sum_j cdof_dot_j qvel_j, with MuJoCo's own recursion
-        # (mj_comVel): cdof_dot_j = V_before_j x cdof_j (spatial motion cross product),
-        # V_before_j the body velocity before dof j; a ball's three dofs all use the
-        # velocity before the ball. Computed here about c, batched.
-        vbase = np.zeros((6, n))
-        if not self.fixed:
-            vbase = _sum_products(cT[:, ix.mount_dofs], qvel[:, ix.mount_dofs].T[None], 1)
-        u_leg = Lc * qd_leg  # (6, k, 6, n)
-        vb_leg = np.empty_like(u_leg)  # running sums over the chain
-        vb_leg[:, 0] = vbase[:, None]
-        for j in range(1, k):
-            np.add(vb_leg[:, j - 1], u_leg[:, j - 1], out=vb_leg[:, j])
-        vp_leg = _cross_motion_sum0(vb_leg, u_leg)  # (6, 6, n)
-        u_pl = Pc * qv_plat  # (6, 6 dofs, n)
-        vb_pl = vbase[:, None] + np.cumsum(u_pl, axis=1) - u_pl
-        vb_pl[:, 4:] = vb_pl[:, 3:4]  # ball dofs: velocity before the ball
-        vp_pl = _cross_motion_sum0(vb_pl, u_pl)  # (6, n)
-        # Platform spatial acceleration (without the common mount part) minus the leg
-        # chain's velocity-product terms, about c, then about x_i.
-        aplat = _sum_products(Pc, qa_plat[None], 1) + vp_pl
-        rhs = _shift0(aplat[:, None] - vp_leg, r)[rows]
-        if nr == 3:
-            # Classical acceleration of coincident points: subtract (w_leg - w_plat) x v_x.
-            wl = _sum_products(L[:3], qd_leg[None], 1)  # (3, 6, n)
-            vb = vbase + vplat  # platform twist about c, mount included
-            v_x = vb[3:, None] + _cross0(vb[:3, None], r)
-            rhs = rhs - _cross0(wl - vplat[:3, None], v_x)
-        qacc[:, ix.leg_dofs] = _sum_products(Cinv, rhs[None], 1).T
+        blk = leg_motion(ix, self.fixed, pos["cdof"], xpos, c, qvel, qacc)  # the leg joints'
         if ix.drive:
             self._drive_states(None, qvel, qacc)
 
         F, cfrc = self._inverse_pass(qpos, qvel, qacc, pos)
-
-        # Solve [G J^T][tau; lam] = F by blocks. Leg rows: C^T lam + e_slide tau = F_leg,
-        # so lam_i = u_i - tau_i w_i (about x_i). With the drive train tau is the nut
-        # multiplier (axial force of the nut on the piston) and acts through the tendon row
-        # [slide 1, spin p/2pi] on the leg dofs (see _drive_outputs).
-        u = _sum_products(Cinv, F[:, ix.leg_dofs].T[:, None], 0)  # (nr, 6, n)
-        w = Cinv[ix.slide]  # (nr, 6, n)
-        if ix.drive and ix.spin >= 0:
-            w = w + (self.params.drive.screw_lead / (2 * np.pi)) * Cinv[ix.spin]
-
-        def about_c(wr: np.ndarray) -> np.ndarray:
-            """Wrenches about x_i ([m; f], ups: f) -> about c ([m + r x f; f]), (6, 6, n)."""
-            if nr == 3:
-                return np.concatenate([_cross0(r, wr), wr])
-            return np.concatenate([wr[:3] + _cross0(r, wr[3:]), wr[3:]])
-
-        # Platform rows: F_plat = -sum_i P^T lam_i (about c).
-        # (n, 6 dofs, 6 legs)
-        S = _sum_products(Pc[:, :, None], about_c(w)[:, None], 0).transpose(2, 0, 1)
-        b = F[:, ix.plat_dofs] + _sum_products(Pc, about_c(u).sum(1)[:, None], 0).T
-        Sinv = np.linalg.inv(S)
-        tau = (Sinv @ b[..., None])[..., 0]  # (n, 6)
-        lam = u - tau.T * w  # (nr, 6, n) closure wrench about x_i on the yoke (ups: piston)
-
-        # infinity-norm condition numbers
-        cond_leg = (_norm_inf0(C) * _norm_inf0(Cinv)).max(0)
-        cond_s = norm_inf(S) * norm_inf(Sinv)
-        cond = np.maximum(cond_leg, cond_s)
-
-        # Reactions from the interaction wrenches (about c: [moment; force]).
-        Rbase = pos["xmat"][:, ix.base].reshape(n, 3, 3).T  # (3, 3, n): Rbase[j, i] = R_ij
-
-        def to_base(*vs: np.ndarray) -> list[np.ndarray]:
-            """(3, 6, n) world vectors -> (n, 6, 3) in base coordinates, R^T v (one pass)."""
-            v = np.stack(vs, 1)  # (3, m, 6, n)
-            return list(np.moveaxis(_sum_products(Rbase[:, :, None, None], v[None], 1).T,
-                                    2, 0))
-
-        ext = about_c(lam)  # closure wrench on the leg subtree, about c
-        if nr == 6:
-            top = cfrc[:, ix.yokes].T - ext
-            top_f = top[3:]
-            top_m = top[:3] - _cross0(r, top_f)
-        else:
-            top_f = -lam
-            top_m = np.zeros_like(lam)
-        cyl = cfrc[:, ix.cylinders].T - ext
-        base_f = cyl[3:]
-        base_m = cyl[:3] + _cross0(c.T[:, None] - xpos[:, ix.cylinders].T, base_f)
+        # With the drive train tau is the nut multiplier (see _drive_outputs).
+        tau, lam, cond = solve_forces(ix, blk, F, None if self.params.drive is None
+                                      else self.params.drive.screw_lead)
+        top_f, top_m, base_f, base_m = reactions(ix, blk, lam, cfrc, xpos, pos["xmat"], c)
         drive = None if self.fixed else F[:, ix.mount_dofs]  # a fixed mount has no drives
         resid_pos = np.abs(pos["res"].reshape(n, 6, nr)[..., :3]).max(axis=(1, 2))
         extras = {"closure_multiplier": lam.T}
@@ -778,7 +484,6 @@ class InverseDriver:
         spin = (qvel[:, ix.leg_dofs[:, ix.spin]] if ix.spin >= 0 else np.zeros((n, 6)))
         phi = (wrap_angle(qpos[:, ix.leg_qpos[:, ix.spin]]) if ix.spin >= 0
                else np.zeros((n, 6)))
-        top_f, top_m, base_f, base_m = to_base(top_f, top_m, base_f, base_m)
         return dict(
             actuator_force=tau, passive_rotation=phi,
             **self._drive_outputs(F, tau, qvel), leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
@@ -787,116 +492,6 @@ class InverseDriver:
             base_joint_force=base_f, base_joint_moment=base_m,
             passive_rotation_rate=spin, closure_residual=resid_pos, condition=cond,
             **extras, qpos=qpos, qvel=qvel, qacc=qacc)
-
-
-# ---------------------------------------------------------------- component-first algebra
-# Arrays indexed component-first, the batch (legs, samples) on the trailing axes.
-
-def _cross0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross products of (3, ...) arrays (broadcasting)."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
-def _quat_mul0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products of (4, ...) quaternions (w, x, y, z), as mju_mulQuat."""
-    a0, a1, a2, a3 = a
-    b0, b1, b2, b3 = b
-    return np.stack([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
-                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0])
-
-
-def _shift0(mv: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Motion vectors [w; v_c] (6, 6, n) about c -> [w; v_c + w x r_i] about x_i."""
-    return np.concatenate([mv[:3], mv[3:] + _cross0(mv[:3], r)])
-
-
-def _sum_products(a: np.ndarray, b: np.ndarray, axis: int) -> np.ndarray:
-    """sum over ``axis`` of a * b (broadcasting, a and b of one ndim): small matrix
-    products, entries first.
-
-    Unrolled adds over the short axis (numpy's reduction over a non-trailing short axis
-    and ``einsum`` are slower on these shapes).
-    """
-    pre = (slice(None),) * axis
-    na, nb = a.shape[axis], b.shape[axis]
-    s = a[pre + (0,)] * b[pre + (0,)]
-    for i in range(1, max(na, nb)):
-        s += a[pre + (i if na > 1 else 0,)] * b[pre + (i if nb > 1 else 0,)]
-    return s
-
-
-def _cross_motion_sum0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Sum over axis 1 of the spatial motion cross products a_j x b_j: (6, k, ...) -> (6, ...).
-
-    [w; v] x [w'; v'] = [w x w'; w x v' + v x w'].
-    """
-    w0, w1, w2, v0, v1, v2 = a
-    x0, x1, x2, y0, y1, y2 = b
-    return np.stack([(w1 * x2 - w2 * x1).sum(0), (w2 * x0 - w0 * x2).sum(0),
-                     (w0 * x1 - w1 * x0).sum(0),
-                     (w1 * y2 - w2 * y1 + v1 * x2 - v2 * x1).sum(0),
-                     (w2 * y0 - w0 * y2 + v2 * x0 - v0 * x2).sum(0),
-                     (w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0).sum(0)])
-
-
-def _norm_inf0(A: np.ndarray) -> np.ndarray:
-    """Infinity norms (max row sum of |A_ij|) of (r, c, ...) matrices, as (...)."""
-    return np.abs(A).sum(1).max(0)
-
-
-def _mm30(a: list, b: list) -> list:
-    """Product of 3x3 matrices held as nested lists of equal-shape arrays (batched)."""
-    return [[a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3)]
-            for i in range(3)]
-
-
-def _inv3_lists0(a: list) -> list:
-    """Inverse (adjugate / det) of a 3x3 matrix held as nested lists of arrays (batched)."""
-    c = [[a[1][1] * a[2][2] - a[1][2] * a[2][1], a[0][2] * a[2][1] - a[0][1] * a[2][2],
-          a[0][1] * a[1][2] - a[0][2] * a[1][1]],
-         [a[1][2] * a[2][0] - a[1][0] * a[2][2], a[0][0] * a[2][2] - a[0][2] * a[2][0],
-          a[0][2] * a[1][0] - a[0][0] * a[1][2]],
-         [a[1][0] * a[2][1] - a[1][1] * a[2][0], a[0][1] * a[2][0] - a[0][0] * a[2][1],
-          a[0][0] * a[1][1] - a[0][1] * a[1][0]]]
-    rdet = 1.0 / (a[0][0] * c[0][0] + a[0][1] * c[1][0] + a[0][2] * c[2][0])
-    return [[cij * rdet for cij in row] for row in c]
-
-
-def _inv30(A: np.ndarray) -> np.ndarray:
-    """Inverse of (3, 3, ...) matrices (entries first), adjugate / det."""
-    return np.array(_inv3_lists0([[A[i, j] for j in range(3)] for i in range(3)]))
-
-
-def _inv_leg0(A: np.ndarray) -> np.ndarray:
-    """Inverse of the (6, 6, ...) U-C-U leg blocks (entries first) by 3x3 blocks.
-
-    The exact block formula of :func:`.linalg.inv_leg` on entries-first arrays (no
-    transposes): rows (angular; linear about x_i), columns (base_u_a, base_u_b, slide |
-    spin, top_u_a, top_u_b), C = [[P, Q], [R, S]], Q the angular part of the hinges
-    through x_i and the Schur complement T = R - S Q^-1 P invertible away from
-    singularities (S ~ 0 here).
-    """
-    def blk(r: int, c: int) -> list:
-        return [[A[r + i, c + j] for j in range(3)] for i in range(3)]
-
-    P, Q, R, S = blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3)
-    Qi = _inv3_lists0(Q)
-    SQi = _mm30(S, Qi)
-    SQiP = _mm30(SQi, P)
-    Ti = _inv3_lists0([[R[i][j] - SQiP[i][j] for j in range(3)] for i in range(3)])
-    QiP = _mm30(Qi, P)
-    TiSQi = _mm30(Ti, SQi)
-    QiPTi = _mm30(QiP, Ti)
-    X = _mm30(QiPTi, SQi)
-    out = np.empty(A.shape)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = -TiSQi[i][j]
-            out[i, 3 + j] = Ti[i][j]
-            out[3 + i, j] = Qi[i][j] + X[i][j]
-            out[3 + i, 3 + j] = -QiPTi[i][j]
-    return out
 
 
 def inverse(params: PlatformParams, motion: Motion, variant: str = DEFAULT_VARIANT) -> Result:

@@ -1,9 +1,14 @@
-"""Batched small linear algebra of the MuJoCo engine (exact inverse, recorder; numpy,
-unrolled for speed).
+"""Batched small linear algebra of the MuJoCo engine (the exact inverse and the recorder).
 
-Vectors are (..., 3) arrays and matrices (..., 3, 3) or (..., 6, 6), batched over the
-leading axes; the unrolled forms are measured faster than numpy's generic reductions and
-batched LAPACK calls on these short trailing axes (see each function).
+One layout throughout: the components (or matrix entries) first and the batch (legs,
+samples, in either order) on the trailing axes, broadcasting: a vector is a (3, ...) array,
+a spatial vector (6, ...) ([angular; linear]), a quaternion (4, ...) (w, x, y, z), a
+rotation matrix (9, ...) (row-major, MuJoCo's ``xmat``), a matrix (r, c, ...). Each
+component slice is then a contiguous (...) array and numpy's inner loops run over the
+batch; the unrolled component formulas are measured faster here than numpy's reductions
+over short axes, ``einsum`` and batched LAPACK calls on (..., 3, 3) or (..., 6, 6)
+matrices (see each function). 3x3 and leg-block inverses also take matrices as nested
+lists of equal-shape entry arrays (``A[r][c]``, views allowed).
 """
 
 from __future__ import annotations
@@ -33,40 +38,141 @@ def blas_one_thread() -> Iterator[None]:
         yield
 
 
-def norm_inf(A: np.ndarray) -> np.ndarray:
-    """Infinity norms (max row sum of |A_ij|) of (..., r, c) matrices, as (...).
+# ---------------------------------------------------------------- vectors and quaternions
 
-    Unrolled over the few columns and rows: numpy reductions over short trailing axes are
-    ~4x slower here.
+def cross_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products a x b of (3, ...) vectors (broadcasting over the trailing axes).
+
+    ``np.array`` of the components: a little faster than ``np.stack`` on these shapes.
     """
-    a = np.abs(A)
-    s = a[..., 0] + a[..., 1]
-    for j in range(2, a.shape[-1]):
-        s += a[..., j]
-    m = s[..., 0].copy()
-    for i in range(1, s.shape[-1]):
-        np.maximum(m, s[..., i], out=m)
-    return m
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
-def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Dot product over the last axis of (..., 3) arrays (broadcasting), unrolled."""
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+def quat_mul_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products a b of (4, ...) quaternions (w, x, y, z), broadcasting (the
+    operations of ``mju_mulQuat``, in its order)."""
+    return np.array([a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+                     a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+                     a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+                     a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]])
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of (..., 3) arrays (broadcasting), cheaper than np.cross here."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+def sum_products(a: np.ndarray, b: np.ndarray, axis: int) -> np.ndarray:
+    """Sum over ``axis`` of ``a * b`` (broadcasting; a and b of one ndim, either of length 1
+    on ``axis``): the small matrix products of entries-first arrays, e.g.
+    ``sum_products(A, x[None], 1)`` is A x for A (r, c, ...), x (c, ...), and
+    ``sum_products(A, y[:, None], 0)`` is A^T y.
+
+    Unrolled adds over the short axis, in index order (numpy's reduction over a
+    non-trailing short axis and ``einsum`` are slower on these shapes).
+    """
+    pre = (slice(None),) * axis
+    na, nb = a.shape[axis], b.shape[axis]
+    s = a[pre + (0,)] * b[pre + (0,)]
+    for i in range(1, max(na, nb)):
+        s += a[pre + (i if na > 1 else 0,)] * b[pre + (i if nb > 1 else 0,)]
+    return s
 
 
-def inv3(M: np.ndarray) -> np.ndarray:
-    """Inverse of (..., 3, 3) matrices: rows (m1 x m2, m2 x m0, m0 x m1) / det (columns m_j)."""
-    m0, m1, m2 = M[..., :, 0], M[..., :, 1], M[..., :, 2]
-    adj = np.stack([cross(m1, m2), cross(m2, m0), cross(m0, m1)], -2)
-    det = np.sum(m0 * adj[..., 0, :], -1)
-    return adj / det[..., None, None]
+# ---------------------------------------------------------------- spatial algebra (MuJoCo's)
+
+def cross_motion_sum_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Sum over axis 1 of the spatial motion cross products a_j x b_j: (6, k, ...) ->
+    (6, ...), with [w; v] x [w'; v'] = [w x w'; w x v' + v x w'] (``mju_crossMotion``)."""
+    w0, w1, w2, v0, v1, v2 = a
+    x0, x1, x2, y0, y1, y2 = b
+    return np.stack([(w1 * x2 - w2 * x1).sum(0), (w2 * x0 - w0 * x2).sum(0),
+                     (w0 * x1 - w1 * x0).sum(0),
+                     (w1 * y2 - w2 * y1 + v1 * x2 - v2 * x1).sum(0),
+                     (w2 * y0 - w0 * y2 + v2 * x0 - v0 * x2).sum(0),
+                     (w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0).sum(0)])
+
+
+def cross_force_c(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """MuJoCo's ``mju_crossForce``: motion (6, ...) x* force (6, ...) -> (6, ...),
+    [w x t + u x f; w x f] for v = [w; u], f = [t; f]."""
+    w, u, t, fl = v[:3], v[3:], f[:3], f[3:]
+    return np.concatenate([cross_c(w, t) + cross_c(u, fl), cross_c(w, fl)])
+
+
+def mul_inert_c(i: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """MuJoCo's ``mju_mulInertVec``: (10, ...) com-based inertias times (6, ...) motion
+    vectors [ang; lin] -> (6, ...) force vectors [torque; force].
+
+    Inertia layout of ``cinert``: (I_xx, I_yy, I_zz, I_xy, I_xz, I_yz, m c_x, m c_y, m c_z,
+    m) about the subtree com (c: the body's com offset from it).
+    """
+    return np.array([i[0] * v[0] + i[3] * v[1] + i[4] * v[2] - i[8] * v[4] + i[7] * v[5],
+                     i[3] * v[0] + i[1] * v[1] + i[5] * v[2] + i[8] * v[3] - i[6] * v[5],
+                     i[4] * v[0] + i[5] * v[1] + i[2] * v[2] - i[7] * v[3] + i[6] * v[4],
+                     i[8] * v[1] - i[7] * v[2] + i[9] * v[3],
+                     i[6] * v[2] - i[8] * v[0] + i[9] * v[4],
+                     i[7] * v[0] - i[6] * v[1] + i[9] * v[5]])
+
+
+# ---------------------------------------------------------------- closures (mj_makeConstraint)
+
+def closure_anchors(eq_data: np.ndarray, weld: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Anchors (3, e) m of e connect or weld equalities on body 1 and on body 2, from
+    ``eq_data`` (e, 11): connect ``[0:3]`` on body 1 and ``[3:6]`` on body 2, weld the
+    other way round (``mj_makeConstraint``)."""
+    a1, a2 = (eq_data[:, 3:6], eq_data[:, 0:3]) if weld else (eq_data[:, 0:3], eq_data[:, 3:6])
+    return a1.T, a2.T
+
+
+def closure_residual(x1: np.ndarray, R1: np.ndarray, a1: np.ndarray, x2: np.ndarray,
+                     R2: np.ndarray, a2: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MuJoCo's position residuals of connect or weld equalities from body frames.
+
+    As ``mj_makeConstraint`` (the same operations in the same order: bit-identical to
+    ``efc_pos``): ``p = x1 + R1 a1 - (x2 + R2 a2)``.
+
+    Parameters
+    ----------
+    x1, x2 : (3, ...) m positions of bodies 1 and 2; R1, R2 : (9, ...) their rotation
+        matrices (``xmat``, row-major); a1, a2 : (3, ...) m anchors in the bodies' frames
+        (:func:`closure_anchors`); all broadcasting over the trailing axes
+
+    Returns
+    -------
+    residual p1 - p2 and the world anchor points p1, p2, each (3, ...) m
+    """
+    p1 = np.array([x1[i] + (R1[3 * i] * a1[0] + R1[3 * i + 1] * a1[1] + R1[3 * i + 2] * a1[2])
+                   for i in range(3)])
+    p2 = np.array([x2[i] + (R2[3 * i] * a2[0] + R2[3 * i + 1] * a2[1] + R2[3 * i + 2] * a2[2])
+                   for i in range(3)])
+    return p1 - p2, p1, p2
+
+
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def weld_error_quat(q1: np.ndarray, q2: np.ndarray, q_rel: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The residual rotation of welds, ``e = q2* (q1 q_rel)`` (``mj_makeConstraint``; the
+    rotation residual is ``torquescale * e[1:]``).
+
+    Parameters
+    ----------
+    q1, q2 : (4, ...) orientations of bodies 1 and 2; q_rel : (4, ...) ``eq_data[6:10]``;
+        broadcasting over the trailing axes
+
+    Returns
+    -------
+    a = q2*, b = q1 q_rel and e = a b, each (4, ...) (broadcast shapes)
+    """
+    a = q2 * _CONJ.reshape((4,) + (1,) * (q2.ndim - 1))
+    b = quat_mul_c(q1, q_rel)
+    return a, b, quat_mul_c(a, b)
+
+
+# ---------------------------------------------------------------- norms and inverses
+
+def norm_inf_c(A: np.ndarray) -> np.ndarray:
+    """Infinity norms (max row sum of |A_ij|) of (r, c, ...) matrices, as (...)."""
+    return np.abs(A).sum(1).max(0)
 
 
 def _mm3(a: list, b: list) -> list:
@@ -75,9 +181,9 @@ def _mm3(a: list, b: list) -> list:
             for i in range(3)]
 
 
-def inv3_lists(a: list) -> list:
-    """Inverse (adjugate / det) of a 3x3 matrix held as nested lists of equal-shape arrays
-    (batched per entry): ``a[r][c]`` in, the inverse's entries as nested lists out."""
+def inv3_lists(a: np.ndarray | list) -> list:
+    """Inverse (adjugate / det) of 3x3 matrices given per entry, ``a[r][c]`` equal-shape
+    arrays (nested lists or a (3, 3, ...) array), as nested lists of its entries."""
     c = [[a[1][1] * a[2][2] - a[1][2] * a[2][1], a[0][2] * a[2][1] - a[0][1] * a[2][2],
           a[0][1] * a[1][2] - a[0][2] * a[1][1]],
          [a[1][2] * a[2][0] - a[1][0] * a[2][2], a[0][0] * a[2][2] - a[0][2] * a[2][0],
@@ -89,9 +195,16 @@ def inv3_lists(a: list) -> list:
 
 
 def inv_leg_blocks(A: np.ndarray | list) -> tuple[list, list, list, list]:
-    """The inverse of leg blocks given per entry, ``A[r][c]`` equal-shape arrays (views
-    allowed), as its four 3x3 blocks (top-left, top-right, bottom-left, bottom-right) of
-    nested lists of arrays: the block formula of :func:`inv_leg`."""
+    """Inverse of the 6x6 U-C-U leg blocks given per entry (``A[r][c]``: nested lists or a
+    (6, 6, ...) array), as its four 3x3 blocks (top-left, top-right, bottom-left,
+    bottom-right), each nested lists of its entries.
+
+    Rows are (angular; linear about the top joint centre x_i), columns (base_u_a, base_u_b,
+    slide | spin, top_u_a, top_u_b): A = [[P, Q], [R, S]] with Q (angular part of the
+    hinges through x_i) and the Schur complement T = R - S Q^-1 P invertible away from
+    singularities (S ~ 0 here); the exact block formula, about half the time of batched
+    (..., 3, 3) matmuls and far less than a batched LAPACK inverse of 6x6 blocks.
+    """
 
     def blk(r: int, c: int) -> list:
         return [[A[r + i][c + j] for j in range(3)] for i in range(3)]
@@ -110,52 +223,26 @@ def inv_leg_blocks(A: np.ndarray | list) -> tuple[list, list, list, list]:
             [[-QiPTi[i][j] for j in range(3)] for i in range(3)])
 
 
-def inv_leg(C: np.ndarray) -> np.ndarray:
-    """Inverse of the (..., 6, 6) U-C-U leg blocks by 3x3 blocks (exact block formula).
+def inv_closure_blocks(A: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Inverses of the closure blocks of the legs: (6, 6, ...) U-C-U blocks
+    (:func:`inv_leg_blocks`) or (3, 3, ...) U-P-S blocks (:func:`inv3_lists`), entries first.
 
-    Rows are (angular; linear about x_i), columns (base_u_a, base_u_b, slide | spin, top_u_a,
-    top_u_b): C = [[P, Q], [R, S]] with Q (angular part of the hinges through x_i) and the
-    Schur complement T = R - S Q^-1 P invertible away from singularities (S ~ 0 here).
-    The 3x3 algebra runs on contiguous per-entry arrays (``A[r, c]``, shape (...)): about
-    half the time of batched (..., 3, 3) matmuls.
+    ``out``: where to write the inverse, any (n, n, ...) array or view (``out[i, j]`` the
+    (...) entry i, j); a new array if None. Returns ``out``.
     """
-    A = np.moveaxis(C, (-2, -1), (0, 1)).copy()  # (6, 6, ...)
-    out = np.empty(C.shape)
-    for bi, b in enumerate(inv_leg_blocks(A)):
-        r0, c0 = 3 * (bi // 2), 3 * (bi % 2)
-        for i in range(3):
-            for j in range(3):
-                out[..., r0 + i, c0 + j] = b[i][j]
+    if A.shape[0] == 3:
+        inv = inv3_lists(A)
+        if out is None:  # one np.array of the entries: faster than filling an empty array
+            return np.array(inv)
+    else:
+        tl, tr, bl, br = inv_leg_blocks(A)
+        inv = [tl[i] + tr[i] for i in range(3)] + [bl[i] + br[i] for i in range(3)]
+    if out is None:
+        out = np.empty(A.shape)
+    for i, row in enumerate(inv):
+        for j, v in enumerate(row):
+            out[i, j] = v
     return out
-
-
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products of (..., 4) quaternions (w, x, y, z), broadcasting (as mju_mulQuat)."""
-    a0, a1, a2, a3 = (a[..., j] for j in range(4))
-    b0, b1, b2, b3 = (b[..., j] for j in range(4))
-    return np.stack([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
-                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0],
-                    -1)
-
-
-def cross_motion_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Sum over axis -2 of the spatial motion cross products a_j x b_j: (..., k, 6) -> (..., 6).
-
-    [w; v] x [w'; v'] = [w x w'; w x v' + v x w']. Components are moved to contiguous
-    (k, ...) arrays first (strided views of (..., 6) are ~2x slower to combine).
-    """
-    w0, w1, w2, v0, v1, v2 = np.moveaxis(a, (-1, -2), (0, 1)).copy()
-    x0, x1, x2, y0, y1, y2 = np.moveaxis(b, (-1, -2), (0, 1)).copy()
-    return np.stack([(w1 * x2 - w2 * x1).sum(0), (w2 * x0 - w0 * x2).sum(0),
-                     (w0 * x1 - w1 * x0).sum(0),
-                     (w1 * y2 - w2 * y1 + v1 * x2 - v2 * x1).sum(0),
-                     (w2 * y0 - w0 * y2 + v2 * x0 - v0 * x2).sum(0),
-                     (w0 * y1 - w1 * y0 + v0 * x1 - v1 * x0).sum(0)], -1)
-
-
-def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Batched matrix-vector products (..., r, c) @ (..., c) -> (..., r), broadcasting."""
-    return (A @ x[..., None])[..., 0]
 
 
 def rmul(X: np.ndarray, A: np.ndarray) -> np.ndarray:
@@ -165,70 +252,3 @@ def rmul(X: np.ndarray, A: np.ndarray) -> np.ndarray:
     products over the leading axes.
     """
     return (X.reshape(-1, X.shape[-1]) @ A).reshape(X.shape[:-1] + (A.shape[1],))
-
-
-def cross_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross products of vectors with their components first: (3, ...) x (3, ...), broadcasting
-    over the trailing axes (contiguous component arrays: no strided access)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
-def mul_inert_c(i: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """MuJoCo's ``mju_mulInertVec`` with the components first: (10, ...) com-based inertias
-    times (6, ...) motion vectors [ang; lin] -> (6, ...) force vectors [torque; force].
-
-    Inertia layout of ``cinert``: (I_xx, I_yy, I_zz, I_xy, I_xz, I_yz, m c_x, m c_y, m c_z,
-    m) about the subtree com (c: the body's com offset from it).
-    """
-    return np.array([i[0] * v[0] + i[3] * v[1] + i[4] * v[2] - i[8] * v[4] + i[7] * v[5],
-                     i[3] * v[0] + i[1] * v[1] + i[5] * v[2] + i[8] * v[3] - i[6] * v[5],
-                     i[4] * v[0] + i[5] * v[1] + i[2] * v[2] - i[7] * v[3] + i[6] * v[4],
-                     i[8] * v[1] - i[7] * v[2] + i[9] * v[3],
-                     i[6] * v[2] - i[8] * v[0] + i[9] * v[4],
-                     i[7] * v[0] - i[6] * v[1] + i[9] * v[5]])
-
-
-def quat_mul_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products of quaternions (w, x, y, z) with the components first: (4, ...) x
-    (4, ...), broadcasting over the trailing axes (as mju_mulQuat)."""
-    return np.array([a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-                     a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-                     a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-                     a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]])
-
-
-def cross_force_c(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """MuJoCo's ``mju_crossForce`` with the components first: motion (6, ...) x* force
-    (6, ...) -> [w x t + u x f; w x f] for v = [w; u], f = [t; f]."""
-    w, u, t, fl = v[:3], v[3:], f[:3], f[3:]
-    return np.concatenate([cross_c(w, t) + cross_c(u, fl), cross_c(w, fl)])
-
-
-def closure_residual(xpos: np.ndarray, xmat: np.ndarray, xquat: np.ndarray, b1: np.ndarray,
-                     b2: np.ndarray, eq_data: np.ndarray, weld: bool
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """MuJoCo's position residuals of connect or weld equalities from body frames.
-
-    As ``mj_makeConstraint`` (the same operations in the same order: bit-identical to
-    ``efc_pos`` here): connect anchors ``eq_data[0:3]`` on body 1 and ``[3:6]`` on body 2,
-    weld anchors ``eq_data[3:6]`` on body 1 and ``[0:3]`` on body 2;
-    ``p = x1 + R1 a1 - (x2 + R2 a2)``.
-
-    Parameters
-    ----------
-    xpos (n, nbody, 3), xmat (n, nbody, 9), xquat (n, nbody, 4) : body frames
-    b1, b2 : (e,) body ids of the equalities; eq_data : (e, 11) their data
-    weld : True for welds, False for connects
-
-    Returns
-    -------
-    residual p1 - p2 (n, e, 3) m, and the world anchor points p1, p2 (n, e, 3) m
-    """
-    n = xpos.shape[0]
-    a1, a2 = (eq_data[:, 3:6], eq_data[:, 0:3]) if weld else (eq_data[:, 0:3], eq_data[:, 3:6])
-    R1 = xmat[:, b1].reshape(n, -1, 3, 3)
-    R2 = xmat[:, b2].reshape(n, -1, 3, 3)
-    p1 = xpos[:, b1] + dot(R1, a1[:, None, :])
-    p2 = xpos[:, b2] + dot(R2, a2[:, None, :])
-    return p1 - p2, p1, p2

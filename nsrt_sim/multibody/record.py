@@ -67,14 +67,14 @@ from mujoco import batch as mjbatch
 from .index import ModelIndex
 from .linalg import (
     blas_one_thread,
+    closure_anchors,
     closure_residual,
     cross_c,
     cross_force_c,
-    inv3_lists,
-    inv_leg_blocks,
+    inv_closure_blocks,
     mul_inert_c,
-    quat_mul_c,
     rmul,
+    weld_error_quat,
 )
 
 #: Samples per batched block (one ``Batch.forward`` call).
@@ -85,7 +85,6 @@ CHECK_RTOL = 1e-10
 _ACC = int(mujoco.mjtStage.mjSTAGE_ACC)
 _FIELDS = ("xpos", "xmat", "xquat", "cdof", "cdof_dot", "cvel", "cinert", "M", "qfrc_smooth",
            "actuator_force", "subtree_com")
-_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
 
 
 def _csr_table(m: mujoco.MjModel) -> np.ndarray:
@@ -288,12 +287,14 @@ class Recorder:
         """
         ix, b1, D, K = self.ix, self.b1, self.eq_data, fr["K"]
         nm, nI, nr, k = self.nm, self.ind.size, ix.neq_rows, ix.k
-        res, p1, p2 = closure_residual(fr["xpos"], fr["xmat"], fr["xquat"], b1,
-                                       np.full(6, ix.platform), D, ix.weld)
-        c = fr["com"][:, None]
-        r1 = (p1 - c).transpose(2, 0, 1)  # (3, K, 6): anchors about c
-        r2 = (p2 - c).transpose(2, 0, 1)
-        g = {"res": res, "r1": r1, "r2": r2}
+        xp, xm = fr["xposT"], fr["xmatT"]
+        a1, a2 = closure_anchors(D, ix.weld)
+        res, p1, p2 = closure_residual(xp[:, :, b1], xm[:, :, b1], a1[:, None],
+                                       xp[:, :, ix.platform, None], xm[:, :, ix.platform, None],
+                                       a2[:, None])  # (3, K, 6)
+        c = fr["com"].T[..., None]
+        r1, r2 = p1 - c, p2 - c  # (3, K, 6): anchors about c
+        g = {"res": res.transpose(1, 2, 0), "r1": r1, "r2": r2}
         cd = fr["cdofT"]  # (6, K, nv)
         ca = cd[:, :, self.aug]  # (6, K, 6, ka): the legs' dofs [, rotor, screw]
         g["cd_aug"] = ca
@@ -302,17 +303,9 @@ class Recorder:
         lin = cl[3:] + cross_c(cl[:3], r1[..., None])
         C = np.concatenate([cl[:3], lin]) if ix.weld else lin
         g["C"] = C
-        A = [[C[r, :, :, j] for j in range(k)] for r in range(nr)]
         Cinv = np.empty((k, K, 6, nr))
-        if ix.weld:
-            for bi, blk in enumerate(inv_leg_blocks(A)):
-                for i in range(3):
-                    for j in range(3):
-                        Cinv[3 * (bi // 2) + i, :, :, 3 * (bi % 2) + j] = blk[i][j]
-        else:
-            for i, row in enumerate(inv3_lists(A)):
-                for j, v in enumerate(row):
-                    Cinv[i, :, :, j] = v
+        # entries-first views: C[r, :, :, j] and Cinv[i, :, :, j] are the (K, 6) entries
+        inv_closure_blocks(C.transpose(0, 3, 1, 2), out=Cinv.transpose(0, 3, 1, 2))
         g["Cinv"] = Cinv  # (k, K, 6, nr)
         # Accelerations at qacc = 0, no gravity (sum cdof_dot qvel over the ancestor dofs):
         # the base (6, K), body 1 (6, K, 6) and the platform (6, K, 1).
@@ -336,9 +329,8 @@ class Recorder:
             w1, w2 = v1[:3], v2[:3]
             w = w1 - w2
             xq = fr["xquatT"]
-            a = xq[:, :, ix.platform, None] * _CONJ[:, None, None]
-            b = quat_mul_c(xq[:, :, b1], D[:, 6:10].T[:, None])
-            e = quat_mul_c(a, b)  # the residual rotation
+            a, b, e = weld_error_quat(xq[:, :, b1], xq[:, :, ix.platform, None],
+                                      D[:, 6:10].T[:, None])  # e: the residual rotation
             R2 = fr["xmatT"][:, :, ix.platform, None]  # (9, K, 1)
             Re = np.array([R2[3 * i] * e[1] + R2[3 * i + 1] * e[2] + R2[3 * i + 2] * e[3]
                            for i in range(3)])
