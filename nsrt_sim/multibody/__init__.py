@@ -7,12 +7,16 @@ Modules (each imports only those above it; docs/architecture.md):
 - :mod:`.errors`: the engine's exception classes;
 - :mod:`.index`: :class:`~.index.ModelIndex`, the addresses of those names in a compiled model;
 - :mod:`.mjcf`: the model generator (``mujoco.MjSpec``) and the engine defaults;
-- :mod:`.linalg`, :mod:`.leg_start`: batched small linear algebra and the closed-form leg
-  joint start of the inverse;
+- :mod:`.linalg`, :mod:`.leg_start`: batched small linear algebra (component-first, shared
+  by the inverse and the recorder) and the closed-form leg joint start of the inverse;
+- :mod:`.passes`, :mod:`.closure_kinematics`, :mod:`.closure_forces`,
+  :mod:`.inverse_drive`: the parts of the inverse (the per-sample MuJoCo passes and the
+  MjData span copier; the legs' joint rates; the block solve and the reactions; the drive
+  train's hinges and motor torque);
 - :mod:`.inverse`: the exact inverse dynamics (:func:`~.inverse.inverse`);
-- :mod:`.forward_model`, :mod:`.control`, :mod:`.rollout`, :mod:`.forward`: the forward
-  simulation (servo model and gains, control tables, stepping with recording, the result;
-  :func:`~.forward.simulate`);
+- :mod:`.forward_model`, :mod:`.control`, :mod:`.record`, :mod:`.rollout`, :mod:`.forward`:
+  the forward simulation (servo model and gains, control tables, the batched recorder,
+  stepping with recording, the result; :func:`~.forward.simulate`);
 - :mod:`.glbackend`, :mod:`.render`: the headless OpenGL backend choice (imports neither
   mujoco nor OpenGL, so it runs before them) and the offscreen pictures and videos.
 

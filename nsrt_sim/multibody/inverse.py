@@ -10,39 +10,39 @@ and solves the square system
 Method (per sample; MuJoCo calls in two lean passes, linear algebra batched over samples)
 ---------------------------------------------------------------------------------------
 1. Assembly. The mount hinges and the platform joints are set from the motion. The leg
-   joints start from a closed-form solution of each leg's joint chain (U-joint angles from
-   the leg direction and from h4; an exact start, better than the previous sample), then
+   joints start from a closed-form solution of each leg's joint chain (:mod:`.leg_start`:
+   U-joint angles from the leg direction and from h4; an exact start), then
    Newton on the equality residuals ``efc_pos`` with the per-leg 6x6 (``ups``: 3x3) blocks
    of ``efc_J``, with the platform and the base fixed, until every residual is below
    :data:`ASSEMBLY_TOL`; no convergence in :data:`ASSEMBLY_MAX_ITER` steps is a
    :class:`DriverError`.
-2. Velocities and accelerations in MuJoCo's own spatial (com-based) coordinates: the yoke
-   (``upu``) moves rigidly with the platform, so with ``cdof`` the columns of the joint motion
-   subspaces, ``sum_leg cdof qdot = sum_platform cdof qdot`` per leg, and, with the exact
-   acceleration recursion of MuJoCo (``cacc = sum cdof qacc + cdof_dot qvel``, no finite
-   difference; ``cdof_dot`` by the recursion of ``mj_comVel``, batched),
-   ``sum_leg cdof qacc = sum_platform (cdof qacc + cdof_dot qvel) - sum_leg cdof_dot qvel``.
-   ``ups``: the same for the velocity and the classical acceleration of the coincident
-   top joint points.
-3. Tree forces with constraints disabled, F = M qacc + c (all dofs): ``mj_rnePostConstraint``
-   gives the body interaction wrenches without closure forces (the RNE recursion), and
-   F_j = cdof_j . cfrc_int[body of j] batched, its last step (identical to
-   ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` here to round-off, tested).
-4. Solve per sample, exploiting the block structure: each leg's rows give
-   ``lam_i = u_i - tau_i w_i``; the platform rows then give a 6x6 system for ``tau``; the
-   mount rows give the drive torques directly (the closures do not touch the mount dofs).
+2. Velocities and accelerations (:mod:`.closure_kinematics`) in MuJoCo's own spatial
+   (com-based) coordinates: the yoke (``upu``) moves rigidly with the platform, so with
+   ``cdof`` the columns of the joint motion subspaces, ``sum_leg cdof qdot = sum_platform
+   cdof qdot`` per leg, and, with the exact acceleration recursion of MuJoCo (``cacc = sum
+   cdof qacc + cdof_dot qvel``, no finite difference), ``sum_leg cdof qacc = sum_platform
+   (cdof qacc + cdof_dot qvel) - sum_leg cdof_dot qvel``. ``ups``: the same for the
+   velocity and the classical acceleration of the coincident top joint points.
+3. Tree forces with constraints disabled, F = M qacc + c (all dofs; :mod:`.passes`):
+   ``mj_rnePostConstraint`` gives the body interaction wrenches without closure forces
+   (the RNE recursion), and F_j = cdof_j . cfrc_int[body of j] batched, its last step
+   (identical to ``mjDSBL_CONSTRAINT`` + ``mj_inverse`` here to round-off, tested).
+4. Solve per sample (:mod:`.closure_forces`), exploiting the block structure: each leg's
+   rows give ``lam_i = u_i - tau_i w_i``; the platform rows then give a 6x6 system for
+   ``tau``; the mount rows give the drive torques directly (the closures do not touch the
+   mount dofs).
    The generalized actuator map ``G`` is read from ``actuator_moment`` (sparse fields) and
    checked to be the unit selection of the slide and mount dofs.
 5. Reactions: the closure wrench on the yoke is an external wrench of the leg's subtree,
    so ``wrench(parent -> body) = cfrc_int (without closures) - closure wrench`` for the
    yoke (top joint: piston on yoke) and the cylinder (base joint: base on cylinder).
 
-Drive train (``params.drive``; docs/drivetrain-notes.md section 7): the rotor and screw
-hinges follow from the leg joints in closed form (the gear and nut equalities are linear
-with constant coefficients), the leg rows become ``C^T lam + (e_slide + (p / 2 pi) e_spin)
-F = F_leg`` with F the nut multiplier (the axial force of the nut on the piston, reported
-as ``actuator_force``), solved by the same blocks, and the rotor and screw rows give the
-motor torque ``T = F_R + (F_S + (p / 2 pi) F) / N``.
+Drive train (``params.drive``; :mod:`.inverse_drive`, docs/drivetrain-notes.md section 7):
+the rotor and screw hinges follow from the leg joints in closed form (the gear and nut
+equalities are linear with constant coefficients), the leg rows become ``C^T lam +
+(e_slide + (p / 2 pi) e_spin) F = F_leg`` with F the nut multiplier (the axial force of the
+nut on the piston, reported as ``actuator_force``), solved by the same blocks, and the
+rotor and screw rows give the motor torque ``T = F_R + (F_S + (p / 2 pi) F) / N``.
 
 All closure quantities are computed about the top joint centre x_i, so ``lam_i`` is the
 wrench (moment about x_i, force) of the platform on the yoke (``ups``: force on the piston).
@@ -60,10 +60,11 @@ meets :data:`ASSEMBLY_TOL`, the usual case). Per sample, MuJoCo runs kinematics 
 velocities + ``mj_rnePostConstraint`` (forces) on the position stage's ``cdof`` and
 ``cinert`` copied back in (bitwise what kinematics + com would give again; nothing else of
 the position stage is read there). The per-sample copies move contiguous spans of MjData
-(neighbouring fields in one copy, :class:`_Spans`). Everything else is numpy, batched over
-chunks of :data:`CHUNK` samples so that the temporaries stay in cache, on component-first
-arrays with the legs and samples last, ``(..., 6, n)`` (inner loops over contiguous
-samples), with the 3x3-block closed forms for the per-leg inverses.
+(neighbouring fields in one copy, :class:`.passes.Spans`). Everything else is numpy,
+batched over chunks of :data:`CHUNK` samples so that the temporaries stay in cache, on
+component-first arrays with the legs and samples last, ``(..., 6, n)`` (inner loops over
+contiguous samples; :mod:`.linalg`), with the 3x3-block closed forms for the per-leg
+inverses.
 
 The batched numpy work runs with one BLAS thread (:func:`.linalg.blas_one_thread`), whatever
 the caller's thread settings. Speed: ``python -m benchmarks`` (README, Performance); reuse an
@@ -84,7 +85,8 @@ from .closure_forces import reactions, solve_forces
 from .closure_kinematics import leg_motion
 from .errors import DriverError
 from .index import ModelIndex, model_index
-from .leg_start import leg_joint_start
+from .inverse_drive import drive_outputs, drive_states
+from .leg_start import leg_joint_start, leg_vectors
 from .linalg import blas_one_thread
 from .names import DEFAULT_VARIANT, VARIANTS
 from .passes import Spans, closure_rows, force_pass, position_pass
@@ -131,19 +133,6 @@ class _Chunk:
 
     def __len__(self) -> int:
         return len(self.t)
-
-
-def _leg_vectors(params: PlatformParams, position: np.ndarray,
-                 rotation: np.ndarray) -> np.ndarray:
-    """Leg vectors d = R p + x - b (3, 6, n) m for poses (n, 3), (n, 3, 3): one product."""
-    n = position.shape[0]
-    B = np.zeros((3, 6, 3, 3))
-    for i in range(3):
-        B[i, :, i, :] = params.platform_joints
-    rp = (B.reshape(18, 9) @ rotation.reshape(n, 9).T).reshape(3, 6, n)
-    return rp + (position.T[:, None, :] - params.base_joints.T[:, :, None])
-
-
 
 
 class InverseDriver:
@@ -325,46 +314,9 @@ class InverseDriver:
 
     def _drive_states(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
                       qacc: np.ndarray | None = None) -> None:
-        """Rotor and screw hinge coordinates from the leg joints (in place, each array given).
-
-        The nut equality ``l - l_0 = (p / 2 pi)(theta_s - phi)`` and the gear
-        ``theta_m = N theta_s`` are linear with constant coefficients, so
-        ``theta_s = (2 pi / p)(l - l_0) + phi`` and its rates follow term by term (phi: the
-        spin hinge, zero for ``ups``). The hinges are leaves of the tree on the leg axis:
-        their angles change neither the closures nor the leg and platform motion subspaces
-        (``cdof``); they are set before the position pass all the same, so that its
-        ``cinert`` (reused by :meth:`_inverse_pass`) is that of the full ``qpos``.
-        """
-        ix, dp = self.ix, self.params.drive
-        k = 2 * np.pi / dp.screw_lead
-        l0 = self.model.qpos0[ix.slide_qpos]
-        for arr, off in ((qpos, l0), (qvel, 0.0), (qacc, 0.0)):
-            if arr is None:
-                continue
-            adr = ix.slide_qpos if arr is qpos else ix.slide_dofs
-            th = k * (arr[:, adr] - off)
-            if ix.spin >= 0:
-                th = th + arr[:, (ix.leg_qpos if arr is qpos else ix.leg_dofs)[:, ix.spin]]
-            arr[:, ix.screw_qpos if arr is qpos else ix.screw_dofs] = th
-            arr[:, ix.rotor_qpos if arr is qpos else ix.rotor_dofs] = dp.gear_ratio * th
-
-    def _drive_outputs(self, F: np.ndarray, force: np.ndarray,
-                       qvel: np.ndarray) -> dict[str, np.ndarray | None]:
-        """motor_torque (n, 6) N m and motor_speed (n, 6) rad/s (None without a drive).
-
-        The rotor and screw rows of ``[G J^T][tau; lam] = F`` with the gear row
-        [rotor 1, screw -N] (multiplier g) and the nut row [slide 1, screw -p/2pi,
-        spin p/2pi] (multiplier ``force``, the nut's axial force on the piston):
-        ``F_R = T + g`` and ``F_S = -N g - (p / 2 pi) force``, so
-        ``T = F_R + (F_S + (p / 2 pi) force) / N``.
-        """
-        ix = self.ix
-        if not ix.drive:
-            return {"motor_torque": None, "motor_speed": None}
-        dp = self.params.drive
-        torque = F[:, ix.rotor_dofs] + (F[:, ix.screw_dofs]
-                                        + dp.screw_lead / (2 * np.pi) * force) / dp.gear_ratio
-        return {"motor_torque": torque, "motor_speed": qvel[:, ix.rotor_dofs].copy()}
+        """Rotor and screw hinges from the leg joints, in place (:func:`.drive_states`)."""
+        drive_states(self.ix, self.params.drive, self.model.qpos0[self.ix.slide_qpos],
+                     qpos, qvel, qacc)
 
     def tree_forces_mj_inverse(self, qpos: np.ndarray, qvel: np.ndarray,
                                qacc: np.ndarray) -> np.ndarray:
@@ -388,7 +340,7 @@ class InverseDriver:
             raise DriverError(f"{p.name} has a fixed mount: the motion must not move the base")
         # Stroke check before any MuJoCo work (names the first violating sample).
         with blas_one_thread():
-            d = _leg_vectors(p, motion.position, motion.rotation)
+            d = leg_vectors(p, motion.position, motion.rotation)
         length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).T
         bad = (length < p.leg_length_min - STROKE_TOL) | (length > p.leg_length_max + STROKE_TOL)
         if np.any(bad):
@@ -471,7 +423,7 @@ class InverseDriver:
             self._drive_states(None, qvel, qacc)
 
         F, cfrc = self._inverse_pass(qpos, qvel, qacc, pos)
-        # With the drive train tau is the nut multiplier (see _drive_outputs).
+        # With the drive train tau is the nut multiplier (see :func:`.drive_outputs`).
         tau, lam, cond = solve_forces(ix, blk, F, None if self.params.drive is None
                                       else self.params.drive.screw_lead)
         top_f, top_m, base_f, base_m = reactions(ix, blk, lam, cfrc, xpos, pos["xmat"], c)
@@ -486,7 +438,8 @@ class InverseDriver:
                else np.zeros((n, 6)))
         return dict(
             actuator_force=tau, passive_rotation=phi,
-            **self._drive_outputs(F, tau, qvel), leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
+            **drive_outputs(ix, self.params.drive, F, tau, qvel),
+            leg_length=qpos[:, ix.leg_qpos[:, ix.slide]],
             leg_rate=qvel[:, ix.leg_dofs[:, ix.slide]], drive_torque=drive,
             top_joint_force=top_f, top_joint_moment=top_m,
             base_joint_force=base_f, base_joint_moment=base_m,

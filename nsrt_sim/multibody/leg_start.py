@@ -67,6 +67,15 @@ def _cols(a: np.ndarray) -> Vec:
     return tuple(np.ascontiguousarray(a[:, i, None]) for i in range(3))
 
 
+def leg_vectors(params: PlatformParams, position: np.ndarray,
+                rotation: np.ndarray) -> np.ndarray:
+    """Leg vectors d = R p + x - b (3, 6, n) m in B for platform poses: position (n, 3) m,
+    rotation (n, 3, 3) platform2base (the platform joints rotated by one matrix product)."""
+    n = position.shape[0]
+    rp = (_block_const(params.platform_joints) @ rotation.reshape(n, 9).T).reshape(3, 6, n)
+    return rp + (position.T[:, None, :] - params.base_joints.T[:, :, None])
+
+
 def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
                     rotation: np.ndarray,
                     frames: dict[str, np.ndarray] | None = None) -> np.ndarray:
@@ -87,9 +96,7 @@ def leg_joint_start(params: PlatformParams, variant: str, position: np.ndarray,
     h1, g2, s0 = _cols(g["h1"]), _cols(g["g2"]), _cols(Rc0[:, :, 2])
     n = position.shape[0]
     Rflat = rotation.reshape(n, 9).T  # (9, n)
-    # Leg vectors d = R p + x - b, components (6, n); all constants in B (home).
-    rp = (_block_const(params.platform_joints) @ Rflat).reshape(3, 6, n)
-    d = tuple(rp[i] + (position[:, i] - params.base_joints[:, i, None]) for i in range(3))
+    d = tuple(leg_vectors(params, position, rotation))  # components (6, n)
     length = np.sqrt(_dot(d, d))
     u = tuple(di / length for di in d)
     # Base U: Rot(h1, ta) Rot(g2, tb) s0 = u (in B: the home cylinder frame's axes rotated).
