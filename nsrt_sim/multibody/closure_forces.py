@@ -18,7 +18,7 @@ import numpy as np
 
 from .closure_kinematics import ClosureBlocks
 from .index import ModelIndex
-from .linalg import cross_c, norm_inf_c, sum_products
+from .linalg import cross_c, norm_inf_c, rotate_t_c, sum_products
 
 
 def about_c(wr: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -79,9 +79,8 @@ def reactions(ix: ModelIndex, blk: ClosureBlocks, lam: np.ndarray, cfrc: np.ndar
     top_f (N), top_m (N m): piston on yoke about the top joint centre (``ups``: piston on
     platform, zero moment); base_f, base_m: base on cylinder about b_i
     """
-    n = c.shape[0]
     r = blk.r
-    Rbase = xmat[:, ix.base].reshape(n, 3, 3).T  # (3, 3, n): Rbase[j, i] = R_ij
+    Rbase = xmat[:, ix.base].T  # (9, n)
     ext = about_c(lam, r)  # closure wrench on the leg subtree, about c
     if ix.neq_rows == 6:
         top = cfrc[:, ix.yokes].T - ext
@@ -95,4 +94,4 @@ def reactions(ix: ModelIndex, blk: ClosureBlocks, lam: np.ndarray, cfrc: np.ndar
     base_m = cyl[:3] + cross_c(c.T[:, None] - xpos[:, ix.cylinders].T, base_f)
     # (3, 6, n) world vectors -> (n, 6, 3) in base coordinates, R^T v (one pass).
     v = np.stack([top_f, top_m, base_f, base_m], 1)  # (3, 4, 6, n)
-    return list(np.moveaxis(sum_products(Rbase[:, :, None, None], v[None], 1).T, 2, 0))
+    return list(np.moveaxis(rotate_t_c(Rbase[:, None, None], v).T, 2, 0))

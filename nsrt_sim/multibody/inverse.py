@@ -87,7 +87,7 @@ from .errors import DriverError
 from .index import ModelIndex, model_index
 from .inverse_drive import drive_outputs, drive_states
 from .leg_start import leg_joint_start, leg_vectors
-from .linalg import blas_one_thread
+from .linalg import blas_one_thread, dot_c
 from .names import DEFAULT_VARIANT, VARIANTS
 from .passes import Spans, closure_rows, force_pass, position_pass
 
@@ -341,7 +341,7 @@ class InverseDriver:
         # Stroke check before any MuJoCo work (names the first violating sample).
         with blas_one_thread():
             d = leg_vectors(p, motion.position, motion.rotation)
-        length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).T
+        length = np.sqrt(dot_c(d, d)).T
         bad = (length < p.leg_length_min - STROKE_TOL) | (length > p.leg_length_max + STROKE_TOL)
         if np.any(bad):
             k, i = np.argwhere(bad)[0]

@@ -40,13 +40,23 @@ def blas_one_thread() -> Iterator[None]:
 
 # ---------------------------------------------------------------- vectors and quaternions
 
-def cross_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross products a x b of (3, ...) vectors (broadcasting over the trailing axes).
+def dot_c(a: np.ndarray | tuple, b: np.ndarray | tuple) -> np.ndarray:
+    """Dot products a . b of (3, ...) vectors (or tuples of three component arrays),
+    broadcasting over the trailing axes."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
-    ``np.array`` of the components: a little faster than ``np.stack`` on these shapes.
+
+def cross_c(a: np.ndarray | tuple, b: np.ndarray | tuple) -> np.ndarray | tuple:
+    """Cross products a x b of (3, ...) vectors (or tuples of three component arrays),
+    broadcasting over the trailing axes.
+
+    Returns a (3, ...) array (``np.array`` of the components: a little faster than
+    ``np.stack`` on these shapes), or the tuple of the three components if a and b are
+    both tuples: no stacking copy where the components are used one by one
+    (:mod:`.leg_start`, ~10 % faster there).
     """
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    c = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    return c if isinstance(a, tuple) and isinstance(b, tuple) else np.array(c)
 
 
 def quat_mul_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -56,6 +66,18 @@ def quat_mul_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
                      a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
                      a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]])
+
+
+def rotate_c(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R v for (9, ...) rotation matrices (row-major, ``xmat``) and (3, ...) vectors."""
+    return np.array([R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2]
+                     for i in range(3)])
+
+
+def rotate_t_c(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R^T v for (9, ...) rotation matrices (row-major, ``xmat``) and (3, ...) vectors
+    (world vectors in the body's axes)."""
+    return np.array([R[j] * v[0] + R[3 + j] * v[1] + R[6 + j] * v[2] for j in range(3)])
 
 
 def sum_products(a: np.ndarray, b: np.ndarray, axis: int) -> np.ndarray:
@@ -139,10 +161,7 @@ def closure_residual(x1: np.ndarray, R1: np.ndarray, a1: np.ndarray, x2: np.ndar
     -------
     residual p1 - p2 and the world anchor points p1, p2, each (3, ...) m
     """
-    p1 = np.array([x1[i] + (R1[3 * i] * a1[0] + R1[3 * i + 1] * a1[1] + R1[3 * i + 2] * a1[2])
-                   for i in range(3)])
-    p2 = np.array([x2[i] + (R2[3 * i] * a2[0] + R2[3 * i + 1] * a2[1] + R2[3 * i + 2] * a2[2])
-                   for i in range(3)])
+    p1, p2 = x1 + rotate_c(R1, a1), x2 + rotate_c(R2, a2)
     return p1 - p2, p1, p2
 
 

@@ -71,9 +71,12 @@ from .linalg import (
     closure_residual,
     cross_c,
     cross_force_c,
+    dot_c,
     inv_closure_blocks,
     mul_inert_c,
     rmul,
+    rotate_c,
+    rotate_t_c,
     weld_error_quat,
 )
 
@@ -331,11 +334,9 @@ class Recorder:
             xq = fr["xquatT"]
             a, b, e = weld_error_quat(xq[:, :, b1], xq[:, :, ix.platform, None],
                                       D[:, 6:10].T[:, None])  # e: the residual rotation
-            R2 = fr["xmatT"][:, :, ix.platform, None]  # (9, K, 1)
-            Re = np.array([R2[3 * i] * e[1] + R2[3 * i + 1] * e[2] + R2[3 * i + 2] * e[3]
-                           for i in range(3)])
+            Re = rotate_c(fr["xmatT"][:, :, ix.platform, None], e[1:])  # R2 e_vec (3, K, 6)
             ang = (c1[:3] - c2[:3] + cross_c(w1, w2)
-                   - (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) / (2.0 * e[0]) * Re)
+                   - dot_c(w, w) / (2.0 * e[0]) * Re)
             jd = np.concatenate([ang, kpos])
             g["a"], g["b"] = a, b
         g["jd"] = jd  # (nr, K, 6) twist rows
@@ -435,9 +436,8 @@ class Recorder:
         xb = xpos[:, ix.base]
         RbT = fr["xmatT"][:, :, ix.base, None]  # (9, K, 1)
 
-        def to_base(v: np.ndarray) -> np.ndarray:  # (3, K, 6) world -> (K, 6, 3) base, v^T R
-            return np.array([v[0] * RbT[j] + v[1] * RbT[3 + j] + v[2] * RbT[6 + j]
-                             for j in range(3)]).transpose(1, 2, 0)
+        def to_base(v: np.ndarray) -> np.ndarray:  # (3, K, 6) world -> (K, 6, 3) base, R^T v
+            return rotate_t_c(RbT, v).transpose(1, 2, 0)
 
         o["actuator"][js] = fr["actuator_force"]
         o["leg_length"][js] = qpos[:, ix.slide_qpos]
