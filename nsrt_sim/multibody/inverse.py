@@ -418,7 +418,8 @@ class InverseDriver:
         qvel[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_velocity[..., None])[..., 0]
         qacc[:, ix.plat_dofs[:3]] = motion.acceleration
         qacc[:, ix.plat_dofs[3:]] = (Rt @ motion.angular_acceleration[..., None])[..., 0]
-        blk = leg_motion(ix, self.fixed, pos["cdof"], xpos, c, qvel, qacc)  # the leg joints'
+        # The leg joints' qvel and qacc (in place) and the closure blocks.
+        blk = leg_motion(ix, self.fixed, pos["cdof"], xpos, c, qvel, qacc)
         if ix.drive:
             self._drive_states(None, qvel, qacc)
 
