@@ -189,9 +189,11 @@ def passive_rotation(params: PlatformParams, motion: Motion, variant: str,
         s0 = d0 / np.sqrt(dot(d0, d0))
         h40 = (params.platform_axes @ params.home_rotation.T).T
         h1 = LegGeometry.of(params).h1[:, :, 0]
+        # Both angles are in [-pi, pi]: one turn added or taken off wraps the difference.
         a = angle - cross_axis_angle(s0, h1, h40, dot(h1, s0), dot(h40, s0))
-        return (np.arctan2(np.sin(a), np.cos(a)),
-                "closed form from the U-joint cross axes, zero at home")
+        a[a > np.pi] -= TWO_PI
+        a[a <= -np.pi] += TWO_PI
+        return a, "closed form from the U-joint cross axes, zero at home"
     if variant == "complete":
         t = np.asarray(motion.t)
         h = np.diff(t)[:, None]

@@ -41,11 +41,10 @@ from .kinematics import (
     DEFAULT_MIN_SIN,
     LegGeometry,
     SingularJacobianError,
-    condition_number,
     jacobian_transpose,
     leg_state,
-    solve6,
 )
+from .linalg6 import condition_number, solve6, solve_with_condition
 from .reactions import leg_reactions
 from .reference import compiled_enabled, loop_arrays
 from .threads import one_blas_thread
@@ -239,11 +238,9 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
               "cylinder_wrench": np.empty((6, 6, n_all)),
               "piston_wrench": np.empty((6, 6, n_all)), "yoke_wrench": np.empty((6, 6, n_all)),
               "lam_c": np.empty((6, n_all)), "lam_p": np.empty((6, n_all))}
-    eye = np.eye(6)[:, :, None]
     step = int(chunk)
     for k0 in range(0, n_all, step):
         sl = slice(k0, min(n_all, k0 + step))
-        n = sl.stop - sl.start
         p, v, w = P[:, None, sl], V[:, None, sl], W[:, None, sl]
         vd, wd = VD[:, None, sl], WD[:, None, sl]
         rc = np.ascontiguousarray(motion.rotation[sl].transpose(1, 2, 0))
@@ -263,10 +260,9 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         if dc is not None:
             jt = dc.force_jacobian_transpose(jt)
         if condition_norm == "fro":
-            # Invert J_p^T once: the inverse gives tau and the condition number.
-            jinv = solve6(jt, np.broadcast_to(eye, (6, 6, n)))
-            tau_c = -np.einsum("ijn,jn->in", jinv, q)
-            c = condition_number(jt, jinv)
+            # One elimination gives tau and the inverse's norm (analytic.linalg6).
+            np.negative(q, out=q)
+            tau_c, c = solve_with_condition(jt, q)
         else:
             tau_c = solve6(jt, -q[:, None, :])[:, 0]
             c = (condition_number(jt, norm=condition_norm) if condition_norm is not None

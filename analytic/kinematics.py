@@ -28,6 +28,10 @@ from nsrt_sim.params import PlatformParams
 from nsrt_sim.rotations import rotvec_to_matrix
 from nsrt_sim.trajectory import Motion
 
+# The batched 6x6 solver lives in analytic.linalg6; re-exported here, where it was.
+from .linalg6 import PIVOT_THRESHOLD as PIVOT_THRESHOLD
+from .linalg6 import condition_number
+from .linalg6 import solve6 as solve6
 from .vec3 import cross, dot, legs_last
 
 #: Smallest allowed sine of the angle between a U-joint first axis and its leg.
@@ -262,98 +266,6 @@ def jacobian_transpose(st: LegState) -> np.ndarray:
     """J_p^T (6, 6, n) (row, column, sample): column i is ``[s_i; r_i x s_i]``,
     ``ldot = J_p [v; w]``."""
     return np.concatenate([st.s, cross(st.r, st.s)], axis=0)
-
-
-#: Threshold pivoting: a fixed pivot is kept while it is at least this fraction of the
-#: column's largest candidate (growth factor <= (1 + 1/PIVOT_THRESHOLD)^5 for 6x6).
-PIVOT_THRESHOLD = 0.5
-
-
-def _eliminate(aug: np.ndarray, m: int, pivoting: bool) -> bool:
-    """In-place forward elimination; without pivoting returns False if a pivot is too small."""
-    n, cols = aug.shape[2], aug.shape[1]
-    for k in range(m):
-        if pivoting:
-            piv = np.argmax(np.abs(aug[k:, k]), axis=0)
-            if np.any(piv):
-                idx = np.broadcast_to((piv + k)[None, None, :], (1, cols, n))
-                row_k = aug[k].copy()
-                aug[k] = np.take_along_axis(aug, idx, axis=0)[0]
-                np.put_along_axis(aug, idx, row_k[None], axis=0)
-        else:
-            col = np.abs(aug[k:, k])
-            if k + 1 < m and np.any(col[0] < PIVOT_THRESHOLD * col[1:].max(axis=0)):
-                return False
-        if k + 1 < m:
-            f = aug[k + 1:, k] / aug[k, k]
-            aug[k + 1:, k + 1:] -= f[:, None] * aug[k, None, k + 1:]
-    return True
-
-
-def _pivot_order(a0: np.ndarray) -> np.ndarray:
-    """Row order of partial pivoting for one (m, m) matrix."""
-    m = a0.shape[0]
-    work = a0.astype(float)
-    order = np.arange(m)
-    for k in range(m):
-        p = k + int(np.argmax(np.abs(work[k:, k])))
-        work[[k, p]] = work[[p, k]]
-        order[[k, p]] = order[[p, k]]
-        if work[k, k] != 0.0:
-            work[k + 1:, k:] -= np.outer(work[k + 1:, k] / work[k, k], work[k, k:])
-    return order
-
-
-def solve6(a: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Solve ``a x = rhs`` for a batch of small systems by Gaussian elimination.
-
-    Vectorised over the batch, samples on the last (contiguous) axis: far faster than
-    LAPACK's per-matrix call for 6x6 systems. The row order is fixed by partial pivoting of
-    the first sample and kept for the batch as long as every pivot stays within
-    :data:`PIVOT_THRESHOLD` of its column's largest candidate (threshold pivoting, stable);
-    otherwise the batch is redone with per-sample partial pivoting.
-    ``a`` (m, m, n), ``rhs`` (m, k, n) -> (m, k, n). Singular systems give inf/nan,
-    silently: the callers detect them by the condition number and raise a clear error
-    (numpy's divide/invalid RuntimeWarnings before it would only be noise).
-    """
-    m, n = a.shape[0], a.shape[2]
-    order = _pivot_order(a[:, :, 0])
-    aug = np.empty((m, m + rhs.shape[1], n))
-    for i, o in enumerate(order):  # row copies: much faster than fancy indexing here
-        aug[i, :m] = a[o]
-        aug[i, m:] = rhs[o]
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        if not _eliminate(aug, m, pivoting=False):
-            aug = np.concatenate([a, rhs], axis=1)
-            _eliminate(aug, m, pivoting=True)
-        x = np.empty((m, aug.shape[1] - m, n))
-        tmp = np.empty(x.shape[1:])
-        for k in range(m - 1, -1, -1):
-            acc = x[k]
-            acc[...] = aug[k, m:]
-            for j in range(k + 1, m):
-                np.multiply(aug[k, j], x[j], out=tmp)
-                acc -= tmp
-            acc /= aug[k, k]
-    return x
-
-
-def condition_number(jt: np.ndarray, jt_inv: np.ndarray | None = None,
-                     norm: str = "fro") -> np.ndarray:
-    """Condition number of J_p (n,) from J_p^T (6, 6, n).
-
-    ``"fro"``: ||J||_F ||J^-1||_F (cheap given the inverse; cond_2 <= it <= 6 cond_2).
-    ``"2"``: ratio of the extreme singular values (SVD, slow).
-    """
-    if norm == "2":
-        sv = np.linalg.svd(np.moveaxis(jt, 2, 0), compute_uv=False)
-        return sv[:, 0] / sv[:, -1]
-    if norm != "fro":
-        raise ValueError(f"condition norm must be 'fro' or '2', got {norm!r}")
-    if jt_inv is None:
-        eye = np.broadcast_to(np.eye(6)[:, :, None], jt.shape).copy()
-        jt_inv = solve6(jt, eye)
-    return np.sqrt(np.sum(jt * jt, axis=(0, 1)) * np.sum(jt_inv * jt_inv, axis=(0, 1)))
 
 
 # --------------------------------------------------------------------------- public API
