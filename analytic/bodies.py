@@ -147,21 +147,27 @@ def _axisym_moment_fixed(st: LegState, lam: np.ndarray, lamd: np.ndarray, i_n: f
 
 
 def mat_vec(rc: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``R x`` for rc (3, 3, n) component-first and x (3, 1, n) -> (3, 1, n)."""
-    return np.stack([rc[k, 0] * x[0] + rc[k, 1] * x[1] + rc[k, 2] * x[2] for k in range(3)])
+    """``R x`` for rc (3, 3, n) component-first and x (3, k, n) -> (3, k, n)."""
+    return np.einsum("ijn,jkn->ikn", rc, x)
 
 
 def mat_t_vec(rc: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``R^T x`` for rc (3, 3, n) component-first and x (3, 1, n) -> (3, 1, n)."""
-    return np.stack([rc[0, k] * x[0] + rc[1, k] * x[1] + rc[2, k] * x[2] for k in range(3)])
+    """``R^T x`` for rc (3, 3, n) component-first and x (3, k, n) -> (3, k, n)."""
+    return np.einsum("jin,jkn->ikn", rc, x)
 
 
 def rigid_moment(rc: np.ndarray, inertia_p: np.ndarray, w: np.ndarray,
                  wd: np.ndarray) -> np.ndarray:
     """-(I wdot + w x I w) with ``I = R I_P R^T``; rc (3, 3, n), w, wd (3, 1, n)."""
-    iw = mat_vec(rc, np.tensordot(inertia_p, mat_t_vec(rc, w), 1))
-    iwd = mat_vec(rc, np.tensordot(inertia_p, mat_t_vec(rc, wd), 1))
-    return -(iwd + cross(w, iw))
+    n = rc.shape[2]
+    ww = np.empty((3, 2, n))
+    ww[:, 0], ww[:, 1] = w[:, 0], wd[:, 0]
+    # I [w, wd] = R (I_P (R^T [w, wd])): per-sample arrays, a few calls for both.
+    ip = np.matmul(inertia_p, mat_t_vec(rc, ww).reshape(3, 2 * n)).reshape(3, 2, n)
+    iw = mat_vec(rc, ip)
+    out = cross(w, iw[:, :1])
+    out += iw[:, 1:]
+    return np.negative(out, out=out)
 
 
 def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: np.ndarray,

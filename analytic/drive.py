@@ -52,49 +52,84 @@ def relative_spin(st: LegState, variant: str) -> tuple[np.ndarray, np.ndarray]:
     return st.lam_p.copy(), st.lamdot_p.copy()
 
 
-def _kc(st: LegState, h1: np.ndarray) -> np.ndarray:
-    """k_c (6, 6, n) of the exact base U-joint."""
-    y = cross(h1, st.s) * (st.c1 * st.inv_d1 * st.inv_l)
-    return np.concatenate([y, cross(st.r, y)], axis=0)
-
-
-def jacobian_difference(st: LegState, variant: str, h1: np.ndarray) -> np.ndarray | None:
-    """``k_p - k_c`` (6, 6 legs, n): ``phidot = (k_p - k_c)^T xdot``; None where phi = 0.
+def force_jacobian_transpose(st: LegState, variant: str, h1: np.ndarray, lead: float | None,
+                             out: np.ndarray, u4: np.ndarray | None = None,
+                             u1: np.ndarray | None = None) -> np.ndarray:
+    """J_F^T = J_p^T + (p / 2 pi)(k_p - k_c) (6, 6 legs, n) into ``out``; J_p^T = [s; r x s]
+    where the variant has no passive rotation or ``lead`` is None (no drive train).
 
     ``lam_c = c1 h1.w_perp / (1 - c1^2)`` and ``w_perp = J_w xdot``, ``J_w^T h =
     [(h x s)/l; r x (h x s)/l]``, so ``k_c = c1/(1 - c1^2) J_w^T h1`` (0 for ``complete``);
     ``lam_p = [c4 h4.(w_perp - w) + w.s]/(1 - c4^2)`` gives
-    ``k_p = [c4 J_w^T h4 + (0; s - c4 h4)] / (1 - c4^2)`` (physics-notes section 3).
+    ``k_p = [c4 J_w^T h4 + (0; s - c4 h4)] / (1 - c4^2)`` (physics-notes section 3). With
+    ``y = (p / 2 pi)(c4/(1 - c4^2) h4 x s - c1/(1 - c1^2) h1 x s)/l`` and ``t = s + y``:
+    ``J_F^T = [t; r x t + (p / 2 pi)(s - c4 h4)/(1 - c4^2)]``.
+    ``u4 = h4 x s`` and ``u1 = h1 x s`` (3, 6, n) may be passed when already computed.
     """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
-    if with_cyl or not top_spin:
-        return None
     s = st.s
-    y = cross(st.h4, s) * (st.c4 * st.inv_d4 * st.inv_l)
-    ang = (s - st.c4 * st.h4) * st.inv_d4
-    ang += cross(st.r, y)
-    k = np.concatenate([y, ang], axis=0)
+    t, mom = out[:3], out[3:]
+    if lead is None or with_cyl or not top_spin:
+        t[...] = s
+        cross(st.r, s, out=mom)
+        return out
+    alpha = lead / TWO_PI
+    if u4 is None:
+        u4 = cross(st.h4, s)
+    coef = st.c4 * st.inv_d4
+    coef *= st.inv_l
+    coef *= alpha
+    np.multiply(u4, coef, out=t)
     if base_spin:
-        k -= _kc(st, h1)
-    return k
+        if u1 is None:
+            u1 = cross(h1, s)
+        coef = st.c1 * st.inv_d1
+        coef *= st.inv_l
+        coef *= alpha
+        t -= u1 * coef
+    t += s
+    cross(st.r, t, out=mom)
+    extra = st.c4 * st.h4
+    np.subtract(s, extra, out=extra)
+    extra *= alpha * st.inv_d4
+    mom += extra
+    return out
 
 
-def _axial_moment(st: LegState, bc: BaseChunk, lam: np.ndarray, lamd: np.ndarray,
-                  inertia: float) -> np.ndarray:
-    """-(I wdot + w x I w) (3, 6, n) of a body with I = inertia s s^T spinning at ``lam``
-    about s relative to B (normal angular velocity w_perp), absolute w and wdot.
+def _axial_moments(st: LegState, bc: BaseChunk, lams: tuple[np.ndarray, ...],
+                   lamds: tuple[np.ndarray, ...], inertias: tuple[float, ...]
+                   ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """Axial scalars and the summed inertia moment of bodies with I = J s s^T spinning at
+    ``lam`` about s relative to B (normal angular velocity w_perp), absolute w and wdot.
 
-    With ``w = Om + w_perp + lam s`` (absolute) this is ``-J (s.wdot s + (s.w)(w x s))``:
-    an axial part and the gyroscopic part ``-J (s.w)(w_perp,abs x s)`` normal to s.
+    With ``w = Om + w_perp + lam s`` (absolute) the moment ``-(I wdot + w x I w)`` is
+    ``-J (s.wdot s + (s.w)(w x s))``, and with s.s = 1, s.sdot = s.wdot_perp = 0:
+    ``s.wdot = lamd + sigma``, ``sigma = s.(Omd + Om x w_perp)``; ``s.w = lam + s.Om``;
+    ``w x s = (Om + w_perp) x s`` (= sdot on a fixed base, where sigma = s.Om = 0).
+
+    Returns
+    -------
+    axial : list of (6, n), ``J (lamd + sigma)`` per body (the moment's axial part, negated)
+    gyro : list of (6, n), ``J (lam + s.Om)`` per body
+    wxs : (3, 6, n), ``(Om + w_perp) x s``
     """
     s = st.s
     if bc.om is None:
-        return -inertia * (lamd * s + lam * st.sdot)
-    w = st.w_perp + lam * s
-    wd = st.wdot_perp + lamd * s + lam * st.sdot
-    wd = wd + bc.omd + cross(bc.om, w)
-    w = w + bc.om
-    return -inertia * (dot(s, wd) * s + dot(s, w) * cross(w, s))
+        axial = [j * ld for j, ld in zip(inertias, lamds, strict=True)]
+        gyro = [j * lam for j, lam in zip(inertias, lams, strict=True)]
+        return axial, gyro, st.sdot
+    sigma = dot(s, bc.omd + cross(bc.om, st.w_perp))
+    sw = dot(s, bc.om)
+    axial = [j * (ld + sigma) for j, ld in zip(inertias, lamds, strict=True)]
+    gyro = [j * (lam + sw) for j, lam in zip(inertias, lams, strict=True)]
+    return axial, gyro, cross(st.w_perp + bc.om, s)
+
+
+def _moment(s: np.ndarray, wxs: np.ndarray, axial: np.ndarray, gyro: np.ndarray) -> np.ndarray:
+    """``-(axial s + gyro wxs)`` (3, 6, n)."""
+    out = s * axial
+    out += wxs * gyro
+    return np.negative(out, out=out)
 
 
 class DriveChunk:
@@ -103,40 +138,48 @@ class DriveChunk:
     Attributes
     ----------
     speed : (6, n) rad/s, motor speed thetadot_m relative to the cylinder
-    n_rotor, n_screw : (3, 6, n) N m, inertia moments of the rotor and screw groups
-    dk : (6, 6, n) or None, k_p - k_c
+    n_extra : (3, 6, n) N m, summed inertia moments of the rotor and screw groups
+    n_rotor, n_screw : (3, 6, n) N m, each group's moment (computed on first use)
     """
 
     def __init__(self, drive: DriveParams, st: LegState, bc: BaseChunk, variant: str,
-                 h1: np.ndarray):
+                 phid: np.ndarray, phidd: np.ndarray):
         base_spin = VARIANT_SPINS[variant][0]
         p, ratio = drive.screw_lead, drive.gear_ratio
-        phid, phidd = relative_spin(st, variant)
         k = TWO_PI / p
-        ths_d = k * st.rate + phid
-        ths_dd = k * st.acc + phidd
-        zero = np.zeros_like(st.length)
-        lam_c, lamd_c = (st.lam_c, st.lamdot_c) if base_spin else (zero, zero)
+        ths_d = k * st.rate
+        ths_d += phid
+        ths_dd = k * st.acc
+        ths_dd += phidd
         self.drive = drive
         self.speed = ratio * ths_d
-        self.n_rotor = _axial_moment(st, bc, lam_c + ratio * ths_d, lamd_c + ratio * ths_dd,
-                                     drive.rotor_inertia)
-        self.n_screw = _axial_moment(st, bc, lam_c + ths_d, lamd_c + ths_dd,
-                                     drive.screw_inertia)
-        self.dk = jacobian_difference(st, variant, h1)
+        if base_spin:
+            lams = (st.lam_c + self.speed, st.lam_c + ths_d)
+            lamds = (st.lamdot_c + ratio * ths_dd, st.lamdot_c + ths_dd)
+        else:
+            lams, lamds = (self.speed, ths_d), (ratio * ths_dd, ths_dd)
+        self._axial, self._gyro, self._wxs = _axial_moments(
+            st, bc, lams, lamds, (drive.rotor_inertia, drive.screw_inertia))
+        self.n_extra = _moment(st.s, self._wxs, self._axial[0] + self._axial[1],
+                               self._gyro[0] + self._gyro[1])
         self.s = st.s
 
-    def force_jacobian_transpose(self, jt: np.ndarray) -> np.ndarray:
-        """J_F^T = J_p^T + (p / 2 pi)(k_p - k_c), (6, 6, n), from J_p^T."""
-        if self.dk is None:
-            return jt
-        return jt + (self.drive.screw_lead / TWO_PI) * self.dk
+    @property
+    def n_rotor(self) -> np.ndarray:
+        return _moment(self.s, self._wxs, self._axial[0], self._gyro[0])
+
+    @property
+    def n_screw(self) -> np.ndarray:
+        return _moment(self.s, self._wxs, self._axial[1], self._gyro[1])
 
     def motor_torque(self, force: np.ndarray) -> np.ndarray:
-        """T (6, n) N m from the nut force F (6, n) N: ``p F/(2 pi N) - s.n_R - s.n_S/N``."""
+        """T (6, n) N m from the nut force F (6, n) N: ``p F/(2 pi N) - s.n_R - s.n_S/N``
+        (``s.n = -J s.wdot``, see :func:`_axial_moments`)."""
         ratio = self.drive.gear_ratio
-        return (self.drive.screw_lead / (TWO_PI * ratio)) * force \
-            - dot(self.s, self.n_rotor) - dot(self.s, self.n_screw) / ratio
+        out = (self.drive.screw_lead / (TWO_PI * ratio)) * force
+        out += self._axial[0]
+        out += self._axial[1] / ratio
+        return out
 
     def screw_torque(self, force: np.ndarray) -> np.ndarray:
         """(p / 2 pi) F (6, n) N m: torque of the screw on the nut (piston) about +s."""
@@ -157,9 +200,44 @@ def cross_axis_angle(s: np.ndarray, h1: np.ndarray, h4: np.ndarray, c1: np.ndarr
     return np.arctan2(dot(s, cross(h1, h4)), dot(h1, h4) - c1 * c4)
 
 
+def home_cross_axis_angle(params: PlatformParams) -> np.ndarray:
+    """phi_home (6,) rad: :func:`cross_axis_angle` at the home pose."""
+    d0 = np.asarray(params.home_leg_vectors).T
+    s0 = d0 / np.sqrt(dot(d0, d0))
+    h40 = (params.platform_axes @ params.home_rotation.T).T
+    h1 = LegGeometry.of(params).h1[:, :, 0]
+    return cross_axis_angle(s0, h1, h40, dot(h1, s0), dot(h40, s0))
+
+
+def relative_cross_axis_angle(h1: np.ndarray, h4: np.ndarray, u4: np.ndarray, c1: np.ndarray,
+                              c4: np.ndarray, home: np.ndarray) -> np.ndarray:
+    """phi (6, n) rad in (-pi, pi]: :func:`cross_axis_angle` less ``home`` (6,) rad, wrapped.
+
+    ``u4 = h4 x s`` (so ``s.(h1 x h4) = h1.u4``); h1 (3, 6, 1), h4, u4 (3, 6, n). The vector
+    (u_c.u_p, s.(u_c x u_p)) is turned by -phi_home, so its angle is already wrapped; it is
+    taken by arctan of the ratio (half the time of arctan2) where the turned cosine is
+    positive (|phi| < pi/2, every real pose), by arctan2 elsewhere.
+    """
+    y = dot(h1, u4)
+    x = dot(h1, h4)
+    x -= c1 * c4
+    ch, sh = np.cos(home)[:, None], np.sin(home)[:, None]
+    xr = x * ch
+    xr += y * sh
+    y *= ch
+    y -= x * sh
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.arctan(y / xr)
+    bad = ~(xr > 0.0)
+    if np.any(bad):
+        phi[bad] = np.arctan2(y[bad], xr[bad])
+    return phi
+
+
 def passive_rotation(params: PlatformParams, motion: Motion, variant: str,
                      rate: np.ndarray, rate_dot: np.ndarray,
-                     angle: np.ndarray | None = None) -> tuple[np.ndarray, str]:
+                     angle: np.ndarray | None = None, from_home: bool = False
+                     ) -> tuple[np.ndarray, str]:
     """Passive rotation phi (N, 6) rad of each piston relative to its cylinder, and how.
 
     ``exact``: the closed form of docs/drivetrain-notes.md section 2, zero at home: with the
@@ -176,6 +254,7 @@ def passive_rotation(params: PlatformParams, motion: Motion, variant: str,
     rate, rate_dot : (N, 6) rad/s, rad/s^2, phidot and phiddot of the variant
     angle : (N, 6) rad, ``exact`` only (required there): :func:`cross_axis_angle` along the
         motion, from the caller's leg states
+    from_home : ``angle`` is already phi (:func:`relative_cross_axis_angle`): returned as is
 
     Returns
     -------
@@ -185,12 +264,10 @@ def passive_rotation(params: PlatformParams, motion: Motion, variant: str,
     if variant == "exact":
         if angle is None:
             raise ValueError("passive_rotation: the exact variant needs angle (N, 6) rad")
-        d0 = np.asarray(params.home_leg_vectors).T
-        s0 = d0 / np.sqrt(dot(d0, d0))
-        h40 = (params.platform_axes @ params.home_rotation.T).T
-        h1 = LegGeometry.of(params).h1[:, :, 0]
+        if from_home:
+            return angle, "closed form from the U-joint cross axes, zero at home"
         # Both angles are in [-pi, pi]: one turn added or taken off wraps the difference.
-        a = angle - cross_axis_angle(s0, h1, h40, dot(h1, s0), dot(h40, s0))
+        a = angle - home_cross_axis_angle(params)
         a[a > np.pi] -= TWO_PI
         a[a <= -np.pi] += TWO_PI
         return a, "closed form from the U-joint cross axes, zero at home"

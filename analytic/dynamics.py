@@ -36,12 +36,18 @@ from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
 from .bodies import VARIANT_SPINS, BaseChunk, MassModel, body_wrenches, rigid_moment
-from .drive import DriveChunk, cross_axis_angle, passive_rotation, relative_spin
+from .drive import (
+    DriveChunk,
+    force_jacobian_transpose,
+    home_cross_axis_angle,
+    passive_rotation,
+    relative_cross_axis_angle,
+    relative_spin,
+)
 from .kinematics import (
     DEFAULT_MIN_SIN,
     LegGeometry,
     SingularJacobianError,
-    jacobian_transpose,
     leg_state,
 )
 from .linalg6 import condition_number, solve6, solve_with_condition
@@ -224,8 +230,10 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     cond = np.empty(n_all)
     drive = np.empty((n_all, 2)) if elev else None
     leg_len, leg_rate, prr = np.empty((6, n_all)), np.empty((6, n_all)), np.empty((6, n_all))
-    prr_dot = np.empty((6, n_all))
+    # phiddot only for the complete variant's integral; phi of exact per chunk.
+    prr_dot = np.empty((6, n_all)) if variant == "complete" else None
     angle = np.empty((6, n_all)) if variant == "exact" else None
+    home = home_cross_axis_angle(params) if angle is not None else None
     dp = params.drive
     if dp is not None:
         t_motor, w_motor = np.empty((6, n_all)), np.empty((6, n_all))
@@ -249,16 +257,18 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
                        min_sin=min_sin, t=motion.t[sl])
         bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b)
+        phid, phidd = relative_spin(st, variant)
         dc = bwq = None
         if dp is not None:
             # The rotor groups share the cylinder's rotation Jacobian J_w + s k_c^T apart
             # from their spin, whose term the nut force F collects (analytic.drive).
-            dc = DriveChunk(dp, st, bc, variant, geom.h1)
-            bwq = replace(bw, n1=bw.n1 + dc.n_rotor + dc.n_screw)
+            dc = DriveChunk(dp, st, bc, variant, phid, phidd)
+            bwq = replace(bw, n1=bw.n1 + dc.n_extra)
         q, mo = _generalised_force(st, bwq or bw, variant, mm, geom, elev)
-        jt = jacobian_transpose(st)
-        if dc is not None:
-            jt = dc.force_jacobian_transpose(jt)
+        # h4 x s: the top spin's Jacobian row and the cross-axis angle share it.
+        u4 = cross(st.h4, st.s) if top_spin and (angle is not None or dp is not None) else None
+        jt = force_jacobian_transpose(st, variant, geom.h1, None if dp is None
+                                      else dp.screw_lead, np.empty((6, 6, q.shape[1])), u4)
         if condition_norm == "fro":
             # One elimination gives tau and the inverse's norm (analytic.linalg6).
             np.negative(q, out=q)
@@ -276,10 +286,11 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         tau[:, sl] = tau_c
         cond[sl] = c
         leg_len[:, sl], leg_rate[:, sl] = st.length, st.rate
-        prr[:, sl] = bw.lam_p - bw.lam_c
-        prr_dot[:, sl] = relative_spin(st, variant)[1]
+        prr[:, sl] = phid
+        if prr_dot is not None:
+            prr_dot[:, sl] = phidd
         if angle is not None:
-            angle[:, sl] = cross_axis_angle(st.s, geom.h1, st.h4, st.c1, st.c4)
+            angle[:, sl] = relative_cross_axis_angle(geom.h1, st.h4, u4, st.c1, st.c4, home)
         if dc is not None:
             t_motor[:, sl], w_motor[:, sl] = dc.motor_torque(tau_c), dc.speed
         if elev:
@@ -290,7 +301,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         if reactions:
             lr = (leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1) if dc is None
                   else leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1,
-                                     n_extra=dc.n_rotor + dc.n_screw,
+                                     n_extra=dc.n_extra,
                                      screw_torque=dc.screw_torque(tau_c)))
             for key, val in (("tf", lr.top_force), ("tm", lr.top_moment),
                              ("bf", lr.base_force), ("bm", lr.base_moment)):
@@ -305,8 +316,9 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
             if dc is not None:
                 ex["rotor_moment"][..., sl], ex["screw_moment"][..., sl] = \
                     dc.n_rotor, dc.n_screw
-    phi, phi_how = passive_rotation(params, motion, variant, prr.T, prr_dot.T,
-                                    None if angle is None else angle.T)
+    phi, phi_how = passive_rotation(params, motion, variant, prr.T,
+                                    None if prr_dot is None else prr_dot.T,
+                                    None if angle is None else angle.T, from_home=True)
     meta = _meta(params, motion, variant, condition_norm, phi_how, "numpy")
     rx = {k: v.transpose(2, 1, 0) for k, v in rx.items()}
     ex = {k: v.T for k, v in ex.items()}

@@ -22,11 +22,12 @@ def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 _CROSS = ((0, 1, 2), (1, 2, 0), (2, 0, 1))
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a x b`` for (3, ...) arrays (broadcasting) -> (3, ...)."""
-    shape = np.broadcast_shapes(a.shape, b.shape)
-    out = np.empty(shape)
-    tmp = np.empty(shape[1:])
+def cross(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``a x b`` for (3, ...) arrays (broadcasting) -> (3, ...), into ``out`` if given (not
+    overlapping a or b)."""
+    if out is None:
+        out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    tmp = np.empty(out.shape[1:])
     for i, j, k in _CROSS:
         np.multiply(a[j], b[k], out=out[i])
         np.multiply(a[k], b[j], out=tmp)
