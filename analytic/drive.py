@@ -53,8 +53,7 @@ def relative_spin(st: LegState, variant: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def force_jacobian_transpose(st: LegState, variant: str, h1: np.ndarray, lead: float | None,
-                             out: np.ndarray, u4: np.ndarray | None = None,
-                             u1: np.ndarray | None = None) -> np.ndarray:
+                             out: np.ndarray) -> np.ndarray:
     """J_F^T = J_p^T + (p / 2 pi)(k_p - k_c) (6, 6 legs, n) into ``out``; J_p^T = [s; r x s]
     where the variant has no passive rotation or ``lead`` is None (no drive train).
 
@@ -63,8 +62,7 @@ def force_jacobian_transpose(st: LegState, variant: str, h1: np.ndarray, lead: f
     ``lam_p = [c4 h4.(w_perp - w) + w.s]/(1 - c4^2)`` gives
     ``k_p = [c4 J_w^T h4 + (0; s - c4 h4)] / (1 - c4^2)`` (physics-notes section 3). With
     ``y = (p / 2 pi)(c4/(1 - c4^2) h4 x s - c1/(1 - c1^2) h1 x s)/l`` and ``t = s + y``:
-    ``J_F^T = [t; r x t + (p / 2 pi)(s - c4 h4)/(1 - c4^2)]``.
-    ``u4 = h4 x s`` and ``u1 = h1 x s`` (3, 6, n) may be passed when already computed.
+    ``J_F^T = [t; r x t + (p / 2 pi)(s - c4 h4)/(1 - c4^2)]`` (``h x s`` from the leg state).
     """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
     s = st.s
@@ -74,19 +72,15 @@ def force_jacobian_transpose(st: LegState, variant: str, h1: np.ndarray, lead: f
         cross(st.r, s, out=mom)
         return out
     alpha = lead / TWO_PI
-    if u4 is None:
-        u4 = cross(st.h4, s)
     coef = st.c4 * st.inv_d4
     coef *= st.inv_l
     coef *= alpha
-    np.multiply(u4, coef, out=t)
+    np.multiply(st.u4, coef, out=t)
     if base_spin:
-        if u1 is None:
-            u1 = cross(h1, s)
         coef = st.c1 * st.inv_d1
         coef *= st.inv_l
         coef *= alpha
-        t -= u1 * coef
+        t -= st.u1 * coef
     t += s
     cross(st.r, t, out=mom)
     extra = st.c4 * st.h4

@@ -265,10 +265,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
             dc = DriveChunk(dp, st, bc, variant, phid, phidd)
             bwq = replace(bw, n1=bw.n1 + dc.n_extra)
         q, mo = _generalised_force(st, bwq or bw, variant, mm, geom, elev)
-        # h4 x s: the top spin's Jacobian row and the cross-axis angle share it.
-        u4 = cross(st.h4, st.s) if top_spin and (angle is not None or dp is not None) else None
         jt = force_jacobian_transpose(st, variant, geom.h1, None if dp is None
-                                      else dp.screw_lead, np.empty((6, 6, q.shape[1])), u4)
+                                      else dp.screw_lead, np.empty((6, 6, q.shape[1])))
         if condition_norm == "fro":
             # One elimination gives tau and the inverse's norm (analytic.linalg6).
             np.negative(q, out=q)
@@ -290,7 +288,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         if prr_dot is not None:
             prr_dot[:, sl] = phidd
         if angle is not None:
-            angle[:, sl] = relative_cross_axis_angle(geom.h1, st.h4, u4, st.c1, st.c4, home)
+            angle[:, sl] = relative_cross_axis_angle(geom.h1, st.h4, st.u4, st.c1, st.c4, home)
         if dc is not None:
             t_motor[:, sl], w_motor[:, sl] = dc.motor_torque(tau_c), dc.speed
         if elev:

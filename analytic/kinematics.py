@@ -65,6 +65,10 @@ class LegGeometry:
     h1 : (3, 6, 1) unit, base U-joint first axes in B
     h4 : (6, 3) unit, top U-joint first axes in P
     a_aug : (6, 4), ``[a | 1]``: one matmul with ``[R | p]`` gives ``R a_i + p``
+    d_aug : (3, 6, 5), per component c ``[a | 1 | -b_c]``: one matmul with
+        ``[R_c; p_c; 1]`` gives the leg vectors ``d = R a_i + p - b_i``
+    x_dot : (12, 7), ``[[a | -b | 1]; [h4 | 0 | 0]]``: one matmul with
+        ``[R^T x; x; x.p]`` gives ``x.d_i`` and ``x.(R h4_i)`` for a per-sample vector x
     """
 
     b: np.ndarray
@@ -72,15 +76,22 @@ class LegGeometry:
     h1: np.ndarray
     h4: np.ndarray
     a_aug: np.ndarray
+    d_aug: np.ndarray
+    x_dot: np.ndarray
 
     @staticmethod
     def of(params: PlatformParams) -> LegGeometry:
         """Geometry of a parameter set."""
         a = np.array(params.platform_joints, dtype=float)
-        return LegGeometry(b=np.array(params.base_joints).T[:, :, None], a=a,
-                           h1=np.array(params.base_axes).T[:, :, None],
-                           h4=np.array(params.platform_axes),
-                           a_aug=np.concatenate([a, np.ones((6, 1))], axis=1))
+        b = np.array(params.base_joints, dtype=float)
+        h4 = np.array(params.platform_axes, dtype=float)
+        one = np.ones((6, 1))
+        d_aug = np.stack([np.concatenate([a, one, -b[:, c:c + 1]], axis=1) for c in range(3)])
+        x_dot = np.concatenate([np.concatenate([a, -b, one], axis=1),
+                                np.concatenate([h4, np.zeros((6, 4))], axis=1)])
+        return LegGeometry(b=b.T[:, :, None], a=a,
+                           h1=np.array(params.base_axes).T[:, :, None], h4=h4,
+                           a_aug=np.concatenate([a, one], axis=1), d_aug=d_aug, x_dot=x_dot)
 
 
 def rotate_points(rc: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -94,7 +105,8 @@ class LegState:
     """Leg kinematics of one chunk of n samples, component-first (internal to ``analytic``).
 
     Vectors are (3, 6, n) (component, leg, sample), scalars (6, n). Spin fields are None
-    when not requested.
+    when not requested. ``w_perp`` is computed on first use (on a fixed base only the spin
+    rates need it, and they take it from ``u1``, ``u4``).
     """
 
     r: np.ndarray          # R a_i, m
@@ -102,7 +114,6 @@ class LegState:
     length: np.ndarray     # m
     rate: np.ndarray       # m/s
     acc: np.ndarray        # m/s^2
-    w_perp: np.ndarray     # rad/s
     wdot_perp: np.ndarray  # rad/s^2
     sdot: np.ndarray       # w_perp x s, 1/s
     sddot: np.ndarray      # wdot_perp x s + w_perp x sdot, 1/s^2
@@ -113,17 +124,27 @@ class LegState:
     inv_d1: np.ndarray | None = None  # 1 / (1 - c1^2)
     lam_c: np.ndarray | None = None  # exact base U-joint spin rate, rad/s
     lamdot_c: np.ndarray | None = None
+    u1: np.ndarray | None = None     # h1 x s, (3, 6, n)
     h4: np.ndarray | None = None     # R h4_i, (3, 6, n)
     c4: np.ndarray | None = None     # h4 . s
     inv_d4: np.ndarray | None = None  # 1 / (1 - c4^2)
     lam_p: np.ndarray | None = None  # exact top U-joint spin rate, rad/s
     lamdot_p: np.ndarray | None = None
+    u4: np.ndarray | None = None     # h4 x s, (3, 6, n)
+    _w_perp: np.ndarray | None = None
+
+    @property
+    def w_perp(self) -> np.ndarray:
+        """(3, 6, n) rad/s, the leg's angular velocity normal to it, ``s x sdot``."""
+        if self._w_perp is None:
+            self._w_perp = cross(self.s, self.sdot)
+        return self._w_perp
 
 
 def _check_singular(c: np.ndarray, d: np.ndarray, min_sin: float, which: str,
                     t: np.ndarray | None) -> None:
     """Raise if ``d = 1 - c^2`` falls below ``min_sin^2`` anywhere."""
-    if np.any(d < min_sin * min_sin):
+    if d.min() < min_sin * min_sin:
         i, k = np.unravel_index(np.argmin(d), d.shape)
         when = f" at t = {t[k]:.6g} s" if t is not None else f" at sample {k}"
         raise UJointSingularityError(
@@ -132,14 +153,13 @@ def _check_singular(c: np.ndarray, d: np.ndarray, min_sin: float, which: str,
             f"(|h.s| = {abs(c[i, k]):.9f}, limit sin = {min_sin:g})")
 
 
-def _cross_cols(w: np.ndarray, m: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """``[w]x M`` column by column: w (3, n), m (3, 3, n) (row, column, sample) -> out."""
-    np.multiply(w[1], m[2], out=out[0])
-    out[0] -= w[2] * m[1]
-    np.multiply(w[2], m[0], out=out[1])
-    out[1] -= w[0] * m[2]
-    np.multiply(w[0], m[1], out=out[2])
-    out[2] -= w[1] * m[0]
+def _cross_cols(w: np.ndarray, m: np.ndarray, out: np.ndarray, tmp: np.ndarray) -> np.ndarray:
+    """``[w]x M`` column by column: w (3, n), m (3, 3, n) (row, column, sample) -> out;
+    ``tmp`` (3, n) scratch."""
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        np.multiply(w[j], m[k], out=out[i])
+        np.multiply(w[k], m[j], out=tmp)
+        out[i] -= tmp
     return out
 
 
@@ -164,102 +184,125 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w
 
     Notes
     -----
-    ``R a_i + p``, the velocity ``v + w x R a_i`` and the acceleration
-    ``vd + (wd x + w x w x) R a_i`` of the platform joints are affine in a_i with per-sample
-    matrices ``[R | p]``, ``[[w]x R | v]``, ``[([wd]x + [w]x [w]x) R | vd]``: one batched
-    matmul with ``[a_i | 1]`` gives all three. The leg direction's derivatives then follow
-    from ``d = l s``: ``sdot = (va - ldot s)/l``, ``sddot = (aa - lddot s - 2 ldot sdot)/l``,
-    ``w_perp = s x sdot``, ``wdot_perp = s x sddot`` (equal to the physics-notes forms).
+    ``R a_i``, ``d_i = R a_i + p - b_i``, the velocity ``v + w x R a_i`` and the
+    acceleration ``vd + (wd x + w x w x) R a_i`` of the platform joints are affine in a_i
+    with per-sample matrices ``[R | p]``, ``[[w]x R | v]``, ``[([wd]x + [w]x [w]x) R | vd]``:
+    batched matmuls with ``[a_i | 1]`` (:class:`LegGeometry`) give them. The leg direction's
+    derivatives then follow from ``d = l s``: ``sdot = (va - ldot s)/l``,
+    ``sddot = (aa - lddot s - 2 ldot sdot)/l``, ``w_perp = s x sdot``,
+    ``wdot_perp = s x sddot`` (equal to the physics-notes forms).
+
+    Spin rates: with ``u = h x s``, ``h.w_perp = u.sdot`` and ``h.wdot_perp = u.sddot``;
+    dots of s with a per-sample vector x come from ``x.d_i = (R^T x).a_i + x.p - x.b_i``
+    (one small matmul), ``w.sdot = (w.v - ldot w.s)/l`` (``w.(w x R a) = 0``), and
+    ``(w x h4).w_perp = (w.s)(h4.sdot) - (w.sdot) c4`` (Binet-Cauchy).
     """
     n = rc.shape[2]
     w0, wd0 = w[:, 0], wd[:, 0]
-    mats = np.empty((3, 3, 4, n))  # (matrix, row, column, sample)
-    mats[0, :, :3] = rc
-    mats[0, :, 3] = p[:, 0]
-    wr = _cross_cols(w0, rc, mats[1, :, :3])
-    mats[1, :, 3] = v[:, 0]
-    ar = _cross_cols(wd0, rc, mats[2, :, :3])
-    ar += _cross_cols(w0, wr, np.empty((3, 3, n)))
-    mats[2, :, 3] = vd[:, 0]
-    pts = np.matmul(geom.a_aug, mats)      # (3, 3, 6, n): R a + p, va, aa
-    rp, va, aa = pts[0], pts[1], pts[2]
-    d = rp - geom.b
-    r = rp - p
-    length = np.sqrt(dot(d, d))
-    inv_l = 1.0 / length
-    s = d
+    m0 = np.empty((3, 5, n))       # [R_c; p_c; 1] per row c
+    m0[:, :3] = rc
+    m0[:, 3] = p[:, 0]
+    m0[:, 4] = 1.0
+    mats = np.empty((2, 3, 4, n))  # [[w]x R | v], [([wd]x + [w]x [w]x) R | vd]
+    tmp = np.empty((3, n))
+    wr = _cross_cols(w0, rc, mats[0, :, :3], tmp)
+    mats[0, :, 3] = v[:, 0]
+    ar = _cross_cols(wd0, rc, mats[1, :, :3], tmp)
+    ar += _cross_cols(w0, wr, np.empty((3, 3, n)), tmp)
+    mats[1, :, 3] = vd[:, 0]
+    vaa = np.matmul(geom.a_aug, mats)      # (2, 3, 6, n): va, aa
+    va, aa = vaa[0], vaa[1]
+    r = np.matmul(geom.a, rc)              # R a_i
+    s = np.matmul(geom.d_aug, m0)          # d_i, made unit below
+    length = dot(s, s)
+    np.sqrt(length, out=length)
+    inv_l = np.divide(1.0, length)
     s *= inv_l
     rate = dot(s, va)
-    sdot = va - rate * s
+    sdot = np.multiply(s, rate)
+    np.subtract(va, sdot, out=sdot)
     sdot *= inv_l
-    w_perp = cross(s, sdot)
-    acc = dot(s, aa)
-    acc += length * dot(sdot, sdot)
-    sddot = aa - acc * s
-    sddot -= (2.0 * rate) * sdot
+    acc = dot(sdot, sdot)
+    acc *= length
+    acc += dot(s, aa)
+    sddot = np.multiply(s, acc)
+    np.subtract(aa, sddot, out=sddot)
+    tmp6 = np.multiply(sdot, 2.0 * rate)
+    sddot -= tmp6
     sddot *= inv_l
     wdot_perp = cross(s, sddot)
-    st = LegState(r=r, s=s, length=length, rate=rate, acc=acc, w_perp=w_perp,
-                  wdot_perp=wdot_perp, sdot=sdot, sddot=sddot, va=va, aa=aa, inv_l=inv_l)
+    st = LegState(r=r, s=s, length=length, rate=rate, acc=acc, wdot_perp=wdot_perp,
+                  sdot=sdot, sddot=sddot, va=va, aa=aa, inv_l=inv_l)
     if base_spin:
         h1 = geom.h1
         c1 = dot(h1, s)
-        d1 = 1.0 - c1 * c1
+        d1 = c1 * c1
+        np.subtract(1.0, d1, out=d1)
         _check_singular(c1, d1, min_sin, "base", t)
         inv_d1 = np.divide(1.0, d1, out=d1)
-        q1 = dot(h1, w_perp)
+        u1 = cross(h1, s)
+        q1 = dot(u1, sdot)                 # h1 . w_perp
         lam = c1 * q1
         lam *= inv_d1
         c1d = dot(h1, sdot)
         # d/dt [c q / (1 - c^2)] = (c' q + c q' + 2 c c' lam) / (1 - c^2)
-        num = dot(h1, wdot_perp)
-        num += 2.0 * c1d * lam
+        num = dot(u1, sddot)               # h1 . wdot_perp
+        t2 = np.multiply(c1d, 2.0)
+        t2 *= lam
+        num += t2
         num *= c1
-        num += c1d * q1
+        q1 *= c1d
+        num += q1
         num *= inv_d1
         st.lamdot_c = num
-        st.c1, st.inv_d1, st.lam_c = c1, inv_d1, lam
+        st.c1, st.inv_d1, st.lam_c, st.u1 = c1, inv_d1, lam, u1
     if top_spin:
-        # h4 = R h4_P and its rate w x h4 = ([w]x R) h4_P: one matmul.
-        h4s = np.matmul(geom.h4, mats[:2, :, :3])
-        h4, h4d = h4s[0], h4s[1]
+        h4 = np.matmul(geom.h4, rc)        # R h4_i
         c4 = dot(h4, s)
-        d4 = 1.0 - c4 * c4
+        d4 = c4 * c4
+        np.subtract(1.0, d4, out=d4)
         _check_singular(c4, d4, min_sin, "top", t)
         inv_d4 = np.divide(1.0, d4, out=d4)
-        # h4.w and h4.wd are h4_P . (R^T w), h4_P . (R^T wd); and (w x h4) . w = 0.
-        rtw = np.matmul(geom.h4, _rt_vecs(rc, w0, wd0))  # (6, 2n)
-        h4w, h4wd = rtw[:, :n], rtw[:, n:]
-        h4u = dot(h4, w_perp)
+        # w.d, wd.d, h4.w, h4.wd from [R^T x; x; x.p] (see the notes).
+        ww = np.empty((3, 2, n))
+        ww[:, 0], ww[:, 1] = w0, wd0
+        xs = np.empty((2, 7, n))
+        xs[:, 0:3] = np.einsum("jin,jkn->kin", rc, ww)
+        xs[:, 3:6] = ww.transpose(1, 0, 2)
+        xs[:, 6] = np.einsum("ikn,in->kn", ww, p[:, 0])
+        xd = np.matmul(geom.x_dot, xs)     # (2, 12, n)
+        ws, wds = xd[0, :6], xd[1, :6]
+        ws *= inv_l                        # w.s
+        wds *= inv_l                       # wd.s
+        h4w, h4wd = xd[0, 6:], xd[1, 6:]
+        u4 = cross(h4, s)
+        h4sd = dot(h4, sdot)
+        wsd = np.multiply(ws, rate)        # w.sdot = (w.v - ldot w.s)/l
+        np.subtract(np.einsum("in,in->n", w0, v[:, 0]), wsd, out=wsd)
+        wsd *= inv_l
+        h4u = dot(u4, sdot)                # h4 . w_perp
         h4u -= h4w
-        ws = dot(w, s)
         lam = c4 * h4u
         lam += ws
         lam *= inv_d4
-        c4d = dot(h4d, s)
-        c4d += dot(h4, sdot)
-        num = dot(h4d, w_perp)
-        num += dot(h4, wdot_perp)
+        c4d = dot(w, u4)                   # (w x h4) . s
+        c4d += h4sd
+        num = dot(u4, sddot)               # h4 . wdot_perp
         num -= h4wd
+        num += ws * h4sd                   # (w x h4) . w_perp
+        num -= wsd * c4
         num *= c4
         num += c4d * h4u
-        num += dot(wd, s)
-        num += dot(w, sdot)
-        num += 2.0 * c4 * c4d * lam
+        num += wds
+        num += wsd
+        t2 = np.multiply(c4, 2.0)
+        t2 *= c4d
+        t2 *= lam
+        num += t2
         num *= inv_d4
         st.lamdot_p = num
-        st.h4, st.c4, st.inv_d4, st.lam_p = h4, c4, inv_d4, lam
+        st.h4, st.c4, st.inv_d4, st.lam_p, st.u4 = h4, c4, inv_d4, lam, u4
     return st
-
-
-def _rt_vecs(rc: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """``[R^T x, R^T y]`` (3, 2n) for rc (3, 3, n) and x, y (3, n)."""
-    n = rc.shape[2]
-    out = np.empty((3, 2 * n))
-    for k in range(3):
-        out[k, :n] = rc[0, k] * x[0] + rc[1, k] * x[1] + rc[2, k] * x[2]
-        out[k, n:] = rc[0, k] * y[0] + rc[1, k] * y[1] + rc[2, k] * y[2]
-    return out
 
 
 def jacobian_transpose(st: LegState) -> np.ndarray:
