@@ -61,23 +61,29 @@ def _eliminate_pivoting(aug: np.ndarray, m: int) -> None:
 
 
 def _eliminate_fixed(aug: np.ndarray, m: int, lower_identity: int) -> bool:
-    """In-place forward elimination in the given row order; False (aug partly changed) as
-    soon as a pivot fails the threshold test. ``lower_identity`` > 0: the last that many
+    """In-place forward elimination in the given row order; False if a pivot fails the
+    threshold test (then ``aug`` is spoilt). ``lower_identity`` > 0: the last that many
     columns hold an identity block in the same row order (only its lower part is updated).
+
+    A pivot passes while no multiplier exceeds 1 / PIVOT_THRESHOLD in magnitude: the
+    multipliers are kept and checked once at the end.
     """
     n, cols = aug.shape[2], aug.shape[1]
+    mult = np.empty((m * (m - 1) // 2, n))
     tmp = np.empty((m - 1) * cols * n)
+    row = 0
     for k in range(m - 1):
-        col = np.abs(aug[k:, k])
-        if np.any(col[0] < PIVOT_THRESHOLD * col[1:].max(axis=0)):
-            return False
         # Columns k+1 .. the right-hand side and the identity's nonzero columns 0..k.
         stop = cols - lower_identity + k + 1 if lower_identity else cols
-        f = aug[k + 1:, k] / aug[k, k]
+        f = mult[row:row + m - k - 1]
+        row += m - k - 1
+        np.divide(aug[k + 1:, k], aug[k, k], out=f)
         t = tmp[:(m - k - 1) * (stop - k - 1) * n].reshape(m - k - 1, stop - k - 1, n)
         np.multiply(f[:, None], aug[k, None, k + 1:stop], out=t)
         aug[k + 1:, k + 1:stop] -= t
-    return True
+    np.abs(mult, out=mult)
+    # NaN (a zero column) passes, as a zero pivot over zeros did before.
+    return not mult.max() > 1.0 / PIVOT_THRESHOLD
 
 
 def _back_substitute(aug: np.ndarray, m: int) -> np.ndarray:
