@@ -172,7 +172,8 @@ def rigid_moment(rc: np.ndarray, inertia_p: np.ndarray, w: np.ndarray,
 
 def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: np.ndarray,
                   v: np.ndarray, w: np.ndarray, vd: np.ndarray, wd: np.ndarray,
-                  bc: BaseChunk, b: np.ndarray) -> BodyWrenches:
+                  bc: BaseChunk, b: np.ndarray,
+                  platform: PlatformWrench | None = None) -> BodyWrenches:
     """Inertia wrenches of all bodies for one chunk (see the module docstring).
 
     Parameters
@@ -184,6 +185,8 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: 
     rc : (3, 3, n) platform2base, component-first
     bc : BaseChunk
     b : (3, 6, 1) base joint centres
+    platform : the platform's wrench of these samples if already computed
+        (:func:`platform_wrench`)
     """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
     s, sd, sdd = st.s, st.sdot, st.sddot
@@ -227,18 +230,49 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: 
         wpi = wpi + bc.om
         n1 = _leg_moment(s, wc, wdc, mm.in1, mm.ia1)
         n2 = _leg_moment(s, wpi, wdpi, mm.in2, mm.ia2)
-    # Composite platform.
+    pw = platform if platform is not None else platform_wrench(mm, p, rc, v, w, vd, wd, bc)
+    return BodyWrenches(f1=f1, n1=n1, f2=f2, n2=n2, fp=pw.fp, np_=pw.np_, c=pw.c, x1=x1,
+                        x2=x2, xp=pw.xp, lam_c=lam_c, lam_p=lam_p, wp=pw.wp, wdp=pw.wdp)
+
+
+@dataclass
+class PlatformWrench:
+    """Inertia wrench (gravity included) of the composite platform, per sample (3, 1, n):
+    force ``fp`` and moment ``np_`` about its CoM; ``c`` = R c_P, ``xp`` the CoM relative to
+    the world origin, ``wp``/``wdp`` the absolute angular velocity/acceleration."""
+
+    fp: np.ndarray
+    np_: np.ndarray
+    c: np.ndarray
+    xp: np.ndarray
+    wp: np.ndarray
+    wdp: np.ndarray
+
+    def select(self, sl: slice) -> PlatformWrench:
+        """The samples ``sl`` (views)."""
+        return PlatformWrench(*(x[..., sl] for x in (self.fp, self.np_, self.c, self.xp,
+                                                     self.wp, self.wdp)))
+
+
+def platform_wrench(mm: MassModel, p: np.ndarray, rc: np.ndarray, v: np.ndarray,
+                    w: np.ndarray, vd: np.ndarray, wd: np.ndarray,
+                    bc: BaseChunk) -> PlatformWrench:
+    """:class:`PlatformWrench` of n samples (arguments as in :func:`body_wrenches`).
+
+    Per-sample arithmetic only: the caller runs it once over the whole motion rather than
+    per chunk (a few dozen short array operations instead of as many per chunk).
+    """
+    ax = mm.axis_point[:, None, None]
     c = rotate_points(rc, mm.platform_com[None, :])
     xp = p + c - ax
     wc_ = cross(w, c)
     vp = v + wc_
     ap = _to_absolute(bc, xp, vp, vd + cross(wd, c) + cross(w, wc_))
-    fp = mm.platform_mass * (g - ap)
+    fp = mm.platform_mass * (bc.g - ap)
     if bc.om is not None:
         wdp = wd + bc.omd + cross(bc.om, w)
         wp = w + bc.om
     else:
         wdp, wp = wd, w
     npl = rigid_moment(rc, mm.platform_inertia, wp, wdp)
-    return BodyWrenches(f1=f1, n1=n1, f2=f2, n2=n2, fp=fp, np_=npl, c=c, x1=x1, x2=x2, xp=xp,
-                        lam_c=lam_c, lam_p=lam_p, wp=wp, wdp=wdp)
+    return PlatformWrench(fp=fp, np_=npl, c=c, xp=xp, wp=wp, wdp=wdp)

@@ -27,7 +27,7 @@ move the hexapod's bodies (the dish's own inertia excluded); zero for a fixed mo
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -35,7 +35,14 @@ from nsrt_sim.params import ElevationMount, PlatformParams
 from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
-from .bodies import VARIANT_SPINS, BaseChunk, MassModel, body_wrenches, rigid_moment
+from .bodies import (
+    VARIANT_SPINS,
+    BaseChunk,
+    MassModel,
+    body_wrenches,
+    platform_wrench,
+    rigid_moment,
+)
 from .drive import (
     DriveChunk,
     force_jacobian_transpose,
@@ -74,58 +81,86 @@ def check_variant(variant: str) -> str:
     return variant
 
 
-def _generalised_force(st, bw, variant: str, mm: MassModel, geom: LegGeometry,
-                       drive: bool) -> tuple[np.ndarray, np.ndarray | None]:
+#: (6,) ones: ``ONES6 @ x`` sums a (3, 6, n) leg field over the legs (a GEMV per component,
+#: faster than ``x.sum(1)``).
+ONES6 = np.ones(6)
+
+
+def _generalised_force(st, bw, variant: str, mm: MassModel, geom: LegGeometry, drive: bool,
+                       q_platform: np.ndarray, mo_platform: np.ndarray | None,
+                       p_axis: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, LegForce]:
     """Q (6, n) = F^_pl + sum of the legs' J^T wrench terms (module docstring), and, if
-    ``drive``, the legs' summed moment (3, n) about the world origin, sum_i X x F^ + n^.
+    ``drive``, the summed moment (3, n) of every body about the world origin,
+    sum_bodies X x F^ + n^.
 
     With ``u = e1 F1 - e2 F2`` the leg force is ``y = F2 + (P u + n_sum x s)/l``, and
-    ``P u = (s x u) x s``, so ``y = F2 + (z x s)/l`` with ``z = s x u + n_sum``. The moment
-    about the world origin of both leg bodies is ``(b - r_EB) x F1 + (R a + p - r_EB) x F2
-    + s x u + n1 + n2`` (CoMs at b + e1 s and b + (l - e2) s, l s = R a + p - b).
+    ``P u = (s x u) x s``, so ``y = F2 + (z x s)/l`` with ``z = s x u + n1 + n2`` and the
+    spin terms ``kc h1 x s``, ``t4 h4 x s`` (u1, u4 of the leg state). The moment about the
+    world origin of both leg bodies is ``(b - r_EB) x F1 + (R a + p - r_EB) x F2 + z``
+    (CoMs at b + e1 s and b + (l - e2) s, l s = R a + p - b).
+
+    ``q_platform`` (6, n) is the platform's ``[F^; c x F^ + n^]``, ``mo_platform`` (3, n) its
+    ``X x F^ + n^`` (drive only), ``p_axis`` (3, n) = p - r_EB. Also returns the per-leg
+    :class:`LegForce` (for :func:`analytic.reactions.leg_reactions`).
     """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
     s, inv_l = st.s, st.inv_l
     f1, f2, n1, n2 = bw.f1, bw.f2, bw.n1, bw.n2
-    u = mm.e1 * f1
-    u -= mm.e2 * f2
+    u = np.multiply(f1, mm.e1)
+    buf = np.multiply(f2, mm.e2)
+    u -= buf
     z = cross(s, u)
     z += n1
     z += n2
     mo = None
     if drive:
-        acc = cross(st.r, f2)
+        acc = cross(st.r, f2, out=u)
         acc += z
-        # p - r_EB = xp - R c (composite CoM minus its offset)
-        mo = acc.sum(1) + cross((bw.xp - bw.c)[:, 0], f2.sum(1))
+        mo = np.matmul(ONES6, acc)
+        mo += cross(p_axis, np.matmul(ONES6, f2))
         # sum_i (b_i - r_EB) x F1_i: constant lever arms, so a leg-weighted sum (matmul)
         cb = geom.b[:, :, 0] - mm.axis_point[:, None]
         for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
             mo[i] += cb[j] @ f1[k]
             mo[i] -= cb[k] @ f1[j]
-    m_extra = None
+        mo += mo_platform
+    y = cross(z, s, out=buf)
+    sn1 = sn2 = None
     if base_spin:
-        ns = dot(s, n1 + n2) if with_cyl else dot(s, n1)
-        ns *= st.c1
-        ns *= st.inv_d1
-        z += ns * geom.h1
+        sn1 = dot(s, n1 + n2) if with_cyl else dot(s, n1)
+        kc = sn1 * st.c1
+        kc *= st.inv_d1
+        y += st.u1 * kc                    # (kc h1) x s
     if top_spin:
-        kp = dot(s, n2)
-        kp *= st.inv_d4
+        sn2 = dot(s, n2)
+        kp = sn2 * st.inv_d4
         t4 = kp * st.c4
-        z += t4 * st.h4
-        m_extra = kp * s
-        m_extra -= t4 * st.h4
-    y = cross(z, s)
+        y += st.u4 * t4                    # (t4 h4) x s
     y *= inv_l
     y += f2
-    mom = cross(st.r, y)
-    if m_extra is not None:
-        mom += m_extra
+    mom = cross(st.r, y, out=z)
+    if top_spin:
+        mom += s * kp
+        mom -= st.h4 * t4
     q = np.empty((6, s.shape[2]))
-    np.add(y.sum(1), bw.fp[:, 0], out=q[0:3])
-    np.add(mom.sum(1), (cross(bw.c, bw.fp) + bw.np_)[:, 0], out=q[3:6])
-    return q, mo
+    np.matmul(ONES6, y, out=q[0:3])
+    np.matmul(ONES6, mom, out=q[3:6])
+    q += q_platform
+    return q, mo, LegForce(y, sn1, sn2)
+
+
+@dataclass
+class LegForce:
+    """Per-leg terms of :func:`_generalised_force` that the joint reactions reuse.
+
+    ``y`` (3, 6, n) N, the leg's inertia force at a_i; ``sn1`` (6, n) N m, ``s.n1`` (``s.(n1
+    + n2)`` where cylinder and piston spin together), ``sn2`` ``s.n2``; each None where the
+    variant's spin terms do not need it.
+    """
+
+    y: np.ndarray
+    sn1: np.ndarray | None
+    sn2: np.ndarray | None
 
 
 @one_blas_thread()
@@ -223,6 +258,16 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
                                                motion.azimuth_rate, motion.azimuth_acc).T.copy()
     else:
         G = np.broadcast_to(np.asarray(params.mount.gravity)[:, None], (3, n_all))
+    RC = np.ascontiguousarray(np.asarray(motion.rotation).transpose(1, 2, 0))
+    # The platform's wrench is per-sample arithmetic: once over the whole motion.
+    bc_all = BaseChunk(om=OM[:, None] if moving else None, omd=OMD[:, None] if moving else None,
+                       g=G[:, None])
+    pw_all = platform_wrench(mm, P[:, None], RC, V[:, None], W[:, None], VD[:, None],
+                             WD[:, None], bc_all)
+    yoke_m = (rigid_moment(RC, mm.yoke_inertia, pw_all.wp, pw_all.wdp) if extras else None)
+    QP = np.concatenate([pw_all.fp[:, 0], (cross(pw_all.c, pw_all.fp) + pw_all.np_)[:, 0]])
+    MOP = (cross(pw_all.xp, pw_all.fp) + pw_all.np_)[:, 0] if elev else None
+    PAX = P - mm.axis_point[:, None]
 
     # Outputs are filled in the internal (component, leg, sample) layout and returned as
     # transposed views with the public (N, 6[, 3]) shapes: no strided copy per chunk.
@@ -251,12 +296,13 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         sl = slice(k0, min(n_all, k0 + step))
         p, v, w = P[:, None, sl], V[:, None, sl], W[:, None, sl]
         vd, wd = VD[:, None, sl], WD[:, None, sl]
-        rc = np.ascontiguousarray(motion.rotation[sl].transpose(1, 2, 0))
+        rc = np.ascontiguousarray(RC[:, :, sl])
         bc = BaseChunk(om=OM[:, None, sl] if moving else None,
                        omd=OMD[:, None, sl] if moving else None, g=G[:, None, sl])
         st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
                        min_sin=min_sin, t=motion.t[sl])
-        bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b)
+        bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b,
+                           platform=pw_all.select(sl))
         phid, phidd = relative_spin(st, variant)
         dc = bwq = None
         if dp is not None:
@@ -264,7 +310,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
             # from their spin, whose term the nut force F collects (analytic.drive).
             dc = DriveChunk(dp, st, bc, variant, phid, phidd)
             bwq = replace(bw, n1=bw.n1 + dc.n_extra)
-        q, mo = _generalised_force(st, bwq or bw, variant, mm, geom, elev)
+        q, mo, lf = _generalised_force(st, bwq or bw, variant, mm, geom, elev, QP[:, sl],
+                                   MOP[:, sl] if elev else None, PAX[:, sl])
         jt = force_jacobian_transpose(st, variant, geom.h1, None if dp is None
                                       else dp.screw_lead, np.empty((6, 6, q.shape[1])))
         if condition_norm == "fro":
@@ -292,15 +339,16 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         if dc is not None:
             t_motor[:, sl], w_motor[:, sl] = dc.motor_torque(tau_c), dc.speed
         if elev:
-            mo += (cross(bw.xp, bw.fp) + bw.np_)[:, 0]
             ce, se = np.cos(motion.elevation[sl]), np.sin(motion.elevation[sl])
             drive[sl, 0] = -mo[0]
             drive[sl, 1] = -(ce * mo[1] - se * mo[2])
         if reactions:
-            lr = (leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1) if dc is None
-                  else leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1,
-                                     n_extra=dc.n_extra,
-                                     screw_torque=dc.screw_torque(tau_c)))
+            sn1 = lf.sn1
+            if sn1 is None:  # no base spin term: s.n1 (s.(n1 + n2) where they spin together)
+                n1q = (bwq or bw).n1
+                sn1 = dot(st.s, n1q) if lf.sn2 is not None else dot(st.s, n1q + bw.n2)
+            lr = leg_reactions(variant, st, bw, tau_c, jt[:3], lf.y, geom.h1, sn1, lf.sn2,
+                               None if dc is None else dc.screw_torque(tau_c))
             for key, val in (("tf", lr.top_force), ("tm", lr.top_moment),
                              ("bf", lr.base_force), ("bm", lr.base_moment)):
                 rx[key][..., sl] = val
@@ -308,7 +356,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
             ex["platform_wrench"][0:3, sl], ex["platform_wrench"][3:6, sl] = \
                 bw.fp[:, 0], bw.np_[:, 0]
             for key, f, m in (("cylinder_wrench", bw.f1, bw.n1), ("piston_wrench", bw.f2, bw.n2),
-                              ("yoke_wrench", *_yoke_wrench(mm, st, bc, p, rc, bw))):
+                              ("yoke_wrench", *_yoke_wrench(mm, st, bc, p,
+                                                            yoke_m[..., sl]))):
                 ex[key][0:3, :, sl], ex[key][3:6, :, sl] = f, m
             ex["lam_c"][:, sl], ex["lam_p"][:, sl] = bw.lam_c, bw.lam_p
             if dc is not None:
@@ -372,13 +421,13 @@ def _compiled_result(params: PlatformParams, motion: Motion, variant: str,
         meta=_meta(params, motion, variant, None, phi_how, "numba"))
 
 
-def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray, rc: np.ndarray,
-                 bw) -> tuple[np.ndarray, np.ndarray]:
-    """Inertia wrench (3, 6, n) x2 of each yoke (part of the composite platform) about a_i."""
-    x = p + st.r - mm.axis_point[:, None, None]
+def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray,
+                 moment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inertia wrench (3, 6, n) x2 of each yoke (part of the composite platform) about a_i;
+    ``moment`` (3, 1, n) is the yokes' common rigid-body moment (:func:`rigid_moment`)."""
     a = st.aa
     if bc.om is not None:
+        x = p + st.r - mm.axis_point[:, None, None]
         a = a + cross(bc.omd, x) + cross(bc.om, cross(bc.om, x) + 2.0 * st.va)
     f = mm.yoke_mass * (bc.g - a)
-    m = np.broadcast_to(rigid_moment(rc, mm.yoke_inertia, bw.wp, bw.wdp), f.shape)
-    return f, np.array(m)
+    return f, moment

@@ -35,6 +35,23 @@ reaction is on the screw, i.e. inside the leg), and the rotor groups' inertia mo
 These idealisations are the ones whose constraint moments do no work in the variant's
 virtual displacements, so the reactions also satisfy the platform's Newton-Euler equations
 when ``tau`` is the virtual-work solution (tested).
+
+Closed form
+-----------
+The legs' inertia force at a_i of :func:`analytic.dynamics._generalised_force`,
+``y = F2 + (z + kc h1 + t4 h4) x s / l`` with ``z = s x u + n1 + n2`` (``u = e1 F1 - e2 F2``,
+rotor groups in n1; kc, t4 the spin-Jacobian coefficients), solves these equations:
+eliminating ``F_top`` through its parts along and across s and the joint moments through
+their one magnitude each gives
+
+    F_top  = y + tau t,   t = the leg's force column of J_F^T (s for J_p^T),
+    M_top  = (s.n2 + p F / 2 pi) (s - c4 h4) / (1 - c4^2)        (exact top U-joint),
+    M_base = sigma (s - c1 h1) / (1 - c1^2)  (exact base U-joint),  sigma s  (spin locked),
+    sigma  = s.M_top - s.(n1 + n2),   F_base = F_top - F1 - F2,
+
+by ``s.(s x u) = 0``, ``s.(s - c h) = 1 - c^2`` and ``(s - c h) x s = -c h x s``: the
+joint moments' shares of ``M x s`` are the kc, t4 terms of y, and the screw torque's share
+is the passive-rotation part of J_F (:mod:`analytic.drive`).
 """
 
 from __future__ import annotations
@@ -45,7 +62,6 @@ import numpy as np
 
 from .bodies import VARIANT_SPINS, BodyWrenches
 from .kinematics import LegState
-from .vec3 import cross, dot
 
 
 @dataclass
@@ -58,49 +74,48 @@ class LegReactions:
     base_moment: np.ndarray
 
 
-def leg_reactions(variant: str, st: LegState, bw: BodyWrenches, tau: np.ndarray, e1: float,
-                  e2: float, h1: np.ndarray, n_extra: np.ndarray | None = None,
-                  screw_torque: np.ndarray | None = None) -> LegReactions:
-    """Solve each leg's equations (module docstring) for the joint reactions.
+def leg_reactions(variant: str, st: LegState, bw: BodyWrenches, tau: np.ndarray,
+                  t: np.ndarray, y: np.ndarray, h1: np.ndarray, sn1: np.ndarray,
+                  sn2: np.ndarray | None, screw_torque: np.ndarray | None = None
+                  ) -> LegReactions:
+    """The joint reactions of each leg (closed form of the module docstring).
 
     Parameters
     ----------
     variant : str
-    st : LegState (with c1 for the exact base U-joint, h4/c4 for the exact top U-joint)
-    bw : BodyWrenches of the same chunk
-    tau : (6, n) N, actuator forces
-    e1, e2 : m, cylinder and piston CoM offsets
-    h1 : (3, 1, 6) base U-joint first axes in B
-    n_extra : (3, 6, n) N m or None, inertia moments of the rotor groups (drive train)
+    st : LegState (c1 for the exact base U-joint, h4/c4 for the exact top U-joint)
+    bw : BodyWrenches of the same chunk (its F1, F2)
+    tau : (6, n) N, actuator forces (the nut force with a drive train)
+    t : (3, 6, n), the force rows of J_F^T (of J_p^T: s)
+    y : (3, 6, n) N, the legs' inertia force at a_i (:func:`analytic.dynamics._generalised_force`)
+    h1 : (3, 6, 1) base U-joint first axes in B
+    sn1 : (6, n) N m, ``s.n1`` (rotor groups included); ``s.(n1 + n2)`` where cylinder and
+        piston spin together
+    sn2 : (6, n) N m, ``s.n2``; None where cylinder and piston spin together
     screw_torque : (6, n) N m or None, torque of the screw on the piston about +s
     """
     base_u = variant in ("exact", "exact_ups")
     top_u = variant in ("exact", "complete")
     assert variant in VARIANT_SPINS
-    s, length = st.s, st.length
-    nb = bw.n1 + bw.n2 + cross(s, e1 * bw.f1 + (length - e2) * bw.f2)
-    if n_extra is not None:
-        nb += n_extra
+    s = st.s
+    f_top = np.multiply(t, tau)
+    f_top += y
     if top_u:
-        sin4 = np.sqrt(1.0 - st.c4 * st.c4)
-        m4 = (s - st.c4 * st.h4) / sin4
-        # Piston axial moment: s.M_top = s.n2 (+ screw torque), and s.m4 = sin4.
-        ax = dot(s, bw.n2) if screw_torque is None else dot(s, bw.n2) + screw_torque
-        mt = (ax / sin4) * m4
-        k = mt - nb
+        ax = sn2 if screw_torque is None else sn2 + screw_torque   # s.M_top
+        mt = st.c4 * st.h4
+        np.subtract(s, mt, out=mt)
+        mt *= ax * st.inv_d4
+        sig = ax - sn1
+        sig -= sn2
     else:
         mt = np.zeros_like(s)
-        k = -nb
+        sig = -sn1 if sn2 is None else -(sn1 + sn2)
     if base_u:
-        sin1 = np.sqrt(1.0 - st.c1 * st.c1)
-        mb = (s - st.c1 * h1) / sin1
-        mub = dot(s, k) / sin1
+        m_base = st.c1 * h1
+        np.subtract(s, m_base, out=m_base)
+        m_base *= sig * st.inv_d1
     else:
-        mb = s
-        mub = dot(s, k)
-    m_base = mub * mb
-    # l s x F_top = M_base - K; F_top = (s.F_top) s + (s x F_top) x s.
-    sxf = (m_base - k) / length
-    f_top = (tau + dot(s, bw.f2)) * s + cross(sxf, s)
-    f_base = f_top - bw.f1 - bw.f2
+        m_base = s * sig
+    f_base = f_top - bw.f1
+    f_base -= bw.f2
     return LegReactions(top_force=f_top, top_moment=mt, base_force=f_base, base_moment=m_base)

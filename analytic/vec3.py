@@ -18,20 +18,24 @@ def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("i...,i...->...", a, b)
 
 
-#: (out, a, b) component triples of the cross product
-_CROSS = ((0, 1, 2), (1, 2, 0), (2, 0, 1))
-
-
 def cross(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``a x b`` for (3, ...) arrays (broadcasting) -> (3, ...), into ``out`` if given (not
     overlapping a or b)."""
     if out is None:
-        out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+        out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
+    # Positional ufunc arguments and unpacked rows: the call overhead is a large share for
+    # short chunks.
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    o0, o1, o2 = out
     tmp = np.empty(out.shape[1:])
-    for i, j, k in _CROSS:
-        np.multiply(a[j], b[k], out=out[i])
-        np.multiply(a[k], b[j], out=tmp)
-        out[i] -= tmp
+    mul, sub = np.multiply, np.subtract
+    mul(a1, b2, o0)
+    sub(o0, mul(a2, b1, tmp), o0)
+    mul(a2, b0, o1)
+    sub(o1, mul(a0, b2, tmp), o1)
+    mul(a0, b1, o2)
+    sub(o2, mul(a1, b0, tmp), o2)
     return out
 
 
