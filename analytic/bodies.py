@@ -138,11 +138,18 @@ def _leg_moment(s: np.ndarray, w: np.ndarray, wd: np.ndarray, i_n: float,
 
 
 def _axisym_moment_fixed(st: LegState, lam: np.ndarray, lamd: np.ndarray, i_n: float,
-                         i_a: float) -> np.ndarray:
-    """-(I_n wdot_perp + I_a (lamdot s + lam sdot)): a leg body's moment on a fixed base."""
+                         i_a: float, axial: tuple[np.ndarray, np.ndarray] | None = None
+                         ) -> np.ndarray:
+    """-(I_n wdot_perp + I_a (lamdot s + lam sdot)): a leg body's moment on a fixed base;
+    ``axial`` (A, B) adds ``-(A s + B sdot)``, the moment of axial bodies riding on it."""
     out = st.wdot_perp * (-i_n)
-    out -= (i_a * lamd) * st.s
-    out -= (i_a * lam) * st.sdot
+    ca, cb = i_a * lamd, i_a * lam
+    if axial is not None:
+        ca += axial[0]
+        cb += axial[1]
+    tmp = np.multiply(st.s, ca)
+    out -= tmp
+    out -= np.multiply(st.sdot, cb, out=tmp)
     return out
 
 
@@ -173,7 +180,8 @@ def rigid_moment(rc: np.ndarray, inertia_p: np.ndarray, w: np.ndarray,
 def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: np.ndarray,
                   v: np.ndarray, w: np.ndarray, vd: np.ndarray, wd: np.ndarray,
                   bc: BaseChunk, b: np.ndarray,
-                  platform: PlatformWrench | None = None) -> BodyWrenches:
+                  platform: PlatformWrench | None = None,
+                  n1_axial: tuple[np.ndarray, np.ndarray] | None = None) -> BodyWrenches:
     """Inertia wrenches of all bodies for one chunk (see the module docstring).
 
     Parameters
@@ -187,6 +195,9 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: 
     b : (3, 6, 1) base joint centres
     platform : the platform's wrench of these samples if already computed
         (:func:`platform_wrench`)
+    n1_axial : (A, B) (6, n) or None, fixed base only: axial bodies riding on the cylinder
+        (the drive's rotor groups, :class:`analytic.drive.DriveChunk`) whose moment
+        ``-(A s + B sdot)`` is added to ``n1``
     """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
     s, sd, sdd = st.s, st.sdot, st.sddot
@@ -210,7 +221,7 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: 
         f2 = sdd * (mm.m2 * mm.e2)
         f2 -= mm.m2 * st.aa
         f2 += mm.m2 * g
-        n1 = _axisym_moment_fixed(st, lam_c, lamd_c, mm.in1, mm.ia1)
+        n1 = _axisym_moment_fixed(st, lam_c, lamd_c, mm.in1, mm.ia1, n1_axial)
         n2 = _axisym_moment_fixed(st, lam_p, lamd_p, mm.in2, mm.ia2)
     else:
         x1 = b - ax + mm.e1 * s

@@ -154,9 +154,18 @@ class DriveChunk:
             lams, lamds = (self.speed, ths_d), (ratio * ths_dd, ths_dd)
         self._axial, self._gyro, self._wxs = _axial_moments(
             st, bc, lams, lamds, (drive.rotor_inertia, drive.screw_inertia))
-        self.n_extra = _moment(st.s, self._wxs, self._axial[0] + self._axial[1],
-                               self._gyro[0] + self._gyro[1])
+        #: summed axial scalars ``J (lamd + sigma)``, ``J (lam + s.Om)`` of both groups:
+        #: ``n_extra = -(axial_sum s + gyro_sum wxs)``
+        self.axial_sum = self._axial[0] + self._axial[1]
+        self.gyro_sum = self._gyro[0] + self._gyro[1]
         self.s = st.s
+        self._n_extra = None
+
+    @property
+    def n_extra(self) -> np.ndarray:
+        if self._n_extra is None:
+            self._n_extra = _moment(self.s, self._wxs, self.axial_sum, self.gyro_sum)
+        return self._n_extra
 
     @property
     def n_rotor(self) -> np.ndarray:

@@ -301,15 +301,16 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
                        omd=OMD[:, None, sl] if moving else None, g=G[:, None, sl])
         st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
                        min_sin=min_sin, t=motion.t[sl])
-        bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b,
-                           platform=pw_all.select(sl))
         phid, phidd = relative_spin(st, variant)
-        dc = bwq = None
-        if dp is not None:
-            # The rotor groups share the cylinder's rotation Jacobian J_w + s k_c^T apart
-            # from their spin, whose term the nut force F collects (analytic.drive).
-            dc = DriveChunk(dp, st, bc, variant, phid, phidd)
-            bwq = replace(bw, n1=bw.n1 + dc.n_extra)
+        # The rotor groups share the cylinder's rotation Jacobian J_w + s k_c^T apart from
+        # their spin, whose term the nut force F collects (analytic.drive): their moment is
+        # lumped into the cylinder's (bwq), folded in directly where n1 alone is not needed.
+        dc = DriveChunk(dp, st, bc, variant, phid, phidd) if dp is not None else None
+        fold = dc is not None and not moving and not extras
+        bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b,
+                           platform=pw_all.select(sl),
+                           n1_axial=(dc.axial_sum, dc.gyro_sum) if fold else None)
+        bwq = replace(bw, n1=bw.n1 + dc.n_extra) if dc is not None and not fold else None
         q, mo, lf = _generalised_force(st, bwq or bw, variant, mm, geom, elev, QP[:, sl],
                                    MOP[:, sl] if elev else None, PAX[:, sl])
         jt = force_jacobian_transpose(st, variant, geom.h1, None if dp is None
