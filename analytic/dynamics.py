@@ -56,6 +56,7 @@ from .kinematics import (
     LegGeometry,
     SingularJacobianError,
     leg_state,
+    sample_prep,
 )
 from .linalg6 import condition_number, solve6, solve_with_condition
 from .reactions import leg_reactions
@@ -265,6 +266,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     pw_all = platform_wrench(mm, P[:, None], RC, V[:, None], W[:, None], VD[:, None],
                              WD[:, None], bc_all)
     yoke_m = (rigid_moment(RC, mm.yoke_inertia, pw_all.wp, pw_all.wdp) if extras else None)
+    prep_all = sample_prep(P[:, None], RC, V[:, None], W[:, None], VD[:, None], WD[:, None])
     QP = np.concatenate([pw_all.fp[:, 0], (cross(pw_all.c, pw_all.fp) + pw_all.np_)[:, 0]])
     MOP = (cross(pw_all.xp, pw_all.fp) + pw_all.np_)[:, 0] if elev else None
     PAX = P - mm.axis_point[:, None]
@@ -300,7 +302,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         bc = BaseChunk(om=OM[:, None, sl] if moving else None,
                        omd=OMD[:, None, sl] if moving else None, g=G[:, None, sl])
         st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
-                       min_sin=min_sin, t=motion.t[sl])
+                       min_sin=min_sin, t=motion.t[sl], prep=prep_all.select(sl))
         phid, phidd = relative_spin(st, variant)
         # The rotor groups share the cylinder's rotation Jacobian J_w + s k_c^T apart from
         # their spin, whose term the nut force F collects (analytic.drive): their moment is

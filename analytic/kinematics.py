@@ -20,7 +20,7 @@ relative to the platform is ``theta4' h4 + theta5' g``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -78,6 +78,15 @@ class LegGeometry:
     a_aug: np.ndarray
     d_aug: np.ndarray
     x_dot: np.ndarray
+    _tiles: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def h1_tiled(self, n: int) -> np.ndarray:
+        """h1 broadcast to (3, 6, n), contiguous (kept per n): products with a same-shape
+        operand take numpy's fast loop, a broadcast one a slower one."""
+        out = self._tiles.get(n)
+        if out is None:
+            out = self._tiles[n] = np.ascontiguousarray(np.broadcast_to(self.h1, (3, 6, n)))
+        return out
 
     @staticmethod
     def of(params: PlatformParams) -> LegGeometry:
@@ -163,9 +172,59 @@ def _cross_cols(w: np.ndarray, m: np.ndarray, out: np.ndarray, tmp: np.ndarray) 
     return out
 
 
+@dataclass
+class SamplePrep:
+    """Per-sample matrices of :func:`leg_state` (component-first, n samples).
+
+    Attributes
+    ----------
+    m0 : (3, 5, n), ``[R_c; p_c; 1]`` per row c of R
+    mats : (2, 3, 4, n), ``[[w]x R | v]`` and ``[([wd]x + [w]x [w]x) R | vd]``
+    xs : (2, 7, n), ``[R^T x; x; x.p]`` for x = w, wd
+    """
+
+    m0: np.ndarray
+    mats: np.ndarray
+    xs: np.ndarray
+
+    def select(self, sl: slice) -> SamplePrep:
+        """The samples ``sl`` (views)."""
+        return SamplePrep(self.m0[..., sl], self.mats[..., sl], self.xs[..., sl])
+
+
+def sample_prep(p: np.ndarray, rc: np.ndarray, v: np.ndarray, w: np.ndarray,
+                vd: np.ndarray, wd: np.ndarray) -> SamplePrep:
+    """:class:`SamplePrep` of n samples (arguments as in :func:`leg_state`).
+
+    Per-sample arithmetic only: the caller runs it once over the whole motion rather than
+    per chunk (a few dozen short operations per chunk otherwise).
+    """
+    n = rc.shape[2]
+    w0, wd0 = w[:, 0], wd[:, 0]
+    m0 = np.empty((3, 5, n))
+    m0[:, :3] = rc
+    m0[:, 3] = p[:, 0]
+    m0[:, 4] = 1.0
+    mats = np.empty((2, 3, 4, n))
+    tmp = np.empty((3, n))
+    wr = _cross_cols(w0, rc, mats[0, :, :3], tmp)
+    mats[0, :, 3] = v[:, 0]
+    ar = _cross_cols(wd0, rc, mats[1, :, :3], tmp)
+    ar += _cross_cols(w0, wr, np.empty((3, 3, n)), tmp)
+    mats[1, :, 3] = vd[:, 0]
+    ww = np.empty((3, 2, n))
+    ww[:, 0], ww[:, 1] = w0, wd0
+    xs = np.empty((2, 7, n))
+    xs[:, 0:3] = np.einsum("jin,jkn->kin", rc, ww)
+    xs[:, 3:6] = ww.transpose(1, 0, 2)
+    xs[:, 6] = np.einsum("ikn,in->kn", ww, p[:, 0])
+    return SamplePrep(m0, mats, xs)
+
+
 def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w: np.ndarray,
               vd: np.ndarray, wd: np.ndarray, *, base_spin: bool, top_spin: bool,
-              min_sin: float = DEFAULT_MIN_SIN, t: np.ndarray | None = None) -> LegState:
+              min_sin: float = DEFAULT_MIN_SIN, t: np.ndarray | None = None,
+              prep: SamplePrep | None = None) -> LegState:
     """Leg kinematics for n samples (physics-notes sections 2, 3).
 
     Parameters
@@ -177,6 +236,8 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w
     base_spin, top_spin : compute the exact base/top U-joint spin rates and derivatives
     min_sin : smallest allowed sin(angle(h, s)) before :class:`UJointSingularityError`
     t : (n,) s, only used to name the time in errors
+    prep : :func:`sample_prep` of these samples if already computed (e.g. once for a whole
+        motion, then sliced)
 
     Returns
     -------
@@ -197,19 +258,10 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w
     (one small matmul), ``w.sdot = (w.v - ldot w.s)/l`` (``w.(w x R a) = 0``), and
     ``(w x h4).w_perp = (w.s)(h4.sdot) - (w.sdot) c4`` (Binet-Cauchy).
     """
-    n = rc.shape[2]
-    w0, wd0 = w[:, 0], wd[:, 0]
-    m0 = np.empty((3, 5, n))       # [R_c; p_c; 1] per row c
-    m0[:, :3] = rc
-    m0[:, 3] = p[:, 0]
-    m0[:, 4] = 1.0
-    mats = np.empty((2, 3, 4, n))  # [[w]x R | v], [([wd]x + [w]x [w]x) R | vd]
-    tmp = np.empty((3, n))
-    wr = _cross_cols(w0, rc, mats[0, :, :3], tmp)
-    mats[0, :, 3] = v[:, 0]
-    ar = _cross_cols(wd0, rc, mats[1, :, :3], tmp)
-    ar += _cross_cols(w0, wr, np.empty((3, 3, n)), tmp)
-    mats[1, :, 3] = vd[:, 0]
+    w0 = w[:, 0]
+    if prep is None:
+        prep = sample_prep(p, rc, v, w, vd, wd)
+    m0, mats = prep.m0, prep.mats
     vaa = np.matmul(geom.a_aug, mats)      # (2, 3, 6, n): va, aa
     va, aa = vaa[0], vaa[1]
     r = np.matmul(geom.a, rc)              # R a_i
@@ -240,7 +292,7 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w
         np.subtract(1.0, d1, out=d1)
         _check_singular(c1, d1, min_sin, "base", t)
         inv_d1 = np.divide(1.0, d1, out=d1)
-        u1 = cross(h1, s)
+        u1 = cross(geom.h1_tiled(s.shape[2]), s)
         q1 = dot(u1, sdot)                 # h1 . w_perp
         lam = c1 * q1
         lam *= inv_d1
@@ -264,13 +316,7 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w
         _check_singular(c4, d4, min_sin, "top", t)
         inv_d4 = np.divide(1.0, d4, out=d4)
         # w.d, wd.d, h4.w, h4.wd from [R^T x; x; x.p] (see the notes).
-        ww = np.empty((3, 2, n))
-        ww[:, 0], ww[:, 1] = w0, wd0
-        xs = np.empty((2, 7, n))
-        xs[:, 0:3] = np.einsum("jin,jkn->kin", rc, ww)
-        xs[:, 3:6] = ww.transpose(1, 0, 2)
-        xs[:, 6] = np.einsum("ikn,in->kn", ww, p[:, 0])
-        xd = np.matmul(geom.x_dot, xs)     # (2, 12, n)
+        xd = np.matmul(geom.x_dot, prep.xs)    # (2, 12, n)
         ws, wds = xd[0, :6], xd[1, :6]
         ws *= inv_l                        # w.s
         wds *= inv_l                       # wd.s
