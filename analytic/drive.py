@@ -213,10 +213,13 @@ def home_cross_axis_angle(params: PlatformParams) -> np.ndarray:
 
 
 def relative_cross_axis_angle(h1: np.ndarray, h4: np.ndarray, u4: np.ndarray, c1: np.ndarray,
-                              c4: np.ndarray, home: np.ndarray) -> np.ndarray:
-    """phi (6, n) rad in (-pi, pi]: :func:`cross_axis_angle` less ``home`` (6,) rad, wrapped.
+                              c4: np.ndarray, home_cos: np.ndarray,
+                              home_sin: np.ndarray) -> np.ndarray:
+    """phi (6, n) rad in (-pi, pi]: :func:`cross_axis_angle` less phi_home, wrapped.
 
-    ``u4 = h4 x s`` (so ``s.(h1 x h4) = h1.u4``); h1 (3, 6, 1), h4, u4 (3, 6, n). The vector
+    ``u4 = h4 x s`` (so ``s.(h1 x h4) = h1.u4``); h1 (3, 6, 1), h4, u4 (3, 6, n);
+    ``home_cos``, ``home_sin``: cos and sin of phi_home (:func:`home_cross_axis_angle`),
+    (6, n) (tiled: a same-shape operand takes numpy's fast loop) or (6, 1). The vector
     (u_c.u_p, s.(u_c x u_p)) is turned by -phi_home, so its angle is already wrapped; it is
     taken by arctan of the ratio (half the time of arctan2) where the turned cosine is
     positive (|phi| < pi/2, every real pose), by arctan2 elsewhere.
@@ -224,11 +227,10 @@ def relative_cross_axis_angle(h1: np.ndarray, h4: np.ndarray, u4: np.ndarray, c1
     y = dot(h1, u4)
     x = dot(h1, h4)
     x -= c1 * c4
-    ch, sh = np.cos(home)[:, None], np.sin(home)[:, None]
-    xr = x * ch
-    xr += y * sh
-    y *= ch
-    y -= x * sh
+    xr = x * home_cos
+    xr += y * home_sin
+    y *= home_cos
+    y -= x * home_sin
     with np.errstate(divide="ignore", invalid="ignore"):
         phi = np.arctan(y / xr)
     bad = ~(xr > 0.0)

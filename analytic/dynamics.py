@@ -252,6 +252,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     if elev:
         e = motion.elevation
         G = params.mount.gravity_in_base(e).T.copy()
+        CE, SE = np.cos(e), np.sin(e)
         if moving:
             from .base_motion import angular_acceleration_in_base, angular_velocity_in_base
             OM = angular_velocity_in_base(e, motion.elevation_rate, motion.azimuth_rate).T.copy()
@@ -280,7 +281,10 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     # phiddot only for the complete variant's integral; phi of exact per chunk.
     prr_dot = np.empty((6, n_all)) if variant == "complete" else None
     angle = np.empty((6, n_all)) if variant == "exact" else None
-    home = home_cross_axis_angle(params) if angle is not None else None
+    if angle is not None:
+        home = home_cross_axis_angle(params)[:, None]
+        home_cs = (np.ascontiguousarray(np.broadcast_to(np.cos(home), (6, min(int(chunk), n_all)))),
+                   np.ascontiguousarray(np.broadcast_to(np.sin(home), (6, min(int(chunk), n_all)))))
     dp = params.drive
     if dp is not None:
         t_motor, w_motor = np.empty((6, n_all)), np.empty((6, n_all))
@@ -324,7 +328,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         else:
             tau_c = solve6(jt, -q[:, None, :])[:, 0]
             c = (condition_number(jt, norm=condition_norm) if condition_norm is not None
-                 else np.where(np.all(np.isfinite(tau_c), 0), 1.0, np.inf))
+                 else np.where(np.isfinite(tau_c.sum(0)), 1.0, np.inf))
         bad = ~(c < MAX_CONDITION)
         if np.any(bad):
             kb = int(np.argmax(bad))
@@ -338,11 +342,13 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         if prr_dot is not None:
             prr_dot[:, sl] = phidd
         if angle is not None:
-            angle[:, sl] = relative_cross_axis_angle(geom.h1, st.h4, st.u4, st.c1, st.c4, home)
+            nc = sl.stop - sl.start
+            angle[:, sl] = relative_cross_axis_angle(geom.h1, st.h4, st.u4, st.c1, st.c4,
+                                                     home_cs[0][:, :nc], home_cs[1][:, :nc])
         if dc is not None:
             t_motor[:, sl], w_motor[:, sl] = dc.motor_torque(tau_c), dc.speed
         if elev:
-            ce, se = np.cos(motion.elevation[sl]), np.sin(motion.elevation[sl])
+            ce, se = CE[sl], SE[sl]
             drive[sl, 0] = -mo[0]
             drive[sl, 1] = -(ce * mo[1] - se * mo[2])
         if reactions:
@@ -350,7 +356,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
             if sn1 is None:  # no base spin term: s.n1 (s.(n1 + n2) where they spin together)
                 n1q = (bwq or bw).n1
                 sn1 = dot(st.s, n1q) if lf.sn2 is not None else dot(st.s, n1q + bw.n2)
-            lr = leg_reactions(variant, st, bw, tau_c, jt[:3], lf.y, geom.h1, sn1, lf.sn2,
+            lr = leg_reactions(variant, st, bw, tau_c, jt[:3], lf.y,
+                               geom.h1_tiled(sl.stop - sl.start), sn1, lf.sn2,
                                None if dc is None else dc.screw_torque(tau_c))
             for key, val in (("tf", lr.top_force), ("tm", lr.top_moment),
                              ("bf", lr.base_force), ("bm", lr.base_moment)):

@@ -89,13 +89,14 @@ def _eliminate_fixed(aug: np.ndarray, m: int, lower_identity: int) -> bool:
 def _back_substitute(aug: np.ndarray, m: int) -> np.ndarray:
     """x (m, k, n) of the upper-triangular ``aug[:, :m] x = aug[:, m:]``."""
     x = np.empty((m, aug.shape[1] - m, aug.shape[2]))
-    tmp = np.empty(x.shape[1:])
     for k in range(m - 1, -1, -1):
         acc = x[k]
-        acc[...] = aug[k, m:]
-        for j in range(k + 1, m):
-            np.multiply(aug[k, j], x[j], out=tmp)
-            acc -= tmp
+        if k + 1 < m:
+            # sum_j a_kj x_j in one call
+            np.subtract(aug[k, m:], np.einsum("jn,jcn->cn", aug[k, k + 1:m], x[k + 1:]),
+                        out=acc)
+        else:
+            acc[...] = aug[k, m:]
         acc /= aug[k, k]
     return x
 

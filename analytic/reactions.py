@@ -88,7 +88,7 @@ def leg_reactions(variant: str, st: LegState, bw: BodyWrenches, tau: np.ndarray,
     tau : (6, n) N, actuator forces (the nut force with a drive train)
     t : (3, 6, n), the force rows of J_F^T (of J_p^T: s)
     y : (3, 6, n) N, the legs' inertia force at a_i (:func:`analytic.dynamics._generalised_force`)
-    h1 : (3, 6, 1) base U-joint first axes in B
+    h1 : (3, 6, n) or (3, 6, 1), base U-joint first axes in B (tiled: numpy's fast loop)
     sn1 : (6, n) N m, ``s.n1`` (rotor groups included); ``s.(n1 + n2)`` where cylinder and
         piston spin together
     sn2 : (6, n) N m, ``s.n2``; None where cylinder and piston spin together
