@@ -259,19 +259,14 @@ class PlatformWrench:
     wp: np.ndarray
     wdp: np.ndarray
 
-    def select(self, sl: slice) -> PlatformWrench:
-        """The samples ``sl`` (views)."""
-        return PlatformWrench(*(x[..., sl] for x in (self.fp, self.np_, self.c, self.xp,
-                                                     self.wp, self.wdp)))
-
 
 def platform_wrench(mm: MassModel, p: np.ndarray, rc: np.ndarray, v: np.ndarray,
                     w: np.ndarray, vd: np.ndarray, wd: np.ndarray,
                     bc: BaseChunk) -> PlatformWrench:
     """:class:`PlatformWrench` of n samples (arguments as in :func:`body_wrenches`).
 
-    Per-sample arithmetic only: the caller runs it once over the whole motion rather than
-    per chunk (a few dozen short array operations instead of as many per chunk).
+    Per-sample arithmetic only; the caller reuses it for the platform's terms of Q and of
+    the drive moment.
     """
     ax = mm.axis_point[:, None, None]
     c = rotate_points(rc, mm.platform_com[None, :])

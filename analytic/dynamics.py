@@ -56,7 +56,6 @@ from .kinematics import (
     LegGeometry,
     SingularJacobianError,
     leg_state,
-    sample_prep,
 )
 from .linalg6 import condition_number, solve6, solve_with_condition
 from .reactions import leg_reactions
@@ -261,15 +260,6 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     else:
         G = np.broadcast_to(np.asarray(params.mount.gravity)[:, None], (3, n_all))
     RC = np.ascontiguousarray(np.asarray(motion.rotation).transpose(1, 2, 0))
-    # The platform's wrench is per-sample arithmetic: once over the whole motion.
-    bc_all = BaseChunk(om=OM[:, None] if moving else None, omd=OMD[:, None] if moving else None,
-                       g=G[:, None])
-    pw_all = platform_wrench(mm, P[:, None], RC, V[:, None], W[:, None], VD[:, None],
-                             WD[:, None], bc_all)
-    yoke_m = (rigid_moment(RC, mm.yoke_inertia, pw_all.wp, pw_all.wdp) if extras else None)
-    prep_all = sample_prep(P[:, None], RC, V[:, None], W[:, None], VD[:, None], WD[:, None])
-    QP = np.concatenate([pw_all.fp[:, 0], (cross(pw_all.c, pw_all.fp) + pw_all.np_)[:, 0]])
-    MOP = (cross(pw_all.xp, pw_all.fp) + pw_all.np_)[:, 0] if elev else None
     PAX = P - mm.axis_point[:, None]
 
     # Outputs are filled in the internal (component, leg, sample) layout and returned as
@@ -306,7 +296,11 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         bc = BaseChunk(om=OM[:, None, sl] if moving else None,
                        omd=OMD[:, None, sl] if moving else None, g=G[:, None, sl])
         st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
-                       min_sin=min_sin, t=motion.t[sl], prep=prep_all.select(sl))
+                       min_sin=min_sin, t=motion.t[sl])
+        # The platform's terms are per-sample arithmetic (cache-resident per chunk).
+        pw = platform_wrench(mm, p, rc, v, w, vd, wd, bc)
+        qp = np.concatenate([pw.fp[:, 0], (cross(pw.c, pw.fp) + pw.np_)[:, 0]])
+        mop = (cross(pw.xp, pw.fp) + pw.np_)[:, 0] if elev else None
         phid, phidd = relative_spin(st, variant)
         # The rotor groups share the cylinder's rotation Jacobian J_w + s k_c^T apart from
         # their spin, whose term the nut force F collects (analytic.drive): their moment is
@@ -314,11 +308,11 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         dc = DriveChunk(dp, st, bc, variant, phid, phidd) if dp is not None else None
         fold = dc is not None and not moving and not extras
         bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b,
-                           platform=pw_all.select(sl),
+                           platform=pw,
                            n1_axial=(dc.axial_sum, dc.gyro_sum) if fold else None)
         bwq = replace(bw, n1=bw.n1 + dc.n_extra) if dc is not None and not fold else None
-        q, mo, lf = _generalised_force(st, bwq or bw, variant, mm, geom, elev, QP[:, sl],
-                                   MOP[:, sl] if elev else None, PAX[:, sl])
+        q, mo, lf = _generalised_force(st, bwq or bw, variant, mm, geom, elev, qp, mop,
+                                       PAX[:, sl])
         jt = force_jacobian_transpose(st, variant, geom.h1, None if dp is None
                                       else dp.screw_lead, np.empty((6, 6, q.shape[1])))
         if condition_norm == "fro":
@@ -366,8 +360,9 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
             ex["platform_wrench"][0:3, sl], ex["platform_wrench"][3:6, sl] = \
                 bw.fp[:, 0], bw.np_[:, 0]
             for key, f, m in (("cylinder_wrench", bw.f1, bw.n1), ("piston_wrench", bw.f2, bw.n2),
-                              ("yoke_wrench", *_yoke_wrench(mm, st, bc, p,
-                                                            yoke_m[..., sl]))):
+                              ("yoke_wrench", *_yoke_wrench(
+                                  mm, st, bc, p, rigid_moment(rc, mm.yoke_inertia, pw.wp,
+                                                              pw.wdp)))):
                 ex[key][0:3, :, sl], ex[key][3:6, :, sl] = f, m
             ex["lam_c"][:, sl], ex["lam_p"][:, sl] = bw.lam_c, bw.lam_p
             if dc is not None:

@@ -187,17 +187,12 @@ class SamplePrep:
     mats: np.ndarray
     xs: np.ndarray
 
-    def select(self, sl: slice) -> SamplePrep:
-        """The samples ``sl`` (views)."""
-        return SamplePrep(self.m0[..., sl], self.mats[..., sl], self.xs[..., sl])
-
 
 def sample_prep(p: np.ndarray, rc: np.ndarray, v: np.ndarray, w: np.ndarray,
                 vd: np.ndarray, wd: np.ndarray) -> SamplePrep:
     """:class:`SamplePrep` of n samples (arguments as in :func:`leg_state`).
 
-    Per-sample arithmetic only: the caller runs it once over the whole motion rather than
-    per chunk (a few dozen short operations per chunk otherwise).
+    Per-sample arithmetic only (a few dozen short operations per chunk).
     """
     n = rc.shape[2]
     w0, wd0 = w[:, 0], wd[:, 0]
@@ -223,8 +218,7 @@ def sample_prep(p: np.ndarray, rc: np.ndarray, v: np.ndarray, w: np.ndarray,
 
 def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w: np.ndarray,
               vd: np.ndarray, wd: np.ndarray, *, base_spin: bool, top_spin: bool,
-              min_sin: float = DEFAULT_MIN_SIN, t: np.ndarray | None = None,
-              prep: SamplePrep | None = None) -> LegState:
+              min_sin: float = DEFAULT_MIN_SIN, t: np.ndarray | None = None) -> LegState:
     """Leg kinematics for n samples (physics-notes sections 2, 3).
 
     Parameters
@@ -236,8 +230,6 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w
     base_spin, top_spin : compute the exact base/top U-joint spin rates and derivatives
     min_sin : smallest allowed sin(angle(h, s)) before :class:`UJointSingularityError`
     t : (n,) s, only used to name the time in errors
-    prep : :func:`sample_prep` of these samples if already computed (e.g. once for a whole
-        motion, then sliced)
 
     Returns
     -------
@@ -259,8 +251,7 @@ def leg_state(geom: LegGeometry, p: np.ndarray, rc: np.ndarray, v: np.ndarray, w
     ``(w x h4).w_perp = (w.s)(h4.sdot) - (w.sdot) c4`` (Binet-Cauchy).
     """
     w0 = w[:, 0]
-    if prep is None:
-        prep = sample_prep(p, rc, v, w, vd, wd)
+    prep = sample_prep(p, rc, v, w, vd, wd)
     m0, mats = prep.m0, prep.mats
     vaa = np.matmul(geom.a_aug, mats)      # (2, 3, 6, n): va, aa
     va, aa = vaa[0], vaa[1]
