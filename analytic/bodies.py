@@ -138,35 +138,50 @@ def _leg_moment(s: np.ndarray, w: np.ndarray, wd: np.ndarray, i_n: float,
 
 
 def _axisym_moment_fixed(st: LegState, lam: np.ndarray, lamd: np.ndarray, i_n: float,
-                         i_a: float) -> np.ndarray:
-    """-(I_n wdot_perp + I_a (lamdot s + lam sdot)): a leg body's moment on a fixed base."""
+                         i_a: float, axial: tuple[np.ndarray, np.ndarray] | None = None
+                         ) -> np.ndarray:
+    """-(I_n wdot_perp + I_a (lamdot s + lam sdot)): a leg body's moment on a fixed base;
+    ``axial`` (A, B) adds ``-(A s + B sdot)``, the moment of axial bodies riding on it."""
     out = st.wdot_perp * (-i_n)
-    out -= (i_a * lamd) * st.s
-    out -= (i_a * lam) * st.sdot
+    ca, cb = i_a * lamd, i_a * lam
+    if axial is not None:
+        ca += axial[0]
+        cb += axial[1]
+    tmp = np.multiply(st.s, ca)
+    out -= tmp
+    out -= np.multiply(st.sdot, cb, out=tmp)
     return out
 
 
 def mat_vec(rc: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``R x`` for rc (3, 3, n) component-first and x (3, 1, n) -> (3, 1, n)."""
-    return np.stack([rc[k, 0] * x[0] + rc[k, 1] * x[1] + rc[k, 2] * x[2] for k in range(3)])
+    """``R x`` for rc (3, 3, n) component-first and x (3, k, n) -> (3, k, n)."""
+    return np.einsum("ijn,jkn->ikn", rc, x)
 
 
 def mat_t_vec(rc: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``R^T x`` for rc (3, 3, n) component-first and x (3, 1, n) -> (3, 1, n)."""
-    return np.stack([rc[0, k] * x[0] + rc[1, k] * x[1] + rc[2, k] * x[2] for k in range(3)])
+    """``R^T x`` for rc (3, 3, n) component-first and x (3, k, n) -> (3, k, n)."""
+    return np.einsum("jin,jkn->ikn", rc, x)
 
 
 def rigid_moment(rc: np.ndarray, inertia_p: np.ndarray, w: np.ndarray,
                  wd: np.ndarray) -> np.ndarray:
     """-(I wdot + w x I w) with ``I = R I_P R^T``; rc (3, 3, n), w, wd (3, 1, n)."""
-    iw = mat_vec(rc, np.tensordot(inertia_p, mat_t_vec(rc, w), 1))
-    iwd = mat_vec(rc, np.tensordot(inertia_p, mat_t_vec(rc, wd), 1))
-    return -(iwd + cross(w, iw))
+    n = rc.shape[2]
+    ww = np.empty((3, 2, n))
+    ww[:, 0], ww[:, 1] = w[:, 0], wd[:, 0]
+    # I [w, wd] = R (I_P (R^T [w, wd])): per-sample arrays, a few calls for both.
+    ip = np.matmul(inertia_p, mat_t_vec(rc, ww).reshape(3, 2 * n)).reshape(3, 2, n)
+    iw = mat_vec(rc, ip)
+    out = cross(w, iw[:, :1])
+    out += iw[:, 1:]
+    return np.negative(out, out=out)
 
 
 def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: np.ndarray,
                   v: np.ndarray, w: np.ndarray, vd: np.ndarray, wd: np.ndarray,
-                  bc: BaseChunk, b: np.ndarray) -> BodyWrenches:
+                  bc: BaseChunk, b: np.ndarray,
+                  platform: PlatformWrench | None = None,
+                  n1_axial: tuple[np.ndarray, np.ndarray] | None = None) -> BodyWrenches:
     """Inertia wrenches of all bodies for one chunk (see the module docstring).
 
     Parameters
@@ -178,6 +193,11 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: 
     rc : (3, 3, n) platform2base, component-first
     bc : BaseChunk
     b : (3, 6, 1) base joint centres
+    platform : the platform's wrench of these samples if already computed
+        (:func:`platform_wrench`)
+    n1_axial : (A, B) (6, n) or None, fixed base only: axial bodies riding on the cylinder
+        (the drive's rotor groups, :class:`analytic.drive.DriveChunk`) whose moment
+        ``-(A s + B sdot)`` is added to ``n1``
     """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
     s, sd, sdd = st.s, st.sdot, st.sddot
@@ -201,7 +221,7 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: 
         f2 = sdd * (mm.m2 * mm.e2)
         f2 -= mm.m2 * st.aa
         f2 += mm.m2 * g
-        n1 = _axisym_moment_fixed(st, lam_c, lamd_c, mm.in1, mm.ia1)
+        n1 = _axisym_moment_fixed(st, lam_c, lamd_c, mm.in1, mm.ia1, n1_axial)
         n2 = _axisym_moment_fixed(st, lam_p, lamd_p, mm.in2, mm.ia2)
     else:
         x1 = b - ax + mm.e1 * s
@@ -221,18 +241,44 @@ def body_wrenches(mm: MassModel, st: LegState, variant: str, p: np.ndarray, rc: 
         wpi = wpi + bc.om
         n1 = _leg_moment(s, wc, wdc, mm.in1, mm.ia1)
         n2 = _leg_moment(s, wpi, wdpi, mm.in2, mm.ia2)
-    # Composite platform.
+    pw = platform if platform is not None else platform_wrench(mm, p, rc, v, w, vd, wd, bc)
+    return BodyWrenches(f1=f1, n1=n1, f2=f2, n2=n2, fp=pw.fp, np_=pw.np_, c=pw.c, x1=x1,
+                        x2=x2, xp=pw.xp, lam_c=lam_c, lam_p=lam_p, wp=pw.wp, wdp=pw.wdp)
+
+
+@dataclass
+class PlatformWrench:
+    """Inertia wrench (gravity included) of the composite platform, per sample (3, 1, n):
+    force ``fp`` and moment ``np_`` about its CoM; ``c`` = R c_P, ``xp`` the CoM relative to
+    the world origin, ``wp``/``wdp`` the absolute angular velocity/acceleration."""
+
+    fp: np.ndarray
+    np_: np.ndarray
+    c: np.ndarray
+    xp: np.ndarray
+    wp: np.ndarray
+    wdp: np.ndarray
+
+
+def platform_wrench(mm: MassModel, p: np.ndarray, rc: np.ndarray, v: np.ndarray,
+                    w: np.ndarray, vd: np.ndarray, wd: np.ndarray,
+                    bc: BaseChunk) -> PlatformWrench:
+    """:class:`PlatformWrench` of n samples (arguments as in :func:`body_wrenches`).
+
+    Per-sample arithmetic only; the caller reuses it for the platform's terms of Q and of
+    the drive moment.
+    """
+    ax = mm.axis_point[:, None, None]
     c = rotate_points(rc, mm.platform_com[None, :])
     xp = p + c - ax
     wc_ = cross(w, c)
     vp = v + wc_
     ap = _to_absolute(bc, xp, vp, vd + cross(wd, c) + cross(w, wc_))
-    fp = mm.platform_mass * (g - ap)
+    fp = mm.platform_mass * (bc.g - ap)
     if bc.om is not None:
         wdp = wd + bc.omd + cross(bc.om, w)
         wp = w + bc.om
     else:
         wdp, wp = wd, w
     npl = rigid_moment(rc, mm.platform_inertia, wp, wdp)
-    return BodyWrenches(f1=f1, n1=n1, f2=f2, n2=n2, fp=fp, np_=npl, c=c, x1=x1, x2=x2, xp=xp,
-                        lam_c=lam_c, lam_p=lam_p, wp=wp, wdp=wdp)
+    return PlatformWrench(fp=fp, np_=npl, c=c, xp=xp, wp=wp, wdp=wdp)

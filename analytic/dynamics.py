@@ -27,7 +27,7 @@ move the hexapod's bodies (the dish's own inertia excluded); zero for a fixed mo
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -35,17 +35,29 @@ from nsrt_sim.params import ElevationMount, PlatformParams
 from nsrt_sim.results import Result
 from nsrt_sim.trajectory import Motion
 
-from .bodies import VARIANT_SPINS, BaseChunk, MassModel, body_wrenches, rigid_moment
-from .drive import DriveChunk, cross_axis_angle, passive_rotation, relative_spin
+from .bodies import (
+    VARIANT_SPINS,
+    BaseChunk,
+    MassModel,
+    body_wrenches,
+    platform_wrench,
+    rigid_moment,
+)
+from .drive import (
+    DriveChunk,
+    force_jacobian_transpose,
+    home_cross_axis_angle,
+    passive_rotation,
+    relative_cross_axis_angle,
+    relative_spin,
+)
 from .kinematics import (
     DEFAULT_MIN_SIN,
     LegGeometry,
     SingularJacobianError,
-    condition_number,
-    jacobian_transpose,
     leg_state,
-    solve6,
 )
+from .linalg6 import condition_number, solve6, solve_with_condition
 from .reactions import leg_reactions
 from .reference import compiled_enabled, loop_arrays
 from .threads import one_blas_thread
@@ -69,58 +81,86 @@ def check_variant(variant: str) -> str:
     return variant
 
 
-def _generalised_force(st, bw, variant: str, mm: MassModel, geom: LegGeometry,
-                       drive: bool) -> tuple[np.ndarray, np.ndarray | None]:
+#: (6,) ones: ``ONES6 @ x`` sums a (3, 6, n) leg field over the legs (a GEMV per component,
+#: faster than ``x.sum(1)``).
+ONES6 = np.ones(6)
+
+
+def _generalised_force(st, bw, variant: str, mm: MassModel, geom: LegGeometry, drive: bool,
+                       q_platform: np.ndarray, mo_platform: np.ndarray | None,
+                       p_axis: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, LegForce]:
     """Q (6, n) = F^_pl + sum of the legs' J^T wrench terms (module docstring), and, if
-    ``drive``, the legs' summed moment (3, n) about the world origin, sum_i X x F^ + n^.
+    ``drive``, the summed moment (3, n) of every body about the world origin,
+    sum_bodies X x F^ + n^.
 
     With ``u = e1 F1 - e2 F2`` the leg force is ``y = F2 + (P u + n_sum x s)/l``, and
-    ``P u = (s x u) x s``, so ``y = F2 + (z x s)/l`` with ``z = s x u + n_sum``. The moment
-    about the world origin of both leg bodies is ``(b - r_EB) x F1 + (R a + p - r_EB) x F2
-    + s x u + n1 + n2`` (CoMs at b + e1 s and b + (l - e2) s, l s = R a + p - b).
+    ``P u = (s x u) x s``, so ``y = F2 + (z x s)/l`` with ``z = s x u + n1 + n2`` and the
+    spin terms ``kc h1 x s``, ``t4 h4 x s`` (u1, u4 of the leg state). The moment about the
+    world origin of both leg bodies is ``(b - r_EB) x F1 + (R a + p - r_EB) x F2 + z``
+    (CoMs at b + e1 s and b + (l - e2) s, l s = R a + p - b).
+
+    ``q_platform`` (6, n) is the platform's ``[F^; c x F^ + n^]``, ``mo_platform`` (3, n) its
+    ``X x F^ + n^`` (drive only), ``p_axis`` (3, n) = p - r_EB. Also returns the per-leg
+    :class:`LegForce` (for :func:`analytic.reactions.leg_reactions`).
     """
     base_spin, top_spin, with_cyl = VARIANT_SPINS[variant]
     s, inv_l = st.s, st.inv_l
     f1, f2, n1, n2 = bw.f1, bw.f2, bw.n1, bw.n2
-    u = mm.e1 * f1
-    u -= mm.e2 * f2
+    u = np.multiply(f1, mm.e1)
+    buf = np.multiply(f2, mm.e2)
+    u -= buf
     z = cross(s, u)
     z += n1
     z += n2
     mo = None
     if drive:
-        acc = cross(st.r, f2)
+        acc = cross(st.r, f2, out=u)
         acc += z
-        # p - r_EB = xp - R c (composite CoM minus its offset)
-        mo = acc.sum(1) + cross((bw.xp - bw.c)[:, 0], f2.sum(1))
+        mo = np.matmul(ONES6, acc)
+        mo += cross(p_axis, np.matmul(ONES6, f2))
         # sum_i (b_i - r_EB) x F1_i: constant lever arms, so a leg-weighted sum (matmul)
         cb = geom.b[:, :, 0] - mm.axis_point[:, None]
         for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
             mo[i] += cb[j] @ f1[k]
             mo[i] -= cb[k] @ f1[j]
-    m_extra = None
+        mo += mo_platform
+    y = cross(z, s, out=buf)
+    sn1 = sn2 = None
     if base_spin:
-        ns = dot(s, n1 + n2) if with_cyl else dot(s, n1)
-        ns *= st.c1
-        ns *= st.inv_d1
-        z += ns * geom.h1
+        sn1 = dot(s, n1 + n2) if with_cyl else dot(s, n1)
+        kc = sn1 * st.c1
+        kc *= st.inv_d1
+        y += st.u1 * kc                    # (kc h1) x s
     if top_spin:
-        kp = dot(s, n2)
-        kp *= st.inv_d4
+        sn2 = dot(s, n2)
+        kp = sn2 * st.inv_d4
         t4 = kp * st.c4
-        z += t4 * st.h4
-        m_extra = kp * s
-        m_extra -= t4 * st.h4
-    y = cross(z, s)
+        y += st.u4 * t4                    # (t4 h4) x s
     y *= inv_l
     y += f2
-    mom = cross(st.r, y)
-    if m_extra is not None:
-        mom += m_extra
+    mom = cross(st.r, y, out=z)
+    if top_spin:
+        mom += s * kp
+        mom -= st.h4 * t4
     q = np.empty((6, s.shape[2]))
-    np.add(y.sum(1), bw.fp[:, 0], out=q[0:3])
-    np.add(mom.sum(1), (cross(bw.c, bw.fp) + bw.np_)[:, 0], out=q[3:6])
-    return q, mo
+    np.matmul(ONES6, y, out=q[0:3])
+    np.matmul(ONES6, mom, out=q[3:6])
+    q += q_platform
+    return q, mo, LegForce(y, sn1, sn2)
+
+
+@dataclass
+class LegForce:
+    """Per-leg terms of :func:`_generalised_force` that the joint reactions reuse.
+
+    ``y`` (3, 6, n) N, the leg's inertia force at a_i; ``sn1`` (6, n) N m, ``s.n1`` (``s.(n1
+    + n2)`` where cylinder and piston spin together), ``sn2`` ``s.n2``; each None where the
+    variant's spin terms do not need it.
+    """
+
+    y: np.ndarray
+    sn1: np.ndarray | None
+    sn2: np.ndarray | None
 
 
 @one_blas_thread()
@@ -211,6 +251,7 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     if elev:
         e = motion.elevation
         G = params.mount.gravity_in_base(e).T.copy()
+        CE, SE = np.cos(e), np.sin(e)
         if moving:
             from .base_motion import angular_acceleration_in_base, angular_velocity_in_base
             OM = angular_velocity_in_base(e, motion.elevation_rate, motion.azimuth_rate).T.copy()
@@ -218,6 +259,8 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
                                                motion.azimuth_rate, motion.azimuth_acc).T.copy()
     else:
         G = np.broadcast_to(np.asarray(params.mount.gravity)[:, None], (3, n_all))
+    RC = np.ascontiguousarray(np.asarray(motion.rotation).transpose(1, 2, 0))
+    PAX = P - mm.axis_point[:, None]
 
     # Outputs are filled in the internal (component, leg, sample) layout and returned as
     # transposed views with the public (N, 6[, 3]) shapes: no strided copy per chunk.
@@ -225,8 +268,13 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     cond = np.empty(n_all)
     drive = np.empty((n_all, 2)) if elev else None
     leg_len, leg_rate, prr = np.empty((6, n_all)), np.empty((6, n_all)), np.empty((6, n_all))
-    prr_dot = np.empty((6, n_all))
+    # phiddot only for the complete variant's integral; phi of exact per chunk.
+    prr_dot = np.empty((6, n_all)) if variant == "complete" else None
     angle = np.empty((6, n_all)) if variant == "exact" else None
+    if angle is not None:
+        home = home_cross_axis_angle(params)[:, None]
+        home_cs = (np.ascontiguousarray(np.broadcast_to(np.cos(home), (6, min(int(chunk), n_all)))),
+                   np.ascontiguousarray(np.broadcast_to(np.sin(home), (6, min(int(chunk), n_all)))))
     dp = params.drive
     if dp is not None:
         t_motor, w_motor = np.empty((6, n_all)), np.empty((6, n_all))
@@ -239,38 +287,42 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
               "cylinder_wrench": np.empty((6, 6, n_all)),
               "piston_wrench": np.empty((6, 6, n_all)), "yoke_wrench": np.empty((6, 6, n_all)),
               "lam_c": np.empty((6, n_all)), "lam_p": np.empty((6, n_all))}
-    eye = np.eye(6)[:, :, None]
     step = int(chunk)
     for k0 in range(0, n_all, step):
         sl = slice(k0, min(n_all, k0 + step))
-        n = sl.stop - sl.start
         p, v, w = P[:, None, sl], V[:, None, sl], W[:, None, sl]
         vd, wd = VD[:, None, sl], WD[:, None, sl]
-        rc = np.ascontiguousarray(motion.rotation[sl].transpose(1, 2, 0))
+        rc = np.ascontiguousarray(RC[:, :, sl])
         bc = BaseChunk(om=OM[:, None, sl] if moving else None,
                        omd=OMD[:, None, sl] if moving else None, g=G[:, None, sl])
         st = leg_state(geom, p, rc, v, w, vd, wd, base_spin=base_spin, top_spin=top_spin,
                        min_sin=min_sin, t=motion.t[sl])
-        bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b)
-        dc = bwq = None
-        if dp is not None:
-            # The rotor groups share the cylinder's rotation Jacobian J_w + s k_c^T apart
-            # from their spin, whose term the nut force F collects (analytic.drive).
-            dc = DriveChunk(dp, st, bc, variant, geom.h1)
-            bwq = replace(bw, n1=bw.n1 + dc.n_rotor + dc.n_screw)
-        q, mo = _generalised_force(st, bwq or bw, variant, mm, geom, elev)
-        jt = jacobian_transpose(st)
-        if dc is not None:
-            jt = dc.force_jacobian_transpose(jt)
+        # The platform's terms are per-sample arithmetic (cache-resident per chunk).
+        pw = platform_wrench(mm, p, rc, v, w, vd, wd, bc)
+        qp = np.concatenate([pw.fp[:, 0], (cross(pw.c, pw.fp) + pw.np_)[:, 0]])
+        mop = (cross(pw.xp, pw.fp) + pw.np_)[:, 0] if elev else None
+        phid, phidd = relative_spin(st, variant)
+        # The rotor groups share the cylinder's rotation Jacobian J_w + s k_c^T apart from
+        # their spin, whose term the nut force F collects (analytic.drive): their moment is
+        # lumped into the cylinder's (bwq), folded in directly where n1 alone is not needed.
+        dc = DriveChunk(dp, st, bc, variant, phid, phidd) if dp is not None else None
+        fold = dc is not None and not moving and not extras
+        bw = body_wrenches(mm, st, variant, p, rc, v, w, vd, wd, bc, geom.b,
+                           platform=pw,
+                           n1_axial=(dc.axial_sum, dc.gyro_sum) if fold else None)
+        bwq = replace(bw, n1=bw.n1 + dc.n_extra) if dc is not None and not fold else None
+        q, mo, lf = _generalised_force(st, bwq or bw, variant, mm, geom, elev, qp, mop,
+                                       PAX[:, sl])
+        jt = force_jacobian_transpose(st, variant, geom.h1, None if dp is None
+                                      else dp.screw_lead, np.empty((6, 6, q.shape[1])))
         if condition_norm == "fro":
-            # Invert J_p^T once: the inverse gives tau and the condition number.
-            jinv = solve6(jt, np.broadcast_to(eye, (6, 6, n)))
-            tau_c = -np.einsum("ijn,jn->in", jinv, q)
-            c = condition_number(jt, jinv)
+            # One elimination gives tau and the inverse's norm (analytic.linalg6).
+            np.negative(q, out=q)
+            tau_c, c = solve_with_condition(jt, q)
         else:
             tau_c = solve6(jt, -q[:, None, :])[:, 0]
             c = (condition_number(jt, norm=condition_norm) if condition_norm is not None
-                 else np.where(np.all(np.isfinite(tau_c), 0), 1.0, np.inf))
+                 else np.where(np.isfinite(tau_c.sum(0)), 1.0, np.inf))
         bad = ~(c < MAX_CONDITION)
         if np.any(bad):
             kb = int(np.argmax(bad))
@@ -280,22 +332,27 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
         tau[:, sl] = tau_c
         cond[sl] = c
         leg_len[:, sl], leg_rate[:, sl] = st.length, st.rate
-        prr[:, sl] = bw.lam_p - bw.lam_c
-        prr_dot[:, sl] = relative_spin(st, variant)[1]
+        prr[:, sl] = phid
+        if prr_dot is not None:
+            prr_dot[:, sl] = phidd
         if angle is not None:
-            angle[:, sl] = cross_axis_angle(st.s, geom.h1, st.h4, st.c1, st.c4)
+            nc = sl.stop - sl.start
+            angle[:, sl] = relative_cross_axis_angle(geom.h1, st.h4, st.u4, st.c1, st.c4,
+                                                     home_cs[0][:, :nc], home_cs[1][:, :nc])
         if dc is not None:
             t_motor[:, sl], w_motor[:, sl] = dc.motor_torque(tau_c), dc.speed
         if elev:
-            mo += (cross(bw.xp, bw.fp) + bw.np_)[:, 0]
-            ce, se = np.cos(motion.elevation[sl]), np.sin(motion.elevation[sl])
+            ce, se = CE[sl], SE[sl]
             drive[sl, 0] = -mo[0]
             drive[sl, 1] = -(ce * mo[1] - se * mo[2])
         if reactions:
-            lr = (leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1) if dc is None
-                  else leg_reactions(variant, st, bw, tau_c, mm.e1, mm.e2, geom.h1,
-                                     n_extra=dc.n_rotor + dc.n_screw,
-                                     screw_torque=dc.screw_torque(tau_c)))
+            sn1 = lf.sn1
+            if sn1 is None:  # no base spin term: s.n1 (s.(n1 + n2) where they spin together)
+                n1q = (bwq or bw).n1
+                sn1 = dot(st.s, n1q) if lf.sn2 is not None else dot(st.s, n1q + bw.n2)
+            lr = leg_reactions(variant, st, bw, tau_c, jt[:3], lf.y,
+                               geom.h1_tiled(sl.stop - sl.start), sn1, lf.sn2,
+                               None if dc is None else dc.screw_torque(tau_c))
             for key, val in (("tf", lr.top_force), ("tm", lr.top_moment),
                              ("bf", lr.base_force), ("bm", lr.base_moment)):
                 rx[key][..., sl] = val
@@ -303,14 +360,17 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
             ex["platform_wrench"][0:3, sl], ex["platform_wrench"][3:6, sl] = \
                 bw.fp[:, 0], bw.np_[:, 0]
             for key, f, m in (("cylinder_wrench", bw.f1, bw.n1), ("piston_wrench", bw.f2, bw.n2),
-                              ("yoke_wrench", *_yoke_wrench(mm, st, bc, p, rc, bw))):
+                              ("yoke_wrench", *_yoke_wrench(
+                                  mm, st, bc, p, rigid_moment(rc, mm.yoke_inertia, pw.wp,
+                                                              pw.wdp)))):
                 ex[key][0:3, :, sl], ex[key][3:6, :, sl] = f, m
             ex["lam_c"][:, sl], ex["lam_p"][:, sl] = bw.lam_c, bw.lam_p
             if dc is not None:
                 ex["rotor_moment"][..., sl], ex["screw_moment"][..., sl] = \
                     dc.n_rotor, dc.n_screw
-    phi, phi_how = passive_rotation(params, motion, variant, prr.T, prr_dot.T,
-                                    None if angle is None else angle.T)
+    phi, phi_how = passive_rotation(params, motion, variant, prr.T,
+                                    None if prr_dot is None else prr_dot.T,
+                                    None if angle is None else angle.T, from_home=True)
     meta = _meta(params, motion, variant, condition_norm, phi_how, "numpy")
     rx = {k: v.transpose(2, 1, 0) for k, v in rx.items()}
     ex = {k: v.T for k, v in ex.items()}
@@ -366,13 +426,13 @@ def _compiled_result(params: PlatformParams, motion: Motion, variant: str,
         meta=_meta(params, motion, variant, None, phi_how, "numba"))
 
 
-def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray, rc: np.ndarray,
-                 bw) -> tuple[np.ndarray, np.ndarray]:
-    """Inertia wrench (3, 6, n) x2 of each yoke (part of the composite platform) about a_i."""
-    x = p + st.r - mm.axis_point[:, None, None]
+def _yoke_wrench(mm: MassModel, st, bc: BaseChunk, p: np.ndarray,
+                 moment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inertia wrench (3, 6, n) x2 of each yoke (part of the composite platform) about a_i;
+    ``moment`` (3, 1, n) is the yokes' common rigid-body moment (:func:`rigid_moment`)."""
     a = st.aa
     if bc.om is not None:
+        x = p + st.r - mm.axis_point[:, None, None]
         a = a + cross(bc.omd, x) + cross(bc.om, cross(bc.om, x) + 2.0 * st.va)
     f = mm.yoke_mass * (bc.g - a)
-    m = np.broadcast_to(rigid_moment(rc, mm.yoke_inertia, bw.wp, bw.wdp), f.shape)
-    return f, np.array(m)
+    return f, moment
