@@ -411,8 +411,10 @@ def _compiled_result(params: PlatformParams, motion: Motion, variant: str,
     """Forces-only :func:`inverse_dynamics` by the compiled per-sample loop
     (:mod:`analytic.reference`)."""
     out = loop_arrays(params, motion, variant, min_sin=min_sin, compiled=True)
+    # the loop's angle is phi already (home subtracted and wrapped as passive_rotation does)
     phi, phi_how = passive_rotation(params, motion, variant, out["passive_rotation_rate"],
-                                    out["passive_rotation_acc"], out["cross_axis_angle"])
+                                    out["passive_rotation_acc"], out["passive_rotation"],
+                                    from_home=True)
     elev = isinstance(params.mount, ElevationMount)
     drv = params.drive is not None
     return Result(

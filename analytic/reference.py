@@ -58,6 +58,7 @@ from nsrt_sim.params import ElevationMount, PlatformParams
 from nsrt_sim.trajectory import Motion
 
 from .bodies import VARIANT_SPINS
+from .drive import home_cross_axis_angle
 from .kinematics import DEFAULT_MIN_SIN, SingularJacobianError, UJointSingularityError
 
 #: Environment variable that switches the compiled path off when set to a non-empty value
@@ -126,6 +127,7 @@ _ATAN_P = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792
 _ATAN_Q = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
            4.853903996359136964868e2, 1.945506571482613964425e2)
 _PIO4, _PIO4_LO = 0.7853981633974483, 3.061616997868383e-17
+_TWO_PI = 2.0 * math.pi  # as analytic.drive.TWO_PI
 
 
 def _atan2(y, x):
@@ -268,7 +270,8 @@ _LANES = 8
 _B, _H1, _A, _H4 = 0, 3, 6, 9
 _COL, _QF, _QM, _MO = 12, 18, 21, 24  # column of J_p^T or (N J_theta)^T; Q and moment parts
 _LEN, _RATE, _PRR, _PRRD, _MW, _AXR, _AXS, _D1, _D4, _ANG = range(27, 37)
-_ROWS = 37
+_HOME = 37  # phi_home (a parameter row, analytic.drive.home_cross_axis_angle)
+_ROWS = 38
 
 
 def _col(wk, at):
@@ -283,7 +286,7 @@ def _put(wk, at, a):
     wk[at + 2 * _LANES] = a[2]
 
 
-def _work(base_joints, base_axes, platform_joints, platform_axes):
+def _work(base_joints, base_axes, platform_joints, platform_axes, home):
     """The work array with the legs' parameter rows filled (lanes past the sixth: leg 1)."""
     wk = np.zeros(_ROWS * _LANES)
     for i in range(_LANES):
@@ -292,6 +295,7 @@ def _work(base_joints, base_axes, platform_joints, platform_axes):
         _put(wk, _H1 * _LANES + i, _v(base_axes, leg))
         _put(wk, _A * _LANES + i, _v(platform_joints, leg))
         _put(wk, _H4 * _LANES + i, _v(platform_axes, leg))
+        wk[_HOME * _LANES + i] = home[leg]
     return wk
 
 
@@ -414,14 +418,17 @@ def _legs(wk, p, v, w, vd, wd, Rk, om, omd, g, am, r_eb,
         wk[_MW * _LANES + i] = ratio * ths_d
         wk[_AXR * _LANES + i], wk[_AXS * _LANES + i] = snr, sns
         wk[_D1 * _LANES + i], wk[_D4 * _LANES + i] = d1, d4
-        # passive rotation before the home offset (analytic.drive.cross_axis_angle)
-        wk[_ANG * _LANES + i] = _atan2(_dot(s, _cross(h1, h4)), _dot(h1, h4) - c1 * c4)
+        # passive rotation phi: the cross-axis angle (analytic.drive.cross_axis_angle) less
+        # phi_home, both in [-pi, pi], wrapped to (-pi, pi] as analytic.drive.passive_rotation
+        ang = _atan2(_dot(s, _cross(h1, h4)), _dot(h1, h4) - c1 * c4) - wk[_HOME * _LANES + i]
+        ang = ang - _TWO_PI if ang > math.pi else ang
+        wk[_ANG * _LANES + i] = ang + _TWO_PI if ang <= -math.pi else ang
 
 
 # ------------------------------------------------------------------- the loop
 
 def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
-          base_joints, platform_joints, base_axes, platform_axes,
+          base_joints, platform_joints, base_axes, platform_axes, home,
           pl_mass, pl_com, pl_inertia, yk_mass, yk_inertia,
           cy_mass, e1, cy_in, cy_ia, pi_mass, e2, pi_in, pi_ia,
           has_drive, lead, ratio, j_rotor, j_screw,
@@ -435,7 +442,7 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
     kk = 2.0 * math.pi / lead if has_drive else 0.0
     mass, com, inertia, dd = _composite(pl_mass, pl_com, pl_inertia, yk_mass, yk_inertia,
                                         platform_joints)
-    wk = _work(base_joints, base_axes, platform_joints, platform_axes)
+    wk = _work(base_joints, base_axes, platform_joints, platform_axes, home)
     a = np.empty((6, 6))  # (N J_theta)^T or J_p^T, column i of leg i
     x = np.empty(6)
     for k in range(P.shape[0]):
@@ -558,8 +565,9 @@ def loop_arrays(params: PlatformParams, motion: Motion, variant: str = "exact", 
     -------
     dict of (N, 6) arrays: ``actuator_force`` N (the nut force with a drive table),
     ``leg_length`` m, ``leg_rate`` m/s, ``passive_rotation_rate`` rad/s and its rate
-    ``passive_rotation_acc`` rad/s^2 (lam_p - lam_c of the variant), ``cross_axis_angle`` rad
-    (:func:`analytic.drive.cross_axis_angle`), ``motor_torque`` N m and ``motor_speed``
+    ``passive_rotation_acc`` rad/s^2 (lam_p - lam_c of the variant), ``passive_rotation``
+    rad (the ``exact`` closed form of :func:`analytic.drive.passive_rotation`: the cross-axis
+    angle less its home value, wrapped to (-pi, pi]), ``motor_torque`` N m and ``motor_speed``
     rad/s (zero without a drive table); ``drive_torque`` (N, 2) N m (zero for a fixed mount).
 
     Raises
@@ -579,7 +587,7 @@ def loop_arrays(params: PlatformParams, motion: Motion, variant: str = "exact", 
     # every sample of these is written by the loop (or the call raises)
     out = {k: np.empty((n, 6)) for k in (
         "actuator_force", "leg_length", "leg_rate", "passive_rotation_rate",
-        "passive_rotation_acc", "cross_axis_angle", "motor_speed")}
+        "passive_rotation_acc", "passive_rotation", "motor_speed")}
     out["motor_torque"] = (np.empty if dp is not None else np.zeros)((n, 6))
     out["drive_torque"] = (np.empty if elev else np.zeros)((n, 2))
     status = np.zeros(3, dtype=np.int64)
@@ -595,6 +603,7 @@ def loop_arrays(params: PlatformParams, motion: Motion, variant: str = "exact", 
          (0.0, 0.0, float(params.mount.axis_offset) if elev else 0.0),
          arr(params.base_joints, (6, 3)), arr(params.platform_joints, (6, 3)),
          arr(params.base_axes, (6, 3)), arr(params.platform_axes, (6, 3)),
+         arr(home_cross_axis_angle(params), (6,)),
          float(pl.mass), arr(pl.com, (3,)), arr(pl.inertia, (3, 3)),
          float(yk.mass), arr(yk.inertia, (3, 3)),
          float(cy.mass), float(cy.com_offset), float(cy.inertia_normal),
@@ -607,7 +616,7 @@ def loop_arrays(params: PlatformParams, motion: Motion, variant: str = "exact", 
          base_spin, top_spin, with_cyl, float(min_sin) ** 2,
          out["actuator_force"], out["drive_torque"], out["motor_torque"], out["motor_speed"],
          out["leg_length"], out["leg_rate"], out["passive_rotation_rate"],
-         out["passive_rotation_acc"], out["cross_axis_angle"], status)
+         out["passive_rotation_acc"], out["passive_rotation"], status)
     code, k, i = (int(x) for x in status)
     if code in (_BASE_SINGULAR, _TOP_SINGULAR):
         which = "base" if code == _BASE_SINGULAR else "top"
