@@ -32,7 +32,9 @@ and ``w_perp``, and ``|s| = 1``, hold to rounding and are used where they remove
 Each sample runs in three steps: the per-sample terms (base motion, gravity); the legs
 (:func:`_legs`), lane by lane over a flat work array with no branch on the lane, no call
 and no sum across lanes, so that the compiled loop runs in SIMD vectors (six legs padded
-to eight lanes; the cross-axis angle by :func:`_atan2`, selects instead of libm's call);
+to eight lanes; the cross-axis angle by :func:`_atan2`, selects instead of libm's call,
+less its home value and wrapped there, so that the loop returns the passive rotation of
+:func:`analytic.drive.passive_rotation` and no pass over the (N, 6) result is left);
 then, one leg after the other, the singularity checks, the platform and the sums of ``Q``
 in leg order, and the solve. ``exact`` with a drive table: about 6.5e3 floating-point
 operations per sample, 5.8e3 of them in the leg loop (8 lanes).
