@@ -309,7 +309,9 @@ class Recorder:
         Cinv = np.empty((k, K, 6, nr))
         # entries-first views: C[r, :, :, j] and Cinv[i, :, :, j] are the (K, 6) entries
         inv_closure_blocks(C.transpose(0, 3, 1, 2), out=Cinv.transpose(0, 3, 1, 2))
-        g["Cinv"] = Cinv  # (k, K, 6, nr)
+        if self.nh:  # rotor and screw rows of [T, g]: Q = [I; H], one product for all
+            Cinv = np.concatenate([Cinv, rmul(Cinv.T, self.Q[k:].T).T])
+        g["Cinv"] = Cinv  # (ka, K, 6, nr): Q C^-1 (the first k rows C^-1)
         # Accelerations at qacc = 0, no gravity (sum cdof_dot qvel over the ancestor dofs):
         # the base (6, K), body 1 (6, K, 6) and the platform (6, K, 1).
         cdd, qvel = fr["cdof_dotT"], fr["qvel"]
@@ -368,17 +370,16 @@ class Recorder:
         nm, nI, K, k, nh = self.nm, self.ind.size, fr["K"], self.ix.k, self.nh
         ka = k + nh
         M, fs = fr["M"], fr["qfrc_smooth"]
-        Cinv = g["Cinv"]  # (k, K, 6, nr)
-        X = Cinv.transpose(1, 2, 0, 3) @ g["R"].transpose(1, 2, 0, 3)  # (K, 6, k, nI + 1)
-        if nh:  # rotor and screw follow the leg joints (Q = [I; H]): [T, g] of all the dofs
-            H = self.Q[k:]
-            X = np.concatenate([X, np.einsum("hi,klij->klhj", H, X)], 2)
+        Cinv = g["Cinv"]  # (ka, K, 6, nr): Q C^-1
+        X = Cinv.transpose(1, 2, 0, 3) @ g["R"].transpose(1, 2, 0, 3)  # (K, 6, ka, nI + 1)
         MA = M[:, self.m_leg] * self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml]
         fa = fs[:, self.aug]  # (K, 6, ka)
         Y = MA @ X  # (K, 6, ka + nm, nI + 1): [M_ll; M_ml] [T, g]
         Yl = Y[:, :, :ka]
-        Z = np.swapaxes(X, -1, -2) @ np.concatenate([Yl, fa[..., None]], -1)
-        S = Z.sum(1)  # (K, nI + 1, nI + 2): [T, g]^T [M_ll T, M_ll g, f_l]
+        # Sum over the legs inside one product per sample: (K, nI + 1, 6 ka) @ (K, 6 ka, ...)
+        B = np.concatenate([Yl, fa[..., None]], -1).reshape(K, 6 * ka, nI + 2)
+        S = np.swapaxes(X.reshape(K, 6 * ka, nI + 1), 1, 2) @ B
+        # S (K, nI + 1, nI + 2): [T, g]^T [M_ll T, M_ll g, f_l]
         W = Y[:, :, ka:].sum(1)  # (K, nm, nI + 1): M_ml [T, g]
         Mr = M[:, self.m_ind] * self.m_ind_mask + S[:, :nI, :nI]
         Mr[:, :nm] += W[..., :nI]
@@ -396,8 +397,8 @@ class Recorder:
         fd = None
         if nh:
             fd = rmul(r[..., k:], self.Gd_inv)  # fd^T = r_h^T Gd^-1
-            r = r[..., :k] + rmul(r[..., k:], H)
-        ft = np.einsum("iklj,kli->klj", Cinv, r)  # (K, 6, nr)
+            r = r[..., :k] + rmul(r[..., k:], self.Q[k:])
+        ft = np.einsum("iklj,kli->klj", Cinv[:k], r)  # (K, 6, nr)
         qacc = np.zeros((K, self.m.nv))
         qacc[:, self.ind] = qi
         qacc[:, self.aug] = qa
