@@ -271,3 +271,14 @@ def rmul(X: np.ndarray, A: np.ndarray) -> np.ndarray:
     products over the leading axes.
     """
     return (X.reshape(-1, X.shape[-1]) @ A).reshape(X.shape[:-1] + (A.shape[1],))
+
+
+def take_c(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``a[..., idx]`` (any integer index array) as a C-contiguous array.
+
+    Fancy indexing of the components-first views (transposes of MuJoCo's (K, n, c) fields)
+    returns arrays laid out index-first, whose component slices are strided: the
+    elementwise products over them run ~3x slower than over contiguous slices.
+    """
+    idx = np.asarray(idx)
+    return a.take(idx.ravel(), axis=-1).reshape(a.shape[:-1] + idx.shape)

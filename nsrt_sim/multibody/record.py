@@ -77,6 +77,7 @@ from .linalg import (
     rmul,
     rotate_c,
     rotate_t_c,
+    take_c,
     weld_error_quat,
 )
 
@@ -292,14 +293,14 @@ class Recorder:
         nm, nI, nr, k = self.nm, self.ind.size, ix.neq_rows, ix.k
         xp, xm = fr["xposT"], fr["xmatT"]
         a1, a2 = closure_anchors(D, ix.weld)
-        res, p1, p2 = closure_residual(xp[:, :, b1], xm[:, :, b1], a1[:, None],
+        res, p1, p2 = closure_residual(take_c(xp, b1), take_c(xm, b1), a1[:, None],
                                        xp[:, :, ix.platform, None], xm[:, :, ix.platform, None],
                                        a2[:, None])  # (3, K, 6)
         c = fr["com"].T[..., None]
         r1, r2 = p1 - c, p2 - c  # (3, K, 6): anchors about c
         g = {"res": res.transpose(1, 2, 0), "r1": r1, "r2": r2}
         cd = fr["cdofT"]  # (6, K, nv)
-        ca = cd[:, :, self.aug]  # (6, K, 6, ka): the legs' dofs [, rotor, screw]
+        ca = take_c(cd, self.aug)  # (6, K, 6, ka): the legs' dofs [, rotor, screw]
         g["cd_aug"] = ca
         # Twist block (nr, K, 6, k): angular rows; linear rows at p1.
         cl = ca[..., :k]
@@ -315,13 +316,13 @@ class Recorder:
         # Accelerations at qacc = 0, no gravity (sum cdof_dot qvel over the ancestor dofs):
         # the base (6, K), body 1 (6, K, 6) and the platform (6, K, 1).
         cdd, qvel = fr["cdof_dotT"], fr["qvel"]
-        u = cdd[:, :, self.aug] * qvel[:, self.aug]  # (6, K, 6, ka)
-        base = (cdd[:, :, ix.mount_dofs] * qvel[:, ix.mount_dofs]).sum(-1)
+        u = take_c(cdd, self.aug) * qvel[:, self.aug]  # (6, K, 6, ka)
+        base = (take_c(cdd, ix.mount_dofs) * qvel[:, ix.mount_dofs]).sum(-1)
         g["u_aug"], g["base0"] = u, base
         c1 = rmul(u, self.A[self.i_b1][:, None])[..., 0] + base[..., None]
-        c2 = (base + (cdd[:, :, ix.plat_dofs] * qvel[:, ix.plat_dofs]).sum(-1))[..., None]
+        c2 = (base + (take_c(cdd, ix.plat_dofs) * qvel[:, ix.plat_dofs]).sum(-1))[..., None]
         cv = fr["cvelT"]
-        v1, v2 = cv[:, :, b1], cv[:, :, ix.platform, None]
+        v1, v2 = take_c(cv, b1), cv[:, :, ix.platform, None]
 
         def point_acc(v: np.ndarray, a: np.ndarray, r: np.ndarray) -> np.ndarray:
             """Classical acceleration at qacc = 0 of the points r (about c) of the bodies."""
@@ -334,7 +335,7 @@ class Recorder:
             w1, w2 = v1[:3], v2[:3]
             w = w1 - w2
             xq = fr["xquatT"]
-            a, b, e = weld_error_quat(xq[:, :, b1], xq[:, :, ix.platform, None],
+            a, b, e = weld_error_quat(take_c(xq, b1), xq[:, :, ix.platform, None],
                                       D[:, 6:10].T[:, None])  # e: the residual rotation
             Re = rotate_c(fr["xmatT"][:, :, ix.platform, None], e[1:])  # R2 e_vec (3, K, 6)
             ang = (c1[:3] - c2[:3] + cross_c(w1, w2)
@@ -347,12 +348,12 @@ class Recorder:
         R = np.empty((nr, K, 6, nI + 1))
         lo = 3 if ix.weld else 0  # first linear row
         if nm:
-            cm = cd[:, :, None, ix.mount_dofs]  # (6, K, 1, nm)
+            cm = take_c(cd, ix.mount_dofs)[:, :, None]  # (6, K, 1, nm)
             R[lo:, ..., :nm] = (cross_c(cm[:3], r2[..., None])
                                 - cross_c(cm[:3], r1[..., None]))
             if ix.weld:
                 R[:3, ..., :nm] = 0.0
-        cp = cd[:, :, None, ix.plat_dofs]  # (6, K, 1, 6 dofs)
+        cp = take_c(cd, ix.plat_dofs)[:, :, None]  # (6, K, 1, 6 dofs)
         R[lo:, ..., nm:nI] = cp[3:] + cross_c(cp[:3], r2[..., None])
         if ix.weld:
             R[:3, ..., nm:nI] = cp[:3]
@@ -411,11 +412,11 @@ class Recorder:
         step 5): [moment about c; force], world axes, of the parent on the body."""
         ix, sub, cd = self.ix, self.sub, fr["cdofT"]
         s = g["u_aug"] + g["cd_aug"] * g["qa"]  # (6, K, 6, ka): cdof_dot qvel + cdof qacc
-        base = (cd[:, :, ix.mount_dofs] * qacc[:, ix.mount_dofs]).sum(-1) + g["base0"]
+        base = (take_c(cd, ix.mount_dofs) * qacc[:, ix.mount_dofs]).sum(-1) + g["base0"]
         base += self.gravity[:, None]
         cacc = rmul(s, self.A.T) + base[..., None, None]  # (6, K, 6, nbl)
-        ci = fr["cinertT"][:, :, sub]  # (10, K, 6, nbl)
-        cv = fr["cvelT"][:, :, sub]
+        ci = take_c(fr["cinertT"], sub)  # (10, K, 6, nbl)
+        cv = take_c(fr["cvelT"], sub)
         F = mul_inert_c(ci, cacc) + cross_force_c(cv, mul_inert_c(ci, cv))
         # The closure wrench on body 1 at p1 (twist-row multipliers), moved to c.
         f = ft.transpose(2, 0, 1)  # (nr, K, 6)
@@ -459,10 +460,10 @@ class Recorder:
         c = fr["com"].T[..., None]  # (3, K, 1)
         xp = fr["xposT"]
         o["base_f"][js] = to_base(cyl[3:])
-        o["base_m"][js] = to_base(cyl[:3] + cross_c(c - xp[:, :, ix.cylinders], cyl[3:]))
+        o["base_m"][js] = to_base(cyl[:3] + cross_c(c - take_c(xp, ix.cylinders), cyl[3:]))
         if ix.weld:
             o["top_f"][js] = to_base(yk[3:])  # piston on yoke through the top U-joint
-            o["top_m"][js] = to_base(yk[:3] + cross_c(c - xp[:, :, ix.yokes], yk[3:]))
+            o["top_m"][js] = to_base(yk[:3] + cross_c(c - take_c(xp, ix.yokes), yk[3:]))
         else:
             # connect rows: world force on body1 (the piston) from the platform.
             o["top_f"][js] = -ft @ Rb
