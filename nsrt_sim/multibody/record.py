@@ -373,9 +373,12 @@ class Recorder:
         M, fs = fr["M"], fr["qfrc_smooth"]
         Cinv = g["Cinv"]  # (ka, K, 6, nr): Q C^-1
         X = Cinv.transpose(1, 2, 0, 3) @ g["R"].transpose(1, 2, 0, 3)  # (K, 6, ka, nI + 1)
-        MA = M[:, self.m_leg] * self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml]
+        MA = M.take(self.m_leg.ravel(), axis=1).reshape((K,) + self.m_leg.shape)
+        MA *= self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml], contiguous
         fa = fs[:, self.aug]  # (K, 6, ka)
-        Y = MA @ X  # (K, 6, ka + nm, nI + 1): [M_ll; M_ml] [T, g]
+        # [M_ll; M_ml] [T, g] (K, 6, ka + nm, nI + 1); with the right factor as the view of
+        # its contiguous transpose numpy's stacked matmul runs ~3x faster on these shapes.
+        Y = MA @ np.swapaxes(np.ascontiguousarray(np.swapaxes(X, -1, -2)), -1, -2)
         Yl = Y[:, :, :ka]
         # Sum over the legs inside one product per sample: (K, nI + 1, 6 ka) @ (K, 6 ka, ...)
         B = np.concatenate([Yl, fa[..., None]], -1).reshape(K, 6 * ka, nI + 2)
