@@ -309,7 +309,8 @@ class Recorder:
         g["C"] = C
         Cinv = np.empty((k, K, 6, nr))
         # entries-first views: C[r, :, :, j] and Cinv[i, :, :, j] are the (K, 6) entries
-        inv_closure_blocks(C.transpose(0, 3, 1, 2), out=Cinv.transpose(0, 3, 1, 2))
+        inv_closure_blocks(np.ascontiguousarray(C.transpose(0, 3, 1, 2)),
+                           out=Cinv.transpose(0, 3, 1, 2))
         if self.nh:  # rotor and screw rows of [T, g]: Q = [I; H], one product for all
             Cinv = np.concatenate([Cinv, rmul(Cinv.T, self.Q[k:].T).T])
         g["Cinv"] = Cinv  # (ka, K, 6, nr): Q C^-1 (the first k rows C^-1)
@@ -372,7 +373,8 @@ class Recorder:
         ka = k + nh
         M, fs = fr["M"], fr["qfrc_smooth"]
         Cinv = g["Cinv"]  # (ka, K, 6, nr): Q C^-1
-        X = Cinv.transpose(1, 2, 0, 3) @ g["R"].transpose(1, 2, 0, 3)  # (K, 6, ka, nI + 1)
+        Rt = np.ascontiguousarray(g["R"].transpose(1, 2, 3, 0))  # (K, 6, nI + 1, nr)
+        X = Cinv.transpose(1, 2, 0, 3) @ np.swapaxes(Rt, -1, -2)  # (K, 6, ka, nI + 1)
         MA = M.take(self.m_leg.ravel(), axis=1).reshape((K,) + self.m_leg.shape)
         MA *= self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml], contiguous
         fa = fs[:, self.aug]  # (K, 6, ka)
@@ -395,7 +397,7 @@ class Recorder:
         qa = np.einsum("klij,kj->kli", X, e)  # (K, 6, ka)
         # Leg rows: B^T [ft; fd] = r = (M qacc - qfrc_smooth)_leg with, for the drive train,
         # B = [[C, 0], [G_l, G_d]]: G_d^T fd = r_hinges and C^T ft = Q^T r.
-        r = np.einsum("klij,kj->kli", Yl, e) - fa
+        r = (Yl @ e[:, None, :, None])[..., 0] - fa
         if nm:
             r += np.einsum("klmi,km->kli", MA[:, :, ka:], qi[:, :nm])
         fd = None
@@ -428,7 +430,9 @@ class Recorder:
         if ix.weld:
             ext += f[:3]
         ext = np.concatenate([ext, fpos])
-        cyl = F.sum(-1) - ext
+        cyl = F[..., 0] - ext  # the subtree's sum, unrolled (faster than a short-axis sum)
+        for b in range(1, F.shape[-1]):
+            cyl += F[..., b]
         yoke = F[..., self.i_yoke] - ext if ix.weld else None
         return cyl, yoke
 
