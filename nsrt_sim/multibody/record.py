@@ -317,11 +317,11 @@ class Recorder:
         # Accelerations at qacc = 0, no gravity (sum cdof_dot qvel over the ancestor dofs):
         # the base (6, K), body 1 (6, K, 6) and the platform (6, K, 1).
         cdd, qvel = fr["cdof_dotT"], fr["qvel"]
-        u = take_c(cdd, self.aug) * qvel[:, self.aug]  # (6, K, 6, ka)
-        base = (take_c(cdd, ix.mount_dofs) * qvel[:, ix.mount_dofs]).sum(-1)
+        u = take_c(cdd, self.aug) * take_c(qvel, self.aug)  # (6, K, 6, ka)
+        base = (take_c(cdd, ix.mount_dofs) * take_c(qvel, ix.mount_dofs)).sum(-1)
         g["u_aug"], g["base0"] = u, base
         c1 = rmul(u, self.A[self.i_b1][:, None])[..., 0] + base[..., None]
-        c2 = (base + (take_c(cdd, ix.plat_dofs) * qvel[:, ix.plat_dofs]).sum(-1))[..., None]
+        c2 = (base + (take_c(cdd, ix.plat_dofs) * take_c(qvel, ix.plat_dofs)).sum(-1))[..., None]
         cv = fr["cvelT"]
         v1, v2 = take_c(cv, b1), cv[:, :, ix.platform, None]
 
@@ -377,7 +377,7 @@ class Recorder:
         X = Cinv.transpose(1, 2, 0, 3) @ np.swapaxes(Rt, -1, -2)  # (K, 6, ka, nI + 1)
         MA = M.take(self.m_leg.ravel(), axis=1).reshape((K,) + self.m_leg.shape)
         MA *= self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml], contiguous
-        fa = fs[:, self.aug]  # (K, 6, ka)
+        fa = take_c(fs, self.aug)  # (K, 6, ka)
         Y = MA @ X  # (K, 6, ka + nm, nI + 1): [M_ll; M_ml] [T, g] (~3x faster: MA contiguous)
         Yl = Y[:, :, :ka]
         # Sum over the legs inside one product per sample: (K, nI + 1, 6 ka) @ (K, 6 ka, ...)
@@ -385,10 +385,10 @@ class Recorder:
         S = np.swapaxes(X.reshape(K, 6 * ka, nI + 1), 1, 2) @ B
         # S (K, nI + 1, nI + 2): [T, g]^T [M_ll T, M_ll g, f_l]
         W = Y[:, :, ka:].sum(1)  # (K, nm, nI + 1): M_ml [T, g]
-        Mr = M[:, self.m_ind] * self.m_ind_mask + S[:, :nI, :nI]
+        Mr = take_c(M, self.m_ind) * self.m_ind_mask + S[:, :nI, :nI]
         Mr[:, :nm] += W[..., :nI]
         Mr[:, :, :nm] += np.swapaxes(W[..., :nI], 1, 2)
-        rhs = fs[:, self.ind] + S[:, :nI, nI + 1] - S[:, :nI, nI]
+        rhs = take_c(fs, self.ind) + S[:, :nI, nI + 1] - S[:, :nI, nI]
         rhs[:, :nm] -= W[..., nI]
         qi = np.linalg.solve(Mr, rhs[..., None])[..., 0]  # (K, nI)
         e = np.concatenate([qi, np.ones((K, 1))], 1)
@@ -415,7 +415,7 @@ class Recorder:
         step 5): [moment about c; force], world axes, of the parent on the body."""
         ix, sub, cd = self.ix, self.sub, fr["cdofT"]
         s = g["u_aug"] + g["cd_aug"] * g["qa"]  # (6, K, 6, ka): cdof_dot qvel + cdof qacc
-        base = (take_c(cd, ix.mount_dofs) * qacc[:, ix.mount_dofs]).sum(-1) + g["base0"]
+        base = (take_c(cd, ix.mount_dofs) * take_c(qacc, ix.mount_dofs)).sum(-1) + g["base0"]
         base += self.gravity[:, None]
         cacc = rmul(s, self.A.T) + base[..., None, None]  # (6, K, 6, nbl)
         ci = take_c(fr["cinertT"], sub)  # (10, K, 6, nbl)
