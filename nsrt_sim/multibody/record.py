@@ -375,20 +375,21 @@ class Recorder:
         Cinv = g["Cinv"]  # (ka, K, 6, nr): Q C^-1
         Rt = np.ascontiguousarray(g["R"].transpose(1, 2, 3, 0))  # (K, 6, nI + 1, nr)
         X = Cinv.transpose(1, 2, 0, 3) @ np.swapaxes(Rt, -1, -2)  # (K, 6, ka, nI + 1)
-        MA = M.take(self.m_leg.ravel(), axis=1).reshape((K,) + self.m_leg.shape)
-        MA *= self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml], contiguous
+        Ml = take_c(M, self.m_leg[:, :ka])  # (K, 6, ka, ka): M_ll
+        Ml *= self.m_leg_mask[:, :ka]
+        Mm = take_c(M, self.m_leg[:, ka:])  # (K, 6, nm, ka): M_ml (contiguous: ~3x faster
+        Mm *= self.m_leg_mask[:, ka:]  # products than over strided gathers)
         fa = take_c(fs, self.aug)  # (K, 6, ka)
-        Y = MA @ X  # (K, 6, ka + nm, nI + 1): [M_ll; M_ml] [T, g] (~3x faster: MA contiguous)
-        Yl = Y[:, :, :ka]
-        # Sum over the legs inside one product per sample: (K, nI + 1, 6 ka) @ (K, 6 ka, ...)
-        B = np.concatenate([Yl, fa[..., None]], -1).reshape(K, 6 * ka, nI + 2)
-        S = np.swapaxes(X.reshape(K, 6 * ka, nI + 1), 1, 2) @ B
-        # S (K, nI + 1, nI + 2): [T, g]^T [M_ll T, M_ll g, f_l]
-        W = Y[:, :, ka:].sum(1)  # (K, nm, nI + 1): M_ml [T, g]
+        Yl = Ml @ X  # (K, 6, ka, nI + 1): M_ll [T, g]
+        # Sums over the legs inside one product per sample: (K, nI + 1, 6 ka) @ (K, 6 ka, .)
+        Xr = np.swapaxes(X.reshape(K, 6 * ka, nI + 1), 1, 2)
+        S = Xr @ Yl.reshape(K, 6 * ka, nI + 1)  # [T, g]^T M_ll [T, g]
+        sf = (Xr @ fa.reshape(K, 6 * ka, 1))[..., 0]  # (K, nI + 1): [T, g]^T f_l
+        W = (Mm @ X).sum(1)  # (K, nm, nI + 1): M_ml [T, g]
         Mr = take_c(M, self.m_ind) * self.m_ind_mask + S[:, :nI, :nI]
         Mr[:, :nm] += W[..., :nI]
         Mr[:, :, :nm] += np.swapaxes(W[..., :nI], 1, 2)
-        rhs = take_c(fs, self.ind) + S[:, :nI, nI + 1] - S[:, :nI, nI]
+        rhs = take_c(fs, self.ind) + sf[:, :nI] - S[:, :nI, nI]
         rhs[:, :nm] -= W[..., nI]
         qi = np.linalg.solve(Mr, rhs[..., None])[..., 0]  # (K, nI)
         e = np.concatenate([qi, np.ones((K, 1))], 1)
@@ -397,7 +398,7 @@ class Recorder:
         # B = [[C, 0], [G_l, G_d]]: G_d^T fd = r_hinges and C^T ft = Q^T r.
         r = (Yl @ e[:, None, :, None])[..., 0] - fa
         if nm:
-            r += np.einsum("klmi,km->kli", MA[:, :, ka:], qi[:, :nm])
+            r += np.einsum("klmi,km->kli", Mm, qi[:, :nm])
         fd = None
         if nh:
             fd = rmul(r[..., k:], self.Gd_inv)  # fd^T = r_h^T Gd^-1
