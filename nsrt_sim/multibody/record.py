@@ -307,12 +307,13 @@ class Recorder:
         lin = cl[3:] + cross_c(cl[:3], r1[..., None])
         C = np.concatenate([cl[:3], lin]) if ix.weld else lin
         g["C"] = C
-        Cinv = np.empty((k, K, 6, nr))
+        Cinv = np.empty((k + self.nh, K, 6, nr))
         # entries-first views: C[r, :, :, j] and Cinv[i, :, :, j] are the (K, 6) entries
+        # (the inverse's input made contiguous: its many small products run faster)
         inv_closure_blocks(np.ascontiguousarray(C.transpose(0, 3, 1, 2)),
-                           out=Cinv.transpose(0, 3, 1, 2))
+                           out=Cinv[:k].transpose(0, 3, 1, 2))
         if self.nh:  # rotor and screw rows of [T, g]: Q = [I; H], one product for all
-            Cinv = np.concatenate([Cinv, rmul(Cinv.T, self.Q[k:].T).T])
+            np.matmul(self.Q[k:], Cinv[:k].reshape(k, -1), out=Cinv[k:].reshape(self.nh, -1))
         g["Cinv"] = Cinv  # (ka, K, 6, nr): Q C^-1 (the first k rows C^-1)
         # Accelerations at qacc = 0, no gravity (sum cdof_dot qvel over the ancestor dofs):
         # the base (6, K), body 1 (6, K, 6) and the platform (6, K, 1).
