@@ -53,7 +53,11 @@ Method (per chunk of :data:`CHUNK` samples: MuJoCo once per sample in C, the res
 Layout: the small matrix products run on (K samples, 6 legs, rows, cols) matrices; the
 elementwise work on arrays with the components first, (components, K, 6 legs[, ...]), whose
 component slices are contiguous (leg matrices are built as (rows, K, 6, cols), of which
-``.transpose(1, 2, 0, 3)`` is the matrix view, without a copy).
+``.transpose(1, 2, 0, 3)`` is the matrix view, without a copy). Gathers of dofs and bodies
+use :func:`~.linalg.take_c` (contiguous results: numpy's fancy indexing of these views
+returns index-first layouts, over which the elementwise work and the stacked matmuls run
+~3x slower); the leg sums of the reduced system are one product per sample over the
+(6 legs x ka) stacked rows.
 """
 
 from __future__ import annotations
