@@ -355,8 +355,7 @@ class Recorder:
         lo = 3 if ix.weld else 0  # first linear row
         if nm:
             cm = take_c(cd, ix.mount_dofs)[:, :, None]  # (6, K, 1, nm)
-            R[lo:, ..., :nm] = (cross_c(cm[:3], r2[..., None])
-                                - cross_c(cm[:3], r1[..., None]))
+            R[lo:, ..., :nm] = cross_c(cm[:3], (r2 - r1)[..., None])  # w x r2 - w x r1
             if ix.weld:
                 R[:3, ..., :nm] = 0.0
         cp = take_c(cd, ix.plat_dofs)[:, :, None]  # (6, K, 1, 6 dofs)
