@@ -53,7 +53,11 @@ Method (per chunk of :data:`CHUNK` samples: MuJoCo once per sample in C, the res
 Layout: the small matrix products run on (K samples, 6 legs, rows, cols) matrices; the
 elementwise work on arrays with the components first, (components, K, 6 legs[, ...]), whose
 component slices are contiguous (leg matrices are built as (rows, K, 6, cols), of which
-``.transpose(1, 2, 0, 3)`` is the matrix view, without a copy).
+``.transpose(1, 2, 0, 3)`` is the matrix view, without a copy). Gathers of dofs and bodies
+use :func:`~.linalg.take_c` (contiguous results: numpy's fancy indexing of these views
+returns index-first layouts, over which the elementwise work and the stacked matmuls run
+~3x slower); the leg sums of the reduced system are one product per sample over the
+(6 legs x ka) stacked rows.
 """
 
 from __future__ import annotations
@@ -77,6 +81,7 @@ from .linalg import (
     rmul,
     rotate_c,
     rotate_t_c,
+    take_c,
     weld_error_quat,
 )
 
@@ -292,34 +297,38 @@ class Recorder:
         nm, nI, nr, k = self.nm, self.ind.size, ix.neq_rows, ix.k
         xp, xm = fr["xposT"], fr["xmatT"]
         a1, a2 = closure_anchors(D, ix.weld)
-        res, p1, p2 = closure_residual(xp[:, :, b1], xm[:, :, b1], a1[:, None],
+        res, p1, p2 = closure_residual(take_c(xp, b1), take_c(xm, b1), a1[:, None],
                                        xp[:, :, ix.platform, None], xm[:, :, ix.platform, None],
                                        a2[:, None])  # (3, K, 6)
         c = fr["com"].T[..., None]
         r1, r2 = p1 - c, p2 - c  # (3, K, 6): anchors about c
         g = {"res": res.transpose(1, 2, 0), "r1": r1, "r2": r2}
         cd = fr["cdofT"]  # (6, K, nv)
-        ca = cd[:, :, self.aug]  # (6, K, 6, ka): the legs' dofs [, rotor, screw]
+        ca = take_c(cd, self.aug)  # (6, K, 6, ka): the legs' dofs [, rotor, screw]
         g["cd_aug"] = ca
         # Twist block (nr, K, 6, k): angular rows; linear rows at p1.
         cl = ca[..., :k]
         lin = cl[3:] + cross_c(cl[:3], r1[..., None])
         C = np.concatenate([cl[:3], lin]) if ix.weld else lin
         g["C"] = C
-        Cinv = np.empty((k, K, 6, nr))
+        Cinv = np.empty((k + self.nh, K, 6, nr))
         # entries-first views: C[r, :, :, j] and Cinv[i, :, :, j] are the (K, 6) entries
-        inv_closure_blocks(C.transpose(0, 3, 1, 2), out=Cinv.transpose(0, 3, 1, 2))
-        g["Cinv"] = Cinv  # (k, K, 6, nr)
+        # (the inverse's input made contiguous: its many small products run faster)
+        inv_closure_blocks(np.ascontiguousarray(C.transpose(0, 3, 1, 2)),
+                           out=Cinv[:k].transpose(0, 3, 1, 2))
+        if self.nh:  # rotor and screw rows of [T, g]: Q = [I; H], one product for all
+            np.matmul(self.Q[k:], Cinv[:k].reshape(k, -1), out=Cinv[k:].reshape(self.nh, -1))
+        g["Cinv"] = Cinv  # (ka, K, 6, nr): Q C^-1 (the first k rows C^-1)
         # Accelerations at qacc = 0, no gravity (sum cdof_dot qvel over the ancestor dofs):
         # the base (6, K), body 1 (6, K, 6) and the platform (6, K, 1).
         cdd, qvel = fr["cdof_dotT"], fr["qvel"]
-        u = cdd[:, :, self.aug] * qvel[:, self.aug]  # (6, K, 6, ka)
-        base = (cdd[:, :, ix.mount_dofs] * qvel[:, ix.mount_dofs]).sum(-1)
+        u = take_c(cdd, self.aug) * take_c(qvel, self.aug)  # (6, K, 6, ka)
+        base = (take_c(cdd, ix.mount_dofs) * take_c(qvel, ix.mount_dofs)).sum(-1)
         g["u_aug"], g["base0"] = u, base
         c1 = rmul(u, self.A[self.i_b1][:, None])[..., 0] + base[..., None]
-        c2 = (base + (cdd[:, :, ix.plat_dofs] * qvel[:, ix.plat_dofs]).sum(-1))[..., None]
+        c2 = (base + (take_c(cdd, ix.plat_dofs) * take_c(qvel, ix.plat_dofs)).sum(-1))[..., None]
         cv = fr["cvelT"]
-        v1, v2 = cv[:, :, b1], cv[:, :, ix.platform, None]
+        v1, v2 = take_c(cv, b1), cv[:, :, ix.platform, None]
 
         def point_acc(v: np.ndarray, a: np.ndarray, r: np.ndarray) -> np.ndarray:
             """Classical acceleration at qacc = 0 of the points r (about c) of the bodies."""
@@ -332,7 +341,7 @@ class Recorder:
             w1, w2 = v1[:3], v2[:3]
             w = w1 - w2
             xq = fr["xquatT"]
-            a, b, e = weld_error_quat(xq[:, :, b1], xq[:, :, ix.platform, None],
+            a, b, e = weld_error_quat(take_c(xq, b1), xq[:, :, ix.platform, None],
                                       D[:, 6:10].T[:, None])  # e: the residual rotation
             Re = rotate_c(fr["xmatT"][:, :, ix.platform, None], e[1:])  # R2 e_vec (3, K, 6)
             ang = (c1[:3] - c2[:3] + cross_c(w1, w2)
@@ -345,12 +354,11 @@ class Recorder:
         R = np.empty((nr, K, 6, nI + 1))
         lo = 3 if ix.weld else 0  # first linear row
         if nm:
-            cm = cd[:, :, None, ix.mount_dofs]  # (6, K, 1, nm)
-            R[lo:, ..., :nm] = (cross_c(cm[:3], r2[..., None])
-                                - cross_c(cm[:3], r1[..., None]))
+            cm = take_c(cd, ix.mount_dofs)[:, :, None]  # (6, K, 1, nm)
+            R[lo:, ..., :nm] = cross_c(cm[:3], (r2 - r1)[..., None])  # w x r2 - w x r1
             if ix.weld:
                 R[:3, ..., :nm] = 0.0
-        cp = cd[:, :, None, ix.plat_dofs]  # (6, K, 1, 6 dofs)
+        cp = take_c(cd, ix.plat_dofs)[:, :, None]  # (6, K, 1, 6 dofs)
         R[lo:, ..., nm:nI] = cp[3:] + cross_c(cp[:3], r2[..., None])
         if ix.weld:
             R[:3, ..., nm:nI] = cp[:3]
@@ -368,36 +376,38 @@ class Recorder:
         nm, nI, K, k, nh = self.nm, self.ind.size, fr["K"], self.ix.k, self.nh
         ka = k + nh
         M, fs = fr["M"], fr["qfrc_smooth"]
-        Cinv = g["Cinv"]  # (k, K, 6, nr)
-        X = Cinv.transpose(1, 2, 0, 3) @ g["R"].transpose(1, 2, 0, 3)  # (K, 6, k, nI + 1)
-        if nh:  # rotor and screw follow the leg joints (Q = [I; H]): [T, g] of all the dofs
-            H = self.Q[k:]
-            X = np.concatenate([X, np.einsum("hi,klij->klhj", H, X)], 2)
-        MA = M[:, self.m_leg] * self.m_leg_mask  # (K, 6, ka + nm, ka): [M_ll; M_ml]
-        fa = fs[:, self.aug]  # (K, 6, ka)
-        Y = MA @ X  # (K, 6, ka + nm, nI + 1): [M_ll; M_ml] [T, g]
-        Yl = Y[:, :, :ka]
-        Z = np.swapaxes(X, -1, -2) @ np.concatenate([Yl, fa[..., None]], -1)
-        S = Z.sum(1)  # (K, nI + 1, nI + 2): [T, g]^T [M_ll T, M_ll g, f_l]
-        W = Y[:, :, ka:].sum(1)  # (K, nm, nI + 1): M_ml [T, g]
-        Mr = M[:, self.m_ind] * self.m_ind_mask + S[:, :nI, :nI]
+        Cinv = g["Cinv"]  # (ka, K, 6, nr): Q C^-1
+        Rt = np.ascontiguousarray(g["R"].transpose(1, 2, 3, 0))  # (K, 6, nI + 1, nr)
+        X = Cinv.transpose(1, 2, 0, 3) @ np.swapaxes(Rt, -1, -2)  # (K, 6, ka, nI + 1)
+        Ml = take_c(M, self.m_leg[:, :ka])  # (K, 6, ka, ka): M_ll
+        Ml *= self.m_leg_mask[:, :ka]
+        Mm = take_c(M, self.m_leg[:, ka:])  # (K, 6, nm, ka): M_ml (contiguous: ~3x faster
+        Mm *= self.m_leg_mask[:, ka:]  # products than over strided gathers)
+        fa = take_c(fs, self.aug)  # (K, 6, ka)
+        Yl = Ml @ X  # (K, 6, ka, nI + 1): M_ll [T, g]
+        # Sums over the legs inside one product per sample: (K, nI + 1, 6 ka) @ (K, 6 ka, .)
+        Xr = np.swapaxes(X.reshape(K, 6 * ka, nI + 1), 1, 2)
+        S = Xr @ Yl.reshape(K, 6 * ka, nI + 1)  # [T, g]^T M_ll [T, g]
+        sf = (Xr @ fa.reshape(K, 6 * ka, 1))[..., 0]  # (K, nI + 1): [T, g]^T f_l
+        W = (Mm @ X).sum(1)  # (K, nm, nI + 1): M_ml [T, g]
+        Mr = take_c(M, self.m_ind) * self.m_ind_mask + S[:, :nI, :nI]
         Mr[:, :nm] += W[..., :nI]
         Mr[:, :, :nm] += np.swapaxes(W[..., :nI], 1, 2)
-        rhs = fs[:, self.ind] + S[:, :nI, nI + 1] - S[:, :nI, nI]
+        rhs = take_c(fs, self.ind) + sf[:, :nI] - S[:, :nI, nI]
         rhs[:, :nm] -= W[..., nI]
         qi = np.linalg.solve(Mr, rhs[..., None])[..., 0]  # (K, nI)
         e = np.concatenate([qi, np.ones((K, 1))], 1)
         qa = np.einsum("klij,kj->kli", X, e)  # (K, 6, ka)
         # Leg rows: B^T [ft; fd] = r = (M qacc - qfrc_smooth)_leg with, for the drive train,
         # B = [[C, 0], [G_l, G_d]]: G_d^T fd = r_hinges and C^T ft = Q^T r.
-        r = np.einsum("klij,kj->kli", Yl, e) - fa
+        r = (Yl @ e[:, None, :, None])[..., 0] - fa
         if nm:
-            r += np.einsum("klmi,km->kli", MA[:, :, ka:], qi[:, :nm])
+            r += np.einsum("klmi,km->kli", Mm, qi[:, :nm])
         fd = None
         if nh:
             fd = rmul(r[..., k:], self.Gd_inv)  # fd^T = r_h^T Gd^-1
-            r = r[..., :k] + rmul(r[..., k:], H)
-        ft = np.einsum("iklj,kli->klj", Cinv, r)  # (K, 6, nr)
+            r = r[..., :k] + rmul(r[..., k:], self.Q[k:])
+        ft = np.einsum("iklj,kli->klj", Cinv[:k], r)  # (K, 6, nr)
         qacc = np.zeros((K, self.m.nv))
         qacc[:, self.ind] = qi
         qacc[:, self.aug] = qa
@@ -410,11 +420,11 @@ class Recorder:
         step 5): [moment about c; force], world axes, of the parent on the body."""
         ix, sub, cd = self.ix, self.sub, fr["cdofT"]
         s = g["u_aug"] + g["cd_aug"] * g["qa"]  # (6, K, 6, ka): cdof_dot qvel + cdof qacc
-        base = (cd[:, :, ix.mount_dofs] * qacc[:, ix.mount_dofs]).sum(-1) + g["base0"]
+        base = (take_c(cd, ix.mount_dofs) * take_c(qacc, ix.mount_dofs)).sum(-1) + g["base0"]
         base += self.gravity[:, None]
         cacc = rmul(s, self.A.T) + base[..., None, None]  # (6, K, 6, nbl)
-        ci = fr["cinertT"][:, :, sub]  # (10, K, 6, nbl)
-        cv = fr["cvelT"][:, :, sub]
+        ci = take_c(fr["cinertT"], sub)  # (10, K, 6, nbl)
+        cv = take_c(fr["cvelT"], sub)
         F = mul_inert_c(ci, cacc) + cross_force_c(cv, mul_inert_c(ci, cv))
         # The closure wrench on body 1 at p1 (twist-row multipliers), moved to c.
         f = ft.transpose(2, 0, 1)  # (nr, K, 6)
@@ -423,7 +433,9 @@ class Recorder:
         if ix.weld:
             ext += f[:3]
         ext = np.concatenate([ext, fpos])
-        cyl = F.sum(-1) - ext
+        cyl = F[..., 0] - ext  # the subtree's sum, unrolled (faster than a short-axis sum)
+        for b in range(1, F.shape[-1]):
+            cyl += F[..., b]
         yoke = F[..., self.i_yoke] - ext if ix.weld else None
         return cyl, yoke
 
@@ -458,10 +470,10 @@ class Recorder:
         c = fr["com"].T[..., None]  # (3, K, 1)
         xp = fr["xposT"]
         o["base_f"][js] = to_base(cyl[3:])
-        o["base_m"][js] = to_base(cyl[:3] + cross_c(c - xp[:, :, ix.cylinders], cyl[3:]))
+        o["base_m"][js] = to_base(cyl[:3] + cross_c(c - take_c(xp, ix.cylinders), cyl[3:]))
         if ix.weld:
             o["top_f"][js] = to_base(yk[3:])  # piston on yoke through the top U-joint
-            o["top_m"][js] = to_base(yk[:3] + cross_c(c - xp[:, :, ix.yokes], yk[3:]))
+            o["top_m"][js] = to_base(yk[:3] + cross_c(c - take_c(xp, ix.yokes), yk[3:]))
         else:
             # connect rows: world force on body1 (the piston) from the platform.
             o["top_f"][js] = -ft @ Rb
