@@ -33,6 +33,11 @@ Opt-in group (``--only montecarlo``; slow, minutes):
   (the CPU figure is per worker: divide by it for the workers a throughput needs). One
   run per figure (not a median).
 
+- ``profile``: where the time goes (:mod:`benchmarks.profile`): each targeted call once
+  under cProfile, the functions with the largest own time as shares of it, and the stages
+  of one ``mj_step`` of the forward model (us). Write it to its own file
+  (``--json benchmarks/profile.json``).
+
 Prints one table and writes a JSON file (machine, versions, BLAS thread pools as found,
 load averages, every figure with its runs) to ``--json`` (default
 ``benchmarks/results.json``).
@@ -59,6 +64,7 @@ from nsrt_sim import trajectory as tr
 from nsrt_sim.params import load_params
 
 from . import REPEAT, Figure, load_average, load_averages, machine, median, timed_runs
+from .profile import bench_profile
 
 #: Targets (this project's 2-core machine, no thread settings).
 TARGET_SIMULATE_1KHZ_RTF = 10.0  # x real time
@@ -303,7 +309,9 @@ def bench_montecarlo() -> list[Figure]:
 GROUPS = {"simulate": bench_simulate, "inverse": bench_inverse, "calls": bench_calls,
           "analytic": bench_analytic}
 #: Groups run only when named with --only (slow).
-OPT_IN = {"montecarlo": bench_montecarlo}
+OPT_IN = {"montecarlo": bench_montecarlo,
+          "profile": lambda: bench_profile(INVERSE_SAMPLES, INVERSE_RATE, ANALYTIC_SAMPLES,
+                                           ANALYTIC_RATE)}
 
 
 def _fmt(x: float | None) -> str:
