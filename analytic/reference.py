@@ -17,7 +17,9 @@ J_theta)^T`` and ``J_w + s (k_c + J_theta)^T``, solves ``N J_theta^T T = -Q`` fo
 torques (``J_theta = (2 pi / p) J_p,row + (k_p - k_c)^T``) and takes the nut force from the
 axial balances of the rotor and screw, ``F = (2 pi / p)[N (T - J_R lamdot_R) -
 J_S lamdot_S]``. This arrangement (explicit rotor bodies, the motor-torque solve, one
-sample at a time) is independent of the vectorised one, and the tests compare the two.
+sample at a time) is independent of the vectorised one, and the tests compare the two;
+the two share only the home value of the cross-axis angle (``drive.home_cross_axis_angle``,
+one number per leg from the parameters), tested on its own.
 
 Sums are grouped to keep the operation count low, each grouping exact in real arithmetic:
 the platform and its six yokes are one rigid body (physics-notes section 4; mass, centre

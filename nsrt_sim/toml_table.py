@@ -204,6 +204,8 @@ class TomlTable:
         w = self.schema.wording
         v = self.raw(key, default)
         try:
+            if _has_text_or_bool(v):  # np.array would read "1.5" and true as numbers
+                raise TypeError
             a = np.array(v, dtype=float)
         except (TypeError, ValueError):
             raise self.err(key, w.not_array.format(shape=shape, v=v)) from None
@@ -233,3 +235,10 @@ class TomlTable:
         if unknown:
             raise self.err(unknown[0],
                            self.schema.wording.unknown.format(known=sorted(self.used)))
+
+
+def _has_text_or_bool(v: Any) -> bool:
+    """True if a (nested) TOML array holds a string or a boolean anywhere."""
+    if isinstance(v, (str, bool)):
+        return True
+    return isinstance(v, (list, tuple)) and any(_has_text_or_bool(x) for x in v)

@@ -11,6 +11,7 @@ import sys
 
 import pytest
 
+import analytic
 import nsrt_sim.multibody
 
 #: The MuJoCo side: the subpackage, every module in it, and the thin public modules.
@@ -18,6 +19,9 @@ MUJOCO_SIDE = (["nsrt_sim.multibody"]
                + [f"nsrt_sim.multibody.{m.name}"
                   for m in pkgutil.iter_modules(nsrt_sim.multibody.__path__)]
                + ["nsrt_sim.mjcf", "nsrt_sim.driver"])
+#: The analytic engine: every module of the package.
+ANALYTIC_SIDE = (["analytic"]
+                 + [f"analytic.{m.name}" for m in pkgutil.iter_modules(analytic.__path__)])
 
 
 def _loaded_after(stmt: str) -> set[str]:
@@ -34,9 +38,9 @@ def test_mujoco_side_is_found():
 
 
 def test_analytic_does_not_load_mujoco():
-    mods = _loaded_after("import analytic, analytic.dynamics, analytic.kinematics, "
-                         "analytic.reactions, analytic.base_motion")
-    assert "analytic" in mods  # the import itself happened
+    mods = _loaded_after("import " + ", ".join(ANALYTIC_SIDE))
+    assert set(ANALYTIC_SIDE) <= mods  # the imports themselves happened
+    assert {"analytic.reference", "analytic.linalg6", "analytic.drive"} <= set(ANALYTIC_SIDE)
     forbidden = {"mujoco"} | set(MUJOCO_SIDE)
     assert not (mods & forbidden), sorted(mods & forbidden)
 

@@ -247,6 +247,36 @@ def test_rollout_chunks_cover_the_steps_with_short_ends():
         assert c[-1][1] - c[-1][0] <= 2 * edge
 
 
+@pytest.mark.parametrize("exc", [KeyboardInterrupt(), SimulationError("stop", 0.0)])
+def test_interrupt_while_stepping_ahead_leaves_no_thread(nsrt, monkeypatch, exc):
+    """An error or Ctrl-C raised while a chunk is recorded (the next one stepping on the
+    worker thread) propagates as it is, and the worker thread ends with the call."""
+    import threading
+    import time
+
+    from nsrt_sim.multibody import record
+
+    calls = []
+    real = record.Recorder.record
+
+    def failing(self, *args):
+        calls.append(1)
+        if len(calls) == 2:  # the second chunk: the third is stepping meanwhile
+            raise exc
+        return real(self, *args)
+
+    monkeypatch.setattr(record.Recorder, "record", failing)
+    motion = trajectory.default_motion(nsrt, duration=3.0, sample_rate=1000.0)
+    before = threading.active_count()
+    t0 = time.perf_counter()
+    with pytest.raises(type(exc)):
+        simulate(nsrt, motion, "upu")
+    assert len(calls) == 2
+    # The pool's exit joins the chunk already stepping (<= 2000 steps, ~0.1 s).
+    assert time.perf_counter() - t0 < 30.0
+    assert threading.active_count() <= before  # (threads of other tests may end meanwhile)
+
+
 def test_step_grid():
     t = np.array([0.0, 0.01, 0.03, 0.035])
     assert step_grid(t, 0.005).tolist() == [2, 4, 1]

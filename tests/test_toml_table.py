@@ -98,3 +98,16 @@ def test_unknown_keys_and_nested_tables():
     with pytest.raises(ParameterError, match=r"f\.toml: \[u\] must be a table, got int"):
         TomlTable("f.toml", {"u": 3}, "", top.schema).sub("u")
     assert top.sub("v", required=False) is None
+
+
+@pytest.mark.parametrize("value", [["1.5", 2.0], [True, 0.0], [[1.0, 2.0], [3.0, "4"]]])
+def test_array_refuses_text_and_booleans(value):
+    # np.array(..., dtype=float) would read "1.5" and true as numbers: refused by name.
+    t = _table({"a": value}, LOADER_WORDING)
+    with pytest.raises(ParameterError, match=r"f\.toml: \[t\.a\] must be a numeric array"):
+        t.array("a", (None,) * np.ndim(np.array(value, dtype=object)))
+
+
+def test_array_reads_numbers():
+    t = _table({"a": [[1, 2.5], [3, 4]]}, LOADER_WORDING)
+    np.testing.assert_array_equal(t.array("a", (2, 2)), [[1.0, 2.5], [3.0, 4.0]])

@@ -7,8 +7,8 @@ and solves the square system
 ``[G  J_eq^T] [tau; lam] = F`` for the actuator forces ``tau`` and the closure multipliers
 ``lam`` (physics-notes section 7). It never imports ``analytic``.
 
-Method (per sample; MuJoCo calls in two lean passes, linear algebra batched over samples)
----------------------------------------------------------------------------------------
+Method (per sample two MuJoCo passes, :mod:`.passes`; linear algebra batched over samples)
+-----------------------------------------------------------------------------------------
 1. Assembly. The mount hinges and the platform joints are set from the motion. The leg
    joints start from a closed-form solution of each leg's joint chain (:mod:`.leg_start`:
    U-joint angles from the leg direction and from h4; an exact start), then
@@ -369,7 +369,7 @@ class InverseDriver:
                     if v is not None:
                         out[key][sl] = v
         out.update(whole)
-        # Condition check after all chunks: assembly errors anywhere come first, as before.
+        # Condition check after all chunks: an assembly error anywhere is reported first.
         cond = out.pop("condition")
         if np.any(~np.isfinite(cond) | (cond > MAX_CONDITION)):
             k = int(np.argmax(~np.isfinite(cond) | (cond > MAX_CONDITION)))

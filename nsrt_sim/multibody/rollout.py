@@ -84,6 +84,8 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
     nstep, nq = int(first[-1]), m.nq
     state = np.zeros(mujoco.mj_stateSize(m, _FULLPHYSICS))
     mujoco.mj_getState(m, d, state, _FULLPHYSICS)
+    # Used by the worker thread only (a Batch must not be used from two threads at once);
+    # the recorder has its own Batch and MjData, used by this thread only.
     b = mjbatch.Batch(m, nsim=1, nthread=1)
     t_setup = clock() - t0
     mujoco.mj_getState(m, d, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -101,6 +103,8 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
     j_done = 0
     prev = state[None]  # the state after step c0 (here: the initial state)
     vel = slice(1 + nq, 1 + nq + m.nv)
+    # On an error or Ctrl-C here the pool's exit waits for the chunk already stepping
+    # (at most _CHUNK_STEPS steps, ~0.1 s) and no thread outlives the call.
     with ThreadPoolExecutor(max_workers=1) as pool:
         pending = pool.submit(step, *chunks[0])
         for i, (c0, c1) in enumerate(chunks):

@@ -244,7 +244,9 @@ def _transition(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
     TRANSITION_EPS (m, rad, m/s, rad/s), the constraint solver warm-started alike for every
     column: MuJoCo's ``mjd_transitionFD`` in C (it skips the position stage for the
     velocity columns; the same matrix to 1e-16 of its largest entry), except for RK4 and
-    activation states, which it does not cover, where the same differences run here.
+    models with activation states, where the same differences run here (this matrix is
+    (2 nv, 2 nv): with activations ``mjd_transitionFD`` returns a larger one; RK4 keeps
+    the path it was validated on).
     ``d``'s state is left unchanged.
     """
     if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 or m.na:
