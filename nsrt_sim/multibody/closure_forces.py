@@ -18,15 +18,7 @@ import numpy as np
 
 from .closure_kinematics import ClosureBlocks
 from .index import ModelIndex
-from .linalg import cross_c, norm_inf_c, rotate_t_c, sum_products
-
-
-def about_c(wr: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Wrenches about x_i ([m; f] (6, 6, n), ``ups``: f (3, 6, n)) -> about c
-    ([m + r x f; f]), (6, 6, n); r (3, 6, n) m the levers c -> x_i."""
-    if wr.shape[0] == 3:
-        return np.concatenate([cross_c(r, wr), wr])
-    return np.concatenate([wr[:3] + cross_c(r, wr[3:]), wr[3:]])
+from .linalg import about_c, cross_c, norm_inf_c, rotate_t_c, sum_products
 
 
 def solve_forces(ix: ModelIndex, blk: ClosureBlocks, F: np.ndarray, screw_lead: float | None

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .index import ModelIndex
-from .linalg import cross_c, cross_motion_sum_c, inv_closure_blocks, sum_products
+from .linalg import cross_c, cross_motion_sum_c, inv_closure_blocks, shift_motion, sum_products
 
 
 class ClosureBlocks(NamedTuple):
@@ -35,11 +35,6 @@ class ClosureBlocks(NamedTuple):
     C: np.ndarray
     #: (k, nr, 6, n): their inverses
     Cinv: np.ndarray
-
-
-def shift_motion(mv: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Motion vectors [w; v_c] (6, ...) about c -> [w; v_c + w x r] about c + r."""
-    return np.concatenate([mv[:3], mv[3:] + cross_c(mv[:3], r)])
 
 
 def leg_motion(ix: ModelIndex, fixed: bool, cdof: np.ndarray, xpos: np.ndarray,

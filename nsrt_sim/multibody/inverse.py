@@ -87,7 +87,7 @@ from .errors import DriverError
 from .index import ModelIndex, model_index
 from .inverse_drive import drive_outputs, drive_states
 from .leg_start import leg_joint_start, leg_vectors
-from .linalg import blas_one_thread, dot_c
+from .linalg import blas_one_thread, dot_c, wrap_angle
 from .names import DEFAULT_VARIANT, VARIANTS
 from .passes import Spans, closure_rows, force_pass, position_pass
 
@@ -104,11 +104,6 @@ MAX_CONDITION = 1e8
 STROKE_TOL = 1e-9
 #: Samples per chunk of the batched linear algebra in :meth:`InverseDriver.run`.
 CHUNK = 512
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Angles (rad) wrapped to (-pi, pi]."""
-    return np.arctan2(np.sin(a), np.cos(a))
 
 
 def _actuator_map(m: mujoco.MjModel, d: mujoco.MjData, ix: ModelIndex) -> None:

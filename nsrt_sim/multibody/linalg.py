@@ -97,7 +97,26 @@ def sum_products(a: np.ndarray, b: np.ndarray, axis: int) -> np.ndarray:
     return s
 
 
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angles (rad) wrapped to (-pi, pi]."""
+    return np.arctan2(np.sin(a), np.cos(a))
+
+
 # ---------------------------------------------------------------- spatial algebra (MuJoCo's)
+
+def shift_motion(mv: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Motion vectors [w; v_c] (6, ...) about c -> [w; v_c + w x r] (6, ...) about c + r,
+    r (3, ...) broadcasting."""
+    return np.concatenate([mv[:3], mv[3:] + cross_c(mv[:3], r)])
+
+
+def about_c(wr: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Wrenches about x = c + r ([m; f] (6, ...), or a pure force f (3, ...)) -> about c,
+    [m + r x f; f] (6, ...); r (3, ...) m, broadcasting."""
+    if wr.shape[0] == 3:
+        return np.concatenate([cross_c(r, wr), wr])
+    return np.concatenate([wr[:3] + cross_c(r, wr[3:]), wr[3:]])
+
 
 def cross_motion_sum_c(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Sum over axis 1 of the spatial motion cross products a_j x b_j: (6, k, ...) ->

@@ -70,6 +70,7 @@ from mujoco import batch as mjbatch
 
 from .index import ModelIndex
 from .linalg import (
+    about_c,
     blas_one_thread,
     closure_anchors,
     closure_residual,
@@ -81,8 +82,10 @@ from .linalg import (
     rmul,
     rotate_c,
     rotate_t_c,
+    shift_motion,
     take_c,
     weld_error_quat,
+    wrap_angle,
 )
 
 #: Samples per batched block (one ``Batch.forward`` call).
@@ -308,8 +311,9 @@ class Recorder:
         g["cd_aug"] = ca
         # Twist block (nr, K, 6, k): angular rows; linear rows at p1.
         cl = ca[..., :k]
-        lin = cl[3:] + cross_c(cl[:3], r1[..., None])
-        C = np.concatenate([cl[:3], lin]) if ix.weld else lin
+        C = shift_motion(cl, r1[..., None])
+        if not ix.weld:
+            C = C[3:]
         g["C"] = C
         Cinv = np.empty((k + self.nh, K, 6, nr))
         # entries-first views: C[r, :, :, j] and Cinv[i, :, :, j] are the (K, 6) entries
@@ -428,11 +432,7 @@ class Recorder:
         F = mul_inert_c(ci, cacc) + cross_force_c(cv, mul_inert_c(ci, cv))
         # The closure wrench on body 1 at p1 (twist-row multipliers), moved to c.
         f = ft.transpose(2, 0, 1)  # (nr, K, 6)
-        fpos = f[3:] if ix.weld else f
-        ext = cross_c(g["r1"], fpos)
-        if ix.weld:
-            ext += f[:3]
-        ext = np.concatenate([ext, fpos])
+        ext = about_c(f, g["r1"])
         cyl = F[..., 0] - ext  # the subtree's sum, unrolled (faster than a short-axis sum)
         for b in range(1, F.shape[-1]):
             cyl += F[..., b]
@@ -459,7 +459,7 @@ class Recorder:
         if ix.spin_dofs is not None:
             o["spin"][js] = qvel[:, ix.spin_dofs]
             a = qpos[:, ix.leg_qpos[:, ix.spin]]  # spin hinge angle, zero at home
-            o["phi"][js] = np.arctan2(np.sin(a), np.cos(a))
+            o["phi"][js] = wrap_angle(a)
         if ix.mount_qpos.size:
             o["mount"][js] = qpos[:, ix.mount_qpos]
         if fd is not None:
