@@ -270,6 +270,136 @@ def test_gallery_examples_have_a_title_and_a_plot():
         assert "plt.show()" in src, ex.name
 
 
+# --------------------------------------------------------------------------- guide figures
+
+import guide_runs  # noqa: E402  (docs/_ext on the path first)
+
+#: Guide pages other helpers write (their figures are checked when they land).
+_OTHER_PAGES = ("calibrate", "control")
+_INCLUDE = re.compile(r"```\{include\} \.\./_generated/guide/([\w-]+)\.md\n```")
+#: A figure: a number with a decimal point or an exponent and 3 or more significant digits.
+_FIGURE = re.compile(r"(?<![\w.])(\d+\.\d+(?:e[-+]?\d+)?|\d+e[-+]?\d+)(?![\w.])")
+
+
+#: Figures a page may type although a run prints them: definitions, each with its source.
+_DEFINITIONS = {"1.96": "the two-sided normal quantile at 95 % (wind.md's bound)"}
+
+
+def _guide_pages() -> dict[str, str]:
+    return {p.name: p.read_text(encoding="utf-8") for p in sorted((DOCS / "guide").glob("*.md"))
+            if not p.stem.startswith(_OTHER_PAGES)}
+
+
+def _record() -> dict:
+    import json
+
+    return json.loads((ROOT / guide_runs.RECORD).read_text(encoding="utf-8"))
+
+
+def _significant(token: str) -> int:
+    return len(token.split("e")[0].replace(".", "").lstrip("0"))
+
+
+def _figures(text: str) -> set[str]:
+    return {m for m in _FIGURE.findall(text) if _significant(m) >= 3}
+
+
+def test_guide_console_blocks_hold_commands_only():
+    # A console block a page types may show commands (and their continuation lines), never
+    # what they print: that is a generated include of a recorded run.
+    for name, text in _guide_pages().items():
+        for block in re.findall(r"```[a-z]*\n(.*?)```", text, re.S):
+            lines = block.splitlines()
+            if not any(line.startswith("$ nsrt-sim") for line in lines):
+                continue
+            for prev, line in zip([""] + lines[:-1], lines, strict=True):
+                assert line.startswith("$ ") or prev.rstrip().endswith("\\"), (name, line)
+
+
+def test_guide_includes_are_the_recorded_runs_and_every_run_is_shown():
+    included = {n for text in _guide_pages().values() for n in _INCLUDE.findall(text)}
+    runs = {r.name for r in guide_runs.RUNS}
+    assert included <= runs | set(guide_runs.CHECK_TABLES), included - runs
+    assert included >= runs | set(guide_runs.CHECK_TABLES), (
+        (runs | set(guide_runs.CHECK_TABLES)) - included)
+
+
+def test_the_record_has_every_run_with_its_command_and_the_commands_parse():
+    record = _record()["runs"]
+    parser = build_parser()
+    for run in guide_runs.RUNS:
+        assert run.name in record, f"record it: python docs/_ext/guide_runs.py --write {run.name}"
+        entry = record[run.name]
+        assert entry["argv"] == list(run.argv), run.name  # the record follows RUNS
+        parser.parse_args(entry["argv"])  # a command and options that exist
+        assert entry["output"].strip(), run.name
+    assert record["validate"]["checks"], "the validate run records its checks"
+
+
+def test_no_guide_page_types_a_recorded_figure():
+    # Every figure of 3 or more significant digits that a recorded run printed or measured is
+    # shown only through its include: a page that types one has pasted a measurement. The
+    # runs' own arguments (inputs such as a declination) are no measurement.
+    record = _record()["runs"]
+    recorded, inputs = set(), set()
+    for entry in record.values():
+        recorded |= _figures(entry["output"])
+        recorded |= {f for row in entry.get("checks", []) for f in _figures(row["value"])}
+        inputs |= _figures(" ".join(entry["argv"]))
+    recorded -= inputs | set(_DEFINITIONS)
+    for name, text in _guide_pages().items():
+        prose = _INCLUDE.sub("", text)
+        typed = _figures(prose) & recorded
+        assert not typed, (name, sorted(typed))
+
+
+def test_figure_pattern_counts_significant_digits():
+    assert _figures("26.41 um, 1.1e-8, 2e-12, 0.05 m, 5.5e-3, 1e-6, 3.8 N m, 0.000932") == {
+        "26.41", "0.000932"}
+    assert _figures("a 5.50e-3 b 123.0") == {"5.50e-3", "123.0"}
+
+
+def test_shown_lines_elide_gaps_and_progress_bars():
+    out = "a 1\nsize:  45%|████▌ | 9/20 [00:06<00:04]\nb\nc\n\nd 2\ne"
+    assert guide_runs.shown_lines(out, ()) == ["a 1", "b", "c", "d 2", "e"]
+    assert guide_runs.shown_lines(out, (r"\d$",)) == ["a 1", "...", "d 2", "..."]
+
+
+def test_terminal_text_keeps_what_a_terminal_shows():
+    assert guide_runs.terminal_text("x\r50%\r100% \ny  \n\n") == "100%\ny"
+
+
+def test_worst_checks_and_their_table():
+    rows = [
+        {"case": "nsrt/a/1", "check": "f", "metric": "max|d|", "value": "2e-15",
+         "tolerance": "2e-12", "unit": "1", "status": "pass"},
+        {"case": "nsrt/a/2", "check": "f", "metric": "max|d|", "value": "-3e-15",
+         "tolerance": "2e-12", "unit": "1", "status": "pass"},
+        {"case": "nsrt/a/3", "check": "f", "metric": "max|d|", "value": "9",
+         "tolerance": "", "unit": "N", "status": "info"},
+        {"case": "tsai/a/1", "check": "f", "metric": "max|d|", "value": "1",
+         "tolerance": "2e-12", "unit": "1", "status": "fail"},
+    ]
+    assert guide_runs.worst_checks(rows, r"^nsrt/") == [
+        ("f", "max|d|", 3e-15, "nsrt/a/2", "2e-12", "1")]
+    assert guide_runs.worst_checks(rows, r"^nsrt/", "info") == [
+        ("f", "max|d|", 9.0, "nsrt/a/3", "", "N")]
+    table = guide_runs.checks_md(rows, [("g", r"^nsrt/", ""), ("e", r"^nsrt/", "info")])
+    assert "| g | `f` | max&#124;d&#124; | 3e-15 | `nsrt/a/2` | 2e-12 |" in table
+    assert "| e | `f` | max&#124;d&#124; | 9 N | `nsrt/a/3` | — |" in table
+
+
+def test_guide_pages_give_every_run_and_table_a_page():
+    record = {"runs": {"inspect": {"argv": ["inspect"], "exit_code": 0, "output": "x 1",
+                                   "date": "d", "commit": "c", "cpu_count": 2,
+                                   "platform": "p", "python": "3"}}}
+    pages = nsrt_generate.guide_pages(record)
+    assert set(pages) == {f"{r.name}.md" for r in guide_runs.RUNS} | {
+        f"{n}.md" for n in guide_runs.CHECK_TABLES}
+    assert "```console\n$ nsrt-sim inspect\nx 1\n```" in pages["inspect.md"]
+    assert "--write sweep" in pages["sweep.md"]
+
+
 # --------------------------------------------------------------------------- the build
 
 @pytest.mark.slow

@@ -14,7 +14,9 @@ On ``builder-inited`` it writes, under ``docs/_generated/``:
 - ``result_fields.rst``: every field of the result type with its unit;
 - ``cli.rst``: the sphinx-argparse directive of :data:`doc_sources.CLI_PARSER`;
 - ``stiffness.md``: the stiffness study's NSRT figures from the committed JSON
-  :data:`doc_sources.STIFFNESS_FIGURES` (docs/guide/stiffness.md includes it).
+  :data:`doc_sources.STIFFNESS_FIGURES` (docs/guide/stiffness.md includes it);
+- ``guide/NAME.md``: the guide pages' console outputs and tables of measured checks, from
+  the committed record of :mod:`guide_runs` (:func:`guide_pages`).
 
 It also escapes the ``|`` of the package's docstrings (``|x|`` for absolute values, which
 reStructuredText reads as substitutions) before numpydoc reads them, and hands sphinx-argparse
@@ -38,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 import doc_sources
+import guide_runs
 
 REPO = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parents[1] / "_generated"
@@ -463,6 +466,31 @@ def stiffness_page() -> str:
                         json.loads(path.read_text(encoding="utf-8")))
 
 
+def guide_pages(record: dict[str, Any]) -> dict[str, str]:
+    """The guide pages' generated includes, file name to Markdown: one per run of
+    :data:`guide_runs.RUNS` (:func:`guide_runs.console_md`) and one per table of
+    :data:`guide_runs.CHECK_TABLES` (:func:`guide_runs.checks_md`, from the ``validate``
+    run); a run missing from ``record`` gives a page that says how to record it.
+
+    Parameters
+    ----------
+    record : dict
+        The parsed ``docs/data/guide_runs.json`` (``runs``: name to the run's record).
+    """
+    runs = record.get("runs", {})
+    pages = {}
+    for run in guide_runs.RUNS:
+        entry = runs.get(run.name)
+        pages[f"{run.name}.md"] = (guide_runs.console_md(run, entry) if entry else
+                                   f"`{run.name}` is not recorded: run `python "
+                                   f"docs/_ext/guide_runs.py --write {run.name}`.\n")
+    validate = runs.get("validate", {})
+    for name, selectors in guide_runs.CHECK_TABLES.items():
+        pages[f"{name}.md"] = guide_runs.checks_md(validate.get("checks", []),
+                                                   list(selectors), validate or None)
+    return pages
+
+
 def changelog_md() -> str:
     """The change-log page's Markdown: a copy of ``CHANGELOG.md`` (under a ``# Changelog``
     title when it has no title of its own), or a sentence that there is none."""
@@ -556,6 +584,12 @@ def generate(app: Any = None) -> None:
     _write(OUT / "validation.rst", validation_rst())
     _write(OUT / "tolerances.rst", validation_tolerances_rst())
     _write(OUT / "result_fields.rst", fields_rst(resolve(doc_sources.RESULT_FIELDS)))
+    record_path = REPO / guide_runs.RECORD
+    record = (json.loads(record_path.read_text(encoding="utf-8")) if record_path.exists()
+              else {})
+    (OUT / "guide").mkdir(exist_ok=True)
+    for name, text in guide_pages(record).items():
+        _write(OUT / "guide" / name, text)
 
 
 def setup(app: Any) -> dict[str, Any]:
