@@ -484,6 +484,81 @@ def _lattice_grid(duration: float, sample_rate: float) -> np.ndarray:
     return tau
 
 
+def on_table(params: PlatformParams, t: np.ndarray, elevation: tuple, azimuth: tuple,
+             name: str, meta: dict | None = None) -> Motion:
+    """The (unchecked) motion of the platform on the focus-correction look-up table at
+    home orientation while the mount moves.
+
+    Parameters
+    ----------
+    params : PlatformParams
+    t : (N,) s
+    elevation, azimuth : (angle, rate, acceleration), each (N,), rad, rad/s, rad/s^2
+    name : str
+    meta : dict, optional, the motion's ``meta``
+    """
+    pos, vel, acc = focus_position(params, elevation, azimuth)
+    n = t.size
+    zeros = np.zeros((n, 3))
+    (E, Ed, Edd), (A, Ad, Add) = elevation, azimuth
+    return Motion(t=t, position=pos, rotation=np.broadcast_to(params.home_rotation, (n, 3, 3)),
+                  velocity=vel, angular_velocity=zeros, acceleration=acc,
+                  angular_acceleration=zeros, elevation=E, elevation_rate=Ed,
+                  elevation_acc=Edd, azimuth=A, azimuth_rate=Ad, azimuth_acc=Add, name=name,
+                  **({} if meta is None else {"meta": meta}))
+
+
+def _check_slew(params: PlatformParams, e_start: float, e_end: float, rate: float | None,
+                acc: float | None) -> tuple[float, float, float, float]:
+    """The slew's (e_start, e_end, rate, acc) as floats, the mount's maxima by default;
+    :class:`MotionError` for a fixed mount, non-positive rates or non-finite angles."""
+    m = params.mount
+    if params.fixed_mount:
+        raise MotionError(f"slew: parameter set {params.name} has a fixed mount; an "
+                          "elevation slew needs an elevation mount")
+    rate = m.elevation_rate_max if rate is None else float(rate)
+    acc = m.elevation_acc_max if acc is None else float(acc)
+    if not (np.isfinite(rate) and rate > 0 and np.isfinite(acc) and acc > 0):
+        raise MotionError(f"slew: rate ({rate} rad/s) and acc ({acc} rad/s^2) must be > 0")
+    e0, e1 = float(e_start), float(e_end)
+    if not (np.isfinite(e0) and np.isfinite(e1)):
+        raise MotionError("slew: e_start and e_end must be finite (rad)")
+    return e0, e1, rate, acc
+
+
+def _slew_tau(params: PlatformParams, profile: tuple[float, float, float, float],
+              sample_rate: float | None, refine_corners: float | None,
+              refine_window: float) -> np.ndarray:
+    """The slew's default sample times since its start (s): the lattice of the sample rate
+    (:func:`_lattice_grid`) or, with ``refine_corners``, the refined grid
+    (:func:`refined_grid`); ``profile`` is (e_start, e_end, rate, acc)."""
+    sr = params.default_motion.sample_rate if sample_rate is None else float(sample_rate)
+    if not sr > 0:
+        raise MotionError(f"slew: sample_rate must be > 0 Hz, got {sr}")
+    T = trapezoid_profile(np.zeros(1), *profile)[3]
+    if refine_corners is None:
+        return _lattice_grid(T, sr)
+    try:
+        return refined_grid(trapezoid_corners(*profile), T, 1.0 / sr, float(refine_corners),
+                            float(refine_window))
+    except MotionError as e:
+        raise MotionError(f"slew: {e}") from None
+
+
+def _corner_means(Edd: np.ndarray, tau: np.ndarray, profile: tuple[float, float, float, float],
+                  step: float) -> None:
+    """Set ``Edd`` at the corner samples after the first to the mean of the accelerations
+    before and after the corner, in place: the average over a step centred on the sample,
+    which is what a leapfrog-type integrator (velocities at half steps) realises there; the
+    first sample keeps the value after the start, since the motion starts there."""
+    corners = trapezoid_corners(*profile)[1:]
+    k = np.searchsorted(tau, corners)
+    half = 0.5 * step  # the pieces are >= one step long
+    left = trapezoid_profile(corners - half, *profile)[2]
+    right = trapezoid_profile(corners + half, *profile)[2]
+    Edd[k] = 0.5 * (left + right)
+
+
 def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | None = None,
          acc: float | None = None, sample_rate: float | None = None,
          t: np.ndarray | None = None, t0: float = 0.0, azimuth: float | None = None,
@@ -537,62 +612,20 @@ def slew(params: PlatformParams, e_start: float, e_end: float, *, rate: float | 
         For a fixed mount, non-positive rate/acc, or a slew outside the mount limits; a
         refinement step that does not divide the corner times or the sample interval.
     """
-    m = params.mount
-    if params.fixed_mount:
-        raise MotionError(f"slew: parameter set {params.name} has a fixed mount; an "
-                          "elevation slew needs an elevation mount")
-    rate = m.elevation_rate_max if rate is None else float(rate)
-    acc = m.elevation_acc_max if acc is None else float(acc)
-    if not (np.isfinite(rate) and rate > 0 and np.isfinite(acc) and acc > 0):
-        raise MotionError(f"slew: rate ({rate} rad/s) and acc ({acc} rad/s^2) must be > 0")
-    e0, e1 = float(e_start), float(e_end)
-    if not (np.isfinite(e0) and np.isfinite(e1)):
-        raise MotionError("slew: e_start and e_end must be finite (rad)")
-    tau = None  # time since t0, when the samples are made here
+    profile = _check_slew(params, e_start, e_end, rate, acc)
     if refine_corners is not None and t is not None:
         raise MotionError("slew: give either t or refine_corners, not both")
+    tau = None  # time since t0, when the samples are made here
     if t is None:
-        sr = params.default_motion.sample_rate if sample_rate is None else float(sample_rate)
-        if not sr > 0:
-            raise MotionError(f"slew: sample_rate must be > 0 Hz, got {sr}")
-        T = trapezoid_profile(np.zeros(1), e0, e1, rate, acc)[3]
-        if refine_corners is not None:
-            try:
-                tau = refined_grid(trapezoid_corners(e0, e1, rate, acc), T, 1.0 / sr,
-                                   float(refine_corners), float(refine_window))
-            except MotionError as e:
-                raise MotionError(f"slew: {e}") from None
-        else:
-            tau = _lattice_grid(T, sr)
+        tau = _slew_tau(params, profile, sample_rate, refine_corners, refine_window)
         t = t0 + tau
     t = as_times(t)
-    E, Ed, Edd, _ = trapezoid_profile(t - t0 if tau is None else tau, e0, e1, rate, acc)
+    E, Ed, Edd, _ = trapezoid_profile(t - t0 if tau is None else tau, *profile)
     if refine_corners is not None:
-        # A corner sample after the first gets the mean of the accelerations before and
-        # after the corner: the average over a step centred on the sample, which is what a
-        # leapfrog-type integrator (velocities at half steps) realises there; the first
-        # sample keeps the value after the start, since the motion starts there.
-        corners = trapezoid_corners(e0, e1, rate, acc)[1:]
-        k = np.searchsorted(tau, corners)
-        half = 0.5 * float(refine_corners)  # the pieces are >= one step long
-        left = trapezoid_profile(corners - half, e0, e1, rate, acc)[2]
-        right = trapezoid_profile(corners + half, e0, e1, rate, acc)[2]
-        Edd[k] = 0.5 * (left + right)
+        _corner_means(Edd, tau, profile, float(refine_corners))
     if azimuth is not None and np.ndim(azimuth) != 0:
         raise MotionError("slew: azimuth must be a constant angle (rad)")
-    A, Ad, Add = _angle_profile(t, azimuth, "azimuth")
-    pos, vel, acc_p = focus_position(params, (E, Ed, Edd), (A, Ad, Add))
-    n = t.size
-    mo = Motion(
-        t=t,
-        position=pos,
-        rotation=np.broadcast_to(params.home_rotation, (n, 3, 3)),
-        velocity=vel,
-        angular_velocity=np.zeros((n, 3)),
-        acceleration=acc_p,
-        angular_acceleration=np.zeros((n, 3)),
-        elevation=E, elevation_rate=Ed, elevation_acc=Edd,
-        azimuth=A, azimuth_rate=Ad, azimuth_acc=Add,
-        name=f"slew {np.degrees(e0):.6g}->{np.degrees(e1):.6g} deg",
-    )
+    e0, e1 = profile[:2]
+    mo = on_table(params, t, (E, Ed, Edd), _angle_profile(t, azimuth, "azimuth"),
+                  f"slew {np.degrees(e0):.6g}->{np.degrees(e1):.6g} deg")
     return check_motion(params, mo)

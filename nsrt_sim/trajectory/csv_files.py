@@ -155,51 +155,83 @@ def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None =
         leaving the stroke or the mount limits.
     """
     path = Path(path)
-    header, data, lines = _read_csv_table(path)
-    mount_log = _check_columns(path, header, data.shape[0])
-    col = {c: data[:, header.index(c)] for c in header}
+    col, lines, mount_log = _read_checked(path)
     tt = col["t_s"]
-    _check_increasing(path, tt, lines)
     rms_p, rms_a = _check_fit_options(smoothing, cutoff, tt)
     ts = _sample_times(path, t, tt)
     fitter = _Fitter(col, tt, ts, cutoff)
-    if mount_log:
-        pose = pose_d = pose_dd = None
-    else:
-        fits = [fitter.fit(c, rms_p if c.endswith("_m") else rms_a)
-                for c in CSV_POSE_COLUMNS[1:]]
-        pose = np.stack([f[0] for f in fits], -1)
-        pose_d = np.stack([f[1] for f in fits], -1)
-        pose_dd = np.stack([f[2] for f in fits], -1)
+    pose = None if mount_log else _fit_pose(fitter, rms_p, rms_a)
     if params.fixed_mount:
         _check_fixed_mount(path, params, col, lines)
-    if "elevation_rad" in col:
+    el, az = _fit_base(path, params, fitter, ts, elevation, rms_a)
+    _warn_noisy(path, fitter)
+    if mount_log:
+        pose = _focus_pose(params, el, az)
+    # Checked under a label naming the file (once) and the motion name if one was given.
+    label = str(path) if name is None else f"{path} ({name})"
+    m = from_rpy(params, ts, *pose, el, label, azimuth=az)
+    meta = _csv_meta(path, mount_log, fitter, cutoff, None if smoothing is None else
+                     (rms_p, rms_a))
+    return Motion(**{k: getattr(m, k) for k in ARRAY_FIELDS}, name=name or path.name,
+                  meta=meta)
+
+
+def _read_checked(path: Path) -> tuple[dict[str, np.ndarray], list[int], bool]:
+    """The file's columns (name to values), the 1-based file line of each row and whether it
+    is a mount log; the columns and the times checked (:func:`_check_columns`,
+    :func:`_check_increasing`)."""
+    header, data, lines = _read_csv_table(path)
+    mount_log = _check_columns(path, header, data.shape[0])
+    col = {c: data[:, header.index(c)] for c in header}
+    _check_increasing(path, col["t_s"], lines)
+    return col, lines, mount_log
+
+
+def _fit_pose(fitter: _Fitter, rms_p: float | None, rms_a: float | None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The fitted pose columns and their first two derivatives, each (M, 6) (m, rad)."""
+    fits = [fitter.fit(c, rms_p if c.endswith("_m") else rms_a) for c in CSV_POSE_COLUMNS[1:]]
+    return tuple(np.stack([f[i] for f in fits], -1) for i in range(3))
+
+
+def _fit_base(path: Path, params: PlatformParams, fitter: _Fitter, ts: np.ndarray,
+              elevation: AngleSpec, rms_a: float | None) -> tuple[tuple, tuple | None]:
+    """The elevation (fitted from the file's column, else ``elevation`` as in
+    :func:`sinusoid`) and the fitted azimuth (None without a column), each as (angle,
+    rate, acceleration), rad, rad/s, rad/s^2."""
+    if "elevation_rad" in fitter.col:
         if elevation is not None:
             raise MotionError(f"{path}: the file has an elevation_rad column; give no "
                               "elevation argument")
         el = fitter.fit("elevation_rad", rms_a)
     else:
         el = elevation_profile(params, ts, elevation)
-    az = fitter.fit("azimuth_rad", rms_a) if "azimuth_rad" in col else None
+    az = fitter.fit("azimuth_rad", rms_a) if "azimuth_rad" in fitter.col else None
+    return el, az
+
+
+def _warn_noisy(path: Path, fitter: _Fitter) -> None:
+    """A :class:`NoiseWarning` (at the caller of :func:`from_csv`) naming the columns whose
+    interpolated derivatives look noise-dominated."""
     if fitter.noisy:
         warnings.warn(f"{path}: the derivatives look noise-dominated in "
                       f"{', '.join(fitter.noisy)}: the interpolating spline turns noise into "
                       "acceleration; consider a smoothing fit (cutoff=HZ or smoothing=(m, "
-                      "rad))", NoiseWarning, stacklevel=2)
-    if mount_log:
-        pose, pose_d, pose_dd = _focus_pose(params, el, az)
-    # Checked under a label naming the file (once) and the motion name if one was given.
-    label = str(path) if name is None else f"{path} ({name})"
-    m = from_rpy(params, ts, pose, pose_d, pose_dd, el, label, azimuth=az)
+                      "rad))", NoiseWarning, stacklevel=3)
+
+
+def _csv_meta(path: Path, mount_log: bool, fitter: _Fitter, cutoff: float | None,
+              rms: tuple[float, float] | None) -> dict[str, Any]:
+    """The motion's ``meta``: the file, where the platform comes from and, with a smoothing
+    fit (``cutoff`` Hz or the noise RMS ``rms``, m and rad), its method and residuals."""
     meta: dict[str, Any] = {"source_file": str(path),
                             "platform": "focus look-up table" if mount_log else "file"}
-    if smoothing is not None or cutoff is not None:
+    if rms is not None or cutoff is not None:
         meta["smoothing"] = {
             "method": (f"cutoff {cutoff:g} Hz" if cutoff is not None
-                       else f"noise RMS {rms_p:g} m, {rms_a:g} rad"),
+                       else f"noise RMS {rms[0]:g} m, {rms[1]:g} rad"),
             "residual_rms": dict(fitter.residual)}
-    return Motion(**{k: getattr(m, k) for k in ARRAY_FIELDS}, name=name or path.name,
-                  meta=meta)
+    return meta
 
 
 def _check_columns(path: Path, header: list[str], rows: int) -> bool:

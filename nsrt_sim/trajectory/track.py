@@ -9,15 +9,16 @@ into a checked :class:`~.motion.Motion`: mount angles E = elevation, A = -(astro
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
 
 from nsrt_sim.trajectory import sky
-from nsrt_sim.trajectory.focus import focus_position
 from nsrt_sim.trajectory.sky import parse_start
 
 from ..params import ElevationMount, PlatformParams
+from .constructors import on_table
 from .motion import Motion, MotionError, check_motion
 
 
@@ -68,7 +69,27 @@ def track(params: PlatformParams, ra: float, dec: float, start: object, duration
         limit; for the azimuth near the zenith it names the keyhole and the source's least
         zenith distance. Nothing is clipped.
     """
-    m = params.mount
+    sr = _check_track(params, duration, sample_rate)
+    t = np.arange(_intervals(duration, sr) + 1) / sr
+    try:
+        st = sky.altaz_track(params.site, ra, dec, start, t, refraction=refraction)
+    except sky.SkyError as e:
+        raise MotionError(f"track: {e}") from None
+    label = name or (f"track RA {np.degrees(float(ra)):.6g} deg, Dec "
+                     f"{np.degrees(float(dec)):.6g} deg from {st.meta['start_utc']} UTC")
+    azimuth = tuple(sky.mount_azimuth(x) for x in (st.azimuth, st.azimuth_rate,
+                                                    st.azimuth_acc))
+    _check_track_limits(params.mount, st, label)
+    mo = on_table(params, t, (st.elevation, st.elevation_rate, st.elevation_acc), azimuth,
+                  label, {"sky_track": st.meta})
+    if platform is not None:
+        mo = _with_platform(params, mo, platform, sr)
+    return check_motion(params, mo)
+
+
+def _check_track(params: PlatformParams, duration: float, sample_rate: float | None) -> float:
+    """The track's sample rate (Hz, the default motion's by default); :class:`MotionError`
+    for a fixed mount, no ``[site]``, or a duration or sample rate that is not > 0."""
     if params.fixed_mount:
         raise MotionError(f"track: parameter set {params.name} has a fixed mount")
     if params.site is None:
@@ -79,35 +100,26 @@ def track(params: PlatformParams, ra: float, dec: float, start: object, duration
         raise MotionError(f"track: duration must be > 0 s, got {duration!r}")
     if not (isinstance(sr, int | float) and np.isfinite(sr) and sr > 0):
         raise MotionError(f"track: sample_rate must be > 0 Hz, got {sr!r}")
-    t = np.arange(_intervals(duration, sr) + 1) / sr
-    try:
-        st = sky.altaz_track(params.site, ra, dec, start, t, refraction=refraction)
-    except sky.SkyError as e:
-        raise MotionError(f"track: {e}") from None
-    label = name or (f"track RA {np.degrees(float(ra)):.6g} deg, Dec "
-                     f"{np.degrees(float(dec)):.6g} deg from {st.meta['start_utc']} UTC")
-    E, Ed, Edd = st.elevation, st.elevation_rate, st.elevation_acc
-    A, Ad, Add = (sky.mount_azimuth(x) for x in (st.azimuth, st.azimuth_rate, st.azimuth_acc))
-    _check_track_limits(m, st, label)
-    p, v, a = focus_position(params, (E, Ed, Edd), (A, Ad, Add))
-    n = t.size
-    R = np.broadcast_to(params.home_rotation, (n, 3, 3))
-    w = wd = np.zeros((n, 3))
-    if platform is not None:
-        if not isinstance(platform, Motion):
-            raise MotionError(f"track: platform must be a Motion, got {type(platform).__name__}")
-        if len(platform) != n or np.abs(platform.t - t).max() > 1e-9:
-            raise MotionError(f"track: platform motion {platform.name!r} must have the "
-                              f"track's {n} sample times (0 .. {t[-1]:.6g} s every "
-                              f"{1 / sr:.6g} s)")
-        p = p + platform.position - params.home_position
-        v, a = v + platform.velocity, a + platform.acceleration
-        R, w, wd = platform.rotation, platform.angular_velocity, platform.angular_acceleration
-    mo = Motion(t=t, position=p, rotation=R, velocity=v, angular_velocity=w, acceleration=a,
-                angular_acceleration=wd, elevation=E, elevation_rate=Ed, elevation_acc=Edd,
-                azimuth=A, azimuth_rate=Ad, azimuth_acc=Add, name=label,
-                meta={"sky_track": st.meta})
-    return check_motion(params, mo)
+    return sr
+
+
+def _with_platform(params: PlatformParams, mo: Motion, platform: Motion, sr: float) -> Motion:
+    """The track ``mo`` with the platform motion ``platform`` on top: its offset from home,
+    velocity and acceleration added to the table's, its rotation and angular rates used
+    (``sr`` the sample rate, Hz, named in the error)."""
+    if not isinstance(platform, Motion):
+        raise MotionError(f"track: platform must be a Motion, got {type(platform).__name__}")
+    t, n = mo.t, len(mo)
+    if len(platform) != n or np.abs(platform.t - t).max() > 1e-9:
+        raise MotionError(f"track: platform motion {platform.name!r} must have the "
+                          f"track's {n} sample times (0 .. {t[-1]:.6g} s every "
+                          f"{1 / sr:.6g} s)")
+    return dataclasses.replace(
+        mo, position=mo.position + platform.position - params.home_position,
+        velocity=mo.velocity + platform.velocity,
+        acceleration=mo.acceleration + platform.acceleration, rotation=platform.rotation,
+        angular_velocity=platform.angular_velocity,
+        angular_acceleration=platform.angular_acceleration)
 
 
 #: Relative slack of "duration is a whole number of sample intervals" (round-off of the
