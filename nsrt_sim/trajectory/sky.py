@@ -278,21 +278,44 @@ def altaz_track(site: Site, ra: float, dec: float, start: object, t: np.ndarray,
     SkyAccuracyWarning
         Once, if some time lies outside the bundled IERS table.
     """
-    import astropy.units as u
-    from scipy.interpolate import make_interp_spline
-
     ra, dec = _check_radec(ra, dec)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise SkyError("t must be a non-empty, finite, strictly increasing 1-D array (s)")
     n_nodes = max(int(math.ceil((t[-1] - t[0]) / NODE_STEP)) + 1 + 2 * NODE_PAD, 6)
     nodes = t[0] - NODE_PAD * NODE_STEP + NODE_STEP * np.arange(n_nodes)
+    alt, az, info, start_iso = _altaz_nodes(site, ra, dec, start, nodes, float(t[-1]),
+                                            refraction)
+    (el, eld, eldd), (azim, azd, azdd) = _angles_and_rates(site, nodes, alt, az, t)
+    meta = {**info, "start_utc": start_iso, "ra_deg": math.degrees(ra),
+            "dec_deg": math.degrees(dec),
+            "site": {"latitude_deg": math.degrees(site.latitude),
+                     "longitude_deg": math.degrees(site.longitude), "height_m": site.height,
+                     "note": site.note},
+            "method": f"astropy ICRS->AltAz every {NODE_STEP:g} s; derivatives analytic "
+                      "(Earth rotation) with a quintic spline of the slow remainder",
+            "azimuth": "astronomical, from north through east; mount angle A = -azimuth"}
+    return SkyTrack(t=t, elevation=el, elevation_rate=eld, elevation_acc=eldd,
+                    azimuth=np.unwrap(np.mod(azim, 2.0 * np.pi)), azimuth_rate=azd,
+                    azimuth_acc=azdd, meta=meta)
+
+
+def _altaz_nodes(site: Site, ra: float, dec: float, start: object, nodes: np.ndarray,
+                 t_end: float, refraction: Refraction | None
+                 ) -> tuple[np.ndarray, np.ndarray, dict[str, Any], str]:
+    """Astropy's altitude and azimuth (rad) at the node times ``nodes`` (s after
+    ``start``), offline, the precision information (:func:`_precision`) and the start in
+    UTC (ISO). Times beyond the bundled IERS table give one :class:`SkyAccuracyWarning`
+    at the caller of :func:`altaz_track` that folds astropy's and ERFA's own warnings;
+    otherwise those are passed on."""
+    import astropy.units as u
+
     with offline_iers() as table, warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         t0 = parse_start(start)  # ERFA warns here already for a year beyond its leap seconds
         start_iso = t0.isot
         times = t0 + nodes * u.s
-        _check_calendar(times, start_iso, float(t[-1]))
+        _check_calendar(times, start_iso, t_end)
         alt, az = astropy_altaz(site, ra, dec, times, refraction)
         mjd = np.asarray(times.utc.mjd)
     info = _precision(table, mjd, refraction)
@@ -302,10 +325,20 @@ def altaz_track(site: Site, ra: float, dec: float, start: object, t: np.ndarray,
             f"({info['iers_span_utc'][0]} .. {info['iers_span_utc'][1]} UTC, astropy-iers-data "
             f"{info['iers_data_version']}): degraded accuracy, about "
             f"{info['expected_precision_arcsec']:.3g} arcsec ({len(caught)} astropy/ERFA "
-            "warnings folded into this one)", SkyAccuracyWarning, stacklevel=2)
+            "warnings folded into this one)", SkyAccuracyWarning, stacklevel=3)
     else:
         for w in caught:  # nothing expected: pass anything astropy said on
-            warnings.warn(w.message, w.category, stacklevel=2)
+            warnings.warn(w.message, w.category, stacklevel=3)
+    return alt, az, info, start_iso
+
+
+def _angles_and_rates(site: Site, nodes: np.ndarray, alt: np.ndarray, az: np.ndarray,
+                      t: np.ndarray) -> tuple[tuple, tuple]:
+    """Elevation and astronomical azimuth at the times ``t`` (s) with their first two
+    derivatives, (angle rad, rate rad/s, acceleration rad/s^2) each: the source's direction
+    at the nodes in the frame turning with the Earth, a quintic spline of that slow
+    remainder, the Earth's rotation applied analytically (docs/physics-notes.md section 1)."""
+    from scipy.interpolate import make_interp_spline
 
     ca = np.cos(alt)
     u_enu = np.stack([ca * np.sin(az), ca * np.cos(az), np.sin(alt)], -1)
@@ -323,22 +356,11 @@ def altaz_track(site: Site, ra: float, dec: float, start: object, t: np.ndarray,
     e, n_, z = (x0[:, i] for i in range(3))
     e1, n1, z1 = (x1[:, i] for i in range(3))
     e2, n2, z2 = (x2[:, i] for i in range(3))
-    azim, azd, azdd = _atan2_derivs(e, n_, e1, n1, e2, n2)
+    azimuth = _atan2_derivs(e, n_, e1, n1, e2, n2)
     rho = np.hypot(e, n_)
     rho1 = (e * e1 + n_ * n1) / rho
     rho2 = (e * e2 + n_ * n2 + e1**2 + n1**2) / rho - rho1**2 / rho
-    el, eld, eldd = _atan2_derivs(z, rho, z1, rho1, z2, rho2)
-    meta = {**info, "start_utc": start_iso, "ra_deg": math.degrees(ra),
-            "dec_deg": math.degrees(dec),
-            "site": {"latitude_deg": math.degrees(site.latitude),
-                     "longitude_deg": math.degrees(site.longitude), "height_m": site.height,
-                     "note": site.note},
-            "method": f"astropy ICRS->AltAz every {NODE_STEP:g} s; derivatives analytic "
-                      "(Earth rotation) with a quintic spline of the slow remainder",
-            "azimuth": "astronomical, from north through east; mount angle A = -azimuth"}
-    return SkyTrack(t=t, elevation=el, elevation_rate=eld, elevation_acc=eldd,
-                    azimuth=np.unwrap(np.mod(azim, 2.0 * np.pi)), azimuth_rate=azd,
-                    azimuth_acc=azdd, meta=meta)
+    return _atan2_derivs(z, rho, z1, rho1, z2, rho2), azimuth
 
 
 #: The calendar astropy converts through Python's datetime: years 1 .. 9999 (UTC).
