@@ -468,39 +468,11 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
         def log(msg: str) -> None:
             print(msg, file=sys.stderr)
 
-    if jobs < 1:
-        raise SweepError(f"--jobs must be >= 1, got {jobs}")
-    executors.check_options(jobs, scheduler)
-    if rating is not None and not np.isfinite(rating):
-        raise SweepError(f"--rating must be finite, got {rating}")
-    if rating is not None and not rating > 0:
-        raise SweepError(f"--rating must be > 0 N, got {rating}")
-    config.runs()  # validate engine and variants before starting workers
-    elev = [float(e) for e in elevations_deg]
-    if plot and plot_elevations is not None:
-        missing = [float(p) for p in plot_elevations
-                   if not any(abs(float(p) - e) < 1e-9 for e in elev)]
-        if missing:
-            raise SweepError(f"--plot-elevations {', '.join(f'{m:g}' for m in missing)} deg "
-                             "not swept; the swept elevations are "
-                             + ", ".join(f"{e:g}" for e in elev) + " deg")
+    elev = _check_sweep(config, elevations_deg, jobs, scheduler, rating,
+                        plot_elevations if plot else None)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    stems: dict[str, float] = {}
-    for e in elev:
-        if stems.setdefault(_stem(e), e) != e:
-            raise SweepError(f"elevations {stems[_stem(e)]!r} and {e!r} deg differ by less "
-                             "than 1e-9 deg (the resolution of the per-elevation files)")
-    done, damaged = scan_completed(out, config) if resume else ({}, {})
-    for e in elev:
-        for d, why in damaged.items():
-            if abs(e - d) < 1e-9:
-                log(f"recomputing E = {e:g} deg: damaged file {why}")
-    todo = [e for e in elev if not any(abs(e - d) < 1e-9 for d in done)]
-    skipped = [e for e in elev if e not in todo]
-    records = {e: r for e, r in done.items() if any(abs(e - x) < 1e-9 for x in elev)}
-    # The resumed elevations are this sweep's files, though not rewritten (nsrt_sim.outputs).
-    outputs.reuse(*(out / f for f in elevation_files(skipped)))
+    todo, skipped, records = _resumed(out, config, elev, resume, log)
     from tqdm import tqdm
 
     bar = tqdm(total=len(elev), initial=len(skipped), unit="elevation", disable=not progress,
@@ -529,6 +501,53 @@ def run_sweep(config: SweepConfig, elevations_deg: Sequence[float], out: str | P
         summary["plots"] = _plots(out, summary, plot_elevations)
     result_io.write_json(out / "sweep.json", summary)
     return SweepOutcome(summary, todo, skipped, out)
+
+
+def _check_sweep(config: SweepConfig, elevations_deg: Sequence[float], jobs: int,
+                 scheduler: str | None, rating: float | None,
+                 plot_elevations: Sequence[float] | None) -> list[float]:
+    """The elevations (deg) as floats, after checking the options of :func:`run_sweep`
+    (:class:`SweepError` naming the bad one): jobs, scheduler, rating, the engine and
+    variants, plot elevations that are swept, elevations the files tell apart."""
+    if jobs < 1:
+        raise SweepError(f"--jobs must be >= 1, got {jobs}")
+    executors.check_options(jobs, scheduler)
+    if rating is not None and not np.isfinite(rating):
+        raise SweepError(f"--rating must be finite, got {rating}")
+    if rating is not None and not rating > 0:
+        raise SweepError(f"--rating must be > 0 N, got {rating}")
+    config.runs()  # validate engine and variants before starting workers
+    elev = [float(e) for e in elevations_deg]
+    if plot_elevations is not None:
+        missing = [float(p) for p in plot_elevations
+                   if not any(abs(float(p) - e) < 1e-9 for e in elev)]
+        if missing:
+            raise SweepError(f"--plot-elevations {', '.join(f'{m:g}' for m in missing)} deg "
+                             "not swept; the swept elevations are "
+                             + ", ".join(f"{e:g}" for e in elev) + " deg")
+    stems: dict[str, float] = {}
+    for e in elev:
+        if stems.setdefault(_stem(e), e) != e:
+            raise SweepError(f"elevations {stems[_stem(e)]!r} and {e!r} deg differ by less "
+                             "than 1e-9 deg (the resolution of the per-elevation files)")
+    return elev
+
+
+def _resumed(out: Path, config: SweepConfig, elev: list[float], resume: bool,
+             log: Callable[[str], None]) -> tuple[list[float], list[float], dict[float, dict]]:
+    """The elevations to compute, those resumed from valid files on disk (with ``resume``)
+    and the resumed records; a damaged file is logged and its elevation recomputed."""
+    done, damaged = scan_completed(out, config) if resume else ({}, {})
+    for e in elev:
+        for d, why in damaged.items():
+            if abs(e - d) < 1e-9:
+                log(f"recomputing E = {e:g} deg: damaged file {why}")
+    todo = [e for e in elev if not any(abs(e - d) < 1e-9 for d in done)]
+    skipped = [e for e in elev if e not in todo]
+    records = {e: r for e, r in done.items() if any(abs(e - x) < 1e-9 for x in elev)}
+    # The resumed elevations are this sweep's files, though not rewritten (nsrt_sim.outputs).
+    outputs.reuse(*(out / f for f in elevation_files(skipped)))
+    return todo, skipped, records
 
 
 def _environment(config: SweepConfig) -> dict:
