@@ -236,27 +236,32 @@ def inverse_dynamics(params: PlatformParams, motion: Motion, variant: str = "exa
     path (the compiled loop has no wrench term): its ``meta["path"]`` is then
     ``"numpy (external_wrench)"``. BLAS is limited to one thread inside this call.
     """
-    check_variant(variant)
-    if not isinstance(motion, Motion):
-        raise TypeError(f"motion must be a nsrt_sim.trajectory.Motion, got {type(motion)}")
-    if int(chunk) < 1:
-        raise ValueError(f"chunk must be >= 1, got {chunk}")
-    wext = None if external_wrench is None else check_external_wrench(external_wrench,
-                                                                        len(motion))
+    wext = _check_call(variant, motion, chunk, external_wrench)
     fast = not (reactions or extras) and condition_norm is None
     if fast and wext is None and compiled_enabled():
         return _compiled_result(params, motion, variant, min_sin)
     path = "numpy" if wext is None or not (fast and compiled_enabled()) else \
         "numpy (external_wrench)"
-    inp = _inputs(params, motion, wext)
-    out = _allocate(params, variant, len(motion), int(chunk), inp.elev, reactions, extras)
+    n, step, inp = len(motion), int(chunk), _inputs(params, motion, wext)
+    out = _allocate(params, variant, n, step, inp.elev, reactions, extras)
     geom, mm = LegGeometry.of(params), MassModel.of(params)
-    step = int(chunk)
-    for k0 in range(0, len(motion), step):
-        _chunk(params, motion, variant, geom, mm, inp, out,
-               slice(k0, min(len(motion), k0 + step)), condition_norm=condition_norm,
-               min_sin=min_sin)
+    for k0 in range(0, n, step):
+        _chunk(params, motion, variant, geom, mm, inp, out, slice(k0, min(n, k0 + step)),
+               condition_norm=condition_norm, min_sin=min_sin)
     return _result(params, motion, variant, out, wext, condition_norm, path)
+
+
+def _check_call(variant: str, motion: Motion, chunk: int,
+                external_wrench: np.ndarray | None) -> np.ndarray | None:
+    """Check the arguments of :func:`inverse_dynamics`; the external wrench as a checked
+    (N, 6) array (N, N m) or None."""
+    check_variant(variant)
+    if not isinstance(motion, Motion):
+        raise TypeError(f"motion must be a nsrt_sim.trajectory.Motion, got {type(motion)}")
+    if int(chunk) < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk}")
+    return None if external_wrench is None else check_external_wrench(external_wrench,
+                                                                        len(motion))
 
 
 @dataclass(frozen=True)
