@@ -202,6 +202,41 @@ def forward_kinematics(base_joints: np.ndarray, platform_joints: np.ndarray,
         Not converged to ``tol`` in ``max_iter`` iterations.
     """
     _check_newton(tol, max_iter)
+    batch, (b, a, ltar, p, R) = _flat_batch(base_joints, platform_joints, lengths,
+                                            position0, rotation0)
+    if tol is None:
+        tol = FK_LENGTH_RTOL * max(float(ltar.max(initial=0.0)), 1.0)
+    # Each solution is iterated until its own residual is below tol and then frozen, so
+    # that it does not depend on the other members of the batch (bit-identical results
+    # for any chunking of a Monte-Carlo run).
+    active = np.arange(p.shape[0])
+    for it in range(max_iter + 1):
+        d, ln, r = _legs(b[active], a[active], p[active], R[active])
+        res = ln - ltar[active]
+        open_ = np.abs(res).max(axis=-1) > tol
+        active, d, ln, r, res = active[open_], d[open_], ln[open_], r[open_], res[open_]
+        if active.size == 0:
+            break
+        if it == max_iter:
+            _raise_if_singular(b[active], a[active], p[active], R[active])
+            raise FKConvergenceError(f"forward kinematics did not converge in {max_iter} "
+                                     f"Newton iterations for {active.size} of {p.shape[0]} "
+                                     f"poses (largest leg-length residual "
+                                     f"{float(np.abs(res).max()):.3g} m, tolerance "
+                                     f"{tol:.3g} m)")
+        step = _newton_step(d, ln, r, res)
+        p[active] = p[active] + step[..., :3]
+        R[active] = rotvec_to_matrix(step[..., 3:]) @ R[active]
+    _raise_if_singular(b, a, p, R)
+    return p.reshape(batch + (3,)), R.reshape(batch + (3, 3))
+
+
+def _flat_batch(base_joints: np.ndarray, platform_joints: np.ndarray, lengths: np.ndarray,
+                position0: np.ndarray, rotation0: np.ndarray
+                ) -> tuple[tuple[int, ...], tuple[np.ndarray, ...]]:
+    """The checked inputs of :func:`forward_kinematics` broadcast to their common leading
+    shape B... and flattened to n = prod(B...) problems: (B..., (b (n, 6, 3), a (n, 6, 3),
+    lengths (n, 6), p (n, 3), R (n, 3, 3))), p and R writable copies."""
     b = _check_array(base_joints, "base_joints", (6, 3))
     a = _check_array(platform_joints, "platform_joints", (6, 3))
     ltar = _check_array(lengths, "lengths", (6,))
@@ -212,42 +247,25 @@ def forward_kinematics(base_joints: np.ndarray, platform_joints: np.ndarray,
     batch = np.broadcast_shapes(b.shape[:-2], a.shape[:-2], ltar.shape[:-1], p.shape[:-1],
                                 R.shape[:-2])
     n = int(np.prod(batch))
-    b = np.broadcast_to(b, batch + (6, 3)).reshape(n, 6, 3)
-    a = np.broadcast_to(a, batch + (6, 3)).reshape(n, 6, 3)
-    ltar = np.broadcast_to(ltar, batch + (6,)).reshape(n, 6)
-    p = np.broadcast_to(p, batch + (3,)).reshape(n, 3).copy()
-    R = np.broadcast_to(R, batch + (3, 3)).reshape(n, 3, 3).copy()
-    if tol is None:
-        tol = FK_LENGTH_RTOL * max(float(ltar.max(initial=0.0)), 1.0)
-    # Each solution is iterated until its own residual is below tol and then frozen, so
-    # that it does not depend on the other members of the batch (bit-identical results
-    # for any chunking of a Monte-Carlo run).
-    active = np.arange(n)
-    for it in range(max_iter + 1):
-        d, ln, r = _legs(b[active], a[active], p[active], R[active])
-        res = ln - ltar[active]
-        open_ = np.abs(res).max(axis=-1) > tol
-        active, d, ln, r, res = active[open_], d[open_], ln[open_], r[open_], res[open_]
-        if active.size == 0:
-            break
-        if it == max_iter:
-            worst = float(np.abs(res).max())
-            _raise_if_singular(b[active], a[active], p[active], R[active])
-            raise FKConvergenceError(f"forward kinematics did not converge in {max_iter} "
-                                     f"Newton iterations for {active.size} of {n} poses "
-                                     f"(largest leg-length residual {worst:.3g} m, "
-                                     f"tolerance {tol:.3g} m)")
-        s = d / ln[..., None]
-        J = np.concatenate([s, np.cross(r, s)], axis=-1)
-        try:
-            step = -np.linalg.solve(J, res[..., None])[..., 0]
-        except np.linalg.LinAlgError:
-            raise FKSingularError("forward kinematics: J_p is exactly singular at an "
-                                  "iterate") from None
-        p[active] = p[active] + step[..., :3]
-        R[active] = rotvec_to_matrix(step[..., 3:]) @ R[active]
-    _raise_if_singular(b, a, p, R)
-    return p.reshape(batch + (3,)), R.reshape(batch + (3, 3))
+    return batch, (np.broadcast_to(b, batch + (6, 3)).reshape(n, 6, 3),
+                   np.broadcast_to(a, batch + (6, 3)).reshape(n, 6, 3),
+                   np.broadcast_to(ltar, batch + (6,)).reshape(n, 6),
+                   np.broadcast_to(p, batch + (3,)).reshape(n, 3).copy(),
+                   np.broadcast_to(R, batch + (3, 3)).reshape(n, 3, 3).copy())
+
+
+def _newton_step(d: np.ndarray, ln: np.ndarray, r: np.ndarray, res: np.ndarray) -> np.ndarray:
+    """The Newton step ``-J_p^{-1} residual`` (k, 6) (m, rad) from the legs' vectors ``d``
+    (k, 6, 3) m, lengths ``ln`` (k, 6) m, platform joints ``r`` (k, 6, 3) m in B and the
+    length residuals ``res`` (k, 6) m; :class:`FKSingularError` if J_p is exactly
+    singular."""
+    s = d / ln[..., None]
+    J = np.concatenate([s, np.cross(r, s)], axis=-1)
+    try:
+        return -np.linalg.solve(J, res[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        raise FKSingularError("forward kinematics: J_p is exactly singular at an "
+                              "iterate") from None
 
 
 def _raise_if_singular(b, a, p, R) -> None:
