@@ -273,6 +273,40 @@ def size_actuators(t: np.ndarray, torque: np.ndarray, force: np.ndarray, speed: 
         Naming the bad argument (shapes, non-finite values, lead, gear_ratio, a screw
         without leg lengths), or the quantity that came out not finite.
     """
+    t, T, F, w, lead, gear_ratio = _check_sizing(t, torque, force, speed, lead, gear_ratio,
+                                                 motor, screw, leg_length)
+    Tm = motor_torque(T, F, w, lead, gear_ratio, motor)
+    absT, absw = np.abs(Tm), np.abs(w)
+    peak = absT.max(axis=0)
+    hold = np.abs(holding_torque(F[-1], lead, gear_ratio, motor, duty.brake))
+    rms_T = rms(t, Tm, duty.dwell_time, hold)
+    wmax = absw.max(axis=0)
+    power = Tm * w
+    returned = _trapezoid(np.maximum(-power, 0.0), t)
+    for name, val, times in (("motor torque T_m (N m)", Tm, t),
+                             ("RMS motor torque (N m)", rms_T, None),
+                             ("holding torque (N m)", hold, None),
+                             ("mechanical power (W)", power, t),
+                             ("back-driven energy (J)", returned, None)):
+        _check_figure(name, val, times)
+    buck, buck_i = (None, None) if screw is None else _buckling(t, F, leg_length, screw)
+    return Sizing(
+        motor_torque=Tm, peak_torque=peak, peak_index=np.argmax(absT, axis=0),
+        rms_torque=rms_T, holding_torque=hold, max_speed_rpm=wmax * _RPM,
+        max_speed_index=np.argmax(absw, axis=0),
+        peak_power=np.maximum(power.max(axis=0), 0.0), backdrive_energy=returned,
+        rated_margin=_margin(motor.rated_torque, rms_T),
+        peak_margin=_margin(motor.peak_torque, peak),
+        speed_margin=_margin(motor.max_speed, wmax),
+        region=envelope_region(Tm, w, motor), buckling_margin=buck, buckling_index=buck_i,
+    )
+
+
+def _check_sizing(t: np.ndarray, torque: np.ndarray, force: np.ndarray, speed: np.ndarray,
+                  lead: float, gear_ratio: float, motor: MotorSpec, screw: ScrewSpec | None,
+                  leg_length: np.ndarray | None) -> tuple:
+    """The checked arguments of :func:`size_actuators`: (t, torque, force, speed, lead,
+    gear_ratio); :class:`SizingError` naming a bad one."""
     t = _check_times(t)
     n = t.size
     T = _check_samples(torque, "torque", n)
@@ -285,48 +319,27 @@ def size_actuators(t: np.ndarray, torque: np.ndarray, force: np.ndarray, speed: 
     if (screw is None) != (leg_length is None):
         raise SizingError("screw and leg_length go together: give both for the buckling "
                           "margin, or neither")
+    return t, T, F, w, lead, gear_ratio
 
-    Tm = motor_torque(T, F, w, lead, gear_ratio, motor)
-    absT, absw = np.abs(Tm), np.abs(w)
-    peak_i = np.argmax(absT, axis=0)
-    peak = absT.max(axis=0)
-    hold = np.abs(holding_torque(F[-1], lead, gear_ratio, motor, duty.brake))
-    rms_T = rms(t, Tm, duty.dwell_time, hold)
-    speed_i = np.argmax(absw, axis=0)
-    wmax = absw.max(axis=0)
-    power = Tm * w
-    returned = _trapezoid(np.maximum(-power, 0.0), t)
-    for name, val, times in (("motor torque T_m (N m)", Tm, t),
-                             ("RMS motor torque (N m)", rms_T, None),
-                             ("holding torque (N m)", hold, None),
-                             ("mechanical power (W)", power, t),
-                             ("back-driven energy (J)", returned, None)):
-        _check_figure(name, val, times)
 
-    def ratio(limit: float, value: np.ndarray) -> np.ndarray:
-        with np.errstate(divide="ignore"):
-            return np.where(value > 0, limit / np.where(value > 0, value, 1.0), np.inf)
+def _margin(limit: float, value: np.ndarray) -> np.ndarray:
+    """``limit / value`` per actuator, inf where ``value`` is 0 (nothing used)."""
+    with np.errstate(divide="ignore"):
+        return np.where(value > 0, limit / np.where(value > 0, value, 1.0), np.inf)
 
-    buck = buck_i = None
-    if screw is not None:
-        ll = _check_samples(leg_length, "leg_length", n)
-        Fcr = screw.critical_load(ll)
-        # Only compression (F > 0) can buckle the screw.
-        load_ratio = np.where(F > 0, F / Fcr, 0.0)
-        _check_figure("buckling load ratio F/F_cr (-)", load_ratio, t)
-        buck_i = np.where(load_ratio.max(axis=0) > 0, np.argmax(load_ratio, axis=0), -1)
-        worst = load_ratio.max(axis=0)
-        buck = ratio(1.0, worst)
 
-    return Sizing(
-        motor_torque=Tm, peak_torque=peak, peak_index=peak_i, rms_torque=rms_T,
-        holding_torque=hold, max_speed_rpm=wmax * _RPM, max_speed_index=speed_i,
-        peak_power=np.maximum(power.max(axis=0), 0.0), backdrive_energy=returned,
-        rated_margin=ratio(motor.rated_torque, rms_T),
-        peak_margin=ratio(motor.peak_torque, peak),
-        speed_margin=ratio(motor.max_speed, wmax),
-        region=envelope_region(Tm, w, motor), buckling_margin=buck, buckling_index=buck_i,
-    )
+def _buckling(t: np.ndarray, F: np.ndarray, leg_length: np.ndarray, screw: ScrewSpec
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The buckling margin ``F_cr / F`` per actuator (inf if never in compression) and the
+    sample of its worst load ratio (-1 if never in compression), from the forces ``F``
+    (N, 6) N at the leg lengths ``leg_length`` (N, 6) m."""
+    ll = _check_samples(leg_length, "leg_length", t.size)
+    Fcr = screw.critical_load(ll)
+    # Only compression (F > 0) can buckle the screw.
+    load_ratio = np.where(F > 0, F / Fcr, 0.0)
+    _check_figure("buckling load ratio F/F_cr (-)", load_ratio, t)
+    worst = load_ratio.max(axis=0)
+    return _margin(1.0, worst), np.where(worst > 0, np.argmax(load_ratio, axis=0), -1)
 
 
 # --------------------------------------------------------------------------- TOML tables
