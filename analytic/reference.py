@@ -430,6 +430,22 @@ def _legs(wk, p, v, w, vd, wd, Rk, om, omd, g, am, r_eb,
 
 # ------------------------------------------------------------------- the loop
 
+def _platform(p, v, w, vd, wd, Rk, om, omd, g, am, r_eb, mass, com, inertia, dd):
+    """The platform with its yokes (rigid with it; J = J_b at its centre of mass c): its
+    rows of Q = [qf; qm] and its moment about the world origin ``mo``, the start of the
+    sums over the legs."""
+    c = _matvec(Rk, com)
+    wc = _cross(w, c)
+    X = _sub(_add(p, c), r_eb)
+    acc = _add(_add(_matvec(am, X), _mul(2.0, _cross(om, _add(v, wc)))),
+               _add(_add(vd, _cross(wd, c)), _cross(w, wc)))
+    f = _mul(mass, _sub(g, acc))
+    wa, wda = _spin(w, wd, om, omd)
+    n = _rigid_moment(Rk, inertia, _trace(Rk, dd), wa, wda)
+    return f, _add(_cross(c, f), n), _add(_cross(X, f), n)
+
+
+
 def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
           base_joints, platform_joints, base_axes, platform_axes, home,
           pl_mass, pl_com, pl_inertia, yk_mass, yk_inertia,
@@ -474,18 +490,8 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
             if top_spin and not with_cyl and wk[_D4 * _LANES + i] < min_sin2:
                 status[0], status[1], status[2] = _TOP_SINGULAR, k, i
                 return
-        # Platform with its yokes (rigid with it): J = J_b at its centre of mass c.
-        c = _matvec(Rk, com)
-        wc = _cross(w, c)
-        X = _sub(_add(p, c), r_eb)
-        acc = _add(_add(_matvec(am, X), _mul(2.0, _cross(om, _add(v, wc)))),
-                   _add(_add(vd, _cross(wd, c)), _cross(w, wc)))
-        f = _mul(mass, _sub(g, acc))
-        wa, wda = _spin(w, wd, om, omd)
-        n = _rigid_moment(Rk, inertia, _trace(Rk, dd), wa, wda)
-        qf = f  # Q = [qf; qm]
-        qm = _add(_cross(c, f), n)
-        mo = _add(_cross(X, f), n)  # moment of all bodies about the world origin
+        qf, qm, mo = _platform(p, v, w, vd, wd, Rk, om, omd, g, am, r_eb, mass, com,
+                               inertia, dd)
         for i in range(6):
             qf = _add(qf, _col(wk, _QF * _LANES + i))
             qm = _add(qm, _col(wk, _QM * _LANES + i))
@@ -516,7 +522,7 @@ def _loop(P, R, V, W, VD, WD, E, ED, EDD, AD, ADD, elev, g_fixed, g_mag, r_eb,
 
 _PLAIN = (_v, _m33, _add, _sub, _mul, _neg, _dot, _cross, _matvec, _tmatvec, _composite,
           _trace, _atan2, _base_matrix, _spin, _rigid_moment, _solve_in_place, _col, _put, _work,
-          _legs, _loop)
+          _legs, _platform, _loop)
 _COMPILED_LOOP = None
 
 
