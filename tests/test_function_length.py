@@ -1,16 +1,21 @@
 """Functions do one thing: none in nsrt_sim (its commands included), analytic or validation
-runs over MAX_LINES lines, its docstring not counted, except a compiled kernel that must be
-one function."""
+runs over MAX_LINES lines from ``def`` to its last line, its docstring counted, except the
+compiled kernel that must be one function and the functions another change is splitting."""
 
 import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-#: Longest function body, in lines from ``def`` to its last line, docstring not counted.
+#: Longest function, in lines from ``def`` to its last line, docstring included.
 MAX_LINES = 80
-#: The per-leg loop of the compiled per-sample model: one numba kernel, no calls inside
-#: (analytic.reference's module docstring).
+#: The per-leg loop of the compiled per-sample model: one numba kernel whose lanes run in
+#: SIMD vectors, no call and no sum across lanes inside (analytic.reference's module
+#: docstring).
 KERNELS = {"analytic/reference.py::_legs"}
+#: Being split by another change (the forward simulation's checks, run and meta): drop
+#: them from here when that lands.
+BEING_SPLIT = {"nsrt_sim/multibody/forward.py::simulate",
+               "nsrt_sim/multibody/rollout.py::rollout"}
 
 
 def _lengths():
@@ -19,18 +24,18 @@ def _lengths():
             rel = f.relative_to(ROOT).as_posix()
             for node in ast.walk(ast.parse(f.read_text(), rel)):
                 if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                    n = node.end_lineno - node.lineno + 1
-                    doc = node.body[0]
-                    if (isinstance(doc, ast.Expr) and isinstance(doc.value, ast.Constant)
-                            and isinstance(doc.value.value, str)):
-                        n -= doc.end_lineno - doc.lineno + 1
-                    yield f"{rel}::{node.name}", n
+                    yield f"{rel}::{node.name}", node.end_lineno - node.lineno + 1
 
 
 def test_no_function_is_over_the_limit():
     lengths = list(_lengths())  # (name, lines); methods and nested functions too
-    assert len(lengths) > 500  # the walk found the packages
-    long = [(k, n) for k, n in lengths if n > MAX_LINES and k not in KERNELS]
-    assert not long, f"split these functions (lines without the docstring): {long}"
-    # the allowance is still needed: drop a kernel from it once it is short
-    assert all(max(n for k, n in lengths if k == kern) > MAX_LINES for kern in KERNELS)
+    longest: dict[str, int] = {}
+    for k, n in lengths:  # two methods of one file may share a name
+        longest[k] = max(n, longest.get(k, 0))
+    assert "analytic/dynamics.py::inverse_dynamics" in longest  # the walk found the packages
+    allowed = KERNELS | BEING_SPLIT
+    long = [(k, n) for k, n in lengths if n > MAX_LINES and k not in allowed]
+    assert not long, f"split these functions (lines with the docstring): {long}"
+    # every allowance is still needed: drop one from its set once the function is short
+    stale = [k for k in allowed if longest.get(k, 0) <= MAX_LINES]
+    assert not stale, f"no longer over the limit, drop from the allowances: {stale}"

@@ -487,21 +487,7 @@ def render(params: PlatformParams, motion: Motion, force: np.ndarray, path: str 
     (a pose the MuJoCo model cannot assemble).
     """
     _check_size(size)
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in SUFFIXES:
-        raise RenderError(f"output {path}: unknown type {path.suffix or '(none)'!r} "
-                          f"(known: {', '.join(SUFFIXES)})")
-    F = np.asarray(force, dtype=float)
-    if F.shape != (len(motion), 6) or not np.all(np.isfinite(F)):
-        raise RenderError(f"force must be a finite ({len(motion)}, 6) array in N, "
-                          f"got shape {F.shape}")
-    if suffix != ".png" and time is not None:
-        raise RenderError("--time selects the frame of a .png; a video shows the whole motion")
-    if suffix == ".png":
-        idx = frame_indices(motion, None, motion.t[0] if time is None else time)
-    else:
-        idx = frame_indices(motion, fps)
+    path, suffix, F, idx = _frames_to_draw(motion, force, path, time, fps)
     limit = float(np.abs(F).max()) if force_limit is None else float(force_limit)
     if not limit > 0:
         limit = 1.0  # all forces exactly zero: any scale shows them neutral
@@ -537,6 +523,28 @@ def render(params: PlatformParams, motion: Motion, force: np.ndarray, path: str 
         finally:
             overlay.close()
     return path
+
+
+def _frames_to_draw(motion: Motion, force: np.ndarray, path: str | Path, time: float | None,
+                    fps: float) -> tuple[Path, str, np.ndarray, np.ndarray]:
+    """The checked output path and its suffix, the forces (N, 6) N and the samples to draw
+    (:func:`frame_indices`) of :func:`render`; :class:`RenderError` naming a bad argument."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise RenderError(f"output {path}: unknown type {path.suffix or '(none)'!r} "
+                          f"(known: {', '.join(SUFFIXES)})")
+    F = np.asarray(force, dtype=float)
+    if F.shape != (len(motion), 6) or not np.all(np.isfinite(F)):
+        raise RenderError(f"force must be a finite ({len(motion)}, 6) array in N, "
+                          f"got shape {F.shape}")
+    if suffix != ".png" and time is not None:
+        raise RenderError("--time selects the frame of a .png; a video shows the whole motion")
+    if suffix == ".png":
+        idx = frame_indices(motion, None, motion.t[0] if time is None else time)
+    else:
+        idx = frame_indices(motion, fps)
+    return path, suffix, F, idx
 
 
 def _frames(name: str, frame, n: int, progress: bool):
