@@ -1,34 +1,12 @@
 """Inverse dynamics of the 6-UPU platform by Tsai's principle of virtual work.
 
-Physics-notes sections 4 and 5. With the inertia wrenches of every body (gravity included,
-absolute accelerations, :mod:`analytic.bodies`) and each body's velocity Jacobian with respect
-to the platform twist ``xdot = [v; w]`` *relative to the base*,
-
-    J_p^T tau = -[ F^_pl + sum_i ( J_c1^T f^_1 + J_wc^T n^_c + J_c2^T f^_2 + J_wp^T n^_p ) ].
-
-Per leg every term is ``J_b^T y_i`` (a force y_i at a_i, ``J_b^T y = [y; r x y]``) plus a
-pure moment from the top U-joint spin Jacobian:
-
-    y_i = (e1/l) P F1 + ((l - e2)/l) P F2 + (s.F2) s + (n_sum x s) / l,   P = 1 - s s^T
-    n_sum = n1 + n2 + kc h1 + kp (h4.s) h4
-    kc = (h1.s) s.(n1 [+ n2 for exact_ups]) / (1 - (h1.s)^2)    (base U-joint spin Jacobian)
-    kp = s.n2 / (1 - (h4.s)^2),  moment kp (s - (h4.s) h4)       (top U-joint spin Jacobian)
-
-The drive torques are the generalised forces of the mount coordinates: a virtual rotation of
-the whole mount about the elevation axis (x_B through r_EB) or the azimuth axis (world Z
-through the world origin) with the relative pose frozen; the actuator forces are internal
-and do no work in it:
-
-    tau_E = -x_B . M_O,   tau_A = -Z . M_O,   M_O = sum_bodies (X x F^ + n^)
-
-with X the CoM relative to the world origin. They are the torques the drives must apply to
-move the hexapod's bodies (the dish's own inertia excluded); zero for a fixed mount.
-
-An external wrench ``W = [f; m]`` on the platform (moment about the platform origin p, base
-coordinates; :mod:`nsrt_sim.loads.wrench`) is an applied wrench like the inertia wrenches: its
-virtual work in ``xdot`` is ``W . xdot``, so it adds to ``Q`` as it stands, and to the
-moment of the drives as ``(p - r_EB) x f + m`` (docs/physics-notes.md, "External wrench on
-the platform"). The joint reactions follow from the legs' equations with the new ``tau``.
+:func:`inverse_dynamics` gives the actuator forces, the mount's drive torques and (with
+:mod:`analytic.reactions`) the joint reactions along a motion, from the inertia wrenches of
+every body (gravity included, absolute accelerations, :mod:`analytic.bodies`) and each
+body's velocity Jacobian relative to the base, optionally under an external wrench on the
+platform (:mod:`nsrt_sim.loads.wrench`). The equations: docs/physics-notes.md sections 4
+(virtual work and the per-leg grouping), 5 (moving base, drive torques) and 9 (external
+wrench).
 """
 
 from __future__ import annotations

@@ -1,35 +1,11 @@
 """Elastic legs at one pose: tangent stiffness, static deflection and modes (pure numpy).
 
-docs/physics-notes.md, "Elastic legs". Every leg carries one axial spring between the nut
-and the piston (stiffness k(l) of :mod:`nsrt_sim.params.stiffness`, evaluated at the commanded
-leg length, where the held screw puts the nut). With the motor angle held (``hold =
-"locked"``) the spring's extension is
-
-    e_i(x) = q_i(x) - q_i(x_cmd),   q_i = l_i + (p / 2 pi) phi_i,
-
-the leg length l_i and the passive rotation phi_i (cross-axis angle of the U-joints,
-docs/drivetrain-notes.md section 2) of the platform pose x; without a drive train
-``q_i = l_i``. Its gradient over the platform twist is the actuation Jacobian row
-``J_F,i = J_p,i + (p / 2 pi)(k_p - k_c)_i^T``. The spring force along the leg,
-``F_i = -k_i e_i`` (positive pushes the platform away, the sign of ``actuator_force``),
-balances gravity of every body and an optional constant wrench:
-
-    Q(x) = sum_i F_i grad q_i(x) + Q_g(x) + w = 0.
-
-Coordinates: a platform displacement is the change of the platform origin's position and
-the small rotation vector, both in base coordinates, ``R = exp([dtheta]x) R_0``; gradients
-are taken along these left-multiplied rotations. The tangent stiffness is
-``K = -dQ/dx = J_F^T diag(k) J_F - sum_i F_i D(q_i) + D_g``, with ``D(f) = d(grad f)/dx``
-(derived in closed form for l_i and the gravity terms; the passive-rotation part
-``(p / 2 pi) D(phi_i)`` is the complex-step derivative of its closed-form gradient, exact to
-round-off). The leg bodies' kinematics are the ``exact`` variant's (spins from the
-U-joints).
-
-With ``hold = "servo"`` (drive train required) each motor angle is a coordinate held by the
-forward simulation's PD (gains :func:`nsrt_sim.params.servo.pd_gains` from the rigid effective
-inertia at the motor) with the feed-forward of the rigid static forces (gravity): in the
-statics the spring and the servo's ``kp (2 pi N / p)^2`` act in series, preloaded by the
-feed-forward; the modes have 12 coordinates (twist, motor angles), damped by kv.
+Every leg carries one axial spring between the nut and the piston (k(l) of
+:mod:`nsrt_sim.params.stiffness`); the motors are held (``hold="locked"``) or by the
+forward simulation's PD (``hold="servo"``, drive train required, gains
+:func:`nsrt_sim.params.servo.pd_gains`). The spring's extension, the equilibrium, the
+tangent stiffness and its coordinates, and the servo hold: docs/physics-notes.md section
+10 ("Elastic legs").
 """
 
 from __future__ import annotations
@@ -63,7 +39,7 @@ __all__ = ["HOLDS", "Modes", "StaticDeflection", "leg_stiffness", "modes", "stat
            "stiffness_matrix"]
 
 #: The hold modes of the motors.
-#: Iterations of the static equilibrium (each gains ~5 digits here).
+#: Most Newton iterations of the static equilibrium before it is reported as not converged.
 MAX_NEWTON = 30
 #: Step of the complex-step derivative (any tiny value: the real part is not used).
 _CS_STEP = 1e-30

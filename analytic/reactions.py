@@ -1,43 +1,10 @@
 """Joint reactions from per-leg Newton-Euler equations, given the actuator forces.
 
-Unknowns per leg (all in base coordinates): ``F_top`` and ``M_top``, the wrench of the piston
-on the platform-side body (the yoke) about the top joint centre a_i; ``F_base`` and
-``M_base``, the wrench of the base on the cylinder about the base joint centre b_i. With the
-inertia wrenches (gravity included) ``F1, n1`` (cylinder) and ``F2, n2`` (piston) of
-:mod:`analytic.bodies`, the leg's equations (d'Alembert) are
-
-    leg force:          F_base - F_top + F1 + F2 = 0
-    leg moment at b_i:  M_base - M_top - l s x F_top + N_b = 0,
-                        N_b = n1 + n2 + e1 s x F1 + (l - e2) s x F2
-    piston axial force: tau - s.F_top + s.F2 = 0       (tau pushes the piston along +s)
-
-and, per variant, the moment each joint can carry:
-
-- ``exact`` (U-C-U): base U-joint moment along ``h1 x h2`` ~ ``s - (h1.s) h1``; top U-joint
-  moment along ``h4 x g`` ~ ``s - (h4.s) h4``; the spin joint between cylinder and piston
-  carries no axial moment: ``s.(n2 - M_top) = 0``. Eight unknowns, eight equations.
-- ``exact_ups`` (U-P-S): ball at the top, ``M_top = 0``; cylinder and piston spin together,
-  the axial moment balance is over the whole leg (included in the leg moment equation).
-- ``complete`` (the NSRT paper's idealisation): the cylinder does not spin (lam_c = 0), so the
-  base joint is a ball with the spin locked: ``M_base`` along s; the top is the exact U-joint
-  and the piston spins freely in the cylinder (``s.(n2 - M_top) = 0``).
-- ``simplified`` (Tsai's 6-UPS with no leg spin): base joint ball with the spin locked
-  (``M_base`` along s), ball at the top (``M_top = 0``); cylinder and piston do not rotate
-  relative to each other.
-
-With a screw drive train (docs/drivetrain-notes.md) ``tau`` is the nut's axial force F on
-the piston, the screw also turns the piston by the torque ``(p / 2 pi) F`` about s (its
-reaction is on the screw, i.e. inside the leg), and the rotor groups' inertia moments
-``n_R + n_S`` act on the leg (on the cylinder through their bearings):
-``N_b`` gains ``n_R + n_S`` and the piston axial balance becomes
-``s.(n2 - M_top) + (p / 2 pi) F = 0`` where the piston spins freely in the cylinder.
-
-These idealisations are the ones whose constraint moments do no work in the variant's
-virtual displacements, so the reactions also satisfy the platform's Newton-Euler equations
-when ``tau`` is the virtual-work solution (tested).
-
-The closed form that solves these equations (by eliminating ``F_top`` and the joint
-moments): docs/physics-notes.md section 4, "Joint reactions in closed form".
+Per leg the wrench of the piston on the yoke about the top joint centre (``F_top``,
+``M_top``) and of the base on the cylinder about the base joint centre (``F_base``,
+``M_base``), in base coordinates, for every variant and with the screw drive train. The
+per-leg equations, the moment each variant's joints carry and their closed-form solution:
+docs/physics-notes.md section 4 ("Joint reactions").
 """
 
 from __future__ import annotations

@@ -1,44 +1,11 @@
 """Per-sample implementation of the virtual-work model; compiled by numba when installed.
 
-The same physics as :mod:`analytic.dynamics`, written from physics-notes sections 2-5 one
-sample at a time and, within it, as the formulas of one leg (3-vectors as plain tuples).
-Each body's velocity Jacobian with respect to the platform twist ``xdot = [v; w]`` is
-applied through its transpose as written in the notes (``J_b^T y = [y; r x y]`` for a
-force at ``r``):
-
-    J_c1 = (e1/l) P J_b,   J_c2 = ((l-e2)/l) P J_b + s s^T J_b,   P = 1 - s s^T,
-    J_w = [s]x J_b / l  (so J_w^T n = J_b^T ((n x s)/l)),
-    J_wc = J_w + s k_c^T,   J_wp = J_w + s k_p^T,
-
-and ``J_p^T tau = -Q`` is solved per sample by Gaussian elimination with partial
-pivoting. With a drive table (docs/drivetrain-notes.md) the loop adds the rotor and screw
-groups as bodies of inertia ``J s s^T`` with the rotation Jacobians ``J_w + s (k_c + N
-J_theta)^T`` and ``J_w + s (k_c + J_theta)^T``, solves ``N J_theta^T T = -Q`` for the motor
-torques (``J_theta = (2 pi / p) J_p,row + (k_p - k_c)^T``) and takes the nut force from the
-axial balances of the rotor and screw, ``F = (2 pi / p)[N (T - J_R lamdot_R) -
-J_S lamdot_S]``. This arrangement (explicit rotor bodies, the motor-torque solve, one
-sample at a time) is independent of the vectorised one, and the tests compare the two;
-the two share only the home value of the cross-axis angle (``drive.home_cross_axis_angle``,
-one number per leg from the parameters), tested on its own.
-
-Sums are grouped to keep the operation count low, each grouping exact in real arithmetic:
-the platform and its six yokes are one rigid body (physics-notes section 4; mass, centre
-and inertia computed once per call, the parallel-axis part as ``tr(R D R^T) 1 - R D R^T``
-so that no orthonormality of ``R`` is assumed); the base's rotation terms of a point's
-acceleration are one matrix per sample (``A x = Omdot x x + Om x (Om x x)``); the four
-axisymmetric bodies of a leg share ``w_b x s`` (their spins about ``s`` drop out of it), so
-their moments are summed before the one ``J_w^T`` product, and the ``J_b^T`` moment rows
-of a leg are one ``r x`` product of its summed force row. Orthogonality of ``s``, ``sdot``
-and ``w_perp``, and ``|s| = 1``, hold to rounding and are used where they remove a term.
-
-Each sample runs in three steps: the per-sample terms (base motion, gravity); the legs
-(:func:`_legs`), lane by lane over a flat work array with no branch on the lane, no call
-and no sum across lanes, so that the compiled loop runs in SIMD vectors (six legs padded
-to eight lanes; the cross-axis angle by :func:`_atan2`, selects instead of libm's call,
-less its home value and wrapped there, so that the loop returns the passive rotation of
-:func:`analytic.drive.passive_rotation` and no pass over the (N, 6) result is left);
-then, one leg after the other, the singularity checks, the platform and the sums of ``Q``
-in leg order, and the solve (its operation count: docs/physics-notes.md section 12.6).
+The same physics as :mod:`analytic.dynamics`, written independently one sample at a time
+and, within it, as the formulas of one leg (3-vectors as plain tuples); the tests compare
+the two. Each sample runs in three steps: the per-sample terms (base motion, gravity), the
+legs (:func:`_legs`, lane by lane over a flat work array, six legs padded to eight lanes),
+then the platform, the sums of ``Q`` in leg order and the solve. The formulas, their
+groupings and the layout of the leg loop: docs/physics-notes.md section 12.7.
 
 Compiled path: with numba installed (``pip install -e ".[fast]"``) the loop is compiled
 once (``numba.njit(cache=True)``: the first call in a fresh environment compiles and writes

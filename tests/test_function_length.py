@@ -9,8 +9,8 @@ ROOT = Path(__file__).resolve().parent.parent
 #: Longest function, in lines from ``def`` to its last line, docstring included.
 MAX_LINES = 80
 #: The per-leg loop of the compiled per-sample model: one numba kernel whose lanes run in
-#: SIMD vectors, no call and no sum across lanes inside (analytic.reference's module
-#: docstring).
+#: SIMD vectors, no call and no sum across lanes inside (docs/physics-notes.md section
+#: 12.7).
 KERNELS = {"analytic/reference.py::_legs"}
 #: Being split by another change (the forward simulation's checks, run and meta): drop
 #: them from here when that lands.

@@ -19,19 +19,7 @@ collected where it runs (:func:`nsrt_sim.outputs.collecting_call`) and registere
 process before ``on_result``, so the run's :class:`nsrt_sim.outputs.OutputFolder` lists
 what its workers wrote without looking at file times.
 
-Choices (``--jobs`` / ``--scheduler`` of the CLI):
-
-- ``jobs=1``, no scheduler: in this process;
-- ``jobs=N > 1``: N local worker processes (:func:`nsrt_sim.jobs.interrupts.run_parallel`:
-  workers ignore SIGINT, the main process handles it and terminates them);
-- ``scheduler="local"``: a ``dask.distributed.LocalCluster`` of ``jobs`` single-threaded
-  workers (processes; ``processes=False`` gives threads, for tests), its scratch folder
-  inside the output folder (``scratch``); its worker processes ignore SIGINT
-  (:func:`dask_setup`), so a Ctrl-C at the terminal stops the run without worker
-  tracebacks;
-- ``scheduler="tcp://host:8786"`` (any address ``dask.distributed.Client`` takes): an
-  existing scheduler and its workers (``dask-jobqueue`` starts them on SLURM, PBS, ...).
-  ``jobs`` must then be left at 1 (the cluster decides).
+The choices (``--jobs`` / ``--scheduler`` of the CLI): :func:`make_executor`.
 """
 
 from __future__ import annotations
@@ -231,7 +219,19 @@ class _Dask(_Executor):
 
 def make_executor(jobs: int = 1, scheduler: str | None = None, *,
                   processes: bool = True, scratch: str | Path | None = None) -> _Executor:
-    """The executor for ``--jobs`` / ``--scheduler`` (see the module docstring).
+    """The executor for ``--jobs`` / ``--scheduler`` of the CLI:
+
+    - ``jobs=1``, no scheduler: in this process;
+    - ``jobs=N > 1``: N local worker processes (:func:`nsrt_sim.jobs.interrupts.run_parallel`:
+      workers ignore SIGINT, the main process handles it and terminates them);
+    - ``scheduler="local"``: a ``dask.distributed.LocalCluster`` of ``jobs`` single-threaded
+      workers (processes; ``processes=False`` gives threads, for tests), its scratch folder
+      inside the output folder (``scratch``); its worker processes ignore SIGINT
+      (:func:`dask_setup`), so a Ctrl-C at the terminal stops the run without worker
+      tracebacks;
+    - ``scheduler="tcp://host:8786"`` (any address ``dask.distributed.Client`` takes): an
+      existing scheduler and its workers (``dask-jobqueue`` starts them on SLURM, PBS, ...).
+      ``jobs`` must then be left at 1 (the cluster decides).
 
     Parameters
     ----------

@@ -2,35 +2,10 @@
 
 :func:`altaz_track` gives the elevation E and the astronomical azimuth (from north through
 east) of an ICRS source at the site of the parameter set, with analytic first and second
-time derivatives; :func:`mount_azimuth` maps it to the mount angle of the physics notes.
-
-Mount angle. The mount angle A turns the mount about world +Z, and the world frame is
-east-north-up (X east along the elevation axis at A = 0, Y north, Z up; docs/physics-notes.md
-section 1). The boresight toward the sky, ``-z_B = Rz(A) (0, cos E, sin E)``, then points
-to ``(-sin A cos E, cos A cos E, sin E)``, while a source at astronomical azimuth ``az`` and
-elevation E is at ``(sin az cos E, cos az cos E, sin E)``. Hence
-
-    A = -az,   Adot = -az_dot,   Addot = -az_ddot.
-
-Derivatives. astropy is evaluated on a node grid every :data:`NODE_STEP` s (padded by
-:data:`NODE_PAD` nodes at both ends). The topocentric unit vector u(t) (east, north, up) is
-written as ``u = M^T Rz(-omega t) w(t)``: M turns east-north-up into a frame whose z axis is
-the celestial pole at the site's latitude, ``omega`` is the Earth's rotation rate
-(:data:`EARTH_ROTATION_RATE`), and w(t) is what is left: precession, nutation, aberration,
-polar motion, the rate of UT1 against UTC; it changes by about 1e-5 rad per day, smoothly.
-A quintic interpolating spline through w at the nodes gives w, w', w'' at the samples; u and
-its derivatives follow by the product rule, and E, az by differentiating
-``E = atan2(u_up, rho)``, ``az = atan2(u_east, u_north)``, ``rho = |(u_east, u_north)|``.
-Differencing astropy's angles directly would not do: their round-off (~1e-15 rad) over a
-0.1 s step squared is ~1e-13 rad/s^2, 2e-5 of a tracking acceleration (~omega^2 = 5e-9).
-
-Offline. :func:`offline_iers` switches astropy's downloads off
-(``astropy.utils.data.conf.allow_internet = False``, ``iers.conf.auto_download = False``,
-``iers.conf.auto_max_age = None``) and uses the IERS-A table bundled with the installed
-``astropy-iers-data`` package (measured Earth orientation and about one year of
-predictions). Times beyond the table get one :class:`SkyAccuracyWarning` and astropy's
-degraded-accuracy mode (UT1-UTC and polar motion held at the table's end values); the
-track's ``meta`` records the table, its span, and the expected precision.
+time derivatives; :func:`mount_azimuth` maps it to the mount angle, ``A = -az``;
+:func:`offline_iers` keeps astropy off the network, on the IERS table bundled with
+``astropy-iers-data`` (times beyond it give one :class:`SkyAccuracyWarning`). The mount
+angle, the derivatives and the offline tables: docs/physics-notes.md section 13.
 """
 
 from __future__ import annotations

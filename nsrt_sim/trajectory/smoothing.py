@@ -31,8 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: Warn when the noise is this share (RMS) of a column's sampled second differences or more.
-#: 1 um on the default motion at 100 Hz is 11-23 % (and moves the forces by up to ~300 N);
-#: a clean sinusoid of angular frequency w has ``sqrt(6/70) (w dt)^2``, below 5 % while it
+#: A clean sinusoid of angular frequency w has ``sqrt(6/70) (w dt)^2``, below 5 % while it
 #: has more than 15 samples per period (coarser clean files may warn).
 NOISE_WARN_SHARE = 0.05
 #: Noise below this multiple of the values' double round-off (eps max|y|) is not noise: a

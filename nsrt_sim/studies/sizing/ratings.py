@@ -1,32 +1,12 @@
 """Motor and screw sizing: drive-train losses, torque and speed figures, margins and
 buckling (pure numpy, shared post-processing of an ideal, lossless result of either engine).
 
-Model (docs/drivetrain-notes.md section 6). Per leg, from the ideal motor torque T (N m,
-rotor relative to cylinder), the actuator force F (N, positive pushes the platform away)
-and the motor speed w (rad/s), with screw lead p (m per screw turn) and gear ratio N
-(motor turns per screw turn):
-
-- load torque through gear and screw, at the motor: ``T_L = p F / (2 pi N)``;
-- ``T - T_L`` is the rotor's own inertia torque; the efficiencies act on ``T_L`` only
-  (an approximation: the screw group's inertia torque is lumped with the rotor's, so it
-  passes the gear without loss);
-- motoring (``T_L w >= 0``, the motor does work on the load): ``T_m = (T - T_L) + T_L /
-  (eta_g eta_s)``; back-driving (``T_L w < 0``): ``T_m = (T - T_L) + T_L eta_b`` with the
-  whole-train back-drive efficiency eta_b. ``eta_b <= 0`` is a self-locking train: the load
-  cannot turn the motor, and lowering it takes motor work (``T_m`` then has the sign of w);
-- plus Coulomb ``T_c sign(w)`` and viscous ``b w`` friction at the motor.
-
-Holding at standstill (the dwell of a duty cycle): a self-locking train or a brake holds
-the load (0 N m at the motor); otherwise the motor supplies ``T_L eta_b``, the least torque
-that keeps the load from back-driving the train (static friction taken equal to the
-back-drive friction).
-
-Screw buckling (Euler): ``F_cr = pi^2 E I / (K L)^2``, ``I = pi d_r^4 / 64``, with the
-unsupported length ``L = length_factor * l + length_offset`` (l the leg length). With
-F > 0 the nut on the piston is pushed outward, so the screw is pushed back onto its bearing
-at the motor: positive F compresses the screw.
-
-Margins are ratios ``limit / value`` (>= 1 passes).
+:func:`size_actuators` takes the ideal motor torque, the actuator force and the motor speed
+of a result with the ``[motor]`` and ``[screw]`` specs and gives the motor torque with the
+losses, its peak and RMS over a duty cycle, the holding torque, the speed, power and
+back-driven energy, the margins (``limit / value``, >= 1 passes) and the screw's buckling
+margin. The loss model, holding at standstill and Euler buckling: docs/drivetrain-notes.md
+section 6.
 """
 
 from __future__ import annotations
