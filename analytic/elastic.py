@@ -407,11 +407,19 @@ def stiffness_matrix(params: PlatformParams, pose: np.ndarray | None,
     and the servo ``kp (2 pi N / p)^2`` in series), leg-force term ``-sum F_i D(q_i)`` and
     gravity term; symmetric up to round-off (all loads conservative).
     """
+    f, su = _held(params, pose, elevation, azimuth, hold, servo_frequency, damping_ratio)
+    return _solve(su.m, su.k_leg, su.q_ref, np.zeros(6), su.p0, su.R0)[1]
+
+
+def _held(params: PlatformParams, pose: np.ndarray | None, elevation: float | None,
+          azimuth: float, hold: str, servo_frequency: float | None, damping_ratio: float
+          ) -> tuple[float | None, _Setup]:
+    """The servo bandwidth the hold uses (Hz, None for the locked hold;
+    :func:`nsrt_sim.results.elastic.servo_frequency_for`) and the model set up for it."""
     f = servo_frequency_for(params, hold, servo_frequency,
                             lambda: modes(params, elevation, pose, azimuth).frequency[0])
-    su = _setup(params, pose, elevation, azimuth, hold,
-                DEFAULT_SERVO_FREQUENCY if f is None else f, damping_ratio)
-    return _solve(su.m, su.k_leg, su.q_ref, np.zeros(6), su.p0, su.R0)[1]
+    return f, _setup(params, pose, elevation, azimuth, hold,
+                     DEFAULT_SERVO_FREQUENCY if f is None else f, damping_ratio)
 
 
 def static_deflection(params: PlatformParams, elevation: float | None,
@@ -443,10 +451,7 @@ def static_deflection(params: PlatformParams, elevation: float | None,
     -------
     StaticDeflection
     """
-    f = servo_frequency_for(params, hold, servo_frequency,
-                            lambda: modes(params, elevation, pose, azimuth).frequency[0])
-    su = _setup(params, pose, elevation, azimuth, hold,
-                DEFAULT_SERVO_FREQUENCY if f is None else f, damping_ratio)
+    f, su = _held(params, pose, elevation, azimuth, hold, servo_frequency, damping_ratio)
     w = check_wrench(external_wrench)
     st, K, st0 = _solve(su.m, su.k_leg, su.q_ref, w, su.p0, su.R0)
     p0, R0 = su.p0, su.R0
@@ -532,10 +537,7 @@ def modes(params: PlatformParams, elevation: float | None, pose: np.ndarray | No
     -------
     Modes
     """
-    f = servo_frequency_for(params, hold, servo_frequency,
-                            lambda: modes(params, elevation, pose, azimuth).frequency[0])
-    su = _setup(params, pose, elevation, azimuth, hold,
-                DEFAULT_SERVO_FREQUENCY if f is None else f, damping_ratio)
+    f, su = _held(params, pose, elevation, azimuth, hold, servo_frequency, damping_ratio)
     m = su.m
     st, K, _ = _solve(m, su.k_leg, su.q_ref, np.zeros(6), su.p0, su.R0)
     if su.servo is None:

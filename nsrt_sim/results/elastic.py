@@ -146,12 +146,7 @@ def check_pose(params: PlatformParams, pose: object) -> tuple[np.ndarray, np.nda
     rotation (3, 3)."""
     if pose is None:
         return np.array(params.home_position, dtype=float), np.array(params.home_rotation)
-    x = np.asarray(pose, dtype=float)
-    if x.shape != (6,):
-        raise ValueError(f"pose must have shape (6,) [x, y, z, roll, pitch, yaw], got "
-                         f"{x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("pose must be finite")
+    x = _finite6(pose, "pose", "[x, y, z, roll, pitch, yaw]")
     return x[:3].copy(), rpy_to_matrix(x[3:])
 
 
@@ -159,12 +154,16 @@ def check_wrench(w: object) -> np.ndarray:
     """The (6,) static wrench on the platform [force (N), moment (N m)] (None: zero)."""
     if w is None:
         return np.zeros(6)
-    x = np.asarray(w, dtype=float)
+    return _finite6(w, "external_wrench", "[force (N), moment (N m)]")
+
+
+def _finite6(x: object, name: str, layout: str) -> np.ndarray:
+    """``x`` as a finite (6,) array; a ValueError naming ``name`` and its ``layout``."""
+    x = np.asarray(x, dtype=float)
     if x.shape != (6,):
-        raise ValueError(f"external_wrench must have shape (6,) [force (N), moment (N m)], "
-                         f"got {x.shape}")
+        raise ValueError(f"{name} must have shape (6,) {layout}, got {x.shape}")
     if not np.all(np.isfinite(x)):
-        raise ValueError("external_wrench must be finite")
+        raise ValueError(f"{name} must be finite")
     return x
 
 

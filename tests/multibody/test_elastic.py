@@ -25,6 +25,7 @@ from nsrt_sim.multibody import mjcf, names
 from nsrt_sim.multibody.index import model_index
 from nsrt_sim.params import MODELS_DIR, load_params, without_drive, without_stiffness
 from nsrt_sim.params.stiffness import leg_stiffness
+from validation.elastic_checks import clusters
 
 NSRT = load_params("nsrt")
 E45 = math.radians(45.0)
@@ -273,19 +274,6 @@ def principal_angles(a: np.ndarray, b: np.ndarray, M: np.ndarray) -> np.ndarray:
     qb = np.linalg.qr(L.T @ b)[0]
     s = np.linalg.svd(qa.conj().T @ qb, compute_uv=False)
     return np.arccos(np.clip(s, -1.0, 1.0))
-
-
-def clusters(freq: np.ndarray, rtol: float) -> list[np.ndarray]:
-    """Index groups of frequencies within rtol of their neighbour (the symmetry's pairs)."""
-    out, cur = [], [0]
-    for i in range(1, freq.size):
-        if freq[i] - freq[i - 1] <= rtol * freq[i]:
-            cur.append(i)
-        else:
-            out.append(np.array(cur))
-            cur = [i]
-    out.append(np.array(cur))
-    return out
 
 
 def spectrum(md) -> np.ndarray:

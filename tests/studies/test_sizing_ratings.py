@@ -175,34 +175,27 @@ def test_tables_parse():
     assert s.unsupported_length(1.3) == pytest.approx(1.0)
 
 
-@pytest.mark.parametrize("key, value", [
-    ("rated_torque", 0.0), ("rated_torque", "1"), ("peak_torque", 1.0),
-    ("max_speed_rpm", -1.0), ("gear_efficiency", 1.1), ("gear_efficiency", 0.0),
-    ("screw_efficiency", math.nan), ("backdrive_efficiency", 1.5),
-    ("coulomb_torque", -0.1), ("viscous", True), ("rated_torqe", 1.0), ("peak_torque", None),
-])
-def test_bad_motor_keys_are_named(key, value):
-    table = dict(GOOD_MOTOR)
+_BAD_MOTOR = [("rated_torque", 0.0), ("rated_torque", "1"), ("peak_torque", 1.0),
+              ("max_speed_rpm", -1.0), ("gear_efficiency", 1.1), ("gear_efficiency", 0.0),
+              ("screw_efficiency", math.nan), ("backdrive_efficiency", 1.5),
+              ("coulomb_torque", -0.1), ("viscous", True), ("rated_torqe", 1.0),
+              ("peak_torque", None)]
+_BAD_SCREW = [("root_diameter", 0.0), ("youngs_modulus", -1.0), ("end_fixity", "0.7"),
+              ("unsupported_length_offset", math.inf), ("length", 1.0),
+              ("root_diameter", None)]
+
+
+@pytest.mark.parametrize("name, key, value", [("motor", k, v) for k, v in _BAD_MOTOR]
+                         + [("screw", k, v) for k, v in _BAD_SCREW])
+def test_bad_motor_and_screw_keys_are_named(name, key, value):
+    table = dict({"motor": GOOD_MOTOR, "screw": GOOD_SCREW}[name])
     if value is None:
         del table[key]
     else:
         table[key] = value
-    with pytest.raises(ParameterError, match=rf"x\.toml: \[motor\.{key}\]"):
-        drive_specs.motor_from_table(table, "x.toml")
-
-
-@pytest.mark.parametrize("key, value", [
-    ("root_diameter", 0.0), ("youngs_modulus", -1.0), ("end_fixity", "0.7"),
-    ("unsupported_length_offset", math.inf), ("length", 1.0), ("root_diameter", None),
-])
-def test_bad_screw_keys_are_named(key, value):
-    table = dict(GOOD_SCREW)
-    if value is None:
-        del table[key]
-    else:
-        table[key] = value
-    with pytest.raises(ParameterError, match=rf"x\.toml: \[screw\.{key}\]"):
-        drive_specs.screw_from_table(table, "x.toml")
+    reader = getattr(drive_specs, f"{name}_from_table")
+    with pytest.raises(ParameterError, match=rf"x\.toml: \[{name}\.{key}\]"):
+        reader(table, "x.toml")
 
 
 def test_a_table_that_is_not_a_table_is_named():
