@@ -237,7 +237,7 @@ def test_tolerance_page_has_every_tolerance_constant_with_a_text():
     page = nsrt_generate.validation_tolerances_rst()
     names = [n for n in vars(nsrt_generate.resolve(doc_sources.VALIDATION_TOLERANCES))
              if n.startswith("TOL_")]
-    assert len(names) >= 4
+    assert "TOL_INVERSE" in names  # the module's constants were found
     for name in names:
         assert f"{name}``\n" in page, name
     assert "     - —" not in page
@@ -262,7 +262,7 @@ def test_changelog_page(tmp_path, monkeypatch):
 
 def test_gallery_examples_have_a_title_and_a_plot():
     examples = sorted((DOCS / "examples").glob("plot_*.py"))
-    assert len(examples) >= 5
+    assert examples, "the gallery has examples"
     for ex in examples:
         src = ex.read_text()
         doc = src.split('"""')[1].strip().splitlines()

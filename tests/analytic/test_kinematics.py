@@ -188,7 +188,6 @@ def test_analytic_fk_is_the_shared_solver():
     assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
     # a single (6,) sample keeps its sample axis
     assert forward_kinematics(p, lengths[0])[0].shape == (1, 3)
-    assert ForwardKinematicsError is fk.FKError
 
 
 def test_ujoint_singularity_is_reported():

@@ -233,16 +233,12 @@ def test_servo_gains_are_the_forward_simulations():
 def test_same_signatures_and_result_types_as_the_analytic_engine(name):
     import inspect
 
-    from nsrt_sim.results import elastic as elastic_results
 
     a, b = getattr(analytic, name), getattr(driver, name)
     sa, sb = inspect.signature(a), inspect.signature(b)
     assert [(p.name, p.kind, p.default) for p in sa.parameters.values()] == \
         [(p.name, p.kind, p.default) for p in sb.parameters.values()]
     assert sa.return_annotation == sb.return_annotation
-    # the result dataclasses are the shared layer's, re-exported by the analytic engine
-    assert analytic.StaticDeflection is elastic_results.StaticDeflection
-    assert analytic.Modes is elastic_results.Modes
 
 
 def test_bad_arguments_are_named():

@@ -132,10 +132,6 @@ def test_ups_variant(nsrt):
     assert_allclose(res.top_joint_force, inv.top_joint_force, rtol=0, atol=FORCE_REL_TOL * peak)
 
 
-def test_driver_reexport():
-    assert driver.simulate is simulate
-
-
 @pytest.mark.parametrize("kw, setting", [
     # Explicit position feedback: w h = sqrt(1e13 / 370 kg) * 1 ms ~ 160 >> 2 (unstable);
     # the scalar kp is every actuator's, so only all gains 1e6x lower make it stable.

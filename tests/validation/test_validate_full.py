@@ -12,7 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from nsrt_sim.params import DEFAULT_PARAMS
 from validation.cases import INVERSE_TOLERANCES
+from validation.suite import suite_cases
 
 
 def test_full_validate_passes_through_console_script(tmp_path):
@@ -23,13 +25,14 @@ def test_full_validate_passes_through_console_script(tmp_path):
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
     s = json.loads((tmp_path / "v" / "summary.json").read_text())
     assert s["ok"] and s["counts"]["fail"] == 0 and s["counts"]["error"] == 0
-    assert s["counts"]["pass"] >= 80  # the full catalog, not the quick subset (43 checks)
     # Every analytic-vs-MuJoCo exact-inverse agreement is within its class's tolerance
     # (validation.cases.INVERSE_TOLERANCES, measured agreement x margin), all <= 1e-8.
     with open(tmp_path / "v" / "checks.csv", newline="") as f:
         rows = list(csv.DictReader(f))
+    # the full catalog ran, not the quick subset: every case of suite_cases has its checks
+    assert {row["case"] for row in rows} == {c.name for c in suite_cases(DEFAULT_PARAMS)}
     inverse = [row for row in rows if "/inverse-" in row["case"]]
-    assert len(inverse) >= 30 and all(row["status"] == "pass" for row in inverse)
+    assert inverse and all(row["status"] == "pass" for row in inverse)
     assert max(float(row["value"]) for row in inverse) <= 1e-8
     known = {v for row in INVERSE_TOLERANCES.values() for v in row.values()}
     assert np.all([float(row["tolerance"]) in known for row in inverse])
