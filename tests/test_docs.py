@@ -336,6 +336,15 @@ def test_the_record_has_every_run_with_its_command_and_the_commands_parse():
     assert record["validate"]["checks"], "the validate run records its checks"
 
 
+def test_recording_a_run_again_gives_its_record():
+    # the keyhole error is deterministic (no timing in it): recording it again in an empty
+    # folder through the console script reproduces the committed output and exit code
+    run = guide_runs.run_named("track_keyhole")
+    entry = _record()["runs"][run.name]
+    again = guide_runs.record(run)
+    assert (again["exit_code"], again["output"]) == (entry["exit_code"], entry["output"])
+
+
 def test_no_guide_page_types_a_recorded_figure():
     # Every figure of 3 or more significant digits that a recorded run printed or measured is
     # shown only through its include: a page that types one has pasted a measurement. The
