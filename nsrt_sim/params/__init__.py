@@ -267,6 +267,11 @@ class PlatformParams:
         checked by the motion constructors like the stroke
     wind : WindSpec or None, the wind model and its load cases (TOML ``[wind]``,
         :mod:`nsrt_sim.loads`; docs/physics-notes.md section 11)
+    leg_length_offset : (6,) m, the homing offset of each leg (TOML ``[home]
+        leg_length_offset``, default zeros): the true leg length is the indicated one plus
+        the offset. The geometry's inverse kinematics gives true lengths; the commands that
+        turn indicated lengths into poses (accuracy, Monte-Carlo) add it before the forward
+        kinematics (docs/calibration.md).
     """
 
     name: str
@@ -304,6 +309,7 @@ class PlatformParams:
     joint_limits: JointLimits | None = None
     stiffness: LegStiffness | None = None
     wind: WindSpec | None = None
+    leg_length_offset: np.ndarray = field(default_factory=lambda: _ro(np.zeros(6)))
 
     @property
     def fixed_mount(self) -> bool:
@@ -546,6 +552,7 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     b, a = _read_joints(geo)
     home = top.sub("home")
     p0, rpy0, R0 = _read_home(home, geo, b, a)
+    offset = _read_offset(home)
     legs = p0 + a @ R0.T - b  # home leg vectors in B
     h1, h4 = _read_axes(geo, legs, R0)
     lmin, lmax, vmax, amax = _read_stroke(top.sub("stroke"), home,
@@ -584,6 +591,7 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         home_position=_ro(p0), home_rpy=_ro(rpy0), home_rotation=_ro(R0),
         leg_length_min=_ro(lmin), leg_length_max=_ro(lmax), mount=mount,
         default_motion=default_motion, focus_sin=_ro(fs), focus_cos=_ro(fcos),
+        leg_length_offset=_ro(offset),
         focus_poly=_ro(fpoly), focus_az_sin=_ro(faz_s), focus_az_cos=_ro(faz_c), site=site,
         drive=drive, motor=motor, screw=screw, max_leg_speed=vmax, max_leg_acceleration=amax,
         workspace=workspace, joint_limits=limits, stiffness=stiffness, wind=wind,
@@ -663,8 +671,21 @@ def _read_meta(meta: TomlTable) -> tuple[str, str, bool]:
     return name, description, estimate
 
 
+def _check_one_joint_form(geo: TomlTable, joints: str, radius: str, angles: str) -> None:
+    """Explicit joint centres or a circle, not both and not neither."""
+    circle = [k for k in (radius, angles) if geo.has(k)]
+    if geo.has(joints) and circle:
+        raise geo.err(joints, f"give either {joints} (6x3 list, m) or {radius} and "
+                      f"{angles}, not both")
+    if not geo.has(joints) and not circle:
+        raise geo.err(joints, f"is missing: give {joints} (6x3 list, m) or {radius} and "
+                      f"{angles}")
+
+
 def _read_joints(geo: TomlTable) -> tuple[np.ndarray, np.ndarray]:
     """[geometry] joint centres: (6, 3) m b_i in B and a_i in P (lists or circles)."""
+    _check_one_joint_form(geo, "base_joints", "base_radius", "base_angles_deg")
+    _check_one_joint_form(geo, "platform_joints", "platform_radius", "platform_angles_deg")
     if geo.has("base_joints"):
         b = geo.array("base_joints", (6, 3))
     else:
@@ -686,7 +707,6 @@ def _read_home(home: TomlTable, geo: TomlTable, b: np.ndarray,
     p0 = home.array("position", (3,))
     rpy0 = home.array("orientation_rpy", (3,))
     R0 = rpy_to_matrix(rpy0)
-    home.check_unknown()
     l0 = np.linalg.norm(p0 + a @ R0.T - b, axis=1)
     if np.any(l0 < 1e-6):
         raise home.err("position", f"home leg {int(np.argmin(l0)) + 1} has zero length")
@@ -702,6 +722,13 @@ def _read_home(home: TomlTable, geo: TomlTable, b: np.ndarray,
             + " and home.position, home.orientation_rpy (e.g. all legs parallel, or equal "
             "joint circles with the platform turned 90 deg)")
     return p0, rpy0, R0
+
+
+def _read_offset(home: TomlTable) -> np.ndarray:
+    """[home] leg_length_offset: (6,) m, true minus indicated leg length (default zeros)."""
+    offset = home.array("leg_length_offset", (6,), default=[0.0] * 6)
+    home.check_unknown()
+    return offset
 
 
 def _read_axes(geo: TomlTable, legs: np.ndarray, R0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

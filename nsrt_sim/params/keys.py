@@ -22,7 +22,7 @@ KNOWN_KEYS: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in {
     "geometry": ("base_joints", "base_radius", "base_angles_deg", "platform_joints",
                  "platform_radius", "platform_angles_deg", "base_joint_axes",
                  "platform_joint_axes"),
-    "home": ("position", "orientation_rpy"),
+    "home": ("position", "orientation_rpy", "leg_length_offset"),
     "stroke": ("max_leg_acceleration", "max_leg_speed", "half_range", "min_length", "max_length"),
     "platform": ("mass", "com", "inertia"),
     "cylinder": ("mass", "com_from_base_joint", "inertia_normal", "inertia_axial"),

@@ -15,6 +15,11 @@ cylinder changes the length.
   closed form at the commanded pose: no length error (to the difference between phi at
   the commanded and at the reached pose, which is what this module computes).
 
+The commanded (indicated) lengths are the geometry's inverse-kinematics lengths; the true
+lengths are the indicated ones plus the parameter set's homing offsets ``[home]
+leg_length_offset`` (docs/calibration.md), which the controller does not know: a nonzero
+offset moves the reached pose as the forward kinematics of ``l_cmd + offset + dl`` says.
+
 phi depends on the pose only (the U-joint cross axes, drivetrain-notes section 2), and the
 model's legs are rigid, so the error is a function of the commanded pose alone: the same at
 every elevation and for any speed along the same path (the study shows it: the elevation
@@ -196,7 +201,7 @@ def passive_rotation_error(params: PlatformParams, motion: Motion,
         update = float(np.abs(dl_new - dl).max())
         dl = dl_new
         try:
-            p, R = fk.forward_kinematics(b, a, l_cmd + dl, p, R)
+            p, R = fk.forward_kinematics(b, a, l_cmd + params.leg_length_offset + dl, p, R)
         except (fk.FKError, ValueError) as e:  # ValueError: a leg length <= 0
             raise AccuracyError(f"passive-rotation error of {motion.name}: the legs with "
                                 f"their passive-rotation length error (up to "

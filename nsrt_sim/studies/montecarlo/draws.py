@@ -5,7 +5,9 @@ the nominal leg commands (the inverse kinematics of the nominal geometry at each
 evaluation pose) then drive the perturbed mechanism, whose pose follows from exact forward
 kinematics (:func:`nsrt_sim.kinematics.fk.forward_kinematics`) started at the nominal pose. The
 true leg length is the command plus the leg-length error plus the homing offset (plus the
-passive-rotation length error when compensation is off). Beside it the first-order
+passive-rotation length error when compensation is off), plus the parameter set's own
+``[home] leg_length_offset`` (true minus indicated length, docs/calibration.md), which the
+nominal commands do not know. Beside it the first-order
 prediction from :func:`nsrt_sim.kinematics.fk.sensitivity`.
 
 Determinism: draw ``i``'s values of source ``k`` (index in
@@ -294,7 +296,7 @@ def run_draws(spec: ToleranceSpec, params: PlatformParams, root_seed: int,
             raise ValueError(f"leg_bias must be finite with shape ({m}, 6), got "
                              f"{leg_bias.shape}")
     v = sample_draws(spec, root_seed, draws)
-    dl = _leg_errors(spec, v, n, m, leg_bias)
+    dl = _leg_errors(spec, v, n, m, leg_bias) + params.leg_length_offset
     db = v.get("base_joint", np.zeros((n, 6, 3)))[:, None]
     da = v.get("platform_joint", np.zeros((n, 6, 3)))[:, None]
     b = params.base_joints + db
