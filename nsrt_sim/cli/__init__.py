@@ -40,6 +40,7 @@ import sys
 
 from . import (
     accuracy,
+    calibrate,
     inspect,
     model,
     montecarlo,
@@ -57,8 +58,8 @@ from .errors import run_command
 __all__ = ["COMMANDS", "EXIT_FAIL", "EXIT_OK", "EXIT_USAGE", "build_parser", "console", "main"]
 
 #: The command modules, in the order of ``nsrt-sim --help``.
-COMMANDS = (validate, sweep, montecarlo, inspect, simulate, render, size, accuracy, stiffness,
-            wind, model)
+COMMANDS = (validate, sweep, montecarlo, inspect, simulate, render, size, accuracy, calibrate,
+            stiffness, wind, model)
 
 #: Command name -> its ``run`` (looked up when the command runs).
 _COMMANDS = {command.NAME: command.run for command in COMMANDS}

@@ -132,17 +132,27 @@ def describe_combination(v: np.ndarray, names: tuple[str, ...] | None = None,
 
 
 def readable_basis(V: np.ndarray) -> np.ndarray:
-    """Another orthonormal-free basis (42, d) of the span of ``V`` (42, d) that names one
-    parameter per vector: column pivoting picks d pivot parameters, and vector j has
-    coefficient 1 at pivot j and 0 at the others (then scaled to unit length), so a
-    combination of one leg is not mixed with another leg's of a similar singular value."""
-    if V.shape[1] == 0:
-        return V
-    from scipy.linalg import qr
+    """Another orthonormal basis (42, d) of the span of ``V`` (42, d, orthonormal columns)
+    whose vectors each concentrate on one leg's seven parameters where the span allows.
 
-    _, _, piv = qr(V.T, pivoting=True, mode="economic")
-    B = V @ np.linalg.inv(V[piv[:V.shape[1]], :])
-    return B / np.linalg.norm(B, axis=0)
+    Combinations of different legs with nearly equal singular values come out of the SVD
+    mixed; this picks, one vector at a time, the unit vector of the remaining span with the
+    largest share on one leg (the top singular vector of that leg's rows), then removes it
+    from the span, so that each named combination reads as one leg's where it is one.
+    """
+    V = np.asarray(V, float)
+    blocks = [np.r_[3 * i:3 * i + 3, 18 + 3 * i:21 + 3 * i, 36 + i] for i in range(6)]
+    out = []
+    while V.shape[1]:
+        best = None
+        for rows in blocks:
+            _, s, wt = np.linalg.svd(V[rows], full_matrices=True)
+            if best is None or s[0] > best[0]:
+                best = (s[0], wt)
+        wt = best[1]
+        out.append(V @ wt[0])
+        V = V @ wt[1:].T
+    return np.stack(out, -1) if out else V
 
 
 def gravity_extensions(params: PlatformParams, pose: np.ndarray,
@@ -173,6 +183,19 @@ def check_poses(params: PlatformParams, m: Measurements) -> None:
                                    f"(condition of J_p {cond:.3g} above "
                                    f"{MAX_POSE_CONDITION:.0e}): the leg lengths do not "
                                    "determine it")
+
+
+def corrections(params: PlatformParams, m: Measurements, encoder: str = "controller"
+                ) -> np.ndarray:
+    """The known length terms (K, 6) m added to the indicated lengths with ``params``'
+    joints: the gravity extension (with ``[stiffness]`` and an elevation column,
+    :func:`gravity_extensions`) and, for ``encoder="motor"``, the passive-rotation term
+    (:func:`nsrt_sim.studies.calibration.model.motor_length_correction`)."""
+    prob, _ = _problem(params, m, encoder, None)
+    c = prob.fixed_correction
+    if prob.motor:
+        c = c + model.motor_length_correction(params, model.vector(params), prob.p, prob.R)
+    return c
 
 
 def _whitening(x0: np.ndarray, m: Measurements, p: np.ndarray, R: np.ndarray,
