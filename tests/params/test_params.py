@@ -155,6 +155,12 @@ BAD = [
      "must have shape (3,), got shape (2,)"),
     ("wrong shape 6x3", TSAI_TOML, "[0.0, 0.15, 0.0],\n]", "]", "geometry.base_joints",
      "must have shape (6, 3)"),
+    ("joints and circle", NSRT_TOML, "base_radius = 1.10",
+     "base_radius = 1.10\nbase_joints = " + AXES_2, "geometry.base_joints",
+     "give either base_joints (6x3 list, m) or base_radius and base_angles_deg, not both"),
+    ("offset shape", NSRT_TOML, "orientation_rpy = [0.0, 0.0, 0.0]",
+     "orientation_rpy = [0.0, 0.0, 0.0]\nleg_length_offset = [0.0, 0.0]",
+     "home.leg_length_offset", "must have shape (6,)"),
     ("non-numeric", NSRT_TOML, "mass = 550.0", 'mass = "heavy"', "platform.mass",
      "must be a number"),
     ("non-numeric array", NSRT_TOML, "com = [0.0, 0.0, 0.25]", 'com = [0.0, "a", 0.25]',
@@ -232,6 +238,28 @@ BAD = [
      "sin_coeff = [0.0, 0.0, 0.010]\npoly_coeff = [[0.0, 0.0]]", "focus_correction.poly_coeff",
      "must have shape (1, 3)"),
 ]
+
+
+def test_neither_joints_nor_circle(tmp_path):
+    text = NSRT_TOML.read_text()
+    text = "\n".join(line for line in text.splitlines()
+                     if not line.startswith(("platform_radius", "platform_angles_deg")))
+    path = tmp_path / "p.toml"
+    path.write_text(text)
+    with pytest.raises(ParameterError, match=r"\[geometry.platform_joints\] is missing: "
+                       r"give platform_joints \(6x3 list, m\) or platform_radius and "
+                       "platform_angles_deg"):
+        load_params(path)
+
+
+def test_leg_length_offset_is_read(tmp_path):
+    path = _write(tmp_path, NSRT_TOML, "orientation_rpy = [0.0, 0.0, 0.0]",
+                  "orientation_rpy = [0.0, 0.0, 0.0]\n"
+                  "leg_length_offset = [1e-5, 0.0, -2e-5, 0.0, 0.0, 3e-5]")
+    p = load_params(path)
+    assert p.leg_length_offset.tolist() == [1e-5, 0.0, -2e-5, 0.0, 0.0, 3e-5]
+    assert not p.leg_length_offset.flags.writeable
+    assert load_params(NSRT_TOML).leg_length_offset.tolist() == [0.0] * 6
 
 
 @pytest.mark.parametrize("src, old, new, key, problem", [b[1:] for b in BAD],

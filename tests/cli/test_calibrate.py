@@ -1,0 +1,77 @@
+"""``nsrt-sim calibrate``: a measurement file in, a calibrated parameter set out; the pose
+list of ``--select-poses``; one-line errors."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+from calibration_cases import perturbed, stroke_poses
+from cli_checks import one_line_error, run
+
+from nsrt_sim.params import load_params
+from nsrt_sim.studies.calibration import model, synthetic, write_measurements
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory):
+    """Noise-free measurements of a perturbed NSRT at 30 poses, and the true set."""
+    nsrt = load_params("nsrt")
+    true = perturbed(nsrt, seed=11)
+    path = tmp_path_factory.mktemp("cal") / "measured.csv"
+    write_measurements(path, synthetic.measure(true, stroke_poses(nsrt, 30)))
+    return path, true
+
+
+def test_calibrate_writes_a_parameter_set_the_tool_reads(measured, tmp_path, capsys):
+    path, true = measured
+    out, toml = tmp_path / "rep", tmp_path / "cal.toml"
+    rc, text, err = run(["calibrate", path, "--params", "nsrt", "-o", toml, "--out", out,
+                         "--no-plots"], capsys)
+    assert rc == 0, err
+    cal = load_params(toml)
+    assert np.abs(model.vector(cal) - model.vector(true)).max() < 1e-9
+    head = toml.read_text().splitlines()[:3]
+    assert head[0].startswith(f"# calibrated from {path} on ") and "frame:" in head[1]
+    assert "leg_length_offset_6_m" in text and "residual RMS" in text
+    assert "cross-validated (5 folds)" in text and "64 workspace corners" in text
+    rows = list(csv.DictReader((out / "calibration_parameters.csv").open()))
+    assert len(rows) == 42 and set(rows[0]) == {"name", "nominal_m", "identified_m",
+                                                "change_m", "standard_error_m"}
+    js = json.loads((out / "calibration.json").read_text())
+    assert js["poses"] == 30 and js["unidentifiable"] == []
+    for f in ("calibration_residuals.csv", "calibration_corners.csv", "calibration_cv.csv"):
+        assert (out / f).stat().st_size > 0
+
+
+def test_select_poses_writes_a_measurable_list(tmp_path, capsys):
+    rc, text, err = run(["calibrate", "--select-poses", "10", "--out", tmp_path], capsys)
+    assert rc == 0, err
+    rows = list(csv.DictReader((tmp_path / "calibration_poses.csv").open()))
+    assert len(rows) == 10 and "x_m" in rows[0] and "leg_length_6_m" in rows[0]
+    assert "product index" in text and "random poses" in text
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["calibrate"], ["give MEASUREMENTS.csv"]),
+    (["calibrate", "m.csv"], ["give -o CALIBRATED.toml"]),
+    (["calibrate", "m.csv", "--select-poses", "10"], ["not both"]),
+    (["calibrate", "--select-poses", "5"], ["at least 7 poses"]),
+    (["calibrate", "missing.csv", "-o", "c.toml"], ["measurement file not found"]),
+    (["calibrate", "MEAS", "-o", "c.toml", "--folds", "1"], ["--folds 1"]),
+    (["calibrate", "MEAS", "-o", "c.toml", "--prior", "nsrt_tolerances"],
+     ["needs a known measurement noise"]),
+])
+def test_one_line_errors(measured, tmp_path, capsys, monkeypatch, argv, words):
+    monkeypatch.chdir(tmp_path)
+    argv = [str(measured[0]) if a == "MEAS" else a for a in argv]
+    rc, _, err = run(argv + ["--out", tmp_path / "o"], capsys)
+    one_line_error(rc, err, *words)
+
+
+def test_bad_measurement_file_is_one_line(tmp_path, capsys):
+    f = tmp_path / "nan.csv"
+    f.write_text("leg_length_1_m\nnan\n")
+    rc, _, err = run(["calibrate", f, "-o", tmp_path / "c.toml", "--out", tmp_path / "o"],
+                     capsys)
+    one_line_error(rc, err, "nan is not a finite number")
