@@ -30,6 +30,12 @@ Groups (in this order):
   MuJoCo's :func:`nsrt_sim.driver.static_deflection` (model compilation included, as the
   accuracy study's cross-check calls it).
 
+- ``calibrate``: one kinematic calibration
+  (:func:`nsrt_sim.studies.calibration.identify`) of a perturbed NSRT (joints moved 1 mm,
+  offsets 0.1 mm, sigma) from :data:`CALIBRATION_POSES` selected poses with 10 um / 10 urad
+  pose noise, s per calibration (target :data:`TARGET_CALIBRATE_S`), and the pose
+  selection (:func:`nsrt_sim.studies.calibration.poses.select_poses`) of as many poses.
+
 Opt-in group (``--only montecarlo``; slow, minutes):
 
 - ``montecarlo``: :func:`nsrt_sim.studies.montecarlo.study.run_montecarlo` on the shipped
@@ -81,6 +87,7 @@ TARGET_ANALYTIC_FULL = 4e5  # samples/s, exact, all defaults
 TARGET_ANALYTIC_FORCES = 7e5  # samples/s, exact, forces and drive torques only
 TARGET_ANALYTIC_COMPILED = 1.5e6  # samples/s, exact, forces only, compiled loop (numba)
 TARGET_ELASTIC_MS = 5.0  # ms per analytic static_deflection or modes call
+TARGET_CALIBRATE_S = 2.0  # s per calibration from 50 poses (docs/calibration.md)
 
 #: Motion durations and sample rates of the figures.
 SIMULATE_DURATION = 10.0  # s
@@ -309,6 +316,37 @@ def bench_elastic(calls: dict[str, int] | None = None, repeat: int = REPEAT) -> 
     return figs
 
 
+#: Measured poses of the calibration figure.
+CALIBRATION_POSES = 50
+
+
+def bench_calibrate(repeat: int = REPEAT) -> list[Figure]:
+    """The ``calibrate`` group (module docstring)."""
+    import numpy as np
+
+    from nsrt_sim.studies.calibration import identify, model, poses, synthetic
+
+    params = load_params("nsrt")
+    rng = np.random.default_rng(0)
+    x = model.vector(params) + np.r_[rng.normal(0, 1e-3, 36), rng.normal(0, 1e-4, 6)]
+    true = model.apply(params, x)
+    n = CALIBRATION_POSES
+    q = poses.select_poses(params, n).pose
+    m = synthetic.measure(true, q, sigma_pose=[1e-5] * 6, rng=rng)
+    figs = []
+    for name, desc, fn, target in (
+            ("calibrate_identify", f"one calibration (identify) from {n} poses, NSRT, "
+             "10 um / 10 urad pose noise", lambda: identify(params, m), TARGET_CALIBRATE_S),
+            ("calibrate_select_poses", f"select_poses of {n} from 600 candidates (product "
+             "index)", lambda: poses.select_poses(params, n), None)):
+        fn()  # warm-up
+        load = load_average()
+        secs, cpus, _ = timed_runs(fn, repeat)
+        figs.append(_figure(name, desc, "s", lambda s: s, secs, cpus, target,
+                            higher_is_better=False, load=load))
+    return figs
+
+
 #: Draws per Monte-Carlo figure (per engine) and the elevations of its load study.
 MC_DRAWS = {"analytic": 80, "mujoco": 24}
 MC_ELEVATIONS = [5.0 * k for k in range(1, 19)]
@@ -349,7 +387,7 @@ def bench_montecarlo() -> list[Figure]:
 
 
 GROUPS = {"simulate": bench_simulate, "inverse": bench_inverse, "calls": bench_calls,
-          "analytic": bench_analytic, "elastic": bench_elastic}
+          "analytic": bench_analytic, "elastic": bench_elastic, "calibrate": bench_calibrate}
 #: Groups run only when named with --only (slow).
 OPT_IN = {"montecarlo": bench_montecarlo,
           "profile": lambda: bench_profile(INVERSE_SAMPLES, INVERSE_RATE, ANALYTIC_SAMPLES,

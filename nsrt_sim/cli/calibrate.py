@@ -28,6 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="measured poses with their indicated leg lengths (docs/guide/"
                         "calibrate.md); not with --select-poses")
     add_params(p)
+    p.add_argument("--targets", default=None, metavar="TARGETS.toml",
+                   help="target mode: the targets' coordinates and the base datum "
+                        "(default: MEASUREMENTS with the suffix .toml)")
     p.add_argument("-o", "--output", default=None, metavar="CALIBRATED.toml",
                    help="the calibrated parameter file to write (required with "
                         "MEASUREMENTS)")
@@ -116,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     from nsrt_sim.studies.calibration import report as cal_report
     from nsrt_sim.studies.calibration.toml_out import write_calibrated
 
-    m = read_measurements(args.measurements)
+    m = read_measurements(args.measurements, args.targets)
     prior = None if args.prior is None else load_tolerances(_shipped(args.prior))
     options = {"prior": prior, "outlier_sigma": args.outlier_sigma,
                "encoder": args.encoder, "noise": args.noise}
@@ -127,9 +130,12 @@ def run(args: argparse.Namespace) -> int:
         note = (f"calibrated from {args.measurements} on "
                 f"{time.strftime('%Y-%m-%d %H:%M:%S %z')} by nsrt-sim calibrate "
                 f"(nominal set {params.source}, encoder {args.encoder})\n"
-                "frame: base joints in the base frame the measured poses are given in, "
-                "platform joints in the platform frame they define\n"
-                "[home] leg_length_offset: true leg length = indicated + offset")
+                + ("frame: base joints in the base frame of the base targets' known "
+                   "coordinates, platform joints in the frame of the platform targets' "
+                   "coordinates\n" if m.target_mode else
+                   "frame: base joints in the base frame the measured poses are given in, "
+                   "platform joints in the platform frame they define\n")
+                + "[home] leg_length_offset: true leg length = indicated + offset")
         write_calibrated(args.output, params, cal.params, note)
         folder.finish()
     print(cal_report.format_report(rep))

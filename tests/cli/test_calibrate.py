@@ -75,3 +75,23 @@ def test_bad_measurement_file_is_one_line(tmp_path, capsys):
     rc, _, err = run(["calibrate", f, "-o", tmp_path / "c.toml", "--out", tmp_path / "o"],
                      capsys)
     one_line_error(rc, err, "nan is not a finite number")
+
+
+def test_target_mode_reads_the_toml_beside_the_file(tmp_path, capsys):
+    from nsrt_sim.studies.calibration.measurements import write_target_setup
+
+    nsrt = load_params("nsrt")
+    true = perturbed(nsrt, seed=12)
+    plat = [[0.5, 0.0, 0.3], [-0.3, 0.4, 0.3], [-0.2, -0.5, 0.25]]
+    base = [[1.5, 0.0, 0.0], [-0.7, 1.2, 0.0], [-0.7, -1.2, 0.1]]
+    m = synthetic.measure_targets(true, stroke_poses(nsrt, 20), np.array(plat),
+                                  np.array(base), np.r_[0.0, 0.0, 1.0, 2.0, 0.0, 1.0])
+    write_measurements(tmp_path / "t.csv", m)
+    write_target_setup(tmp_path / "t.toml", m.setup)
+    rc, text, err = run(["calibrate", tmp_path / "t.csv", "-o", tmp_path / "c.toml", "--out",
+                         tmp_path / "o", "--no-plots", "--folds", "0"], capsys)
+    assert rc == 0, err
+    assert np.abs(model.vector(load_params(tmp_path / "c.toml"))
+                  - model.vector(true)).max() < 1e-9
+    assert "registration_tz_m" in text and "(targets)" in text
+    assert "base targets' known coordinates" in (tmp_path / "c.toml").read_text()

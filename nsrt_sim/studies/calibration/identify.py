@@ -29,10 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from nsrt_sim.kinematics.rotations import rpy_to_matrix
+from nsrt_sim.kinematics.rotations import matrix_to_rpy, rpy_to_matrix
 from nsrt_sim.params import PlatformParams, home_condition
 from nsrt_sim.params.tolerances import ToleranceSpec
-from nsrt_sim.studies.calibration import model
+from nsrt_sim.studies.calibration import model, targets
 from nsrt_sim.studies.calibration.measurements import Measurements
 
 #: A parameter combination whose singular value is below this fraction of the largest is
@@ -70,15 +70,17 @@ class Calibration:
     x : (42,) m, the identified values
     standard_error : (42,) m, square roots of the covariance's diagonal
     covariance : (42, 42) m^2
-    residuals : (K, 6) m, loop-closure residuals at the solution
-    normalized_residuals : (K, 6), whitened residuals divided by the noise scale (1 with a
-        known noise, the residual RMS of the whitened residuals without)
+    residuals : (K, r) m, residuals at the solution: pose mode the six loop-closure
+        residuals (r = 6), target mode the platform targets' (r = 3T, x y z per target)
+    normalized_residuals : (K, r), whitened residuals divided by the noise scale (1 with a
+        known noise, the RMS of the whitened residuals without)
     residual_rms : float, m, RMS of ``residuals``
     outliers : (n,) int, poses (row indices) with a normalized residual beyond
         ``outlier_sigma``
     outlier_sigma : float, the multiple of sigma used
-    singular_values : (42,) of the whitened Jacobian at the start (unit of 1/noise, or
-        1 for unit weights), descending
+    singular_values : (42,) (48 in target mode, the registration's rotation columns per
+        rad, i.e. as a length of 1 m) of the whitened Jacobian at the start (unit of
+        1/noise, or 1 for unit weights), descending
     unidentifiable : tuple of str, the combinations held at the start (no prior) or left to
         the prior, each as ``coefficient*name + ...`` (a unit vector)
     noise_known : bool, the covariance uses the given noise (True) or the residual
@@ -87,6 +89,9 @@ class Calibration:
     encoder : str, one of :data:`ENCODERS`
     params : PlatformParams, the calibrated set (:func:`model.apply` of ``x``)
     nfev : int, residual evaluations of the solver
+    registration : (6,) or None, target mode: tracker-to-base rotation vector (rad) and
+        translation (m) (:mod:`nsrt_sim.studies.calibration.targets`)
+    registration_standard_error : (6,) rad and m, or None
     """
 
     names: tuple[str, ...]
@@ -106,6 +111,8 @@ class Calibration:
     encoder: str
     params: PlatformParams
     nfev: int
+    registration: np.ndarray | None = None
+    registration_standard_error: np.ndarray | None = None
 
 
 def describe_combination(v: np.ndarray, names: tuple[str, ...] | None = None,
@@ -175,9 +182,9 @@ def gravity_extensions(params: PlatformParams, pose: np.ndarray,
 def check_poses(params: PlatformParams, m: Measurements) -> None:
     """CalibrationError for a measured pose at which the nominal platform is singular."""
     b, a = np.asarray(params.base_joints), np.asarray(params.platform_joints)
-    R = rpy_to_matrix(m.pose[:, 3:])
+    p, R = measured_poses(m)
     for k in range(m.n_poses):
-        cond = home_condition(b, a, m.pose[k, :3], R[k])
+        cond = home_condition(b, a, p[k], R[k])
         if not cond <= MAX_POSE_CONDITION:
             raise CalibrationError(f"{m.source or 'measurements'}: pose {k + 1} is singular "
                                    f"(condition of J_p {cond:.3g} above "
@@ -191,10 +198,12 @@ def corrections(params: PlatformParams, m: Measurements, encoder: str = "control
     joints: the gravity extension (with ``[stiffness]`` and an elevation column,
     :func:`gravity_extensions`) and, for ``encoder="motor"``, the passive-rotation term
     (:func:`nsrt_sim.studies.calibration.model.motor_length_correction`)."""
-    prob, _ = _problem(params, m, encoder, None)
-    c = prob.fixed_correction
-    if prob.motor:
-        c = c + model.motor_length_correction(params, model.vector(params), prob.p, prob.R)
+    p, R = measured_poses(m)
+    c = np.zeros((m.n_poses, 6))
+    if m.elevation is not None and params.stiffness is not None:
+        c = gravity_extensions(params, np.hstack([p, matrix_to_rpy(R)]), m.elevation)
+    if encoder == "motor":
+        c = c + model.motor_length_correction(params, model.vector(params), p, R)
     return c
 
 
@@ -240,6 +249,9 @@ def _prior_sigma(spec: ToleranceSpec) -> np.ndarray:
 
 @dataclass(frozen=True)
 class _Problem:
+    """The whitened pose-mode problem over x (42,)."""
+
+    n = model.N_PARAMETERS
     params: PlatformParams
     p: np.ndarray
     R: np.ndarray
@@ -261,24 +273,47 @@ class _Problem:
         J = model.pose_jacobian(x, self.p, self.R)
         return np.einsum("kij,kjn->kin", self.W, J).reshape(-1, model.N_PARAMETERS)
 
+    def whitened_per_pose(self, x: np.ndarray) -> np.ndarray:
+        return self.whitened(x).reshape(self.p.shape[0], 6)
+
+
+def measured_poses(m: Measurements) -> tuple[np.ndarray, np.ndarray]:
+    """The measured poses (K, 3) m in B, (K, 3, 3): the pose columns, or in target mode the
+    rigid fits of the targets registered by the base targets' fit."""
+    if m.target_mode:
+        return targets.measured_poses(m.targets, m.setup, targets.initial_registration(m.setup))
+    return m.pose[:, :3], rpy_to_matrix(m.pose[:, 3:])
+
 
 def _problem(params: PlatformParams, m: Measurements, encoder: str,
-             noise: float | None) -> tuple[_Problem, bool]:
+             noise: float | None) -> tuple[_Problem | targets.TargetProblem, np.ndarray, bool]:
+    """The whitened problem, its starting vector (42 or 48) and whether the noise is known."""
     if encoder not in ENCODERS:
         raise ValueError(f"encoder must be one of {ENCODERS}, got {encoder!r}")
     if noise is not None and not (isinstance(noise, (int, float)) and 0 < noise < np.inf):
         raise ValueError(f"noise must be a length > 0 m or None, got {noise!r}")
-    check_poses(params, m)
-    x0 = model.vector(params)
-    p, R = m.pose[:, :3], rpy_to_matrix(m.pose[:, 3:])
-    W, known = _whitening(x0, m, p, R, noise)
-    corr = np.zeros((m.n_poses, 6))
-    if m.elevation is not None and params.stiffness is not None:
-        corr = gravity_extensions(params, m.pose, m.elevation)
     if encoder == "motor" and params.drive is None:
         raise CalibrationError(f"--encoder motor: parameter set {params.name} has no "
                                "[drive] table (the screw lead)")
-    return _Problem(params, p, R, m.indicated, W, corr, encoder == "motor"), known
+    check_poses(params, m)
+    x0 = model.vector(params)
+    p, R = measured_poses(m)
+    corr = np.zeros((m.n_poses, 6))
+    if m.elevation is not None and params.stiffness is not None:
+        corr = gravity_extensions(params, np.hstack([p, matrix_to_rpy(R)]), m.elevation)
+    if m.target_mode:
+        if encoder == "motor":  # fixed at the nominal joints and the targets' poses
+            corr = corr + model.motor_length_correction(params, x0, p, R)
+        try:
+            return targets.target_problem(x0, m.indicated + corr, m.targets, m.setup,
+                                          m.sigma_targets, m.sigma_indicated, noise)
+        except np.linalg.LinAlgError:
+            raise CalibrationError(f"{m.source or 'measurements'}: the noise columns leave "
+                                   "a pose's target residuals without variance") from None
+        except ValueError as e:
+            raise CalibrationError(str(e)) from None
+    W, known = _whitening(x0, m, p, R, noise)
+    return _Problem(params, p, R, m.indicated, W, corr, encoder == "motor"), x0, known
 
 
 def _unidentifiable(V: np.ndarray, sv: np.ndarray, known: bool,
@@ -291,10 +326,10 @@ def _unidentifiable(V: np.ndarray, sv: np.ndarray, known: bool,
     return bad
 
 
-def _solve(prob: _Problem, x0: np.ndarray, basis: np.ndarray,
+def _solve(prob: _Problem | targets.TargetProblem, x0: np.ndarray, basis: np.ndarray,
            prior_sigma: np.ndarray | None) -> tuple[np.ndarray, int]:
-    """Least squares over ``x = x0 + basis z`` (basis (42, n)), plus the prior's residuals
-    ``(x - x0) / sigma`` when given."""
+    """Least squares over ``x = x0 + basis z`` (basis (n, d)), plus the prior's residuals
+    ``(x - x0) / sigma`` when given (0 where sigma is inf)."""
     def fun(z: np.ndarray) -> np.ndarray:
         x = x0 + basis @ z
         r = prob.whitened(x)
@@ -319,7 +354,7 @@ def identify(params: PlatformParams, measurements: Measurements, *,
     ----------
     params : PlatformParams, the nominal set (the starting values; its axes, stroke and
         the rest are kept in the calibrated set)
-    measurements : Measurements, pose mode
+    measurements : Measurements, pose or target mode
     prior : ToleranceSpec or None, maximum a posteriori with its ``base_joint``,
         ``platform_joint`` and ``homing`` standard deviations about the nominal values
         (needs a known noise)
@@ -327,8 +362,9 @@ def identify(params: PlatformParams, measurements: Measurements, *,
         flagged in :attr:`Calibration.outliers` (not removed)
     encoder : "controller" (indicated lengths compensated for the passive rotation) or
         "motor" (lengths from the motor angle alone; needs ``[drive]``)
-    noise : m or None, the standard deviation of every leg residual when the file has no
-        noise columns (None: equal weights, covariance from the residual variance)
+    noise : m or None, the standard deviation of every leg residual (pose mode) or target
+        coordinate (target mode) when the file has no noise columns (None: equal weights,
+        covariance from the residual variance)
     max_standard_error : m, a combination with a larger predicted standard error (known
         noise only) is unidentifiable
 
@@ -344,40 +380,44 @@ def identify(params: PlatformParams, measurements: Measurements, *,
     """
     if not (isinstance(outlier_sigma, (int, float)) and outlier_sigma > 0):
         raise ValueError(f"outlier_sigma must be > 0, got {outlier_sigma!r}")
-    prob, known = _problem(params, measurements, encoder, noise)
-    x0 = model.vector(params)
-    J0 = prob.jacobian(x0)
-    _, sv, Vt = np.linalg.svd(J0, full_matrices=False)
+    prob, z0, known = _problem(params, measurements, encoder, noise)
+    n = z0.size
+    _, sv, Vt = np.linalg.svd(prob.jacobian(z0), full_matrices=False)
     bad = _unidentifiable(Vt.T, sv, known, max_standard_error)
-    names = model.parameter_names()
+    names = model.parameter_names() + (targets.REGISTRATION_NAMES if n > 42 else ())
     combos = tuple(describe_combination(v, names) for v in readable_basis(Vt[bad].T).T)
     if prior is not None:
         if not known:
             raise CalibrationError("a prior needs a known measurement noise: give sigma_ "
                                    "columns in the measurement file or a noise")
-        ps = _prior_sigma(prior)
-        x, nfev = _solve(prob, x0, np.eye(model.N_PARAMETERS), ps)
-        J = prob.jacobian(x)
+        ps = np.concatenate([_prior_sigma(prior), np.full(n - 42, np.inf)])
+        z, nfev = _solve(prob, z0, np.eye(n), ps)
+        J = prob.jacobian(z)
         cov = np.linalg.inv(J.T @ J + np.diag(1.0 / ps ** 2))
     else:
         if np.all(bad):
             raise CalibrationError("the measurements identify no parameter combination")
         basis = Vt[~bad].T
-        x, nfev = _solve(prob, x0, basis, None)
-        Jb = prob.jacobian(x) @ basis
+        z, nfev = _solve(prob, z0, basis, None)
+        Jb = prob.jacobian(z) @ basis
         cov = basis @ np.linalg.inv(Jb.T @ Jb) @ basis.T
-    res = prob.residuals(x)
-    white = prob.whitened(x).reshape(res.shape)
-    dof = white.size - (model.N_PARAMETERS if prior is not None else int(np.sum(~bad)))
+    white = prob.whitened(z)
+    dof = white.size - (n if prior is not None else int(np.sum(~bad)))
     scale = 1.0 if known else float(np.sqrt(np.sum(white ** 2) / max(dof, 1)))
     if not known:
         cov = cov * scale ** 2
-    normalized = white / scale if scale > 0 else white
+    res = prob.residuals(z)
+    per_pose = prob.whitened_per_pose(z)
+    normalized = per_pose / scale if scale > 0 else per_pose
     outliers = np.flatnonzero(np.any(np.abs(normalized) > outlier_sigma, axis=1))
+    se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    x = z[:42]
     return Calibration(
-        names=names, x0=x0, x=x, standard_error=np.sqrt(np.clip(np.diag(cov), 0, None)),
-        covariance=cov, residuals=res, normalized_residuals=normalized,
+        names=names[:42], x0=z0[:42], x=x, standard_error=se[:42], covariance=cov[:42, :42],
+        residuals=res, normalized_residuals=normalized,
         residual_rms=float(np.sqrt(np.mean(res ** 2))), outliers=outliers,
         outlier_sigma=float(outlier_sigma), singular_values=sv, unidentifiable=combos,
         noise_known=known, prior=prior is not None, encoder=encoder,
-        params=model.apply(params, x), nfev=nfev)
+        params=model.apply(params, x), nfev=nfev,
+        registration=z[42:] if n > 42 else None,
+        registration_standard_error=se[42:] if n > 42 else None)

@@ -33,8 +33,13 @@ def residuals(path: str | Path, cal: Calibration) -> Path:
     plt = _figure()
     fig, ax = plt.subplots(figsize=(8, 4))
     k = np.arange(1, cal.residuals.shape[0] + 1)
-    for i in range(6):
-        ax.plot(k, 1e6 * cal.residuals[:, i], "o", ms=3, label=f"leg {i + 1}")
+    if cal.registration is None:
+        for i in range(6):
+            ax.plot(k, 1e6 * cal.residuals[:, i], "o", ms=3, label=f"leg {i + 1}")
+    else:  # target mode: each target's distance residual
+        r = np.linalg.norm(cal.residuals.reshape(k.size, -1, 3), axis=-1)
+        for t in range(r.shape[1]):
+            ax.plot(k, 1e6 * r[:, t], "o", ms=3, label=f"target {t + 1}")
     ax.set_xlabel("pose")
     ax.set_ylabel("residual (um)")
     ax.set_title(f"calibration residuals, RMS {1e6 * cal.residual_rms:.3g} um")

@@ -28,7 +28,7 @@ from nsrt_sim.kinematics import fk
 from nsrt_sim.kinematics.rotations import rpy_to_matrix
 from nsrt_sim.params import PlatformParams
 from nsrt_sim.results import io as result_io
-from nsrt_sim.studies.calibration import poses
+from nsrt_sim.studies.calibration import poses, targets
 from nsrt_sim.studies.calibration.identify import Calibration, corrections, identify
 from nsrt_sim.studies.calibration.measurements import Measurements
 
@@ -54,10 +54,17 @@ def vertex_before(nominal: PlatformParams, calibrated: PlatformParams,
     return p + Rr @ c - (corners[:, :3] + R @ c)
 
 
-def predict_poses(params: PlatformParams, m: Measurements, encoder: str) -> np.ndarray:
+def predict_poses(params: PlatformParams, m: Measurements, encoder: str,
+                  registration: np.ndarray | None = None) -> np.ndarray:
     """(K, 3) m: vertex of the forward kinematics of the measured indicated lengths (with
-    ``params``' offsets and the known corrections) minus the measured vertex."""
-    pm, Rm = m.pose[:, :3], rpy_to_matrix(m.pose[:, 3:])
+    ``params``' offsets and the known corrections) minus the measured vertex (target mode:
+    of the targets' rigid fit with ``registration``, default the base targets' fit)."""
+    if m.target_mode:
+        reg = (targets.initial_registration(m.setup) if registration is None
+               else registration)
+        pm, Rm = targets.measured_poses(m.targets, m.setup, reg)
+    else:
+        pm, Rm = m.pose[:, :3], rpy_to_matrix(m.pose[:, 3:])
     lengths = m.indicated + params.leg_length_offset + corrections(params, m, encoder)
     p, R = fk.forward_kinematics(params.base_joints, params.platform_joints, lengths, pm, Rm)
     c = _vertex(params)
@@ -88,7 +95,8 @@ def cross_validate(params: PlatformParams, m: Measurements, *, folds: int = DEFA
         test = np.arange(j, k, folds)
         train = np.setdiff1d(np.arange(k), test)
         cal = identify(params, m.subset(train), **options)
-        after[test] = np.linalg.norm(predict_poses(cal.params, m.subset(test), encoder), axis=1)
+        after[test] = np.linalg.norm(predict_poses(cal.params, m.subset(test), encoder,
+                                                   cal.registration), axis=1)
     return {"before_m": before, "after_m": after}
 
 
@@ -111,7 +119,12 @@ def report(params: PlatformParams, m: Measurements, cal: Calibration, *,
         "unidentifiable": list(cal.unidentifiable), "noise_known": cal.noise_known,
         "prior": cal.prior, "encoder": cal.encoder, "poses": m.n_poses,
         "source": m.source, "solver_evaluations": cal.nfev,
+        "mode": "targets" if m.target_mode else "poses",
     }
+    if cal.registration is not None:
+        out["registration"] = {"name": list(targets.REGISTRATION_NAMES),
+                               "value": cal.registration,
+                               "standard_error": cal.registration_standard_error}
     if params.workspace is not None:
         corners = poses.workspace_corners(params)
         before = np.linalg.norm(vertex_before(params, cal.params, corners), axis=1)
@@ -134,12 +147,19 @@ def format_report(rep: dict[str, Any]) -> str:
     """The printed table: every parameter's change and standard error (um), then the
     residuals, the unidentifiable combinations, the outliers and the vertex errors."""
     par = rep["parameters"]
-    lines = [f"{'parameter':<26} {'identified_m':>14} {'change_um':>11} {'std_err_um':>11}"]
+    lines = [f"{'parameter':<26} {'identified':>14} {'change_um':>11} {'std_err_um':>11}"]
     for j, name in enumerate(par["name"]):
         lines.append(f"{name:<26} {par['identified_m'][j]:>14.9f} "
                      f"{1e6 * par['change_m'][j]:>11.2f} "
                      f"{1e6 * par['standard_error_m'][j]:>11.2f}")
-    lines.append(f"poses {rep['poses']}, residual RMS {1e6 * rep['residual_rms_m']:.3f} um, "
+    if "registration" in rep:
+        r = rep["registration"]
+        for j, name in enumerate(r["name"]):
+            # the last column in um, or urad for the rotation
+            lines.append(f"{name:<26} {r['value'][j]:>14.9f} {'':>11} "
+                         f"{1e6 * r['standard_error'][j]:>11.2f}")
+    lines.append(f"poses {rep['poses']} ({rep['mode']}), residual RMS "
+                 f"{1e6 * rep['residual_rms_m']:.3f} um, "
                  f"encoder {rep['encoder']}, noise "
                  + ("from the file" if rep["noise_known"] else "from the residuals")
                  + (", with the tolerance prior" if rep["prior"] else ""))
@@ -174,13 +194,17 @@ def write_report(out: str | Path, rep: dict[str, Any], cal: Calibration,
         ["name", "nominal_m", "identified_m", "change_m", "standard_error_m"],
         [[n, par["nominal_m"][j], par["identified_m"][j], par["change_m"][j],
           par["standard_error_m"][j]] for j, n in enumerate(par["name"])])
-    k = cal.residuals.shape[0]
+    k, r = cal.residuals.shape
     outl = np.zeros(k, bool)
     outl[cal.outliers] = True
+    if rep["mode"] == "targets":  # target K's x, y, z, m in B
+        labels = [f"target_{t}_{ax}" for t in range(1, r // 3 + 1) for ax in "xyz"]
+    else:
+        labels = [f"leg_{i}" for i in range(1, 7)]
     outputs.write_csv_table(
         out / "calibration_residuals.csv",
-        ["pose"] + [f"residual_leg_{i}_m" for i in range(1, 7)]
-        + [f"normalized_leg_{i}" for i in range(1, 7)] + ["outlier"],
+        ["pose"] + [f"residual_{lab}_m" for lab in labels]
+        + [f"normalized_{lab}" for lab in labels] + ["outlier"],
         [[j + 1, *cal.residuals[j], *cal.normalized_residuals[j], bool(outl[j])]
          for j in range(k)])
     files = ["calibration_parameters.csv", "calibration_residuals.csv"]

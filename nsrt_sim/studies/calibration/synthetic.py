@@ -56,3 +56,35 @@ def measure(true_params: PlatformParams, pose: np.ndarray, *,
         indicated = indicated + sl * rng.standard_normal(indicated.shape)
     return Measurements(indicated=indicated, pose=measured, sigma_indicated=sl,
                         sigma_pose=sp)
+
+
+def measure_targets(true_params: PlatformParams, pose: np.ndarray, platform_targets: np.ndarray,
+                    base_targets: np.ndarray, registration: np.ndarray, *,
+                    sigma_target: float | None = None, sigma_leg: float | None = None,
+                    rng: np.random.Generator | None = None) -> Measurements:
+    """Target-mode measurements of ``true_params`` at ``pose`` (module :func:`measure` for the
+    lengths): the targets (T, 3) m in P and the base targets (B, 3) m in B seen by a tracker
+    whose frame is registered by ``registration`` (6,) (rho rad, t m: ``y_B = exp(rho) y_T +
+    t``), with optional Gaussian noise of ``sigma_target`` m per coordinate (recorded in the
+    sigma columns and ``[base] sigma``)."""
+    from nsrt_sim.kinematics.rotations import rotvec_to_matrix
+    from nsrt_sim.studies.calibration.targets import TargetSetup
+
+    m = measure(true_params, pose, sigma_leg=sigma_leg, rng=rng)
+    pose = np.asarray(pose, float)
+    Rg, t = rotvec_to_matrix(np.asarray(registration[:3], float)), np.asarray(registration[3:])
+    R = rpy_to_matrix(pose[:, 3:])
+    world = pose[:, None, :3] + np.einsum("kij,tj->kti", R, platform_targets)
+    y = (world - t) @ Rg  # R_g^T (y_B - t)
+    yb = (np.asarray(base_targets, float) - t) @ Rg
+    st = None
+    if sigma_target is not None:
+        if rng is None:
+            raise ValueError("noise needs a random generator rng")
+        y = y + sigma_target * rng.standard_normal(y.shape)
+        yb = yb + sigma_target * rng.standard_normal(yb.shape)
+        st = np.full(y.shape, float(sigma_target))
+    setup = TargetSetup(np.asarray(platform_targets, float), np.asarray(base_targets, float),
+                        yb, None if sigma_target is None else float(sigma_target))
+    return Measurements(indicated=m.indicated, pose=None, sigma_indicated=m.sigma_indicated,
+                        targets=y, sigma_targets=st, setup=setup)
