@@ -50,6 +50,10 @@ BENCHMARK_FILES = ("benchmarks/results.json", "benchmarks/montecarlo.json")
 #: docs/guide/stiffness.md.
 STIFFNESS_FIGURES = "docs/data/stiffness_nsrt.json"
 
+#: The calibration figures on NSRT (``python -m nsrt_sim.studies.calibration.figures``,
+#: committed), relative to the repository: the table of docs/guide/calibrate.md.
+CALIBRATION_FIGURES = "docs/data/calibration_nsrt.json"
+
 #: The change log, relative to the repository; the page says so when it does not exist.
 CHANGELOG = "CHANGELOG.md"
 
@@ -83,4 +87,7 @@ API_MODULES = (
     "nsrt_sim.studies.stiffness.bandwidth",
     "nsrt_sim.studies.stiffness.animation",
     "validation.platforms",
+    "nsrt_sim.studies.calibration",
+    "nsrt_sim.studies.calibration.poses",
+    "nsrt_sim.studies.calibration.report",
 )

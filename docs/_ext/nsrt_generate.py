@@ -14,7 +14,9 @@ On ``builder-inited`` it writes, under ``docs/_generated/``:
 - ``result_fields.rst``: every field of the result type with its unit;
 - ``cli.rst``: the sphinx-argparse directive of :data:`doc_sources.CLI_PARSER`;
 - ``stiffness.md``: the stiffness study's NSRT figures from the committed JSON
-  :data:`doc_sources.STIFFNESS_FIGURES` (docs/guide/stiffness.md includes it).
+  :data:`doc_sources.STIFFNESS_FIGURES` (docs/guide/stiffness.md includes it);
+- ``calibration.md``: the calibration figures from the committed JSON
+  :data:`doc_sources.CALIBRATION_FIGURES` (docs/guide/calibrate.md includes it).
 
 It also escapes the ``|`` of the package's docstrings (``|x|`` for absolute values, which
 reStructuredText reads as substitutions) before numpydoc reads them, and hands sphinx-argparse
@@ -463,6 +465,48 @@ def stiffness_page() -> str:
                         json.loads(path.read_text(encoding="utf-8")))
 
 
+#: Rows of the calibration table: (JSON key, heading, format).
+CALIBRATION_ROWS = (
+    ("poses", "measured poses", "{:d}"),
+    ("unidentifiable", "unidentifiable combinations", "{:d}"),
+    ("residual_rms_um", "residual RMS (µm)", "{:.1f}"),
+    ("vertex_before_max_um", "vertex error before, max over the corners (µm)", "{:.1f}"),
+    ("vertex_after_max_um", "vertex error after, max over the corners (µm)", "{:.1f}"),
+    ("vertex_after_predicted_max_um", "predicted standard error after, max (µm)", "{:.1f}"),
+    ("cv_before_rms_um", "cross-validated vertex error before, RMS (µm)", "{:.1f}"),
+    ("cv_after_rms_um", "cross-validated vertex error after, RMS (µm)", "{:.1f}"),
+)
+#: Columns of the calibration table: (JSON key, heading).
+CALIBRATION_CASES = (("selected", "selected poses"), ("selected_prior", "selected, prior"),
+                     ("corners", "64 corners"), ("corners_prior", "64 corners, prior"))
+
+
+def calibration_md(source: str, data: dict[str, Any]) -> str:
+    """The calibration figures (``python -m nsrt_sim.studies.calibration.figures``) as a
+    Markdown table, one column per case."""
+    out = [f"<!-- generated from {source} by docs/_ext/nsrt_generate.py -->", "",
+           f"NSRT, seed {data['seed']}, tracker noise {data['tracker_position_um']:g} µm and "
+           f"{data['tracker_angle_urad']:g} µrad per coordinate; the selection's product "
+           f"index {data['selection']['index']:.4g} against {data['selection']['random_index']:.4g}"
+           " for as many random candidates.", "",
+           "| | " + " | ".join(h for _k, h in CALIBRATION_CASES) + " |",
+           "|---|" + "---|" * len(CALIBRATION_CASES)]
+    for key, head, fmt in CALIBRATION_ROWS:
+        out.append(f"| {head} | " + " | ".join(fmt.format(data[c][key])
+                                               for c, _h in CALIBRATION_CASES) + " |")
+    return "\n".join(out) + "\n"
+
+
+def calibration_page() -> str:
+    """The generated part of docs/guide/calibrate.md (:data:`doc_sources.CALIBRATION_FIGURES`)."""
+    path = REPO / doc_sources.CALIBRATION_FIGURES
+    if not path.exists():
+        return (f"`{doc_sources.CALIBRATION_FIGURES}` does not exist: run `python -m "
+                "nsrt_sim.studies.calibration.figures`.\n")
+    return calibration_md(doc_sources.CALIBRATION_FIGURES,
+                          json.loads(path.read_text(encoding="utf-8")))
+
+
 def changelog_md() -> str:
     """The change-log page's Markdown: a copy of ``CHANGELOG.md`` (under a ``# Changelog``
     title when it has no title of its own), or a sentence that there is none."""
@@ -552,6 +596,7 @@ def generate(app: Any = None) -> None:
     _write(OUT / "benchmarks.rst", benchmarks_rst())
     _write(OUT / "changelog.md", changelog_md())
     _write(OUT / "stiffness.md", stiffness_page())
+    _write(OUT / "calibration.md", calibration_page())
     _write(OUT / "cli.rst", cli_rst())
     _write(OUT / "validation.rst", validation_rst())
     _write(OUT / "tolerances.rst", validation_tolerances_rst())
