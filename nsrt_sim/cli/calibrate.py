@@ -41,11 +41,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "%(default)s)")
     p.add_argument("--prior", default=None, metavar="TOL.toml",
                    help="tolerance spec: maximum a posteriori with its base_joint, "
-                        "platform_joint and homing sigmas (needs noise: sigma_ columns or "
-                        "--noise)")
+                        "platform_joint and homing sigmas (needs the noise: the file's noise "
+                        "columns or --noise)")
     p.add_argument("--noise", type=float, default=None, metavar="M",
-                   help="standard deviation (m) of each leg residual when the file has no "
-                        "sigma_ columns (default: from the residuals; --select-poses: 1e-5)")
+                   help="standard deviation (m) of each leg residual (target mode: target "
+                        "coordinate) when the file has no noise columns (default: from the "
+                        "residuals; --select-poses: 1e-5)")
     p.add_argument("--outlier-sigma", type=float, default=3.0, metavar="K",
                    help="flag poses with a residual beyond K sigma (default: %(default)s)")
     p.add_argument("--folds", type=int, default=5, metavar="K",

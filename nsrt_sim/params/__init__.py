@@ -267,8 +267,8 @@ class PlatformParams:
         checked by the motion constructors like the stroke
     wind : WindSpec or None, the wind model and its load cases (TOML ``[wind]``,
         :mod:`nsrt_sim.loads`; docs/physics-notes.md section 11)
-    leg_length_offset : (6,) m, the homing offset of each leg (TOML ``[home]
-        leg_length_offset``, default zeros): the true leg length is the indicated one plus
+    leg_length_offset : (6,) m, the homing offset of each leg (TOML
+        ``[home] leg_length_offset``, default zeros): the true leg length is the indicated one plus
         the offset. The geometry's inverse kinematics gives true lengths; the commands that
         turn indicated lengths into poses (accuracy, Monte-Carlo) add it before the forward
         kinematics (docs/calibration.md).

@@ -216,14 +216,12 @@ def _points(path: Path, doc: dict, table: str, key: str, n: int | None) -> np.nd
 
 
 def read_target_setup(path: str | Path, n_targets: int | None = None) -> TargetSetup:
-    """The targets' coordinates of a target-mode measurement file (TOML)::
+    """The targets' coordinates of a target-mode measurement file (TOML).
 
-        [platform]
-        targets = [[x, y, z], ...]    # m in P, target K of the CSV = row K
-        [base]
-        targets = [[x, y, z], ...]    # m in B, known (the datum), >= 3 not on a line
-        measured = [[x, y, z], ...]   # m, the same base targets measured, tracker frame
-        sigma = 1e-5                  # m, optional: noise of each measured coordinate
+    Tables: ``[platform] targets`` (T, 3) m in P, target K of the CSV = row K;
+    ``[base] targets`` (B, 3) m in B, known (the datum), B >= 3 not on a line;
+    ``[base] measured`` (B, 3) m, the same base targets measured in the tracker frame;
+    ``[base] sigma`` m, optional, the noise of each measured coordinate.
 
     Parameters
     ----------
