@@ -61,6 +61,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _check(args: argparse.Namespace) -> None:
+    if args.noise is not None and not (math.isfinite(args.noise) and args.noise > 0):
+        raise CLIError(f"--noise {args.noise}: must be a length > 0 m")
+    if not (math.isfinite(args.outlier_sigma) and args.outlier_sigma > 0):
+        raise CLIError(f"--outlier-sigma {args.outlier_sigma}: must be > 0")
+    if args.folds < 0 or args.folds == 1:
+        raise CLIError(f"--folds {args.folds}: must be 0 (none) or >= 2")
+    if args.seed < 0:
+        raise CLIError(f"--seed {args.seed}: must be >= 0")
     if args.select_poses is not None:
         if args.measurements is not None:
             raise CLIError("give MEASUREMENTS.csv or --select-poses N, not both")
@@ -72,12 +80,6 @@ def _check(args: argparse.Namespace) -> None:
         raise CLIError("give MEASUREMENTS.csv (or --select-poses N)")
     if args.output is None:
         raise CLIError("give -o CALIBRATED.toml, the calibrated parameter file to write")
-    if args.noise is not None and not (math.isfinite(args.noise) and args.noise > 0):
-        raise CLIError(f"--noise {args.noise}: must be a length > 0 m")
-    if not (math.isfinite(args.outlier_sigma) and args.outlier_sigma > 0):
-        raise CLIError(f"--outlier-sigma {args.outlier_sigma}: must be > 0")
-    if args.folds < 0 or args.folds == 1:
-        raise CLIError(f"--folds {args.folds}: must be 0 (none) or >= 2")
 
 
 def _select(args: argparse.Namespace, params) -> int:

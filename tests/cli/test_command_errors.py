@@ -318,6 +318,7 @@ COMMANDS = {
              ["--mujoco-duration", "-1"], "--out"),
     "stiffness": (["--elevations", "5,45,90", "--hold", "locked", "--no-plots"], "--params",
                   ["--servo-frequency", "-1"], "--out"),
+    "calibrate": (["--select-poses", "7"], "--params", ["--noise", "-1"], "--out"),
 }
 
 
