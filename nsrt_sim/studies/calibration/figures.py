@@ -30,7 +30,7 @@ from nsrt_sim.params.tolerances import load_tolerances
 from nsrt_sim.results import io as result_io
 from nsrt_sim.studies.calibration import model, poses, synthetic
 from nsrt_sim.studies.calibration.identify import identify
-from nsrt_sim.studies.calibration.report import cross_validate, vertex_before
+from nsrt_sim.studies.calibration.report import cross_validate, vertex_error
 
 #: Seed of the example's true platform and noise.
 SEED = 2024
@@ -57,9 +57,8 @@ def _case(params, true, q: np.ndarray, rng: np.random.Generator,
                           rng=rng)
     cal = identify(params, m, prior=prior)
     corners = poses.workspace_corners(params)
-    before = np.linalg.norm(vertex_before(params, true, corners), axis=1)
-    # calibrated commands (IK of the calibrated set minus its offsets) on the true platform
-    after = np.linalg.norm(vertex_before(cal.params, true, corners), axis=1)
+    before = np.linalg.norm(vertex_error(params, true, corners), axis=1)
+    after = np.linalg.norm(vertex_error(cal.params, true, corners), axis=1)
     pred = poses.vertex_rms(poses.vertex_jacobian(cal.params, corners), cal.covariance)
     cv = cross_validate(params, m, folds=5, prior=prior)
     return {"poses": int(q.shape[0]), "unidentifiable": len(cal.unidentifiable),

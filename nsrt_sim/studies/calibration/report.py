@@ -41,17 +41,27 @@ def _vertex(params: PlatformParams) -> np.ndarray:
             else np.asarray(params.workspace.vertex, float))
 
 
+def vertex_error(commanded: PlatformParams, actual: PlatformParams,
+                 corners: np.ndarray) -> np.ndarray:
+    """(M, 3) m: vertex displacement at ``corners`` (M, 6) absolute poses when the set
+    ``commanded`` commands them (indicated lengths = its inverse kinematics minus its
+    offsets) and the platform ``actual`` (its joints and offsets) moves: the forward
+    kinematics of the indicated lengths plus ``actual``'s offsets, vertex of ``commanded``'s
+    ``[workspace]``."""
+    R = rpy_to_matrix(corners[:, 3:])
+    ind = fk.leg_lengths(commanded.base_joints, commanded.platform_joints, corners[:, :3],
+                         R) - commanded.leg_length_offset
+    p, Rr = fk.forward_kinematics(actual.base_joints, actual.platform_joints,
+                                  ind + actual.leg_length_offset, corners[:, :3], R)
+    c = _vertex(commanded)
+    return p + Rr @ c - (corners[:, :3] + R @ c)
+
+
 def vertex_before(nominal: PlatformParams, calibrated: PlatformParams,
                   corners: np.ndarray) -> np.ndarray:
     """(M, 3) m: vertex displacement at ``corners`` (M, 6) of the platform as identified,
-    commanded with the nominal set (module docstring)."""
-    R = rpy_to_matrix(corners[:, 3:])
-    ind = fk.leg_lengths(nominal.base_joints, nominal.platform_joints, corners[:, :3], R) \
-        - nominal.leg_length_offset
-    p, Rr = fk.forward_kinematics(calibrated.base_joints, calibrated.platform_joints,
-                                  ind + calibrated.leg_length_offset, corners[:, :3], R)
-    c = _vertex(nominal)
-    return p + Rr @ c - (corners[:, :3] + R @ c)
+    commanded with the nominal set (module docstring): :func:`vertex_error`."""
+    return vertex_error(nominal, calibrated, corners)
 
 
 def predict_poses(params: PlatformParams, m: Measurements, encoder: str,
