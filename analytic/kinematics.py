@@ -507,7 +507,8 @@ def forward_kinematics(params: PlatformParams, leg_length: np.ndarray,
     Parameters
     ----------
     params : PlatformParams
-    leg_length : (N, 6) or (6,) m
+    leg_length : (N, 6) or (6,) m, true leg lengths (the geometry's; an indicated length
+        plus ``params.leg_length_offset`` is one, docs/calibration.md)
     guess : (position (N, 3) m, rotation (N, 3, 3)) start; default the home pose. The
         platform has several assembly modes: the one connected to the guess is found.
     tol : float or None, m, largest leg-length residual accepted (None: the shared

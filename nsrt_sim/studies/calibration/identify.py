@@ -46,6 +46,9 @@ MAX_STANDARD_ERROR = 1e-3
 #: least_squares tolerances: the steps stop changing x at ~1e-15 relative (5e-15 m on
 #: joints ~1 m from the origin), which the 1e-9 m recovery test needs with margin.
 LSQ_TOL = 1e-15
+#: Residual evaluations before the solve is refused as not converged (noise-free NSRT
+#: data with millimetre joint errors converge in 10-30).
+MAX_NFEV = 200
 #: Terms written per combination (the largest coefficients).
 MAX_TERMS = 6
 #: Encoders: the controller's length (compensated for the passive rotation) or the length
@@ -340,7 +343,11 @@ def _solve(prob: _Problem | targets.TargetProblem, x0: np.ndarray, basis: np.nda
         return J if prior_sigma is None else np.vstack([J, basis / prior_sigma[:, None]])
 
     sol = least_squares(fun, np.zeros(basis.shape[1]), jac=jac, method="lm",
-                        xtol=LSQ_TOL, ftol=LSQ_TOL, gtol=LSQ_TOL, max_nfev=200)
+                        xtol=LSQ_TOL, ftol=LSQ_TOL, gtol=LSQ_TOL, max_nfev=MAX_NFEV)
+    if sol.status == 0:
+        raise CalibrationError(f"the least squares did not converge in {MAX_NFEV} "
+                               "evaluations: are the measurements of this parameter set "
+                               "(the joints within centimetres of the nominal ones)?")
     return x0 + basis @ sol.x, int(sol.nfev)
 
 

@@ -122,3 +122,12 @@ def test_gravity_deflection_at_the_measured_elevation(nsrt):
     assert np.abs(cal.x - model.vector(true)).max() < 1e-9
     cal0 = identify(nsrt, m)
     assert cal0.residual_rms > 0.1 * np.sqrt(np.mean((ext - ext.mean(0)) ** 2))
+
+
+def test_a_solve_that_does_not_converge_is_refused(nsrt, monkeypatch):
+    from nsrt_sim.studies.calibration import identify as identify_module
+
+    monkeypatch.setattr(identify_module, "MAX_NFEV", 1)  # one evaluation cannot converge
+    m = synthetic.measure(perturbed(nsrt), stroke_poses(nsrt, 20))
+    with pytest.raises(CalibrationError, match="did not converge in 1 evaluations"):
+        identify(nsrt, m)
