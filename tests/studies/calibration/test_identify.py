@@ -125,8 +125,10 @@ def test_gravity_deflection_at_the_measured_elevation(nsrt):
 
 
 def test_a_solve_that_does_not_converge_is_refused(nsrt, monkeypatch):
-    from nsrt_sim.studies.calibration import identify as identify_module
+    import importlib
 
+    # the package's ``identify`` is the function: the module is sys.modules' entry
+    identify_module = importlib.import_module("nsrt_sim.studies.calibration.identify")
     monkeypatch.setattr(identify_module, "MAX_NFEV", 1)  # one evaluation cannot converge
     m = synthetic.measure(perturbed(nsrt), stroke_poses(nsrt, 20))
     with pytest.raises(CalibrationError, match="did not converge in 1 evaluations"):
