@@ -45,6 +45,28 @@ def test_standard_errors_match_the_scatter_of_repeated_draws(nsrt):
     assert np.abs(np.mean(xs, axis=0) - model.vector(true)).max() < 5 * se.max() / np.sqrt(200)
 
 
+def test_pose_noise_weighting_matches_the_scatter(nsrt):
+    """Pose noise (2 um, 2 urad per coordinate) correlates a pose's six residuals; the
+    effective-variance whitening (J_k C_k J_k^T + diag(sigma_q^2)) gives standard errors
+    that the scatter of 200 draws matches within the same chi-square bound. The reported
+    standard errors vary between draws (the Jacobian at the noisy poses) by ~1e-3 of
+    themselves: their mean is the prediction."""
+    true = perturbed(nsrt)
+    q = poses.select_poses(nsrt, 30, seed=2).pose
+    rng = np.random.default_rng(8)
+    xs, ses = [], []
+    for _ in range(200):
+        cal = identify(nsrt, synthetic.measure(true, q, sigma_pose=[2e-6] * 6, sigma_leg=1e-6,
+                                               rng=rng))
+        assert cal.unidentifiable == ()
+        xs.append(cal.x)
+        ses.append(cal.standard_error)
+    ratio = np.var(np.array(xs), axis=0, ddof=1) / np.mean(ses, axis=0) ** 2
+    alpha = 1e-3 / 42
+    lo, hi = stats.chi2.ppf([alpha / 2, 1 - alpha / 2], 199) / 199
+    assert np.all((ratio > lo) & (ratio < hi)), (ratio.min(), ratio.max(), lo, hi)
+
+
 def test_one_orientation_names_the_joint_pairs(nsrt):
     """Poses that only translate cannot separate a_i from b_i moved together (R a_i shift of
     both): 3 combinations per leg, 18, each of one leg's base and platform joint."""
