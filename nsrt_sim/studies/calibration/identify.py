@@ -18,8 +18,10 @@ values (the solve runs on the identifiable subspace); with a prior (maximum a po
 the tolerance spec's joint and homing sigmas) the prior determines them. Either way they
 are listed in :attr:`Calibration.unidentifiable`, never silently absorbed.
 
-Frames (pose mode): the identified base joints are in the frame the poses are given in, the
-platform joints in the platform frame the poses define.
+Frames: in pose mode the identified base joints are in the frame the poses are given in,
+the platform joints in the platform frame the poses define; in target mode
+(:mod:`nsrt_sim.studies.calibration.targets`) in the base targets' datum and the platform
+targets' frame, with the tracker registration identified beside them.
 """
 
 from __future__ import annotations
@@ -40,8 +42,8 @@ from nsrt_sim.studies.calibration.measurements import Measurements
 #: are all in metres, of order 1, so the scale is shared).
 RCOND = 1e-9
 #: Default largest standard error (m) of an identified combination when the noise is
-#: known: a combination determined no better than 1 mm (the size of the joint tolerances)
-#: is not identified by the data.
+#: known: a combination the data determine no better than 1 mm, the accuracy a drawing or
+#: a survey of the joints already gives, is not identified by them.
 MAX_STANDARD_ERROR = 1e-3
 #: least_squares tolerances: the steps stop changing x at ~1e-15 relative (5e-15 m on
 #: joints ~1 m from the origin), which the 1e-9 m recovery test needs with margin.

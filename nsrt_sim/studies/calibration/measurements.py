@@ -12,8 +12,8 @@ Columns (docs/guide/calibrate.md):
   or more base targets with their known base coordinates and their measured positions, the
   datum);
 - ``sigma_<column>`` (optional, for any of the columns above): the standard deviation of
-  that measurement, in its unit; every row then needs a finite value > 0 (0 allowed for
-  a column that is exact);
+  that measurement, in its unit; every row then needs a finite value >= 0 (0: that
+  coordinate is exact; a measured column without its sigma column is exact too);
 - ``elevation_rad`` (optional): the elevation at which the pose was measured. With a
   ``[stiffness]`` table the model then includes the gravity deflection of the elastic legs
   at each pose; without the column the poses are taken as unloaded.
