@@ -94,7 +94,8 @@ def _select(args: argparse.Namespace, params) -> int:
                              noise=noise)
     lengths = fk.leg_lengths(params.base_joints, params.platform_joints, sel.pose[:, :3],
                              rpy_to_matrix(sel.pose[:, 3:])) - params.leg_length_offset
-    with output_folder(args.out, NAME) as folder:
+    # its own manifest: a later calibration in the same folder keeps the pose list
+    with output_folder(args.out, f"{NAME}-poses") as folder:
         outputs.write_csv_table(f"{args.out}/calibration_poses.csv",
                                 list(POSE_COLUMNS) + list(LEG_COLUMNS),
                                 [[*q, *ln] for q, ln in zip(sel.pose, lengths, strict=True)])

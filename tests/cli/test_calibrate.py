@@ -95,3 +95,14 @@ def test_target_mode_reads_the_toml_beside_the_file(tmp_path, capsys):
                   - model.vector(true)).max() < 1e-9
     assert "registration_tz_m" in text and "(targets)" in text
     assert "base targets' known coordinates" in (tmp_path / "c.toml").read_text()
+
+
+def test_a_calibration_keeps_the_pose_list_of_the_same_folder(measured, tmp_path, capsys):
+    """--select-poses and the calibration own separate manifests: calibrating in the folder
+    that holds the pose list does not remove it as a stale file."""
+    rc, _, err = run(["calibrate", "--select-poses", "8", "--out", tmp_path], capsys)
+    assert rc == 0, err
+    rc, _, err = run(["calibrate", measured[0], "-o", tmp_path / "c.toml", "--out", tmp_path,
+                      "--no-plots", "--folds", "0"], capsys)
+    assert rc == 0, err
+    assert (tmp_path / "calibration_poses.csv").is_file()
