@@ -118,11 +118,15 @@ def run(args: argparse.Namespace) -> int:
     params = load_params(args.params)
     if args.select_poses is not None:
         return _select(args, params)
+    from nsrt_sim.outputs import check_output_file
     from nsrt_sim.params.tolerances import load_tolerances
     from nsrt_sim.studies.calibration import identify, read_measurements
     from nsrt_sim.studies.calibration import report as cal_report
     from nsrt_sim.studies.calibration.toml_out import write_calibrated
 
+    check_output_file(args.output, "-o", [("--params", params.source),
+                                          ("MEASUREMENTS", args.measurements),
+                                          ("--targets", args.targets)])
     m = read_measurements(args.measurements, args.targets)
     prior = None if args.prior is None else load_tolerances(_shipped(args.prior))
     options = {"prior": prior, "outlier_sigma": args.outlier_sigma,

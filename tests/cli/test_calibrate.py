@@ -9,7 +9,7 @@ import pytest
 from calibration_cases import perturbed, stroke_poses
 from cli_checks import one_line_error, run
 
-from nsrt_sim.params import load_params
+from nsrt_sim.params import DEFAULT_PARAMS, load_params
 from nsrt_sim.studies.calibration import model, synthetic, write_measurements
 
 
@@ -106,3 +106,13 @@ def test_a_calibration_keeps_the_pose_list_of_the_same_folder(measured, tmp_path
                       "--no-plots", "--folds", "0"], capsys)
     assert rc == 0, err
     assert (tmp_path / "calibration_poses.csv").is_file()
+
+
+def test_the_calibrated_file_never_overwrites_an_input(measured, tmp_path, capsys):
+    params = tmp_path / "nominal.toml"
+    params.write_text(DEFAULT_PARAMS.read_text())
+    before = params.read_text()
+    rc, _, err = run(["calibrate", measured[0], "--params", params, "-o", params, "--out",
+                      tmp_path / "o"], capsys)
+    one_line_error(rc, err, "is the input file of --params")
+    assert params.read_text() == before
