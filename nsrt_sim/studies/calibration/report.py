@@ -130,6 +130,12 @@ def report(params: PlatformParams, m: Measurements, cal: Calibration, *,
         "prior": cal.prior, "encoder": cal.encoder, "poses": m.n_poses,
         "source": m.source, "solver_evaluations": cal.nfev,
         "mode": "targets" if m.target_mode else "poses",
+        "gravity": ("no elevation_rad column: the poses taken as unloaded"
+                    if m.elevation is None else
+                    "elevation_rad given but no [stiffness] table: rigid legs, no deflection"
+                    if params.stiffness is None else
+                    "the gravity deflection of the elastic legs at each pose's elevation "
+                    "(analytic static deflection, motors locked)"),
     }
     if cal.registration is not None:
         out["registration"] = {"name": list(targets.REGISTRATION_NAMES),
@@ -173,6 +179,7 @@ def format_report(rep: dict[str, Any]) -> str:
                  f"encoder {rep['encoder']}, noise "
                  + ("from the file" if rep["noise_known"] else "from the residuals")
                  + (", with the tolerance prior" if rep["prior"] else ""))
+    lines.append(f"gravity: {rep['gravity']}")
     for text in rep["unidentifiable"]:
         lines.append("unidentifiable, " + ("left to the prior" if rep["prior"]
                                            else "held at the nominal value") + f": {text}")
