@@ -14,7 +14,15 @@ Schema (SI units; every key is checked, unknown keys are errors naming them):
     false draws one value shared by all six. Vector sources draw each component
     independently with the same distribution. The sources (:data:`SOURCES`):
 
-    - ``leg_length`` (m, per leg): length error of each leg, true minus commanded;
+    - ``leg_length`` (m, per leg): the repeatable length error of each leg, true minus
+      commanded, drawn once per leg and draw and the same at every pose (an offset of the
+      leg's length, such as an assembly error; a calibration identifies it with the homing
+      offset);
+    - ``leg_length_per_pose`` (m, per leg): the part of the length error that changes from
+      pose to pose (encoder, backlash, thermal), drawn again at every pose of a draw
+      (:func:`nsrt_sim.studies.montecarlo.draws.sample_per_pose`); a calibration cannot
+      remove it. A spec without it (every spec written before it existed) has no per-pose
+      error: its ``leg_length`` is all repeatable, drawn and applied exactly as before;
     - ``homing`` (m, per leg): homing offset of each leg's length reference;
     - ``base_joint`` (m, per joint, 3-D in B): base joint-centre position error;
     - ``platform_joint`` (m, per joint, 3-D in P): platform joint-centre position error;
@@ -92,9 +100,15 @@ from nsrt_sim.params.toml_table import TABLE_WORDING, Schema, TomlTable, parse_t
 SOURCES = ("leg_length", "homing", "base_joint", "platform_joint", "ujoint_axis",
            "platform_mass", "platform_com", "platform_inertia", "stiffness_nut",
            "stiffness_support_bearing", "stiffness_joints", "stiffness_tube", "wind_speed",
-           "wind_coefficients")
+           "wind_coefficients", "leg_length_per_pose")
 #: Sources that change the pose reached by the nominal leg commands.
-KINEMATIC_SOURCES = ("leg_length", "homing", "base_joint", "platform_joint")
+KINEMATIC_SOURCES = ("leg_length", "homing", "base_joint", "platform_joint",
+                     "leg_length_per_pose")
+#: Sources drawn again at every pose of a draw (the others once per draw).
+PER_POSE_SOURCES = ("leg_length_per_pose",)
+#: Kinematic sources that repeat from pose to pose: the ones a kinematic calibration
+#: (joint centres and homing offsets, 42 parameters) can identify and remove.
+REPEATABLE_SOURCES = ("leg_length", "homing", "base_joint", "platform_joint")
 #: Sources that change the gravity sag of the elastic legs, and the ``[stiffness]`` parts
 #: each one scales.
 STIFFNESS_SOURCES = {"stiffness_nut": ("nut",),
@@ -110,15 +124,15 @@ SOURCE_SHAPES = {"leg_length": (6,), "homing": (6,), "base_joint": (6, 3),
                  "platform_joint": (6, 3), "ujoint_axis": (2, 6, 3), "platform_mass": (),
                  "platform_com": (3,), "platform_inertia": (),
                  **{k: (6,) for k in STIFFNESS_SOURCES}, "wind_speed": (),
-                 "wind_coefficients": ()}
+                 "wind_coefficients": (), "leg_length_per_pose": (6,)}
 #: Unit of each source's values.
 SOURCE_UNITS = {"leg_length": "m", "homing": "m", "base_joint": "m", "platform_joint": "m",
                 "ujoint_axis": "rad", "platform_mass": "1", "platform_com": "m",
                 "platform_inertia": "1", **{k: "1" for k in STIFFNESS_SOURCES},
-                "wind_speed": "1", "wind_coefficients": "1"}
+                "wind_speed": "1", "wind_coefficients": "1", "leg_length_per_pose": "m"}
 #: Axis of the six legs/joints in the per-draw shape of each per-leg source.
 LEG_AXIS = {"leg_length": 0, "homing": 0, "base_joint": 0, "platform_joint": 0,
-            "ujoint_axis": 1, **{k: 0 for k in STIFFNESS_SOURCES}}
+            "ujoint_axis": 1, **{k: 0 for k in STIFFNESS_SOURCES}, "leg_length_per_pose": 0}
 #: Sources drawn as a relative factor ``1 + value`` of a quantity that must stay > 0.
 FACTOR_SOURCES = {"platform_mass": "mass", "platform_inertia": "inertia",
                   **{k: "stiffness" for k in STIFFNESS_SOURCES}, "wind_speed": "wind speed",

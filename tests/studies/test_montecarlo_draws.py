@@ -34,7 +34,13 @@ SMALL = dict(leg_length={"distribution": "normal", "sigma": 1e-5},
 def test_shipped_spec(nsrt):
     s = load_tolerances("nsrt_tolerances")
     assert s.params == "nsrt" and s.estimate
-    assert s.sources["leg_length"].kind == "uniform" and s.sources["leg_length"].scale == 8e-5
+    assert s.sources["leg_length"].kind == "uniform" and s.sources["leg_length"].scale == 78.1e-6
+    # The split keeps the 80 um budget's variance (models/nsrt_tolerances.toml): within the
+    # rounding of the bound to 0.1 um.
+    pp = s.sources["leg_length_per_pose"]
+    assert pp.kind == "normal" and pp.scale == 1e-5
+    total = math.hypot(s.sources["leg_length"].std, pp.std)
+    assert total == pytest.approx(80e-6 / math.sqrt(3), rel=1e-3)
     assert s.sources["base_joint"].scale == s.sources["platform_joint"].scale == 4e-5
     assert set(s.sources) == set(SOURCES)
     poses = mc.evaluation_poses(s, nsrt)  # the 64 corners are inside the stroke

@@ -4,8 +4,9 @@ Per draw the tolerance spec's sources (:mod:`nsrt_sim.params.tolerances`) pertur
 the nominal leg commands (the inverse kinematics of the nominal geometry at each
 evaluation pose) then drive the perturbed mechanism, whose pose follows from exact forward
 kinematics (:func:`nsrt_sim.kinematics.fk.forward_kinematics`) started at the nominal pose. The
-true leg length is the command plus the leg-length error plus the homing offset (plus the
-passive-rotation length error when compensation is off). Beside it the first-order
+true leg length is the command plus the leg-length error (the repeatable part, and the
+per-pose part drawn at each pose) plus the homing offset (plus the passive-rotation length
+error when compensation is off). Beside it the first-order
 prediction from :func:`nsrt_sim.kinematics.fk.sensitivity`.
 
 Determinism: draw ``i``'s values of source ``k`` (index in
@@ -14,7 +15,12 @@ Determinism: draw ``i``'s values of source ``k`` (index in
 ``SeedSequence(root_seed).spawn(...)[i].spawn(...)[k]`` yields. A draw's values depend on
 ``(root_seed, i, k)`` alone, and the forward kinematics solves each pose independently,
 so the per-draw table is bit-identical for any split of the draws into chunks, and a
-source added to a spec does not change the others' values.
+source added to a spec does not change the others' values. A per-pose source
+(:data:`nsrt_sim.params.tolerances.PER_POSE_SOURCES`) is drawn again at every pose: its
+values at draw ``i`` and pose ``j`` come from ``SeedSequence(root_seed, spawn_key=(i, k,
+stream, j))`` (:func:`sample_per_pose`; ``stream`` 0 for the evaluation poses, other
+streams for other pose sets such as a calibration's measurement poses), so they depend on
+``(root_seed, i, k, stream, j)`` alone, not on the chunking nor on the other poses.
 
 Elastic legs (the stiffness sources, with a ``[stiffness]`` table): at each evaluation
 pose the nominal gravity sag (:func:`analytic.elastic.static_deflection`, motors locked,
@@ -34,7 +40,10 @@ vertex displacement and of the orientation error (linear, exact for the linear m
 ``trace(P S Sigma S^T P^T)``), its share, the RSS of all, beside the Monte-Carlo RMS and
 the percentiles of the exact errors against the requirement. The budget sources are the
 kinematic ones and the stiffness sources (:data:`nsrt_sim.params.tolerances.BUDGET_SOURCES`);
-the stiffness sources' covariance is that of their linear sag change.
+the stiffness sources' covariance is that of their linear sag change. Beside the RSS the
+RSS after a kinematic calibration: of the budget sources that do not repeat from pose to
+pose (the per-pose leg-length error, the stiffness sources' sag change), which the
+identified joints and homing offsets cannot absorb.
 """
 
 from __future__ import annotations
@@ -51,6 +60,8 @@ from nsrt_sim.params import PlatformParams
 from nsrt_sim.params.tolerances import (
     BUDGET_SOURCES,
     LEG_AXIS,
+    PER_POSE_SOURCES,
+    REPEATABLE_SOURCES,
     SOURCE_SHAPES,
     SOURCES,
     STIFFNESS_SOURCES,
@@ -226,19 +237,61 @@ def sample_draws(spec: ToleranceSpec, root_seed: int, draws: np.ndarray
     Returns
     -------
     dict source -> (n, *SOURCE_SHAPES[source]) in the source's unit (SOURCE_UNITS); only
-    the sources present in the spec.
+    the sources present in the spec and drawn once per draw (the per-pose sources are
+    :func:`sample_per_pose`'s).
     """
     draws = _check_draws(draws)
-    if isinstance(root_seed, bool) or not isinstance(root_seed, (int, np.integer)) \
-            or root_seed < 0:
-        raise ValueError(f"root_seed must be an integer >= 0, got {root_seed!r}")
-    out = {k: np.empty((draws.size,) + SOURCE_SHAPES[k]) for k in spec.sources}
+    _check_seed(root_seed)
+    names = [k for k in spec.sources if k not in PER_POSE_SOURCES]
+    out = {k: np.empty((draws.size,) + SOURCE_SHAPES[k]) for k in names}
     for j, i in enumerate(draws):
         for k, name in enumerate(SOURCES):
-            if name in spec.sources:
+            if name in out:
                 seq = np.random.SeedSequence(int(root_seed), spawn_key=(int(i), k))
                 out[name][j] = _source_values(spec, name, np.random.default_rng(seq))
     return out
+
+
+def sample_per_pose(spec: ToleranceSpec, root_seed: int, draws: np.ndarray, poses: int,
+                    stream: int = 0) -> dict[str, np.ndarray]:
+    """The per-pose sources' values at ``poses`` poses of each draw (module docstring:
+    determinism).
+
+    Parameters
+    ----------
+    spec : ToleranceSpec
+    root_seed : int (>= 0)
+    draws : (n,) int, draw indices (>= 0)
+    poses : int >= 0, the number m of poses (indices 0 .. m-1 of the pose set)
+    stream : int >= 0, the pose set (0: the evaluation poses)
+
+    Returns
+    -------
+    dict source -> (n, m, *SOURCE_SHAPES[source]) in the source's unit; only the sources
+    of :data:`nsrt_sim.params.tolerances.PER_POSE_SOURCES` present in the spec.
+    """
+    draws = _check_draws(draws)
+    _check_seed(root_seed)
+    for name, v in (("poses", poses), ("stream", stream)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+    out = {}
+    for k, name in enumerate(SOURCES):
+        if name in PER_POSE_SOURCES and name in spec.sources:
+            vals = np.empty((draws.size, int(poses)) + SOURCE_SHAPES[name])
+            for a, i in enumerate(draws):
+                for j in range(int(poses)):
+                    seq = np.random.SeedSequence(int(root_seed),
+                                                 spawn_key=(int(i), k, int(stream), j))
+                    vals[a, j] = _source_values(spec, name, np.random.default_rng(seq))
+            out[name] = vals
+    return out
+
+
+def _check_seed(root_seed: object) -> None:
+    if isinstance(root_seed, bool) or not isinstance(root_seed, (int, np.integer)) \
+            or root_seed < 0:
+        raise ValueError(f"root_seed must be an integer >= 0, got {root_seed!r}")
 
 
 def _check_draws(draws: object) -> np.ndarray:
@@ -253,6 +306,9 @@ def _leg_errors(spec, values, n, m, leg_bias):
     for name in ("leg_length", "homing"):
         if name in values:
             dl = dl + values[name][:, None, :]
+    for name in PER_POSE_SOURCES:  # (n, m, 6)
+        if name in values:
+            dl = dl + values[name]
     if not spec.passive_rotation_compensation:
         if leg_bias is None:
             raise ValueError("passive_rotation_compensation is off in the spec: give "
@@ -294,6 +350,7 @@ def run_draws(spec: ToleranceSpec, params: PlatformParams, root_seed: int,
             raise ValueError(f"leg_bias must be finite with shape ({m}, 6), got "
                              f"{leg_bias.shape}")
     v = sample_draws(spec, root_seed, draws)
+    v.update(sample_per_pose(spec, root_seed, draws, m))
     dl = _leg_errors(spec, v, n, m, leg_bias)
     db = v.get("base_joint", np.zeros((n, 6, 3)))[:, None]
     da = v.get("platform_joint", np.zeros((n, 6, 3)))[:, None]
@@ -340,6 +397,11 @@ class PoseBudget:
         :data:`PERCENTILES` and the requirement's percentile
     vertex_pass, orientation_pass : bool, the requirement's percentile within its limit
     draws : int
+    vertex_rss_after_calibration_um, orientation_rss_after_calibration_urad : linear RSS
+        of the sources a kinematic calibration leaves (um, urad): every budget source but
+        the repeatable ones (:data:`nsrt_sim.params.tolerances.REPEATABLE_SOURCES`), i.e.
+        the limit of a calibration from noise-free measurements at enough poses
+        (``nsrt-sim calibrate --simulate`` gives the figure for a finite tracker noise)
     """
 
     label: str
@@ -356,6 +418,8 @@ class PoseBudget:
     vertex_pass: bool
     orientation_pass: bool
     draws: int
+    vertex_rss_after_calibration_um: float = float("nan")
+    orientation_rss_after_calibration_urad: float = float("nan")
 
 
 def linear_covariance(spec: ToleranceSpec, poses: EvaluationPoses, source: str) -> np.ndarray:
@@ -371,6 +435,7 @@ def linear_covariance(spec: ToleranceSpec, poses: EvaluationPoses, source: str) 
             S = S.sum(axis=2, keepdims=True)
         return dist.std**2 * S @ np.swapaxes(S, -1, -2)
     S = {"leg_length": poses.sensitivity.leg, "homing": poses.sensitivity.leg,
+         "leg_length_per_pose": poses.sensitivity.leg,
          "base_joint": poses.sensitivity.base,
          "platform_joint": poses.sensitivity.platform}[source]
     if not dist.per_leg:
@@ -396,6 +461,8 @@ def budget(spec: ToleranceSpec, poses: EvaluationPoses, table: dict[str, np.ndar
         vv = {k: 1e12 * float(np.trace(P @ cov[k][j] @ P.T)) for k in kin}
         ov = {k: 1e12 * float(np.trace(cov[k][j][3:, 3:])) for k in kin}
         vt, ot = sum(vv.values()), sum(ov.values())
+        va = sum(x for k, x in vv.items() if k not in REPEATABLE_SOURCES)
+        oa = sum(x for k, x in ov.items() if k not in REPEATABLE_SOURCES)
         vmag, omag = table["vertex_um"][rows], table["orientation_urad"][rows]
         vp = {q: float(np.percentile(vmag, q)) for q in pcts}
         op = {q: float(np.percentile(omag, q)) for q in pcts}
@@ -410,5 +477,6 @@ def budget(spec: ToleranceSpec, poses: EvaluationPoses, table: dict[str, np.ndar
             vertex_pass=vp[spec.requirement_percentile] <= spec.requirement_position_um,
             orientation_pass=op[spec.requirement_percentile]
             <= spec.requirement_orientation_urad,
-            draws=int(rows.sum())))
+            draws=int(rows.sum()), vertex_rss_after_calibration_um=float(np.sqrt(va)),
+            orientation_rss_after_calibration_urad=float(np.sqrt(oa))))
     return out

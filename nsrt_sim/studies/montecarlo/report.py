@@ -8,7 +8,13 @@ from pathlib import Path
 from typing import Any
 
 from nsrt_sim import outputs
-from nsrt_sim.params.tolerances import BUDGET_SOURCES, SOURCE_UNITS, SOURCES
+from nsrt_sim.params.tolerances import (
+    BUDGET_SOURCES,
+    PER_POSE_SOURCES,
+    REPEATABLE_SOURCES,
+    SOURCE_UNITS,
+    SOURCES,
+)
 from nsrt_sim.results import io as result_io
 
 num = result_io.csv_number
@@ -29,7 +35,8 @@ def write_summaries(out: Path, summary: dict) -> list[Path]:
             + ["orientation_rss_urad", "orientation_rms_urad"]
             + [f"orientation_p{p:g}_urad" for p in pct]
             + [f"vertex_share_{k}" for k in kin] + [f"orientation_share_{k}" for k in kin]
-            + ["vertex_pass", "orientation_pass"])
+            + ["vertex_pass", "orientation_pass", "vertex_rss_after_calibration_um",
+               "orientation_rss_after_calibration_urad"])
     lines = [",".join(head)]
     for j, b in enumerate(summary["poses"]):
         row = ([str(j), f'"{b.label}"', str(b.draws), num(b.vertex_rss_um),
@@ -38,7 +45,9 @@ def write_summaries(out: Path, summary: dict) -> list[Path]:
                + [num(b.orientation_percentiles_urad[p]) for p in pct]
                + [num(b.vertex_share[k]) for k in kin]
                + [num(b.orientation_share[k]) for k in kin]
-               + [str(int(b.vertex_pass)), str(int(b.orientation_pass))])
+               + [str(int(b.vertex_pass)), str(int(b.orientation_pass)),
+                  num(b.vertex_rss_after_calibration_um),
+                  num(b.orientation_rss_after_calibration_urad)])
         lines.append(",".join(row))
     outputs.write_text(out / "budget.csv", "\n".join(lines) + "\n")
     files.append(out / "budget.csv")
@@ -71,8 +80,18 @@ def write_summaries(out: Path, summary: dict) -> list[Path]:
     return files
 
 
+def _kind(source: str) -> str:
+    """What a kinematic calibration does to a source: the printed table's last column."""
+    if source in REPEATABLE_SOURCES:
+        return "calibrated"
+    return "per pose" if source in PER_POSE_SOURCES else "left in"
+
+
 def format_budget(summary: dict) -> str:
-    """The budget table (worst pose), the requirement check and the load percentiles."""
+    """The budget table (worst pose), the requirement check and the load percentiles.
+
+    Its "after cal um" column is each source's vertex RMS after a kinematic calibration
+    (0 for the repeatable sources, unchanged for the others; :class:`PoseBudget`)."""
     req = summary["requirement"]
     q = req["percentile"]
     b = summary["poses"][summary["worst_vertex_pose"]]
@@ -80,7 +99,7 @@ def format_budget(summary: dict) -> str:
     lines = [f"{summary['spec']}: {summary['draws']} draws, {len(summary['poses'])} poses",
              f"worst pose (vertex p{q:g}): {b.label}",
              f"{'source':<26} {'distribution':<22} {'vertex share':>12} {'vertex rms um':>12}"
-             f" {'orient share':>12} {'orient rms urad':>14}"]
+             f" {'orient share':>12} {'orient rms urad':>14} {'after cal um':>12}"]
     for k, s in summary["sources"].items():
         dist = f"{s['distribution']} {s['scale']:.3g} {SOURCE_UNITS[k]}"
         if not s["budget"]:
@@ -90,15 +109,22 @@ def format_budget(summary: dict) -> str:
         lines.append(f"{k:<26} {dist:<22} {100 * b.vertex_share[k]:>11.1f}% "
                      f"{b.vertex_variance_um2[k] ** 0.5:>12.2f} "
                      f"{100 * bo.orientation_share[k]:>11.1f}% "
-                     f"{bo.orientation_variance_urad2[k] ** 0.5:>14.2f}")
+                     f"{bo.orientation_variance_urad2[k] ** 0.5:>14.2f} "
+                     f"{0.0 if k in REPEATABLE_SOURCES else b.vertex_variance_um2[k] ** 0.5:>12.2f}"
+                     f" ({_kind(k)})")
     lines.append(f"{'RSS (linear)':<49} {'':>12} {b.vertex_rss_um:>12.2f} {'':>12} "
-                 f"{bo.orientation_rss_urad:>14.2f}")
+                 f"{bo.orientation_rss_urad:>14.2f} "
+                 f"{b.vertex_rss_after_calibration_um:>12.2f}")
     lines.append(f"{'RMS (Monte-Carlo, exact)':<49} {'':>12} {b.vertex_rms_um:>12.2f} "
                  f"{'':>12} {bo.orientation_rms_urad:>14.2f}")
     for p in sorted(b.vertex_percentiles_um):
         lines.append(f"{f'p{p:g} (Monte-Carlo)':<49} {'':>12} "
                      f"{b.vertex_percentiles_um[p]:>12.2f} {'':>12} "
                      f"{bo.orientation_percentiles_urad[p]:>14.2f}")
+    lines.append("after cal: a kinematic calibration (joints and homing offsets) removes the "
+                 "repeatable sources and leaves the per-pose and stiffness ones; its RSS is "
+                 "the limit of noise-free measurements (nsrt-sim calibrate --simulate gives "
+                 "it for a tracker noise)")
     if summary.get("sag_elevation_deg") is not None:
         lines.append(f"stiffness sources: the gravity sag's departure from the nominal sag "
                      f"(what a table fitted to the nominal model leaves), at "
