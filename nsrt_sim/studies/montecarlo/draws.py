@@ -6,7 +6,9 @@ evaluation pose) then drive the perturbed mechanism, whose pose follows from exa
 kinematics (:func:`nsrt_sim.kinematics.fk.forward_kinematics`) started at the nominal pose. The
 true leg length is the command plus the leg-length error (the repeatable part, and the
 per-pose part drawn at each pose) plus the homing offset (plus the passive-rotation length
-error when compensation is off). Beside it the first-order
+error when compensation is off), plus the parameter set's own ``[home] leg_length_offset``
+(true minus indicated length, docs/calibration.md), which the nominal commands do not
+know. Beside it the first-order
 prediction from :func:`nsrt_sim.kinematics.fk.sensitivity`.
 
 Determinism: draw ``i``'s values of source ``k`` (index in
@@ -351,7 +353,7 @@ def run_draws(spec: ToleranceSpec, params: PlatformParams, root_seed: int,
                              f"{leg_bias.shape}")
     v = sample_draws(spec, root_seed, draws)
     v.update(sample_per_pose(spec, root_seed, draws, m))
-    dl = _leg_errors(spec, v, n, m, leg_bias)
+    dl = _leg_errors(spec, v, n, m, leg_bias) + params.leg_length_offset
     db = v.get("base_joint", np.zeros((n, 6, 3)))[:, None]
     da = v.get("platform_joint", np.zeros((n, 6, 3)))[:, None]
     b = params.base_joints + db
