@@ -173,7 +173,7 @@ def make_study(spec_path: str | Path, *, seed: int = 0, engine: str = "analytic"
     return study
 
 
-def _chunks(draws: int, size: int, covered: list[tuple[int, int]]) -> list[tuple[int, int]]:
+def chunk_ranges(draws: int, size: int, covered: list[tuple[int, int]]) -> list[tuple[int, int]]:
     """Chunks of at most ``size`` draws over 0..draws-1 outside the ``covered`` ranges."""
     todo, start = [], 0
     for lo, hi in sorted(covered) + [(draws, draws)]:
@@ -360,7 +360,7 @@ def run_montecarlo(study: Study, out: str | Path, draws: int, *,
         # The kept chunks are this run's files, though not rewritten (nsrt_sim.outputs).
         outputs.reuse(*(store.chunk_path(out, t, lo, hi) for lo, hi in kept
                         for t in _columns(study)))
-        todo = _chunks(draws, chunk_size, kept)
+        todo = chunk_ranges(draws, chunk_size, kept)
         from tqdm import tqdm
 
         bar = tqdm(total=draws, initial=sum(b - a for a, b in kept), unit="draw",
