@@ -76,6 +76,7 @@ from nsrt_sim.studies.calibration.poses import select_poses
 from nsrt_sim.studies.montecarlo import draws as mc
 from nsrt_sim.studies.montecarlo import store
 from nsrt_sim.studies.montecarlo.study import chunk_ranges
+from nsrt_sim.threads import one_blas_thread
 
 #: Default numbers of measurement poses of the grid.
 DEFAULT_POSES = (12, 25, 50)
@@ -399,7 +400,8 @@ def compute_chunk(study: Study, bounds: tuple[int, int]) -> dict[str, Any]:
     """The per-draw table of draws ``lo .. hi - 1`` (runs on a worker), and ``"cpu_s"``."""
     t0 = time.process_time()
     try:
-        parts = [simulate_draw(study, d) for d in range(*bounds)]
+        with one_blas_thread():  # small matrices: BLAS threads only contend with workers
+            parts = [simulate_draw(study, d) for d in range(*bounds)]
     except fk.FKError as e:
         raise SimulateError(f"{study.spec.source}: draws {bounds[0]}..{bounds[1] - 1}: no "
                             f"forward-kinematics solution ({e}); the tolerances are too "
