@@ -39,6 +39,12 @@ Opt-in group (``--only montecarlo``; slow, minutes):
   (the CPU figure is per worker: divide by it for the workers a throughput needs). One
   run per figure (not a median).
 
+- ``calibrate_simulate``: ``nsrt-sim calibrate --simulate nsrt_tolerances`` with its
+  defaults (:func:`nsrt_sim.studies.calibration.simulate.run_simulation`: 200 draws, the
+  3 x 3 grid of pose counts and tracker noises, 9 calibrations per draw, 64 corner poses)
+  on 2 local worker processes, the study's setup (pose selection, sag) included: seconds
+  of wall time against the 1-minute target. One run (not a median).
+
 - ``profile``: where the time goes (:mod:`benchmarks.profile`): each targeted call once
   under cProfile, the functions with the largest own time as shares of it, and the stages
   of one ``mj_step`` of the forward model (us). Write it to its own file
@@ -81,6 +87,7 @@ TARGET_ANALYTIC_FULL = 4e5  # samples/s, exact, all defaults
 TARGET_ANALYTIC_FORCES = 7e5  # samples/s, exact, forces and drive torques only
 TARGET_ANALYTIC_COMPILED = 1.5e6  # samples/s, exact, forces only, compiled loop (numba)
 TARGET_ELASTIC_MS = 5.0  # ms per analytic static_deflection or modes call
+TARGET_CALIBRATE_SIMULATE_S = 60.0  # s, calibrate --simulate defaults on 2 processes
 
 #: Motion durations and sample rates of the figures.
 SIMULATE_DURATION = 10.0  # s
@@ -348,10 +355,33 @@ def bench_montecarlo() -> list[Figure]:
     return figs
 
 
+def bench_calibrate_simulate() -> list[Figure]:
+    import tempfile
+
+    from nsrt_sim.studies.calibration import simulate as cs
+
+    with tempfile.TemporaryDirectory() as tmp:
+        load = load_average()
+        t0, c0 = time.perf_counter(), time.process_time()
+        study = cs.make_study("nsrt_tolerances")
+        setup = time.perf_counter() - t0
+        o = cs.run_simulation(study, tmp, cs.DEFAULT_DRAWS, jobs=2, plot=False,
+                              progress=False)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    r = o.run
+    return [Figure(
+        "calibrate_simulate", f"calibrate --simulate nsrt_tolerances, defaults "
+        f"({cs.DEFAULT_DRAWS} draws x {len(study.config.grid)} calibrations), 2 local "
+        "worker processes, setup included", "s", wall, (wall,),
+        cpu + r["worker_cpu_time_s"], TARGET_CALIBRATE_SIMULATE_S, False, load,
+        {"setup_s": setup, "run_wall_s": r["wall_time_s"],
+         "worker_cpu_s": r["worker_cpu_time_s"]})]
+
+
 GROUPS = {"simulate": bench_simulate, "inverse": bench_inverse, "calls": bench_calls,
           "analytic": bench_analytic, "elastic": bench_elastic}
 #: Groups run only when named with --only (slow).
-OPT_IN = {"montecarlo": bench_montecarlo,
+OPT_IN = {"montecarlo": bench_montecarlo, "calibrate_simulate": bench_calibrate_simulate,
           "profile": lambda: bench_profile(INVERSE_SAMPLES, INVERSE_RATE, ANALYTIC_SAMPLES,
                                            ANALYTIC_RATE)}
 
