@@ -75,6 +75,7 @@ API_MODULES = (
     "nsrt_sim.studies.sizing.wind",
     "nsrt_sim.studies.accuracy.study",
     "nsrt_sim.studies.montecarlo.study",
+    "nsrt_sim.studies.calibration.simulate",
     "nsrt_sim.studies.wind.study",
     "nsrt_sim.studies.wind.frf",
     "nsrt_sim.studies.wind.mujoco_check",
