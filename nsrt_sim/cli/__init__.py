@@ -10,7 +10,8 @@ One module per command, registered in :data:`COMMANDS` in the order of ``nsrt-si
 The shared options (``--params``, ``--drive``, ``--out``, ``--jobs`` / ``--scheduler``,
 ``--force``, ``--no-plots``, ``--no-progress``), the output-folder helpers and the exit codes
 are in :mod:`nsrt_sim.cli.common`; the motion options and the motion builder in
-:mod:`nsrt_sim.cli.motion`.
+:mod:`nsrt_sim.cli.motion`; the ``--simulate`` options and run of ``calibrate`` in
+:mod:`nsrt_sim.cli.calibrate_simulate`.
 
 How to add a command
 --------------------

@@ -8,6 +8,8 @@ import argparse
 import math
 import time
 
+from .calibrate_simulate import EPILOG as SIMULATE_EPILOG
+from .calibrate_simulate import add_simulate_arguments, run_simulate
 from .common import EXIT_OK, CLIError, add_no_plots, add_out, add_params, output_folder
 
 NAME = "calibrate"
@@ -19,7 +21,8 @@ EPILOG = """examples:
   nsrt-sim calibrate measured.csv -o cal.toml --encoder motor
 --encoder motor: the leg lengths in the file are read from the motor angle alone, without
 the passive-rotation compensation; the model then adds -(p / 2 pi)(phi - phi_0) (p the
-screw lead, phi the piston's passive rotation at the pose, phi_0 at home)."""
+screw lead, phi the piston's passive rotation at the pose, phi_0 at home).
+""" + SIMULATE_EPILOG
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -54,6 +57,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="observability index of --select-poses (default: %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="seed of the candidate poses")
     add_no_plots(p)
+    add_simulate_arguments(p)
 
 
 def _check(args: argparse.Namespace) -> None:
@@ -107,6 +111,8 @@ def run(args: argparse.Namespace) -> int:
     """``nsrt-sim calibrate`` with the parsed ``args``; the exit code."""
     from nsrt_sim.params import load_params
 
+    if args.simulate is not None:
+        return run_simulate(args)
     _check(args)
     params = load_params(args.params)
     if args.select_poses is not None:

@@ -9,6 +9,14 @@ import argparse
 
 from .common import EXIT_OK, CLIError, add_executor, add_no_progress, output_folder
 
+#: The study's defaults as the parser shows them: those of
+#: :mod:`nsrt_sim.studies.calibration.simulate` (``DEFAULT_DRAWS``, ``DEFAULT_POSES``,
+#: ``DEFAULT_NOISE_UM``, ``DEFAULT_ROTATION_NOISE_URAD_PER_UM``, ``DEFAULT_ELEVATION_DEG``,
+#: ``DEFAULT_CHUNK``; a test holds them equal), kept here so that building the parser
+#: does not import the study (scipy, pyarrow).
+DEFAULTS = {"draws": 200, "poses": (12, 25, 50), "noise_um": (5.0, 10.0, 20.0),
+            "rotation_noise": 1.0, "elevation": 90.0, "chunk_size": 10}
+
 #: Lines for the ``calibrate`` command's epilog.
 EPILOG = """  nsrt-sim calibrate --simulate nsrt_tolerances --jobs 2 --out out/calsim
   nsrt-sim calibrate --simulate nsrt_tolerances --poses 25 50 100 --noise-um 2 10
@@ -21,29 +29,27 @@ the spec's evaluation poses before and after (docs/guide/calibrate.md)."""
 def add_simulate_arguments(p: argparse.ArgumentParser) -> None:
     """The ``--simulate`` options of ``nsrt-sim calibrate`` (``--seed`` and ``--out`` and
     ``--no-plots`` are the command's own)."""
-    from nsrt_sim.studies.calibration import simulate as cs
-
+    d = DEFAULTS
     g = p.add_argument_group("calibration study (--simulate)")
     g.add_argument("--simulate", default=None, metavar="SPEC",
                    help="run the calibration study on a tolerance spec (or a shipped "
                         "spec's name: nsrt_tolerances) instead of calibrating a file")
-    g.add_argument("--draws", type=int, default=cs.DEFAULT_DRAWS, metavar="N",
+    g.add_argument("--draws", type=int, default=d["draws"], metavar="N",
                    help="simulated platforms (default: %(default)s)")
-    g.add_argument("--poses", type=int, nargs="+", default=list(cs.DEFAULT_POSES),
+    g.add_argument("--poses", type=int, nargs="+", default=list(d["poses"]),
                    metavar="N", help="numbers of measurement poses (default: "
-                                     + " ".join(map(str, cs.DEFAULT_POSES)) + ")")
-    g.add_argument("--noise-um", type=float, nargs="+", default=list(cs.DEFAULT_NOISE_UM),
+                                     + " ".join(map(str, d["poses"])) + ")")
+    g.add_argument("--noise-um", type=float, nargs="+", default=list(d["noise_um"]),
                    metavar="UM", help="tracker noises, um per position coordinate "
-                   "(1 sigma; default: " + " ".join(f"{s:g}" for s in cs.DEFAULT_NOISE_UM)
-                   + ")")
+                   "(1 sigma; default: " + " ".join(f"{s:g}" for s in d["noise_um"]) + ")")
     g.add_argument("--rotation-noise", type=float,
-                   default=cs.DEFAULT_ROTATION_NOISE_URAD_PER_UM, metavar="URAD_PER_UM",
+                   default=d["rotation_noise"], metavar="URAD_PER_UM",
                    help="orientation noise per position noise, urad per um, per roll, "
                         "pitch, yaw (default: %(default)s)")
-    g.add_argument("--elevation", default=str(cs.DEFAULT_ELEVATION_DEG), metavar="DEG",
+    g.add_argument("--elevation", default=f"{d['elevation']:g}", metavar="DEG",
                    help="measurement elevation (deg), the gravity sag with a [stiffness] "
                         "table; 'none': unloaded (default: %(default)s)")
-    g.add_argument("--chunk-size", type=int, default=cs.DEFAULT_CHUNK, metavar="N",
+    g.add_argument("--chunk-size", type=int, default=d["chunk_size"], metavar="N",
                    help="draws per work item and per Parquet file (default: %(default)s)")
     add_executor(g)
     g.add_argument("--resume", action="store_true",

@@ -17,7 +17,7 @@ from nsrt_sim import cli
 
 PACKAGE = Path(cli.__file__).parent
 #: The helper modules of the package (no command of their own).
-HELPERS = {"common", "motion", "errors"}
+HELPERS = {"common", "motion", "errors", "calibrate_simulate"}
 #: The longest function the package allows, in lines (docstring included).
 MAX_FUNCTION_LINES = 80
 
