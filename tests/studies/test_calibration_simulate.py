@@ -111,6 +111,10 @@ def test_chunking_gives_identical_bytes_and_resume_computes_the_rest(noisy, tmp_
     o = cs.run_simulation(noisy, b, 4, chunk_size=1, plot=False, progress=False)
     assert len(o.computed) == 4
     assert _files(a) == _files(b) and len(_files(a)) == 2
+    # Two local worker processes, chunks of 3 and 1: the same bytes.
+    p2 = tmp_path / "p2"
+    o = cs.run_simulation(noisy, p2, 4, chunk_size=3, jobs=2, plot=False, progress=False)
+    assert o.run["workers"] == 2 and _files(p2) == _files(a)
     ta, tb = cs.read_table(noisy, a, 4), cs.read_table(noisy, b, 4)
     for k in cs.COLUMNS:
         assert ta[k].tobytes() == tb[k].tobytes(), k
@@ -178,3 +182,35 @@ def test_bad_run_arguments_are_named(noisy, tmp_path):
                       (dict(draws=2, chunk_size=0), "--chunk-size must be an integer >= 1")):
         with pytest.raises(cs.SimulateError, match=match):
             cs.run_simulation(noisy, tmp_path, plot=False, progress=False, **kw)
+
+
+def test_drawn_stiffness_changes_the_sag_as_the_statics_do(tmp_path):
+    # One nut factor f shared by the six legs: the measurement's gravity extension
+    # e' = e - F (1/f - 1) / k_nut must be the static deflection of the set whose nut
+    # stiffness is f k_nut. The forces of the statics depend on k only through the load
+    # terms (the sag moves the geometry, and so the forces, by ~1e-5 relative at most,
+    # nsrt_sim.studies.montecarlo.draws): 1e-5 of the extension.
+    from dataclasses import replace
+
+    from analytic.elastic import static_deflection
+
+    p = tmp_path / "nut.toml"
+    p.write_text(REPEATABLE + """
+[sources.stiffness_nut]
+distribution = "uniform"
+bound = 0.3
+per_leg = false
+""" + TAIL)
+    study = cs.make_study(p, cs.SimulateConfig(poses=(12,), noise_um=(10.0,)))
+    pre = cs.prepared(study)
+    ps = pre.sets[12]
+    v = mc.sample_draws(study.spec, 0, np.array([4]))
+    f = 1.0 + v["stiffness_nut"][0, 0]
+    ext = cs._extension(ps, pre.compliance, {k: x for k, x in v.items()})
+    params = study.params
+    soft = replace(params, stiffness=replace(params.stiffness, nut=f * params.stiffness.nut))
+    for k in (0, 5, 11):
+        e = static_deflection(soft, np.radians(90.0), pose=ps.pose[k]).leg_deflection
+        np.testing.assert_allclose(ext[k], e, rtol=1e-5, atol=0)
+    assert abs(f - 1.0) > 0.05  # the draw does change the sag
+    assert np.abs(ext - ps.extension).max() > 1e-3 * np.abs(ps.extension).max()
