@@ -397,7 +397,7 @@ def simulate_draw(study: Study, draw: int) -> dict[str, np.ndarray]:
 
 
 def compute_chunk(study: Study, bounds: tuple[int, int]) -> dict[str, Any]:
-    """The per-draw table of draws ``lo .. hi - 1`` (runs on a worker), and ``"cpu_s"``."""
+    """The per-draw table of draws lo to hi - 1 (runs on a worker), and ``"cpu_s"``."""
     t0 = time.process_time()
     try:
         with one_blas_thread():  # small matrices: BLAS threads only contend with workers
