@@ -31,6 +31,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="measured poses with their indicated leg lengths (docs/guide/"
                         "calibrate.md); not with --select-poses")
     add_params(p)
+    p.add_argument("--targets", default=None, metavar="TARGETS.toml",
+                   help="target mode: the targets' coordinates and the base datum "
+                        "(default: MEASUREMENTS with the suffix .toml)")
     p.add_argument("-o", "--output", default=None, metavar="CALIBRATED.toml",
                    help="the calibrated parameter file to write (required with "
                         "MEASUREMENTS)")
@@ -41,11 +44,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "%(default)s)")
     p.add_argument("--prior", default=None, metavar="TOL.toml",
                    help="tolerance spec: maximum a posteriori with its base_joint, "
-                        "platform_joint and homing sigmas (needs noise: sigma_ columns or "
-                        "--noise)")
+                        "platform_joint and homing sigmas (needs the noise: the file's noise "
+                        "columns or --noise)")
     p.add_argument("--noise", type=float, default=None, metavar="M",
-                   help="standard deviation (m) of each leg residual when the file has no "
-                        "sigma_ columns (default: from the residuals; --select-poses: 1e-5)")
+                   help="standard deviation (m) of each leg residual (target mode: target "
+                        "coordinate) when the file has no noise columns (default: from the "
+                        "residuals; --select-poses: 1e-5)")
     p.add_argument("--outlier-sigma", type=float, default=3.0, metavar="K",
                    help="flag poses with a residual beyond K sigma (default: %(default)s)")
     p.add_argument("--folds", type=int, default=5, metavar="K",
@@ -61,6 +65,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _check(args: argparse.Namespace) -> None:
+    if args.noise is not None and not (math.isfinite(args.noise) and args.noise > 0):
+        raise CLIError(f"--noise {args.noise}: must be a length > 0 m")
+    if not (math.isfinite(args.outlier_sigma) and args.outlier_sigma > 0):
+        raise CLIError(f"--outlier-sigma {args.outlier_sigma}: must be > 0")
+    if args.folds < 0 or args.folds == 1:
+        raise CLIError(f"--folds {args.folds}: must be 0 (none) or >= 2")
+    if args.seed < 0:
+        raise CLIError(f"--seed {args.seed}: must be >= 0")
     if args.select_poses is not None:
         if args.measurements is not None:
             raise CLIError("give MEASUREMENTS.csv or --select-poses N, not both")
@@ -72,12 +84,6 @@ def _check(args: argparse.Namespace) -> None:
         raise CLIError("give MEASUREMENTS.csv (or --select-poses N)")
     if args.output is None:
         raise CLIError("give -o CALIBRATED.toml, the calibrated parameter file to write")
-    if args.noise is not None and not (math.isfinite(args.noise) and args.noise > 0):
-        raise CLIError(f"--noise {args.noise}: must be a length > 0 m")
-    if not (math.isfinite(args.outlier_sigma) and args.outlier_sigma > 0):
-        raise CLIError(f"--outlier-sigma {args.outlier_sigma}: must be > 0")
-    if args.folds < 0 or args.folds == 1:
-        raise CLIError(f"--folds {args.folds}: must be 0 (none) or >= 2")
 
 
 def _select(args: argparse.Namespace, params) -> int:
@@ -122,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
     from nsrt_sim.studies.calibration import report as cal_report
     from nsrt_sim.studies.calibration.toml_out import write_calibrated
 
-    m = read_measurements(args.measurements)
+    m = read_measurements(args.measurements, args.targets)
     prior = None if args.prior is None else load_tolerances(_shipped(args.prior))
     options = {"prior": prior, "outlier_sigma": args.outlier_sigma,
                "encoder": args.encoder, "noise": args.noise}
@@ -133,9 +139,12 @@ def run(args: argparse.Namespace) -> int:
         note = (f"calibrated from {args.measurements} on "
                 f"{time.strftime('%Y-%m-%d %H:%M:%S %z')} by nsrt-sim calibrate "
                 f"(nominal set {params.source}, encoder {args.encoder})\n"
-                "frame: base joints in the base frame the measured poses are given in, "
-                "platform joints in the platform frame they define\n"
-                "[home] leg_length_offset: true leg length = indicated + offset")
+                + ("frame: base joints in the base frame of the base targets' known "
+                   "coordinates, platform joints in the frame of the platform targets' "
+                   "coordinates\n" if m.target_mode else
+                   "frame: base joints in the base frame the measured poses are given in, "
+                   "platform joints in the platform frame they define\n")
+                + "[home] leg_length_offset: true leg length = indicated + offset")
         write_calibrated(args.output, params, cal.params, note)
         folder.finish()
     print(cal_report.format_report(rep))
