@@ -240,15 +240,20 @@ def _whitening(x0: np.ndarray, m: Measurements, p: np.ndarray, R: np.ndarray,
 
 
 def _prior_sigma(spec: ToleranceSpec) -> np.ndarray:
-    """(42,) m prior standard deviations from the spec (inf where it has no source)."""
+    """(42,) m prior standard deviations from the spec (inf where it has no source): the
+    joint sigmas, and for the offsets the repeatable leg-length and homing sigmas together
+    (the identified offset holds both)."""
     sig = np.full(model.N_PARAMETERS, np.inf)
-    for source, sl in (("base_joint", slice(0, 18)), ("platform_joint", slice(18, 36)),
-                       ("homing", slice(36, 42))):
+    for source, sl in (("base_joint", slice(0, 18)), ("platform_joint", slice(18, 36))):
         if source in spec.sources:
             sig[sl] = spec.sources[source].std
+    sd = [spec.sources[k].std for k in ("leg_length", "homing") if k in spec.sources]
+    if sd:
+        sig[36:42] = float(np.sqrt(sum(s * s for s in sd)))
     if not np.any(np.isfinite(sig)):
         raise CalibrationError(f"{spec.source}: the tolerance spec has none of base_joint, "
-                               "platform_joint, homing: no prior for the calibration")
+                               "platform_joint, homing, leg_length: no prior for the "
+                               "calibration")
     return sig
 
 

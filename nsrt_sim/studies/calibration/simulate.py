@@ -64,7 +64,6 @@ from nsrt_sim.params import PlatformParams, load_params
 from nsrt_sim.params.tolerances import (
     PER_POSE_SOURCES,
     STIFFNESS_SOURCES,
-    Distribution,
     ToleranceSpec,
     load_tolerances,
 )
@@ -266,17 +265,8 @@ def _pose_set(params: PlatformParams, n: int, elevation_deg: float | None) -> Po
     return PoseSet(pose, pose[:, :3], R, lengths - params.leg_length_offset, ext, force)
 
 
-def _prior(spec: ToleranceSpec) -> ToleranceSpec | None:
-    """The prior of the identification: the spec's joint sigmas, and for the offsets the
-    repeatable leg-length and homing sigmas together (both are in the true offset)."""
-    if not any(k in spec.sources for k in ("base_joint", "platform_joint", "homing",
-                                             "leg_length")):
-        return None
-    sd = [spec.sources[k].std for k in ("leg_length", "homing") if k in spec.sources]
-    src = {k: v for k, v in spec.sources.items() if k != "homing"}
-    if sd:
-        src["homing"] = Distribution("normal", math.sqrt(sum(s * s for s in sd)))
-    return replace(spec, sources=src)
+#: The sources of the identification's prior (identify's ``prior``).
+PRIOR_SOURCES = ("base_joint", "platform_joint", "homing", "leg_length")
 
 
 def prepared(study: Study) -> Prepared:
@@ -291,7 +281,9 @@ def prepared(study: Study) -> Prepared:
                 {k: sum(1.0 / getattr(st, p) for p in STIFFNESS_SOURCES[k])
                  for k in STIFFNESS_SOURCES})
         _CACHE.clear()
-        _CACHE[digest] = Prepared(evaluation, sets, _prior(spec), comp)
+        # the spec is the prior (identify's offset sigma holds leg_length and homing)
+        prior = spec if any(k in spec.sources for k in PRIOR_SOURCES) else None
+        _CACHE[digest] = Prepared(evaluation, sets, prior, comp)
     return _CACHE[digest]
 
 

@@ -102,8 +102,10 @@ def test_small_workspace_names_homing_against_the_base_joint(nsrt):
     spec = load_tolerances("nsrt_tolerances")
     cal_p = identify(nsrt, synthetic.measure(true, q, sigma_leg=10e-6, rng=rng), prior=spec)
     assert cal_p.prior and len(cal_p.unidentifiable) >= 6
+    # the offset's prior holds the repeatable leg-length error and the homing offset
+    offset_sd = np.hypot(spec.sources["leg_length"].std, spec.sources["homing"].std)
     prior_sd = np.r_[[spec.sources["base_joint"].std] * 18,
-                     [spec.sources["platform_joint"].std] * 18, [spec.sources["homing"].std] * 6]
+                     [spec.sources["platform_joint"].std] * 18, [offset_sd] * 6]
     assert np.all(cal_p.standard_error <= prior_sd * (1 + 1e-9))
 
 
