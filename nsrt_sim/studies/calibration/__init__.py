@@ -3,13 +3,13 @@ offsets from measured poses or laser-tracker targets (docs/calibration.md,
 docs/guide/calibrate.md).
 
 :mod:`.model` the 42-parameter vector and the residuals, :mod:`.targets` the target mode
-and its registration, :mod:`.measurements` the measurement files, :mod:`.identify` the
+and its registration, :mod:`.measurements` the measurement files, :mod:`.identification` the
 weighted least squares, :mod:`.poses` the pose selection, :mod:`.synthetic` measurements of
 a known platform, :mod:`.report` and :mod:`.plots` the report, :mod:`.toml_out` the
 calibrated parameter file, :mod:`.figures` the guide's figures.
 """
 
-from nsrt_sim.studies.calibration.identify import (
+from nsrt_sim.studies.calibration.identification import (
     ENCODERS,
     Calibration,
     CalibrationError,

@@ -29,7 +29,7 @@ from nsrt_sim.params import load_params
 from nsrt_sim.params.tolerances import load_tolerances
 from nsrt_sim.results import io as result_io
 from nsrt_sim.studies.calibration import model, poses, synthetic
-from nsrt_sim.studies.calibration.identify import identify
+from nsrt_sim.studies.calibration.identification import identify
 from nsrt_sim.studies.calibration.report import cross_validate, vertex_error
 
 #: Seed of the example's true platform and noise.

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from nsrt_sim import outputs
-from nsrt_sim.studies.calibration.identify import Calibration
+from nsrt_sim.studies.calibration.identification import Calibration
 
 
 def _figure():

@@ -29,7 +29,7 @@ from nsrt_sim.kinematics.rotations import rpy_to_matrix
 from nsrt_sim.params import PlatformParams
 from nsrt_sim.results import io as result_io
 from nsrt_sim.studies.calibration import poses, targets
-from nsrt_sim.studies.calibration.identify import Calibration, corrections, identify
+from nsrt_sim.studies.calibration.identification import Calibration, corrections, identify
 from nsrt_sim.studies.calibration.measurements import Measurements
 
 #: Default number of cross-validation folds.

@@ -22,7 +22,7 @@ Per draw ``i`` of the tolerance spec (:mod:`nsrt_sim.params.tolerances`):
    coordinate and ``s * rotation_noise_urad_per_um`` per roll, pitch, yaw (one standard
    normal vector per draw and pose set, scaled by each noise of the grid: the noise
    levels compare the same draws); the calibration
-   (:func:`nsrt_sim.studies.calibration.identify.identify`) is given the measured poses,
+   (:func:`nsrt_sim.studies.calibration.identification.identify`) is given the measured poses,
    the indicated lengths, the noise (``sigma_`` columns: the tracker's and the per-pose
    leg sigma) and, with a noise, the tolerance spec as its prior (the offset's prior the
    repeatable leg-length and homing sigmas together). The gravity extension of the
@@ -69,7 +69,7 @@ from nsrt_sim.params.tolerances import (
 )
 from nsrt_sim.results import io as result_io
 from nsrt_sim.studies.calibration import model
-from nsrt_sim.studies.calibration.identify import CalibrationError, identify
+from nsrt_sim.studies.calibration.identification import CalibrationError, identify
 from nsrt_sim.studies.calibration.measurements import Measurements
 from nsrt_sim.studies.calibration.poses import select_poses
 from nsrt_sim.studies.montecarlo import draws as mc

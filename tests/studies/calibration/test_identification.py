@@ -9,7 +9,7 @@ from scipy import stats
 from nsrt_sim.params import load_params
 from nsrt_sim.params.tolerances import load_tolerances
 from nsrt_sim.studies.calibration import CalibrationError, identify, model, poses, synthetic
-from nsrt_sim.studies.calibration.identify import gravity_extensions
+from nsrt_sim.studies.calibration.identification import gravity_extensions
 
 
 @pytest.mark.parametrize("encoder", ["controller", "motor"])
@@ -149,10 +149,8 @@ def test_gravity_deflection_at_the_measured_elevation(nsrt):
 
 
 def test_a_solve_that_does_not_converge_is_refused(nsrt, monkeypatch):
-    import importlib
+    from nsrt_sim.studies.calibration import identification as identify_module
 
-    # the package's ``identify`` is the function: the module is sys.modules' entry
-    identify_module = importlib.import_module("nsrt_sim.studies.calibration.identify")
     monkeypatch.setattr(identify_module, "MAX_NFEV", 1)  # one evaluation cannot converge
     m = synthetic.measure(perturbed(nsrt), stroke_poses(nsrt, 20))
     with pytest.raises(CalibrationError, match="did not converge in 1 evaluations"):
