@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -33,7 +33,14 @@ from ..params import PlatformParams
 from ..results import Result
 from ..trajectory import Motion
 from . import external
-from .control import TIMING, ctrl_table, references, step_grid, step_times
+from .control import (
+    TIMING,
+    ctrl_table,
+    references,
+    spline,
+    step_grid,
+    step_times,
+)
 from .errors import SimulationError, SimulationOptionError
 from .forward_model import (
     DEFAULT_CLOSURE_DAMPRATIO,
@@ -57,7 +64,7 @@ from .record import Recorder
 from .rollout import check_closure_rows_only, rollout
 from .settle import StartState, deflection_timestep, settled_start
 
-__all__ = ["SimulationError", "SimulationOptionError", "simulate"]
+__all__ = ["SimulationError", "SimulationOptionError", "check_feedforward_torque", "simulate"]
 
 
 def _check_options(timestep: float | None, integrator: str, servo_frequency: float,
@@ -107,6 +114,7 @@ def simulate(
     feedforward: Result | None = None,
     external_wrench: np.ndarray | None = None,
     feedforward_external_wrench: bool = False,
+    feedforward_torque: np.ndarray | None = None,
 ) -> Result:
     """Forward-simulate the MuJoCo model along ``motion`` under feed-forward + PD control.
 
@@ -140,6 +148,14 @@ def simulate(
         tracking error); recorded in ``Result.external_wrench``
     feedforward_external_wrench : bool; True puts the wrench into the feed-forward too (the
         inverse with the same wrench), False (default) leaves it to the PD servo
+    feedforward_torque : (N, 6) or (N, 8) or None; the feed-forward at the motion's samples
+        in place of the exact inverse's: per leg the motor torque (N m) with a drive train,
+        the leg force (N) without one, then (N, 8, a moving mount only) the elevation and
+        azimuth drive torques (N m; with (N, 6) the drives keep the exact inverse's).
+        Interpolated between the samples as the exact feed-forward is (:mod:`.control`);
+        the setpoints and the settled start still come from the exact inverse. Recorded in
+        ``extras["feedforward_motor_torque"]`` (drive train) or
+        ``extras["feedforward_force"]`` and ``meta["feedforward"]``
 
     Returns
     -------
@@ -182,6 +198,7 @@ def simulate(
     n = len(motion)
     wext = None if external_wrench is None else check_external_wrench(external_wrench, n)
     w_ff = _check_feedforward_wrench(wext, feedforward_external_wrench, feedforward)
+    ff_given = check_feedforward_torque(feedforward_torque, n, params.fixed_mount)
     if timestep is not None and n > 1:
         step_grid(t, timestep)  # a timestep that does not divide fails before the inverse
 
@@ -194,10 +211,26 @@ def simulate(
         raise SimulationOptionError("simulate: feedforward was computed for other sample times")
     options = (params, motion, variant, inv, integrator, servo_frequency, damping_ratio, kp,
                kv, closure_timeconst, closure_dampratio, closure_solimp, wext)
-    prep = _prepare_step(timestep, closure_timeconst, w_ff, options)
+    prep = _with_feedforward(_prepare_step(timestep, closure_timeconst, w_ff, options),
+                             motion, integrator, ff_given)
     o, times = _run(prep, motion, integrator, max_position_error, max_orientation_error,
                     clock)
-    meta = {
+    meta = _meta(params, motion, variant, integrator, servo_frequency, damping_ratio,
+                 closure_timeconst, closure_dampratio, closure_solimp, prep, wext, w_ff,
+                 ff_given)
+    # wall times: feed-forward (inverse), model/controls setup, C stepping, recording
+    # (and assembly); "overlap": the recording done while the next chunk stepped (.rollout)
+    meta["timing_s"] = _timing(t_start, t_ff, *times, clock)
+    return _result(params, motion, inv, prep.ix, o, wext, meta, ff_given)
+
+
+def _meta(params: PlatformParams, motion: Motion, variant: str, integrator: str,
+          servo_frequency: float, damping_ratio: float, closure_timeconst: float | None,
+          closure_dampratio: float, closure_solimp: tuple[float, ...], prep: _Prepared,
+          wext: np.ndarray | None, w_ff: np.ndarray | None,
+          ff_given: np.ndarray | None) -> dict:
+    """``Result.meta`` of a forward run (the timing is added by the caller)."""
+    return {
         "engine": "mujoco", "mode": "forward", "variant": variant,
         "mujoco": mujoco.__version__, "params": params.name, "params_sha256": params.sha256,
         "motion": motion.name,
@@ -210,12 +243,58 @@ def simulate(
         "closure_solimp": list(closure_solimp), "steps": int(prep.first[-1]),
         "external_wrench": None if wext is None else (
             "disturbance and feed-forward" if w_ff is not None else "disturbance only"),
+        "feedforward": ("exact inverse" if ff_given is None else
+                        f"feedforward_torque ({ff_given.shape[1]} columns)"),
         "start": _start_meta(prep.start),
-        # wall times: feed-forward (inverse), model/controls setup, C stepping, recording
-        # (and assembly); "overlap": the recording done while the next chunk stepped (.rollout)
-        "timing_s": _timing(t_start, t_ff, *times, clock),
     }
-    return _result(params, motion, inv, prep.ix, o, wext, meta)
+
+
+def check_feedforward_torque(ff: object, n: int, fixed: bool) -> np.ndarray | None:
+    """The ``feedforward_torque`` option as a float (N, 6) or (N, 8) array, or None.
+
+    Parameters
+    ----------
+    ff : the option; n : the motion's sample count N; fixed : a fixed mount (no drives:
+        only (N, 6))
+
+    Raises
+    ------
+    SimulationOptionError
+        Not a finite array of that shape (one line naming ``feedforward_torque``).
+    """
+    if ff is None:
+        return None
+    cols = (6,) if fixed else (6, 8)
+    try:
+        a = np.array(ff, dtype=float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.ndim != 2 or a.shape[0] != n or a.shape[1] not in cols:
+        shape = "?" if a is None else a.shape
+        raise SimulationOptionError(
+            f"simulate: feedforward_torque must be ({n}, "
+            f"{' or '.join(map(str, cols))}) (samples x legs"
+            f"{'' if fixed else '[, elevation, azimuth drives]'}), got shape {shape}")
+    if not np.all(np.isfinite(a)):
+        raise SimulationOptionError("simulate: feedforward_torque must be finite")
+    return a
+
+
+def _with_feedforward(prep: _Prepared, motion: Motion, integrator: str,
+                      ff: np.ndarray | None) -> _Prepared:
+    """``prep`` with the feed-forward columns of its ctrl rows replaced by the given
+    feed-forward ``ff`` (N, k), interpolated as the exact one (:func:`.control.spline`);
+    ``prep`` itself when ``ff`` is None. The settled start stays the exact inverse's."""
+    if ff is None:
+        return prep
+    t = motion.t
+    _, _, tau = step_times(t, np.diff(prep.first), float(prep.h[-1]))
+    t_ff = tau + TIMING[integrator][2] * prep.h
+    ctrl, ctrl_sample = prep.ctrl.copy(), prep.ctrl_sample.copy()
+    cols = prep.m.actuator_ctrladr[:ff.shape[1]] + 2  # the ff input of each actuator
+    ctrl[:, cols] = spline(t, ff, t_ff)
+    ctrl_sample[:, cols] = ff
+    return replace(prep, ctrl=ctrl, ctrl_sample=ctrl_sample)
 
 
 def _check_limits(max_position_error: object, max_orientation_error: object) -> None:
@@ -280,9 +359,11 @@ def _start_meta(start: StartState | None) -> dict | None:
 
 
 def _result(params: PlatformParams, motion: Motion, inv: Result, ix: ModelIndex,
-            o: dict[str, np.ndarray], wext: np.ndarray | None, meta: dict) -> Result:
+            o: dict[str, np.ndarray], wext: np.ndarray | None, meta: dict,
+            ff_given: np.ndarray | None = None) -> Result:
     """The :class:`Result` of the recorded arrays ``o`` against the motion and the
-    feed-forward ``inv``."""
+    exact inverse ``inv``; ``ff_given`` (N, 6 or 8) the feed-forward used instead of the
+    inverse's (None: the inverse's)."""
     na = 6
     fixed = params.fixed_mount
     pos_err = np.linalg.norm(o["position"] - motion.position, axis=1)
@@ -291,11 +372,17 @@ def _result(params: PlatformParams, motion: Motion, inv: Result, ix: ModelIndex,
     mount_ref = np.stack([motion.elevation, motion.azimuth], -1)
     legs = o["actuator"][:, :na]
     drv = {"motor_torque": None, "motor_speed": None}
-    ff_extra = {}
+    ff_legs = inv.motor_torque if ix.drive else inv.actuator_force
+    if ff_given is not None:
+        ff_legs = ff_given[:, :na]
+    ff_extra = {"feedforward_force": ff_legs}
     if ix.drive:  # the leg actuators are the motors; the leg force is the nut's
         drv = {"motor_torque": legs, "motor_speed": o["motor_speed"]}
         legs = o["nut"]
-        ff_extra = {"feedforward_motor_torque": inv.motor_torque}
+        ff_extra = {"feedforward_force": inv.actuator_force,
+                    "feedforward_motor_torque": ff_legs}
+    if ff_given is not None and ff_given.shape[1] > na:
+        ff_extra["feedforward_drive_torque"] = ff_given[:, na:]
     return Result(
         t=np.array(motion.t), actuator_force=legs, **drv, leg_length=o["leg_length"],
         leg_rate=o["leg_rate"], drive_torque=drive, top_joint_force=o["top_f"],
@@ -305,7 +392,7 @@ def _result(params: PlatformParams, motion: Motion, inv: Result, ix: ModelIndex,
         closure_residual=o["residual"], condition=None, position_error=pos_err,
         orientation_error=ori_err,
         leg_length_error=o["leg_length"] - inv.leg_length, external_wrench=wext,
-        extras={"feedforward_force": inv.actuator_force, "platform_position": o["position"],
+        extras={"platform_position": o["position"],
                 "platform_rotation": o["rotation"], **ff_extra,
                 **({} if fixed else {"mount_error": o["mount"] - mount_ref})},
         meta=meta,

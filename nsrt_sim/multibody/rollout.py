@@ -85,9 +85,7 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
     thread, overlapping the stepping).
     """
     clock = time.perf_counter
-    t = motion.t
     t0 = clock()
-    nstep, nq = int(first[-1]), m.nq
     state = np.zeros(mujoco.mj_stateSize(m, _FULLPHYSICS))
     mujoco.mj_getState(m, d, state, _FULLPHYSICS)
     # Used by the worker thread only (a Batch must not be used from two threads at once);
@@ -96,26 +94,12 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
     t_setup = clock() - t0
     mujoco.mj_getState(m, d, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
     nwarn = b.warning[0, :, 1].copy()
-    step_end = t[0] + np.cumsum(h)  # time after each step
-    chunks = _chunks(nstep + 1)
-
-    def step(c0: int, c1: int) -> tuple[np.ndarray, np.ndarray, float]:
-        """States after steps c0 + 1 .. c1, the warning counters after them, wall time."""
-        ts = clock()
-        if xfrc is None:
-            st = b.rollout(c1 - c0, ctrl[None, c0:c1], record=[_FULLPHYSICS])[_FULLPHYSICS][0]
-        else:  # ctrl then every body's xfrc_applied (the state vector's order), per step
-            x = np.zeros((c1 - c0, m.nbody, 6))
-            x[:, rec.ix.platform] = xfrc[c0:c1]
-            u = np.concatenate([ctrl[c0:c1], x.reshape(c1 - c0, -1)], axis=1)
-            st = b.rollout(c1 - c0, u[None], control_spec=_CTRL_XFRC,
-                           record=[_FULLPHYSICS])[_FULLPHYSICS][0]
-        return st, b.warning[0, :, 1].copy(), clock() - ts
-
+    step = _stepper(m, b, rec, ctrl, xfrc, clock)
+    chunks = _chunks(int(first[-1]) + 1)
+    step_end = motion.t[0] + np.cumsum(h)  # time after each step
     t_roll = t_rec = 0.0
     j_done = 0
     prev = state[None]  # the state after step c0 (here: the initial state)
-    vel = slice(1 + nq, 1 + nq + m.nv)
     # On an error or Ctrl-C here the pool's exit waits for the chunk already stepping
     # (at most _CHUNK_STEPS steps, ~0.1 s) and no thread outlives the call.
     with ThreadPoolExecutor(max_workers=1) as pool:
@@ -128,22 +112,52 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
             tr = clock()
             _check_rollout(m, nwarn, now, st, step_end[c0:c1])
             st = np.concatenate([prev, st])  # states after steps c0 .. c1
-            # sample j is the state after step first[j]; its velocity needs the next state.
-            j_end = int(np.searchsorted(first, c1 - 1, side="right"))
-            if j_end > j_done:
-                k = first[j_done:j_end] - c0
-                qv = synchronised_velocity(st[k, vel], st[k + 1, vel], v_at)
-                if xfrc_sample is None:
-                    rec.record(j_done, st[k], qv, ctrl_sample[j_done:j_end])
-                else:
-                    rec.record(j_done, st[k], qv, ctrl_sample[j_done:j_end],
-                               xfrc_sample[j_done:j_end])
+            j_end = _record_chunk(m, rec, st, c0, c1, first, j_done, v_at, ctrl_sample,
+                                  xfrc_sample)
             _check_tracking(rec, motion, j_done, j_end, max_position_error,
                             max_orientation_error)
             j_done = j_end
             prev = st[-1:]
             t_rec += clock() - tr
     return t_setup, t_roll, t_rec
+
+
+def _stepper(m: mujoco.MjModel, b: mjbatch.Batch, rec: Recorder, ctrl: np.ndarray,
+             xfrc: np.ndarray | None, clock):
+    """The chunk stepper of :func:`rollout`: ``step(c0, c1)`` gives the states after steps
+    c0 + 1 .. c1, the warning counters after them and its wall time (s)."""
+    def step(c0: int, c1: int) -> tuple[np.ndarray, np.ndarray, float]:
+        ts = clock()
+        if xfrc is None:
+            st = b.rollout(c1 - c0, ctrl[None, c0:c1], record=[_FULLPHYSICS])[_FULLPHYSICS][0]
+        else:  # ctrl then every body's xfrc_applied (the state vector's order), per step
+            x = np.zeros((c1 - c0, m.nbody, 6))
+            x[:, rec.ix.platform] = xfrc[c0:c1]
+            u = np.concatenate([ctrl[c0:c1], x.reshape(c1 - c0, -1)], axis=1)
+            st = b.rollout(c1 - c0, u[None], control_spec=_CTRL_XFRC,
+                           record=[_FULLPHYSICS])[_FULLPHYSICS][0]
+        return st, b.warning[0, :, 1].copy(), clock() - ts
+
+    return step
+
+
+def _record_chunk(m: mujoco.MjModel, rec: Recorder, st: np.ndarray, c0: int, c1: int,
+                  first: np.ndarray, j_done: int, v_at: float, ctrl_sample: np.ndarray,
+                  xfrc_sample: np.ndarray | None) -> int:
+    """Record the samples whose states are in ``st`` (the states after steps c0 .. c1);
+    returns the index after the last sample recorded."""
+    # sample j is the state after step first[j]; its velocity needs the next state.
+    j_end = int(np.searchsorted(first, c1 - 1, side="right"))
+    if j_end > j_done:
+        vel = slice(1 + m.nq, 1 + m.nq + m.nv)
+        k = first[j_done:j_end] - c0
+        qv = synchronised_velocity(st[k, vel], st[k + 1, vel], v_at)
+        if xfrc_sample is None:
+            rec.record(j_done, st[k], qv, ctrl_sample[j_done:j_end])
+        else:
+            rec.record(j_done, st[k], qv, ctrl_sample[j_done:j_end],
+                       xfrc_sample[j_done:j_end])
+    return j_end
 
 
 def _chunks(n: int) -> list[tuple[int, int]]:
