@@ -28,6 +28,7 @@ from nsrt_sim.outputs import OutputError, check_safe_name
 from nsrt_sim.params.drive_specs import MotorSpec, ScrewSpec, motor_from_table, screw_from_table
 from nsrt_sim.params.errors import ParameterError
 from nsrt_sim.params.keys import LOADER_SCHEMA
+from nsrt_sim.params.servo import ServoSpec, servo_from_table
 from nsrt_sim.params.stiffness import LegStiffness
 from nsrt_sim.params.toml_table import TomlTable, parse_toml
 from nsrt_sim.params.wind import (
@@ -252,7 +253,8 @@ class PlatformParams:
     drive : DriveParams or None, the legs' screw drive train (TOML ``[drive]``); None: ideal
         prismatic force actuators (see :func:`without_drive`)
     motor : MotorSpec or None, motor limits and drive-train losses (TOML ``[motor]``, see
-        :mod:`nsrt_sim.studies.sizing.ratings`), for sizing only
+        :mod:`nsrt_sim.studies.sizing.ratings`), for sizing and the digital servo's plant
+        (:mod:`nsrt_sim.multibody.digital`: peak torque, friction, efficiencies)
     screw : ScrewSpec or None, screw buckling data (TOML ``[screw]``), for sizing and for
         the shaft's part of the leg stiffness
     stiffness : LegStiffness or None, the legs' axial stiffness (TOML ``[stiffness]`` with
@@ -267,6 +269,8 @@ class PlatformParams:
         checked by the motion constructors like the stroke
     wind : WindSpec or None, the wind model and its load cases (TOML ``[wind]``,
         :mod:`nsrt_sim.loads`; docs/physics-notes.md section 11)
+    servo : ServoSpec or None, the digital leg servo (TOML ``[servo]``,
+        :mod:`nsrt_sim.params.servo`); None: the forward simulation's continuous PD
     """
 
     name: str
@@ -304,6 +308,7 @@ class PlatformParams:
     joint_limits: JointLimits | None = None
     stiffness: LegStiffness | None = None
     wind: WindSpec | None = None
+    servo: ServoSpec | None = None
 
     @property
     def fixed_mount(self) -> bool:
@@ -574,6 +579,10 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
     if workspace is not None:
         _check_workspace(path, workspace, b, a, p0, rpy0, R0, lmin, lmax, limits)
     wind = _read_wind(top.sub("wind", required=False), mount, site)
+    servo = servo_from_table(top.raw("servo"), path) if top.has("servo") else None
+    if servo is not None and servo.counts_per_rev is not None and drive is None:
+        raise ParameterError(f"{path}: [servo.counts_per_rev] needs the [drive] table (the "
+                             "motor encoder's count reaches the leg through gear and screw)")
     top.check_unknown()
     return PlatformParams(
         name=name, description=description, source=path, sha256=sha, estimate=estimate,
@@ -587,6 +596,7 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         focus_poly=_ro(fpoly), focus_az_sin=_ro(faz_s), focus_az_cos=_ro(faz_c), site=site,
         drive=drive, motor=motor, screw=screw, max_leg_speed=vmax, max_leg_acceleration=amax,
         workspace=workspace, joint_limits=limits, stiffness=stiffness, wind=wind,
+        servo=servo,
     )
 
 

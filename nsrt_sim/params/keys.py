@@ -17,7 +17,7 @@ from nsrt_sim.params.toml_table import LOADER_WORDING, TABLE_WORDING, Schema
 KNOWN_KEYS: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in {
     "": ("meta", "geometry", "home", "stroke", "platform", "cylinder", "piston", "yoke",
          "mount", "default_motion", "focus_correction", "drive", "site", "motor", "screw",
-         "workspace", "joint_limits", "stiffness", "wind"),
+         "workspace", "joint_limits", "stiffness", "wind", "servo"),
     "meta": ("name", "description", "estimate"),
     "geometry": ("base_joints", "base_radius", "base_angles_deg", "platform_joints",
                  "platform_radius", "platform_angles_deg", "base_joint_axes",
@@ -41,6 +41,8 @@ KNOWN_KEYS: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in {
               "screw_efficiency", "backdrive_efficiency", "coulomb_torque", "viscous"),
     "screw": ("root_diameter", "youngs_modulus", "end_fixity", "unsupported_length_factor",
               "unsupported_length_offset"),
+    "servo": ("rate", "counts_per_rev", "bandwidth", "damping_ratio", "kp", "kv", "integral",
+              "friction_compensation", "linear_encoder_resolution"),
     "stiffness": ("nut", "support_bearing", "base_joint", "top_joint", "tube", "damping"),
     "wind": ("diameter", "center_of_pressure", "air_density", "structure_drag_area",
              "admittance", "coefficients", "case", "note"),

@@ -6,13 +6,23 @@ on its angle (plus feed-forward); the analytic engine's servo hold of the elasti
 :func:`pd_gains`: ``kp = m_eff w^2``, ``kv = 2 zeta m_eff w``, ``w = 2 pi f``, with
 ``m_eff`` the RIGID mechanism's effective inertia at each motor (the diagonal of the
 closed chain's inertia in the actuator coordinates, ``(G A G^T)^-1``).
+
+:class:`ServoSpec` describes the digital servo of the parameter file's ``[servo]`` table
+(:func:`servo_from_table`), which :mod:`nsrt_sim.multibody.digital` runs on the MuJoCo
+plant.
 """
 
 from __future__ import annotations
 
+import math
 import warnings
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+
+from nsrt_sim.params.keys import TABLE_SCHEMA
+from nsrt_sim.params.toml_table import TomlTable
 
 #: Servo bandwidth (Hz) used to derive the PD gains from the effective inertias.
 DEFAULT_SERVO_FREQUENCY = 20.0
@@ -70,3 +80,115 @@ def pd_gains(m_eff: np.ndarray, servo_frequency: float,
     m = np.asarray(m_eff, dtype=float)
     w = 2 * np.pi * servo_frequency
     return m * w**2, 2 * damping_ratio * m * w
+
+
+@dataclass(frozen=True)
+class ServoSpec:
+    """The digital leg servo (TOML table ``[servo]``; docs/physics-notes.md, "Digital servo").
+
+    Attributes
+    ----------
+    rate : Hz, controller update rate (the motor torque is held between updates)
+    counts_per_rev : encoder counts per motor revolution, or None: infinite resolution
+    bandwidth : Hz, the PD bandwidth (gains :func:`pd_gains` from the effective inertia at
+        each motor), or None when ``kp`` and ``kv`` are given
+    damping_ratio : the PD damping ratio (with ``bandwidth``)
+    kp, kv : explicit gains (N m/rad and N m s/rad at a motor; N/m and N s/m at a leg
+        without a drive train), or None (from ``bandwidth``)
+    integral : Hz, the PID's integral corner frequency ``f_i`` (``ki = kp 2 pi f_i``); 0: PD
+    friction_compensation : add the plant's friction law to the command
+    linear_encoder_resolution : m, a linear encoder on each leg giving the position feedback
+        instead of the motor encoder, or None
+    """
+
+    rate: float
+    counts_per_rev: float | None = None
+    bandwidth: float | None = DEFAULT_SERVO_FREQUENCY
+    damping_ratio: float = DEFAULT_DAMPING_RATIO
+    kp: float | None = None
+    kv: float | None = None
+    integral: float = 0.0
+    friction_compensation: bool = False
+    linear_encoder_resolution: float | None = None
+
+    def __post_init__(self) -> None:
+        _check_servo(self)
+
+    @property
+    def period(self) -> float:
+        """s, the update period 1 / rate."""
+        return 1.0 / self.rate
+
+
+def _check_servo(s: ServoSpec) -> None:
+    """Raise ValueError naming the first bad field of ``s``."""
+    def positive(name: str, v: object, none_ok: bool = False) -> None:
+        if v is None and none_ok:
+            return
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+            raise ValueError(f"servo {name} must be a number > 0, got {v!r}")
+        if not math.isfinite(v) and name != "counts_per_rev":
+            raise ValueError(f"servo {name} must be finite, got {v!r}")
+
+    positive("rate", s.rate)
+    positive("counts_per_rev", s.counts_per_rev, True)
+    positive("bandwidth", s.bandwidth, True)
+    positive("damping_ratio", s.damping_ratio)
+    positive("kp", s.kp, True)
+    positive("kv", s.kv, True)
+    positive("linear_encoder_resolution", s.linear_encoder_resolution, True)
+    if not (isinstance(s.integral, (int, float)) and math.isfinite(s.integral)
+            and s.integral >= 0):
+        raise ValueError(f"servo integral must be a number >= 0 (Hz), got {s.integral!r}")
+    if (s.kp is None) != (s.kv is None):
+        raise ValueError("servo kp and kv go together (or give bandwidth)")
+    if (s.kp is None) == (s.bandwidth is None):
+        raise ValueError("servo needs either bandwidth or kp and kv, not both")
+    if s.counts_per_rev is not None and s.linear_encoder_resolution is not None:
+        raise ValueError("servo counts_per_rev and linear_encoder_resolution exclude each "
+                         "other (the feedback is one encoder)")
+    if not isinstance(s.friction_compensation, bool):
+        raise ValueError("servo friction_compensation must be True or False, got "
+                         f"{s.friction_compensation!r}")
+
+
+def servo_from_table(table: dict[str, Any], path: str) -> ServoSpec:
+    """Parse a ``[servo]`` TOML table.
+
+    Keys: ``rate`` (Hz, > 0); optional ``counts_per_rev`` (> 0; absent: infinite
+    resolution), ``bandwidth`` (Hz, > 0, default :data:`DEFAULT_SERVO_FREQUENCY`) and
+    ``damping_ratio`` (> 0, default 1) or ``kp`` and ``kv`` (> 0, motor coordinates),
+    ``integral`` (Hz, >= 0, default 0: PD), ``friction_compensation`` (default false),
+    ``linear_encoder_resolution`` (m, > 0; instead of ``counts_per_rev``).
+
+    Parameters
+    ----------
+    table : the parsed table; path : the file name, for the error messages
+
+    Raises
+    ------
+    ParameterError
+        Naming the file and the key.
+    """
+    r = TomlTable(path, table, "servo", TABLE_SCHEMA)
+    r.check_listed()
+    gains = r.has("kp") or r.has("kv")
+    if gains and r.has("bandwidth"):
+        raise r.err("bandwidth", "and kp, kv exclude each other: give one")
+    for key, other in (("kp", "kv"), ("kv", "kp")):
+        if r.has(key) and not r.has(other):
+            raise r.err(other, "is missing (kp and kv go together)")
+    if r.has("counts_per_rev") and r.has("linear_encoder_resolution"):
+        raise r.err("linear_encoder_resolution", "and counts_per_rev exclude each other "
+                    "(the position feedback is one encoder)")
+    opt = {k: r.number(k, above=0.0) for k in ("counts_per_rev", "kp", "kv",
+                                                 "linear_encoder_resolution") if r.has(k)}
+    spec = ServoSpec(
+        rate=r.number("rate", above=0.0),
+        bandwidth=None if gains else r.number("bandwidth", DEFAULT_SERVO_FREQUENCY,
+                                               above=0.0),
+        damping_ratio=r.number("damping_ratio", DEFAULT_DAMPING_RATIO, above=0.0),
+        integral=r.number("integral", 0.0, at_least=0.0),
+        friction_compensation=r.boolean("friction_compensation", False), **opt)
+    r.check_unknown()
+    return spec
