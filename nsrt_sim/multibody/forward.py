@@ -28,11 +28,12 @@ import numpy as np
 
 from nsrt_sim.kinematics.rotations import orientation_error
 from nsrt_sim.loads.wrench import check_external_wrench, interpolate_wrench
+from nsrt_sim.params.servo import ServoSpec, pd_gains
 
 from ..params import PlatformParams
 from ..results import Result
 from ..trajectory import Motion
-from . import external
+from . import digital, external
 from .control import (
     TIMING,
     ctrl_table,
@@ -61,7 +62,7 @@ from .index import ModelIndex, model_index
 from .inverse import inverse
 from .names import DEFAULT_VARIANT, VARIANTS
 from .record import Recorder
-from .rollout import check_closure_rows_only, rollout
+from .rollout import check_closure_rows_only, check_tracking, rollout
 from .settle import StartState, deflection_timestep, settled_start
 
 __all__ = ["SimulationError", "SimulationOptionError", "check_feedforward_torque", "simulate"]
@@ -115,6 +116,7 @@ def simulate(
     external_wrench: np.ndarray | None = None,
     feedforward_external_wrench: bool = False,
     feedforward_torque: np.ndarray | None = None,
+    servo: ServoSpec | None = None,
 ) -> Result:
     """Forward-simulate the MuJoCo model along ``motion`` under feed-forward + PD control.
 
@@ -156,6 +158,17 @@ def simulate(
         the setpoints and the settled start still come from the exact inverse. Recorded in
         ``extras["feedforward_motor_torque"]`` (drive train) or
         ``extras["feedforward_force"]`` and ``meta["feedforward"]``
+    servo : ServoSpec or None; None (default): the continuous PD above. A ServoSpec: the
+        legs under the digital servo of :mod:`.digital` (docs/physics-notes.md, "Digital
+        servo"): sampled at ``servo.rate`` (its period a whole number of timesteps), torque
+        held between updates, encoder feedback, saturation at the ``[motor]`` peak torque,
+        the drive train's friction in the plant; the legs' gains from ``servo`` (its
+        bandwidth and damping ratio on the effective inertias, or its kp, kv), the mount
+        drives' and the settled start's from the options above. Extras: the held command
+        ``commanded_torque`` (N, 6) (= ``motor_torque``), ``encoder_reading`` (N, 6; rad or
+        m), ``encoder_leg_length`` (N, 6) m, ``saturated`` (N, 6) bool,
+        ``friction_torque`` (N, 6) N m, ``motor_work`` (6,) J, ``motor_angle`` (N, 6) rad
+        (the true rotor angle; the leg slide, m, without a drive train); ``meta["servo"]``
 
     Returns
     -------
@@ -213,15 +226,63 @@ def simulate(
                kv, closure_timeconst, closure_dampratio, closure_solimp, wext)
     prep = _with_feedforward(_prepare_step(timestep, closure_timeconst, w_ff, options),
                              motion, integrator, ff_given)
-    o, times = _run(prep, motion, integrator, max_position_error, max_orientation_error,
-                    clock)
     meta = _meta(params, motion, variant, integrator, servo_frequency, damping_ratio,
                  closure_timeconst, closure_dampratio, closure_solimp, prep, wext, w_ff,
                  ff_given)
+    if servo is not None:
+        return _simulate_digital(servo, prep, params, motion, inv, integrator, ff_given,
+                                 (max_position_error, max_orientation_error), meta,
+                                 (t_start, t_ff, clock))
+    o, times = _run(prep, motion, integrator, max_position_error, max_orientation_error,
+                    clock)
     # wall times: feed-forward (inverse), model/controls setup, C stepping, recording
     # (and assembly); "overlap": the recording done while the next chunk stepped (.rollout)
     meta["timing_s"] = _timing(t_start, t_ff, *times, clock)
     return _result(params, motion, inv, prep.ix, o, wext, meta, ff_given)
+
+
+def _simulate_digital(servo: ServoSpec, prep: _Prepared, params: PlatformParams,
+                      motion: Motion, inv: Result, integrator: str,
+                      ff_given: np.ndarray | None, limits: tuple[float, float], meta: dict,
+                      clocks: tuple) -> Result:
+    """:func:`simulate` with the digital servo on the legs (:mod:`.digital`)."""
+    t_start, t_ff, clock = clocks
+    m, d, ix = prep.m, prep.d, prep.ix
+    if prep.xfrc is not None:
+        raise SimulationOptionError("simulate: servo with an external_wrench is not "
+                                    "supported")
+    h = float(m.opt.timestep)
+    k = digital.check_servo(servo, params, h)
+    ff = (ff_given[:, :6] if ff_given is not None
+          else inv.motor_torque if ix.drive else inv.actuator_force)
+    if servo.kp is not None:
+        kp, kv = np.full(6, servo.kp), np.full(6, servo.kv)
+    else:
+        kp, kv = pd_gains(prep.gains.effective_inertia[:6], servo.bandwidth,
+                          servo.damping_ratio)
+    ctl = digital.DigitalServo(servo, params, motion, inv, m, ix, kp, kv, ff, k, h,
+                               TIMING[integrator][2])
+    rec = Recorder(m, ix, len(motion))
+    ctl.enable_friction()
+    t_setup = clock()
+    run = digital.run_rigid(ctl, m, d, ix, prep.ctrl, prep.first, TIMING[integrator][3],
+                            motion.t)
+    t_roll = clock()
+    o = digital.record_run(rec, run)
+    check_tracking(rec, motion, 0, len(motion), *limits)
+    res = _result(params, motion, inv, ix, o, None, meta, ff_given)
+    extras = dict(res.extras, commanded_torque=run.command, encoder_reading=run.reading,
+                  encoder_leg_length=ctl.leg_length_of(run.reading), saturated=run.saturated,
+                  friction_torque=run.friction, motor_work=run.motor_work,
+                  motor_angle=run.qpos[:, ix.rotor_qpos if ix.drive else ix.slide_qpos])
+    meta = dict(meta, mode="forward-digital", servo=ctl.meta())
+    steps = int(prep.first[-1]) + 1
+    meta["timing_s"] = {"feedforward": t_ff - t_start, "setup": t_setup - t_ff,
+                        "rollout": t_roll - t_setup, "record": clock() - t_roll,
+                        "overlap": 0.0, "rollout_per_step": (t_roll - t_setup) / steps}
+    if ix.drive:
+        return replace(res, motor_torque=run.command, extras=extras, meta=meta)
+    return replace(res, extras=extras, meta=meta)
 
 
 def _meta(params: PlatformParams, motion: Motion, variant: str, integrator: str,

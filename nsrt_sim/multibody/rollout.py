@@ -114,7 +114,7 @@ def rollout(m: mujoco.MjModel, d: mujoco.MjData, rec: Recorder, motion: Motion,
             st = np.concatenate([prev, st])  # states after steps c0 .. c1
             j_end = _record_chunk(m, rec, st, c0, c1, first, j_done, v_at, ctrl_sample,
                                   xfrc_sample)
-            _check_tracking(rec, motion, j_done, j_end, max_position_error,
+            check_tracking(rec, motion, j_done, j_end, max_position_error,
                             max_orientation_error)
             j_done = j_end
             prev = st[-1:]
@@ -192,8 +192,8 @@ def _check_rollout(m: mujoco.MjModel, nwarn: np.ndarray, now: np.ndarray, st: np
                               float(times[k]))
 
 
-def _check_tracking(rec: Recorder, motion: Motion, j0: int, j1: int,
-                    max_pos: float, max_ori: float) -> None:
+def check_tracking(rec: Recorder, motion: Motion, j0: int, j1: int,
+                   max_pos: float, max_ori: float) -> None:
     """Raise SimulationError at the first sample in [j0, j1) whose pose error is too large."""
     if j1 <= j0:
         return
