@@ -215,6 +215,7 @@ class DigitalServo:
         self.t = tk
         self._tables(params, motion, inv, ff, tk, T, timestep, ff_at, ix)
         self._ix, self._h = ix, timestep
+        self._fold(ix)
         self.integral = np.zeros(6)
         self.sat = np.zeros(6, bool)
         self.sat_updates = np.zeros(6, int)
@@ -258,20 +259,73 @@ class DigitalServo:
         if self._ix.drive and not self.law.none:
             _enable_friction(self.m, self._ix, self.law, self._h)
 
+    def _fold(self, ix: ModelIndex) -> None:
+        """The update's constant parts folded into per-update tables: with the reading r
+        and the one before, ``u = A_k - c_r r + c_p r_prev`` (+ the integral), ``A_k =
+        ff_k + comp_k + g (kp pos_k + kv vel_k)``, ``c_r = g (kp + kv / T)``, ``c_p = g kv
+        / T`` (:func:`servo_command`'s terms regrouped: equal to round-off)."""
+        g, T = self.fb.gain, self.period
+        self.A = self.ff + self.comp + g * (self.kp * self.pos_ref + self.kv * self.vel_ref)
+        self.c_r, self.c_p = g * (self.kp + self.kv / T), g * self.kv / T
+        bm = self.law.coulomb + self.law.motoring * np.abs(self.load)
+        bb = self.law.coulomb + self.law.backdrive * np.abs(self.load)
+        self.bound_m, self.bound_b = bm, bb
+        self.friction = bool(self.rotor_dofs.size) and not self.law.none
+        self.q1 = self.fb.qpos[:, 0] if self.fb.qpos.shape[1] == 1 else None
+        self.inv_step = None if self.fb.step is None else 1.0 / self.fb.step
+        self.angle_q = ix.rotor_qpos if ix.drive else ix.slide_qpos
+        self.work = np.zeros(6)
+        self.angle = None
+
     def read(self, d: mujoco.MjData) -> np.ndarray:
         """The encoder reading (6,) at the state of ``d``: rad, or m (linear encoder)."""
         x = d.qpos[self.fb.qpos].sum(axis=1)
         return quantise(x, self.fb.step)
 
+    def _start(self, d: mujoco.MjData) -> None:
+        """The reading a period before the start, from the start's velocity."""
+        x0 = d.qpos[self.fb.qpos].sum(axis=1)
+        v0 = d.qvel[self.fb.dofs].sum(axis=1)
+        self.prev = quantise(x0 - self.period * v0, self.fb.step)
+        self.angle = d.qpos[self.angle_q]
+
     def update(self, d: mujoco.MjData) -> None:
         """The next update at the state of ``d``: reads, computes, writes the held torque
-        into ``d.ctrl`` and (friction on) the friction bound into the plant."""
+        into ``d.ctrl`` and (friction on) the friction bound into the plant; adds the last
+        held torque's work. The folded form of :meth:`update_reference`."""
+        k = self.k
+        if self.prev is None:
+            self._start(d)
+        x = d.qpos[self.q1] if self.q1 is not None else d.qpos[self.fb.qpos].sum(axis=1)
+        r = x if self.inv_step is None else self.fb.step * np.floor(x * self.inv_step)
+        u = self.A[k] - self.c_r * r + self.c_p * self.prev
+        if self.ki[0]:
+            if k > 0:  # conditional integration: none while saturated
+                e = self.fb.gain * (self.pos_ref[k] - r)
+                self.integral += np.where(self.sat, 0.0, self.period * e)
+            u += self.ki * self.integral
+        if self.peak != math.inf:
+            cmd = np.minimum(np.maximum(u, -self.peak), self.peak)
+            self.sat = cmd != u
+            self.sat_updates += self.sat
+        else:
+            cmd = u
+        d.ctrl[self.ff_cols] = cmd
+        if self.friction:
+            w = d.qvel[self.rotor_dofs]
+            self.m.dof_frictionloss[self.rotor_dofs] = np.where(
+                self.load[k] * w >= 0.0, self.bound_m[k], self.bound_b[k])
+        self._account(d, x)
+        self.prev, self.reading, self.command = r, r, cmd
+        self.k = k + 1
+
+    def update_reference(self, d: mujoco.MjData) -> None:
+        """:meth:`update` in its plain form (:func:`servo_command`, :func:`friction_bound`),
+        the reference the folded form is tested against."""
         k, T = self.k, self.period
+        if self.prev is None:
+            self._start(d)
         r = self.read(d)
-        if self.prev is None:  # the reading a period before the start, from its velocity
-            x0 = d.qpos[self.fb.qpos].sum(axis=1)
-            v0 = d.qvel[self.fb.dofs].sum(axis=1)
-            self.prev = quantise(x0 - T * v0, self.fb.step)
         g = self.fb.gain
         e = g * (self.pos_ref[k] - r)
         edot = g * (self.vel_ref[k] - (r - self.prev) / T)
@@ -281,11 +335,25 @@ class DigitalServo:
                                       self.kp, self.kv, self.ki, self.peak)
         self.sat_updates += self.sat
         d.ctrl[self.ff_cols] = cmd
-        if self.rotor_dofs.size and not self.law.none:
+        if self.friction:
             self.m.dof_frictionloss[self.rotor_dofs] = friction_bound(
                 self.law, self.load[k], d.qvel[self.rotor_dofs])
+        self._account(d, d.qpos[self.fb.qpos].sum(axis=1))
         self.prev, self.reading, self.command = r, r, cmd
         self.k = k + 1
+
+    def _account(self, d: mujoco.MjData, x: np.ndarray) -> None:
+        """Add the last held torque's work over the rotor (or slide) travel since the last
+        update; ``x`` the encoder's true position (the angle itself for a motor encoder)."""
+        angle = d.qpos[self.angle_q] if self.fb.linear else x
+        self.work += self.command * (angle - self.angle)
+        self.angle = angle
+
+    def finish(self, d: mujoco.MjData) -> None:
+        """Add the work of the last held torque up to the state of ``d`` (the run's end)."""
+        angle = d.qpos[self.angle_q]
+        self.work += self.command * (angle - self.angle)
+        self.angle = angle
 
     def leg_length_of(self, reading: np.ndarray) -> np.ndarray:
         """The leg length (m) the controller infers from readings (..., 6): the linear
@@ -399,8 +467,6 @@ def run_rigid(servo: DigitalServo, m: mujoco.MjModel, d: mujoco.MjData, ix: Mode
     cmd, read, fric = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6))
     sat = np.zeros((n, 6), bool)
     rotor = ix.rotor_dofs
-    ang = ix.rotor_qpos if ix.drive else ix.slide_qpos
-    work, theta0 = np.zeros(6), d.qpos[ang].copy()
     warn0 = d.warning.number.copy()
     for i, s in enumerate(events[:-1]):
         j1 = sample_of.get(s - 1)
@@ -408,9 +474,6 @@ def run_rigid(servo: DigitalServo, m: mujoco.MjModel, d: mujoco.MjData, ix: Mode
             qv1[j1] = d.qvel
             fric[j1] = rotor_friction(m, d, rotor) if rotor.size else 0.0
         if s % k == 0:
-            theta = d.qpos[ang]
-            work += servo.command * (theta - theta0)
-            theta0 = theta.copy()
             d.ctrl[:] = ctrl[s]
             servo.update(d)
         j = sample_of.get(s)
@@ -421,12 +484,12 @@ def run_rigid(servo: DigitalServo, m: mujoco.MjModel, d: mujoco.MjData, ix: Mode
         mujoco.mj_step(m, d, nstep=events[i + 1] - s)
     qv1[n - 1] = d.qvel
     fric[n - 1] = rotor_friction(m, d, rotor) if rotor.size else 0.0
-    work += servo.command * (d.qpos[ang] - theta0)
+    servo.finish(d)
     _check_state(d, warn0, float(t[-1]))
     qvel = qv0 - v_at * (qv1 - qv0)  # synchronised to the sample times (.rollout)
     gear = m.actuator_gear[:6, 0]
     ctrl_s[:, servo.ff_cols] = cmd + fric / gear
-    return DigitalRun(qpos, qvel, ctrl_s, cmd, read, sat, fric, work)
+    return DigitalRun(qpos, qvel, ctrl_s, cmd, read, sat, fric, servo.work.copy())
 
 
 def _check_state(d: mujoco.MjData, before: np.ndarray, t: float) -> None:

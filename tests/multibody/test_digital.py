@@ -287,3 +287,27 @@ def test_counts_per_rev_needs_a_drive_train(sine):
     motion = trajectory.default_motion(p, duration=0.05)
     with pytest.raises(SimulationOptionError, match="counts_per_rev needs a drive train"):
         simulate(p, motion, "upu", servo=ServoSpec(rate=1e3, counts_per_rev=4096))
+
+
+def test_the_folded_update_is_the_plain_one(drive, sine, monkeypatch):
+    """The fast update (terms regrouped into per-update tables) against its plain
+    reference form, with every part on (friction, compensation, integral, saturation at
+    90 % of the peak need): the same run to round-off (the loop is stable, so the
+    regrouping's 1e-16 relative differences stay at ~1e-12 of the error)."""
+    from nsrt_sim.multibody import digital
+    motion, inv = sine
+    params = dataclasses.replace(drive, motor=dataclasses.replace(
+        drive.motor, peak_torque=0.9 * np.abs(inv.motor_torque).max()))
+    spec = ServoSpec(rate=500.0, integral=2.0, friction_compensation=True)
+    fast = simulate(params, motion, "upu", feedforward=inv, servo=spec,
+                    max_position_error=1.0, max_orientation_error=1.0)
+    monkeypatch.setattr(digital.DigitalServo, "update", digital.DigitalServo.update_reference)
+    plain = simulate(params, motion, "upu", feedforward=inv, servo=spec,
+                     max_position_error=1.0, max_orientation_error=1.0)
+    assert fast.extras["saturated"].any()
+    scale = np.abs(plain.leg_length_error).max()
+    assert_allclose(fast.leg_length_error, plain.leg_length_error, rtol=0, atol=1e-9 * scale)
+    assert_allclose(fast.motor_torque, plain.motor_torque, rtol=0,
+                    atol=1e-9 * np.abs(plain.motor_torque).max())
+    assert fast.meta["servo"]["time_in_saturation_s"] == plain.meta["servo"][
+        "time_in_saturation_s"]
