@@ -4,7 +4,8 @@ docs/physics-notes.md, "Digital servo". :class:`DigitalServo` is the controller 
 run: it updates every ``1 / rate`` s from the plant's state and holds the motor torque
 between updates (zero-order hold); its feedback is the motor encoder, quantised to
 ``counts_per_rev`` (or a linear encoder on each leg), its velocity the difference of two
-readings; the command is the feed-forward plus the PD (and integral) terms in motor
+readings (with a linear encoder and a drive train: of two motor angles, the dual loop; the
+PD on the far side of the compliant legs alone is unstable); the command is the feed-forward plus the PD (and integral) terms in motor
 coordinates, plus the friction law when ``friction_compensation`` is on, saturated at the
 ``[motor]`` peak torque. The plant's friction at each motor (:func:`friction_bound`,
 :func:`friction_torque`) is MuJoCo's friction loss on the rotor hinge (a soft constraint:
@@ -194,12 +195,16 @@ class DigitalServo:
     ff : (N, 6) the feed-forward at the motion's samples (N m; N without a drive train)
     steps : steps per update; timestep : s; ff_at : the integrator's feed-forward time in
         a step (:data:`.control.TIMING`)
+    inv_rotor_qpos : (6,) the rotor hinges' addresses in ``inv.extras["qpos"]`` (the rigid
+        model's), when ``m`` is another model (the elastic one); default ``ix``'s
     """
 
     def __init__(self, servo: ServoSpec, params: PlatformParams, motion: Motion, inv: Result,
                  m: mujoco.MjModel, ix: ModelIndex, kp: np.ndarray, kv: np.ndarray,
-                 ff: np.ndarray, steps: int, timestep: float, ff_at: float):
+                 ff: np.ndarray, steps: int, timestep: float, ff_at: float,
+                 inv_rotor_qpos: np.ndarray | None = None):
         self.spec, self.m, self.steps = servo, m, steps
+        self._inv_rotor = ix.rotor_qpos if inv_rotor_qpos is None else inv_rotor_qpos
         T = self.period = steps * timestep
         self.fb = _feedback(servo, params, ix)
         self.kp, self.kv = np.array(kp, dtype=float), np.array(kv, dtype=float)
@@ -232,10 +237,16 @@ class DigitalServo:
         if self.fb.linear:
             y, ydot = inv.leg_length, inv.leg_rate
         else:
-            y, ydot = inv.extras["qpos"][:, ix.rotor_qpos], inv.motor_speed
+            y, ydot = inv.extras["qpos"][:, self._inv_rotor], inv.motor_speed
         pos, _ = hermite(t, y, ydot, tk)
         prev, _ = hermite(t, y, ydot, tk - T)
         self.pos_ref, self.vel_ref = pos, (pos - prev) / T
+        self.dual = self.fb.linear and ix.drive  # velocity from the motor (dual loop)
+        self.gv = self.fb.gain
+        if self.dual:
+            y, ydot = inv.extras["qpos"][:, self._inv_rotor], inv.motor_speed
+            self.vel_ref = (hermite(t, y, ydot, tk)[0] - hermite(t, y, ydot, tk - T)[0]) / T
+            self.gv = 1.0
         # the held torque acts in the steps' force times t_k + (ff_at + i) h, i < steps
         self.ff = spline(t, ff, tk + ff_at * timestep + (T - timestep) / 2)
         self.load = np.zeros((tk.size, 6))
@@ -245,7 +256,7 @@ class DigitalServo:
             self.load = spline(t, inv.actuator_force, tk) * d.screw_lead / (
                 2 * math.pi * d.gear_ratio)
             if self.spec.friction_compensation:
-                w_ref = hermite(t, inv.extras["qpos"][:, ix.rotor_qpos], inv.motor_speed,
+                w_ref = hermite(t, inv.extras["qpos"][:, self._inv_rotor], inv.motor_speed,
                                 tk)[1]
                 self.comp = friction_torque(self.law, self.load, w_ref)
         y0 = hermite(t, y, ydot, t[:1])[0][0]
@@ -261,12 +272,14 @@ class DigitalServo:
 
     def _fold(self, ix: ModelIndex) -> None:
         """The update's constant parts folded into per-update tables: with the reading r
-        and the one before, ``u = A_k - c_r r + c_p r_prev`` (+ the integral), ``A_k =
-        ff_k + comp_k + g (kp pos_k + kv vel_k)``, ``c_r = g (kp + kv / T)``, ``c_p = g kv
+        and the velocity source y (the reading, or the motor angle in the dual loop) and its
+        value a period before, ``u = A_k - c_r r - c_v (y - y_prev)`` (+ the integral),
+        ``A_k = ff_k + comp_k + kp g pos_k + kv g_v vel_k``, ``c_r = kp g``, ``c_v = kv g_v
         / T`` (:func:`servo_command`'s terms regrouped: equal to round-off)."""
-        g, T = self.fb.gain, self.period
-        self.A = self.ff + self.comp + g * (self.kp * self.pos_ref + self.kv * self.vel_ref)
-        self.c_r, self.c_p = g * (self.kp + self.kv / T), g * self.kv / T
+        g, gv, T = self.fb.gain, self.gv, self.period
+        self.A = (self.ff + self.comp + self.kp * g * self.pos_ref
+                  + self.kv * gv * self.vel_ref)
+        self.c_r, self.c_v = self.kp * g, self.kv * gv / T
         bm = self.law.coulomb + self.law.motoring * np.abs(self.load)
         bb = self.law.coulomb + self.law.backdrive * np.abs(self.load)
         self.bound_m, self.bound_b = bm, bb
@@ -283,10 +296,13 @@ class DigitalServo:
         return quantise(x, self.fb.step)
 
     def _start(self, d: mujoco.MjData) -> None:
-        """The reading a period before the start, from the start's velocity."""
-        x0 = d.qpos[self.fb.qpos].sum(axis=1)
-        v0 = d.qvel[self.fb.dofs].sum(axis=1)
-        self.prev = quantise(x0 - self.period * v0, self.fb.step)
+        """The velocity source a period before the start, from the start's velocity."""
+        if self.dual:
+            self.prev = d.qpos[self.angle_q] - self.period * d.qvel[self._ix.rotor_dofs]
+        else:
+            x0 = d.qpos[self.fb.qpos].sum(axis=1)
+            v0 = d.qvel[self.fb.dofs].sum(axis=1)
+            self.prev = quantise(x0 - self.period * v0, self.fb.step)
         self.angle = d.qpos[self.angle_q]
 
     def update(self, d: mujoco.MjData) -> None:
@@ -298,7 +314,8 @@ class DigitalServo:
             self._start(d)
         x = d.qpos[self.q1] if self.q1 is not None else d.qpos[self.fb.qpos].sum(axis=1)
         r = x if self.inv_step is None else self.fb.step * np.floor(x * self.inv_step)
-        u = self.A[k] - self.c_r * r + self.c_p * self.prev
+        y = d.qpos[self.angle_q] if self.dual else r
+        u = self.A[k] - self.c_r * r - self.c_v * (y - self.prev)
         if self.ki[0]:
             if k > 0:  # conditional integration: none while saturated
                 e = self.fb.gain * (self.pos_ref[k] - r)
@@ -316,7 +333,7 @@ class DigitalServo:
             self.m.dof_frictionloss[self.rotor_dofs] = np.where(
                 self.load[k] * w >= 0.0, self.bound_m[k], self.bound_b[k])
         self._account(d, x)
-        self.prev, self.reading, self.command = r, r, cmd
+        self.prev, self.reading, self.command = y, r, cmd
         self.k = k + 1
 
     def update_reference(self, d: mujoco.MjData) -> None:
@@ -326,9 +343,9 @@ class DigitalServo:
         if self.prev is None:
             self._start(d)
         r = self.read(d)
-        g = self.fb.gain
-        e = g * (self.pos_ref[k] - r)
-        edot = g * (self.vel_ref[k] - (r - self.prev) / T)
+        y = d.qpos[self.angle_q] if self.dual else r
+        e = self.fb.gain * (self.pos_ref[k] - r)
+        edot = self.gv * (self.vel_ref[k] - (y - self.prev) / T)
         if self.ki[0] and k > 0:  # conditional integration: none while saturated
             self.integral += np.where(self.sat, 0.0, T * e)
         cmd, self.sat = servo_command(self.ff[k], e, edot, self.integral, self.comp[k],
@@ -339,7 +356,7 @@ class DigitalServo:
             self.m.dof_frictionloss[self.rotor_dofs] = friction_bound(
                 self.law, self.load[k], d.qvel[self.rotor_dofs])
         self._account(d, d.qpos[self.fb.qpos].sum(axis=1))
-        self.prev, self.reading, self.command = r, r, cmd
+        self.prev, self.reading, self.command = y, r, cmd
         self.k = k + 1
 
     def _account(self, d: mujoco.MjData, x: np.ndarray) -> None:

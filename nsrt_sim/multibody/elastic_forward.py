@@ -35,6 +35,7 @@ import numpy as np
 
 from nsrt_sim.kinematics.rotations import matrix_to_rotvec, matrix_to_rpy
 from nsrt_sim.loads.wrench import check_external_wrench, interpolate_wrench
+from nsrt_sim.params.servo import ServoSpec, pd_gains
 from nsrt_sim.params.stiffness import leg_stiffness
 
 from ..params import PlatformParams
@@ -42,7 +43,9 @@ from ..results import Result
 from ..trajectory import Motion
 from . import elastic as _el
 from . import external, forward_model
-from .control import TIMING, ctrl_table, references, step_grid, step_times
+from .control import TIMING, ctrl_table, references, spline, step_grid, step_times
+from .digital import DigitalServo, check_servo
+from .forward import check_feedforward_torque
 from .index import model_index
 from .inverse import inverse
 from .ringdown import ELASTIC_INTEGRATOR, ELASTIC_TIMESTEP, stiffen_nut_rows
@@ -118,7 +121,9 @@ def simulate_elastic(params: PlatformParams, motion: Motion, *,
                      servo_frequency: float = forward_model.DEFAULT_SERVO_FREQUENCY,
                      damping_ratio: float = forward_model.DEFAULT_DAMPING_RATIO,
                      rigid: bool = False,
-                     external_wrench: np.ndarray | None = None) -> ElasticRun:
+                     external_wrench: np.ndarray | None = None,
+                     feedforward_torque: np.ndarray | None = None,
+                     servo: ServoSpec | None = None) -> ElasticRun:
     """Step the elastic (or, ``rigid=True``, the rigid) model along ``motion``.
 
     Parameters
@@ -134,6 +139,14 @@ def simulate_elastic(params: PlatformParams, motion: Motion, *,
         feed-forward time and applied as the platform's ``xfrc_applied``, converted on the
         reference pose (as :func:`.forward.simulate`); the start is the equilibrium
         without it
+    feedforward_torque : (N, 6) or (N, 8) or None; the feed-forward in place of the rigid
+        exact inverse's, as :func:`.forward.simulate` takes it (setpoints and start from
+        the exact inverse)
+    servo : ServoSpec or None; the digital leg servo of :mod:`.digital` on this plant
+        instead of the continuous PD (as :func:`.forward.simulate`; the linear encoder reads
+        the leg, slide plus spring); the result's ``motor_torque`` is then the held command
+        and its extras and meta carry the servo's records (``commanded_torque``,
+        ``encoder_reading``, ``saturated``, ``motor_angle``; ``meta["servo"]``)
 
     Returns
     -------
@@ -149,6 +162,8 @@ def simulate_elastic(params: PlatformParams, motion: Motion, *,
     t = motion.t
     n = len(motion)
     nsub = step_grid(t, timestep) if n > 1 else np.zeros(0, int)
+    ff_given = check_feedforward_torque(feedforward_torque, n, params.fixed_mount)
+    steps = None if servo is None else check_servo(servo, params, timestep)
     inv = inverse(params, motion, "upu")
     rig, gains, ix_r = _rigid_gains(params, inv, timestep, integrator, servo_frequency,
                                     damping_ratio)
@@ -162,31 +177,73 @@ def simulate_elastic(params: PlatformParams, motion: Motion, *,
     rotor = ix_r.rotor_qpos if ix_r.drive else None
     ctrl = ctrl_table(m, *references(motion, inv, params.fixed_mount, tau + pos_at * h,
                                      tau + vel_at * h, tau + ff_at * h, rotor))
+    refs = references(motion, inv, params.fixed_mount, t, t, t, rotor)
+    if ff_given is not None:  # the given feed-forward's columns, interpolated as the exact
+        cols = m.actuator_ctrladr[:ff_given.shape[1]] + 2
+        ctrl[:, cols] = spline(t, ff_given, tau + ff_at * h)
+        refs[2][:, :ff_given.shape[1]] = ff_given
     xfrc = (None if external_wrench is None else
             _wrench_rows(external_wrench, t, tau + ff_at * h, rig, ix_r, inv))
-    rec = _Samples(params, motion, m, ix, gains, rigid,
-                   references(motion, inv, params.fixed_mount, t, t, t, rotor))
+    ctl = None
+    if servo is not None:
+        ctl = _digital(servo, params, motion, inv, m, ix, gains, ff_given, steps, timestep,
+                       ff_at, ix_r.rotor_qpos)
+    rec = _Samples(params, motion, m, ix, gains, rigid, refs)
+    _step_all(params, m, d, ix, rigid, ctrl, xfrc, first, tau, h, rec, ctl)
+    return rec.run(params, motion, inv, timestep, integrator, servo_frequency,
+                   damping_ratio, ctl)
+
+
+def _digital(servo: ServoSpec, params: PlatformParams, motion: Motion, inv: Result,
+             m: mujoco.MjModel, ix, gains, ff_given: np.ndarray | None, steps: int,
+             timestep: float, ff_at: float, inv_rotor: np.ndarray) -> DigitalServo:
+    """The digital servo of the run (:mod:`.digital`), the plant's friction on."""
+    ff = (ff_given[:, :6] if ff_given is not None
+          else inv.motor_torque if ix.drive else inv.actuator_force)
+    if servo.kp is not None:
+        kp, kv = np.full(6, servo.kp), np.full(6, servo.kv)
+    else:
+        kp, kv = pd_gains(gains.effective_inertia[:6], servo.bandwidth, servo.damping_ratio)
+    ctl = DigitalServo(servo, params, motion, inv, m, ix, kp, kv, ff, steps, timestep,
+                       ff_at, inv_rotor)
+    ctl.enable_friction()
+    return ctl
+
+
+def _step_all(params: PlatformParams, m: mujoco.MjModel, d: mujoco.MjData, ix,
+              rigid: bool, ctrl: np.ndarray, xfrc: np.ndarray | None, first: np.ndarray,
+              tau: np.ndarray, h: np.ndarray, rec: _Samples,
+              ctl: DigitalServo | None) -> None:
+    """Step the model through the samples, the springs' k following the motion, under
+    the continuous PD (``ctl`` None) or the digital servo; ``rec`` records each sample."""
     spring_j = (np.array([m.dof_jntid[k] for k in ix.spring_dofs]) if not rigid
                 else np.zeros(0, int))
     k_now = np.zeros(6)
     if not rigid:
         k_now = leg_stiffness(params.stiffness, d.qpos[ix.slide_qpos])
-    rec.record(0, d, k_now)
-    for s in range(int(first[-1])):
+    sample_of = dict(zip(first.tolist(), range(first.size), strict=True))
+    nstep = int(first[-1])
+    for s in range(nstep + 1):
+        if ctl is not None and s % ctl.steps == 0:  # an update holds from this step on
+            d.ctrl[:] = ctrl[s]
+            ctl.update(d)
+        j = sample_of.get(s)
+        if j is not None:
+            rec.record(j, d, k_now, ctl)
+        if s == nstep:
+            break
         if not rigid:
             k_now = leg_stiffness(params.stiffness, d.qpos[ix.slide_qpos])
             m.jnt_stiffness[spring_j] = k_now
-        d.ctrl[:] = ctrl[s]
+        if ctl is None:
+            d.ctrl[:] = ctrl[s]
         if xfrc is not None:
             d.xfrc_applied[ix.platform] = xfrc[s]
         mujoco.mj_step(m, d)
         if not np.all(np.isfinite(d.qpos)):
             raise RuntimeError(f"elastic forward run diverged at t = {tau[s] + h[s]:.6g} s")
-        j = int(np.searchsorted(first, s + 1))
-        if j < n and first[j] == s + 1:
-            rec.record(j, d, k_now)
-    return rec.run(params, motion, inv, timestep, integrator, servo_frequency,
-                   damping_ratio)
+    if ctl is not None:
+        ctl.finish(d)
 
 
 def _wrench_rows(external_wrench: np.ndarray, t: np.ndarray, t_x: np.ndarray,
@@ -259,11 +316,16 @@ class _Samples:
         self.act = np.zeros((n, self.act_q.size))
         self.spin, self.spin_rate, self.motor_speed = (np.zeros((n, 6)) for _ in range(3))
         self.c_spring = m.dof_damping[ix.spring_dofs] if not rigid else np.zeros(6)
+        self.servo = {k: np.zeros((n, 6), bool if k == "saturated" else float)
+                      for k in ("commanded_torque", "encoder_reading", "saturated",
+                                "motor_angle")}
         self.Rq = np.zeros(9)
         self.R_home = np.asarray(params.home_rotation, dtype=float)
 
-    def record(self, j: int, d: mujoco.MjData, k_now: np.ndarray) -> None:
-        """Sample ``j`` from the state ``d``; ``k_now`` (6,) N/m the springs' k."""
+    def record(self, j: int, d: mujoco.MjData, k_now: np.ndarray,
+               ctl: DigitalServo | None = None) -> None:
+        """Sample ``j`` from the state ``d``; ``k_now`` (6,) N/m the springs' k; ``ctl`` the
+        digital servo (its held command is the legs' torque), or None."""
         ix, motion = self.ix, self.motion
         mujoco.mju_quat2Mat(self.Rq, d.qpos[ix.plat_qpos[3:]])
         R = self.R_home @ self.Rq.reshape(3, 3)
@@ -284,10 +346,18 @@ class _Samples:
         self.spin_rate[j] = d.qvel[ix.leg_dofs[:, ix.spin]]
         if ix.drive:
             self.motor_speed[j] = d.qvel[ix.rotor_dofs]
+        if ctl is not None:
+            self.act[j, :6] = ctl.command
+            self.servo["commanded_torque"][j] = ctl.command
+            self.servo["encoder_reading"][j] = ctl.reading
+            self.servo["saturated"][j] = ctl.sat
+            self.servo["motor_angle"][j] = d.qpos[self.motors]
 
     def run(self, params: PlatformParams, motion: Motion, inv: Result, timestep: float,
-            integrator: str, servo_frequency: float, damping_ratio: float) -> ElasticRun:
-        """The :class:`ElasticRun` of the recorded samples."""
+            integrator: str, servo_frequency: float, damping_ratio: float,
+            ctl: DigitalServo | None = None) -> ElasticRun:
+        """The :class:`ElasticRun` of the recorded samples (``ctl``: the digital servo's
+        records too)."""
         ix, gains, rigid, t = self.ix, self.gains, self.rigid, motion.t
         res = Result(
             t=np.array(t), actuator_force=None if rigid else self.force, leg_length=self.len,
@@ -308,5 +378,10 @@ class _Samples:
                   "condition_kind": None,
                   "kp": dict(zip(gains.names, gains.kp.tolist(), strict=True)),
                   "kv": dict(zip(gains.names, gains.kv.tolist(), strict=True))})
+        if ctl is not None:
+            res.extras.update(self.servo, motor_work=ctl.work.copy(),
+                              encoder_leg_length=ctl.leg_length_of(
+                                  self.servo["encoder_reading"]))
+            res.meta["servo"] = ctl.meta()
         return ElasticRun(np.array(t), self.off, self.e, self.k, None if rigid else self.force,
                           self.err, float(timestep), str(integrator), bool(rigid), res)

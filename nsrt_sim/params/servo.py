@@ -98,7 +98,8 @@ class ServoSpec:
     integral : Hz, the PID's integral corner frequency ``f_i`` (``ki = kp 2 pi f_i``); 0: PD
     friction_compensation : add the plant's friction law to the command
     linear_encoder_resolution : m, a linear encoder on each leg giving the position feedback
-        instead of the motor encoder, or None
+        instead of the motor encoder (the velocity then from the motor's angle: the dual
+        loop), or None
     """
 
     rate: float

@@ -311,3 +311,54 @@ def test_the_folded_update_is_the_plain_one(drive, sine, monkeypatch):
                     atol=1e-9 * np.abs(plain.motor_torque).max())
     assert fast.meta["servo"]["time_in_saturation_s"] == plain.meta["servo"][
         "time_in_saturation_s"]
+
+
+# --------------------------------------------------------------------------- compliant plant
+
+@pytest.fixture(scope="module")
+def rest(ideal):
+    """1 s at rest at 45 deg, and the compliant run under the continuous PD."""
+    from nsrt_sim.multibody.elastic_forward import simulate_elastic
+    motion = trajectory.static(ideal, np.arange(101) * 0.01, elevation=np.radians(45))
+    return motion, simulate_elastic(ideal, motion)
+
+
+def test_compliant_plant_feedforward_given_reproduces_the_run(ideal, rest):
+    from nsrt_sim.multibody.elastic_forward import simulate_elastic
+    motion, cont = rest
+    inv = driver.inverse(ideal, motion, "upu")
+    again = simulate_elastic(ideal, motion, feedforward_torque=inv.motor_torque)
+    for f in ("platform_offset", "spring_extension", "motor_angle_error"):
+        assert np.array_equal(getattr(cont, f), getattr(again, f)), f
+    assert np.array_equal(cont.result.motor_torque, again.result.motor_torque)
+
+
+def test_compliant_plant_every_step_reproduces_the_continuous_pd(ideal, rest):
+    """As on the rigid plant: the one-step delay changes the platform's offset (the sag,
+    4.7e-5 m) by at most w h of it (measured 1.2e-4 of it)."""
+    from nsrt_sim.multibody.elastic_forward import simulate_elastic
+    motion, cont = rest
+    dig = simulate_elastic(ideal, motion, servo=ServoSpec(rate=1 / H))
+    wh = 2 * math.pi * BANDWIDTH * H
+    sag = np.abs(cont.platform_offset[:, :3]).max()
+    assert np.abs(dig.platform_offset - cont.platform_offset)[:, :3].max() <= wh * sag
+    assert dig.result.meta["servo"]["steps_per_update"] == 1
+    assert np.array_equal(dig.result.motor_torque, dig.result.extras["commanded_torque"])
+
+
+def test_compliant_plant_linear_encoder_removes_the_legs_compression(ideal, rest):
+    """The motor encoder cannot see the springs: at rest the leg is off its setpoint by
+    the spring's extension (to the closures' soft deflection, < 2 % of it). A linear
+    encoder on the leg (with the motor's velocity: the dual loop, stable where the
+    non-collocated PD is not) brings the leg to its setpoint: the error falls below 1e-4
+    of the extension once settled (0.9 s, 110 loop time constants)."""
+    from nsrt_sim.multibody.elastic_forward import simulate_elastic
+    motion, cont = rest
+    ext = np.abs(cont.spring_extension[-1])
+    assert_allclose(cont.result.leg_length_error[-1], cont.spring_extension[-1], rtol=0,
+                    atol=0.02 * ext.max())
+    lin = simulate_elastic(ideal, motion, servo=ServoSpec(
+        rate=1 / H, linear_encoder_resolution=1e-12))
+    assert lin.result.meta["servo"]["encoder"] == "linear"
+    assert np.abs(lin.result.leg_length_error[-10:]).max() < 1e-4 * ext.max()
+    assert np.abs(lin.spring_extension[-1]).max() > 0.5 * ext.max()  # still compressed
