@@ -348,10 +348,39 @@ def bench_montecarlo() -> list[Figure]:
     return figs
 
 
+#: The digital servo's figure: a sky track of this length (s) from the NSRT site at
+#: 1 ms steps under the parameter file's [servo] (the control study's unit of work).
+DIGITAL_DURATION = 120.0
+#: The servo's update must stay a fraction of the plant's step for ~50 such runs to fit
+#: the control study's 3 minutes on 2 cores: at most this many us per step end to end.
+TARGET_DIGITAL_US_PER_STEP = 60.0
+
+
+def bench_digital() -> list[Figure]:
+    """The digital servo on the rigid plant (:mod:`nsrt_sim.multibody.digital`): cost per
+    1 ms step of a 2-minute sky track, end to end and for the stepping loop alone."""
+    params = load_params("nsrt")
+    motion = tr.track(params, 1.0, 0.7, "2026-01-01T18:00:00", DIGITAL_DURATION)
+    inv = driver.inverse(params, motion, "upu")
+    load = load_average()
+    secs, cpus, res = timed_runs(lambda: driver.simulate(params, motion, "upu",
+                                                         feedforward=inv,
+                                                         servo=params.servo), repeat=3)
+    steps = res[0].meta["steps"] + 1
+    loop = [r.meta["timing_s"]["rollout"] for r in res]
+    return [_figure(
+        "digital_servo_sky_track", f"simulate with the [servo] digital servo, "
+        f"{DIGITAL_DURATION:g} s sky track at 100 Hz samples, 1 ms step (feed-forward given)",
+        "us/step", lambda s: 1e6 * s / steps, secs, cpus, TARGET_DIGITAL_US_PER_STEP,
+        higher_is_better=False, load=load,
+        details={"wall_s": median(secs), "steps": steps,
+                 "loop_us_per_step": 1e6 * median(loop) / steps})]
+
+
 GROUPS = {"simulate": bench_simulate, "inverse": bench_inverse, "calls": bench_calls,
           "analytic": bench_analytic, "elastic": bench_elastic}
 #: Groups run only when named with --only (slow).
-OPT_IN = {"montecarlo": bench_montecarlo,
+OPT_IN = {"montecarlo": bench_montecarlo, "digital": bench_digital,
           "profile": lambda: bench_profile(INVERSE_SAMPLES, INVERSE_RATE, ANALYTIC_SAMPLES,
                                            ANALYTIC_RATE)}
 
