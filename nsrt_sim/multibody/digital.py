@@ -1,16 +1,17 @@
 """The digital leg servo on the MuJoCo plant: sampled PD(+I), encoder, saturation, friction.
 
-docs/physics-notes.md, "Digital servo". :class:`DigitalServo` is the controller of one
-run: it updates every ``1 / rate`` s from the plant's state and holds the motor torque
-between updates (zero-order hold); its feedback is the motor encoder, quantised to
+docs/physics-notes.md section 13. :class:`DigitalServo` is the controller of one run: it
+updates every ``1 / rate`` s from the plant's state and holds the motor torque between
+updates (zero-order hold); its feedback is the motor encoder, quantised to
 ``counts_per_rev`` (or a linear encoder on each leg), its velocity the difference of two
 readings (with a linear encoder and a drive train: of two motor angles, the dual loop; the
-PD on the far side of the compliant legs alone is unstable); the command is the feed-forward plus the PD (and integral) terms in motor
-coordinates, plus the friction law when ``friction_compensation`` is on, saturated at the
-``[motor]`` peak torque. The plant's friction at each motor (:func:`friction_bound`,
-:func:`friction_torque`) is MuJoCo's friction loss on the rotor hinge (a soft constraint:
-it also holds static friction, up to the same bound) plus a viscous damper; the friction
-bound includes the drive train's load-dependent efficiency loss, set at every update.
+PD on the far side of the compliant legs alone is unstable); the command is the
+feed-forward plus the PD (and integral) terms in motor coordinates, plus the friction law
+when ``friction_compensation`` is on, saturated at the ``[motor]`` peak torque. The plant's
+friction at each motor (:func:`friction_bound`, :func:`friction_torque`) is MuJoCo's
+friction loss on the rotor hinge (a soft constraint: it also holds static friction, up to
+the same bound) plus a viscous damper; the friction bound includes the drive train's
+load-dependent efficiency loss, set at every update.
 
 :func:`run_rigid` steps the rigid plant between updates with ``mujoco.mj_step(m, d,
 nstep=k)``; :func:`nsrt_sim.multibody.elastic_forward.simulate_elastic` drives the
@@ -47,7 +48,7 @@ _FRICTION_DOF = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
 
 @dataclass(frozen=True)
 class FrictionLaw:
-    """The drive train's friction at each motor (docs/physics-notes.md, "Digital servo").
+    """The drive train's friction at each motor (docs/physics-notes.md section 13).
 
     Attributes
     ----------

@@ -84,7 +84,7 @@ def pd_gains(m_eff: np.ndarray, servo_frequency: float,
 
 @dataclass(frozen=True)
 class ServoSpec:
-    """The digital leg servo (TOML table ``[servo]``; docs/physics-notes.md, "Digital servo").
+    """The digital leg servo (TOML table ``[servo]``; docs/physics-notes.md section 13).
 
     Attributes
     ----------

@@ -3,7 +3,7 @@
 
 References: the continuous PD of today's forward simulation (the same plant, the same
 gains), the PD's static closed form in motor coordinates, the encoder's count through gear
-and screw, the friction law's power (docs/physics-notes.md, "Digital servo"), and a second
+and screw, the friction law's power (docs/physics-notes.md section 13), and a second
 run of the same inputs.
 """
 
@@ -362,3 +362,21 @@ def test_compliant_plant_linear_encoder_removes_the_legs_compression(ideal, rest
     assert lin.result.meta["servo"]["encoder"] == "linear"
     assert np.abs(lin.result.leg_length_error[-10:]).max() < 1e-4 * ext.max()
     assert np.abs(lin.spring_extension[-1]).max() > 0.5 * ext.max()  # still compressed
+
+
+def test_the_plant_friction_is_the_sizing_loss():
+    """The sizing's motor torque with losses (nsrt_sim.studies.sizing.ratings) minus the
+    ideal torque is the plant's friction torque at the motor, in both regimes and both
+    directions: one law (docs/drivetrain-notes.md section 9), to round-off."""
+    from nsrt_sim.studies.sizing.ratings import load_torque, motor_torque
+    params = load_params("nsrt")
+    motor, d = params.motor, params.drive
+    rng = np.random.default_rng(1)
+    force = rng.normal(0.0, 3e3, 200)  # N, nut forces of either sign
+    speed = rng.normal(0.0, 200.0, 200)  # rad/s, either sign
+    ideal_t = rng.normal(0.0, 0.3, 200)  # N m
+    lossy = motor_torque(ideal_t, force, speed, d.screw_lead, d.gear_ratio, motor)
+    law = friction_law(motor)
+    t_load = load_torque(force, d.screw_lead, d.gear_ratio)
+    assert_allclose(lossy - ideal_t, friction_torque(law, t_load, speed), rtol=1e-12,
+                    atol=1e-15)
