@@ -175,7 +175,8 @@ def _feedback(servo: ServoSpec, params: PlatformParams, ix: ModelIndex) -> _Feed
         leg_d = np.stack([ix.slide_dofs, ix.spring_dofs], -1)
     if servo.linear_encoder_resolution is not None or not ix.drive:
         return _Feedback(leg_q, leg_d, servo.linear_encoder_resolution, per_m, True, per_m)
-    step = None if servo.counts_per_rev is None else 2 * math.pi / servo.counts_per_rev
+    cpr = servo.counts_per_rev
+    step = None if cpr is None or math.isinf(cpr) else 2 * math.pi / cpr
     return _Feedback(ix.rotor_qpos[:, None], ix.rotor_dofs[:, None], step, 1.0, False,
                      per_m)
 

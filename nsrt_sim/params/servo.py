@@ -89,7 +89,8 @@ class ServoSpec:
     Attributes
     ----------
     rate : Hz, controller update rate (the motor torque is held between updates)
-    counts_per_rev : encoder counts per motor revolution, or None: infinite resolution
+    counts_per_rev : encoder counts per motor revolution, or None (or inf): infinite
+        resolution
     bandwidth : Hz, the PD bandwidth (gains :func:`pd_gains` from the effective inertia at
         each motor), or None when ``kp`` and ``kv`` are given
     damping_ratio : the PD damping ratio (with ``bandwidth``)

@@ -205,6 +205,21 @@ def test_friction_dissipates_the_energy_its_law_says(drive, ideal, sine, every_s
     assert res.meta["servo"]["friction"]["coulomb"] == drive.motor.coulomb_torque
 
 
+def test_infinite_counts_is_no_quantisation(ideal, sine, every_step):
+    motion, inv = sine
+    res = simulate(ideal, motion, "upu", feedforward=inv,
+                   servo=ServoSpec(rate=1 / H, counts_per_rev=math.inf))
+    assert np.array_equal(res.leg_length_error, every_step.leg_length_error)
+    assert res.meta["servo"]["quantum"] is None
+
+
+def test_servo_with_an_external_wrench_is_refused(drive):
+    motion = trajectory.default_motion(drive, duration=0.05)
+    with pytest.raises(SimulationOptionError, match="servo with an external_wrench"):
+        simulate(drive, motion, "upu", servo=ServoSpec(rate=1e3),
+                 external_wrench=np.zeros((len(motion), 6)))
+
+
 def test_bit_for_bit_reproducible(drive, sine):
     motion, inv = sine
     spec = ServoSpec(rate=500.0, counts_per_rev=2 ** 16, integral=2.0,
