@@ -3,7 +3,8 @@
 - :func:`inverse`: exact closed-chain inverse dynamics (:mod:`nsrt_sim.multibody.inverse`);
   :class:`InverseDriver` reuses the compiled model over many motions;
 - :func:`simulate`: forward simulation under feed-forward + PD control
-  (:mod:`nsrt_sim.multibody.forward`);
+  (:mod:`nsrt_sim.multibody.forward`), or under the digital servo of ``servo=``
+  (:mod:`nsrt_sim.multibody.digital`);
 - :func:`static_deflection`, :func:`stiffness_matrix`, :func:`modes`: the elastic legs at
   one pose from MuJoCo's elastic model (:mod:`nsrt_sim.multibody.elastic`; the same
   signatures and result types as :mod:`analytic.elastic`);
