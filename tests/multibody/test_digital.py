@@ -395,3 +395,23 @@ def test_the_plant_friction_is_the_sizing_loss():
     t_load = load_torque(force, d.screw_lead, d.gear_ratio)
     assert_allclose(lossy - ideal_t, friction_torque(law, t_load, speed), rtol=1e-12,
                     atol=1e-15)
+
+
+def test_integral_action_removes_the_static_error(ideal):
+    """At rest with zero feed-forward the PD leaves the load over kp (test above); the
+    integral (corner f_i = 2 Hz, a tenth of the bandwidth) drives it out. Its slowest
+    closed-loop pole lies near f_i (time constant 1 / (2 pi f_i) = 0.08 s): after 2 s (25
+    of them, e^-25 = 1.4e-11) the motor error is below 1e-9 of the PD's static error
+    (measured 1.2e-12)."""
+    motion = trajectory.static(ideal, np.linspace(0.0, 2.0, 201), elevation=np.radians(45))
+    inv = driver.inverse(ideal, motion, "upu")
+    zero = np.zeros((len(motion), 6))
+    pd = simulate(ideal, motion, "upu", feedforward=inv, servo=ServoSpec(rate=1 / H),
+                  feedforward_torque=zero)
+    pid = simulate(ideal, motion, "upu", feedforward=inv,
+                   servo=ServoSpec(rate=1 / H, integral=2.0), feedforward_torque=zero)
+    ref = _rotor_angles(ideal, inv)[-1]
+    e_pd = np.abs(pd.extras["motor_angle"][-1] - ref)
+    e_pid = np.abs(pid.extras["motor_angle"][-1] - ref)
+    assert np.all(e_pid < 1e-9 * e_pd)
+    assert pid.meta["servo"]["ki"][0] == pytest.approx(pid.meta["servo"]["kp"][0] * 4 * math.pi)
