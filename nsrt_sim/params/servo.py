@@ -92,7 +92,8 @@ class ServoSpec:
     counts_per_rev : encoder counts per motor revolution, or None (or inf): infinite
         resolution
     bandwidth : Hz, the PD bandwidth (gains :func:`pd_gains` from the effective inertia at
-        each motor), or None when ``kp`` and ``kv`` are given
+        each motor); None when ``kp`` and ``kv`` are given (not given either:
+        :data:`DEFAULT_SERVO_FREQUENCY`)
     damping_ratio : the PD damping ratio (with ``bandwidth``)
     kp, kv : explicit gains (N m/rad and N m s/rad at a motor; N/m and N s/m at a leg
         without a drive train), or None (from ``bandwidth``)
@@ -105,7 +106,7 @@ class ServoSpec:
 
     rate: float
     counts_per_rev: float | None = None
-    bandwidth: float | None = DEFAULT_SERVO_FREQUENCY
+    bandwidth: float | None = None
     damping_ratio: float = DEFAULT_DAMPING_RATIO
     kp: float | None = None
     kv: float | None = None
@@ -115,6 +116,8 @@ class ServoSpec:
 
     def __post_init__(self) -> None:
         _check_servo(self)
+        if self.kp is None and self.bandwidth is None:
+            object.__setattr__(self, "bandwidth", DEFAULT_SERVO_FREQUENCY)
 
     @property
     def period(self) -> float:
@@ -144,8 +147,8 @@ def _check_servo(s: ServoSpec) -> None:
         raise ValueError(f"servo integral must be a number >= 0 (Hz), got {s.integral!r}")
     if (s.kp is None) != (s.kv is None):
         raise ValueError("servo kp and kv go together (or give bandwidth)")
-    if (s.kp is None) == (s.bandwidth is None):
-        raise ValueError("servo needs either bandwidth or kp and kv, not both")
+    if s.kp is not None and s.bandwidth is not None:
+        raise ValueError("servo takes either bandwidth or kp and kv, not both")
     if s.counts_per_rev is not None and s.linear_encoder_resolution is not None:
         raise ValueError("servo counts_per_rev and linear_encoder_resolution exclude each "
                          "other (the feedback is one encoder)")

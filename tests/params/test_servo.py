@@ -77,13 +77,20 @@ def test_counts_per_rev_needs_the_drive_table(tmp_path):
         load_params(path)
 
 
+def test_spec_defaults():
+    assert ServoSpec(rate=1e3).bandwidth == 20.0
+    s = ServoSpec(rate=1e3, kp=0.5, kv=0.01)
+    assert s.bandwidth is None and (s.kp, s.kv) == (0.5, 0.01)
+
+
 @pytest.mark.parametrize("kw, what", [
     ({"rate": -1.0}, "servo rate must be a number > 0"),
     ({"rate": 1e3, "kp": 1.0}, "kp and kv go together"),
-    ({"rate": 1e3, "kp": 1.0, "kv": 1.0}, "either bandwidth or kp and kv"),
+    ({"rate": 1e3, "kp": 1.0, "kv": 1.0, "bandwidth": 5.0}, "either bandwidth or kp and kv"),
     ({"rate": 1e3, "integral": float("nan")}, "servo integral"),
     ({"rate": 1e3, "friction_compensation": 1}, "friction_compensation must be True"),
 ])
 def test_bad_spec_fields(kw, what):
+    """Each bad field raises naming it (the defaults: bandwidth 20 Hz unless kp, kv)."""
     with pytest.raises(ValueError, match=what):
         ServoSpec(**kw)
