@@ -580,9 +580,6 @@ def _from_document(doc: dict[str, Any], path: str, sha: str) -> PlatformParams:
         _check_workspace(path, workspace, b, a, p0, rpy0, R0, lmin, lmax, limits)
     wind = _read_wind(top.sub("wind", required=False), mount, site)
     servo = servo_from_table(top.raw("servo"), path) if top.has("servo") else None
-    if servo is not None and servo.counts_per_rev is not None and drive is None:
-        raise ParameterError(f"{path}: [servo.counts_per_rev] needs the [drive] table (the "
-                             "motor encoder's count reaches the leg through gear and screw)")
     top.check_unknown()
     return PlatformParams(
         name=name, description=description, source=path, sha256=sha, estimate=estimate,

@@ -69,12 +69,14 @@ def test_bad_keys_name_file_key_and_problem(tmp_path, body, key, problem):
     assert f"[{key}" in msg and problem in msg, msg
 
 
-def test_counts_per_rev_needs_the_drive_table(tmp_path):
+def test_counts_per_rev_without_a_drive_table_loads(tmp_path):
+    """The file may hold both (a set without [drive] keeps its [servo], as
+    nsrt_sim.params.without_drive does); simulate refuses the motor encoder then
+    (tests/multibody/test_digital.py::test_counts_per_rev_needs_a_drive_train)."""
     text = TSAI_TOML.read_text() + "\n[servo]\nrate = 1000.0\ncounts_per_rev = 4096\n"
     path = tmp_path / "tsai_servo.toml"
     path.write_text(text)
-    with pytest.raises(ParameterError, match=r"\[servo.counts_per_rev\] needs the \[drive\]"):
-        load_params(path)
+    assert load_params(path).servo.counts_per_rev == 4096
 
 
 def test_spec_defaults():
