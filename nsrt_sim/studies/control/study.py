@@ -1,0 +1,276 @@
+"""The control study: each feed-forward variant on each motion, run on the MuJoCo plant, and
+the gain of each model term (docs/control-notes.md).
+
+A run is :func:`nsrt_sim.driver.simulate` (through :func:`nsrt_sim.engines.run`, engine
+``mujoco-forward``, model ``upu`` with the screw drive train) commanded with
+:func:`nsrt_sim.studies.control.feedforward.command`: setpoints and start state from the
+MuJoCo exact inverse, the motor torques from the variant; its figures are
+:func:`nsrt_sim.studies.control.metrics.run_metrics`.
+
+The gain of a model term is the decrease of a figure from the next simpler variant to the
+one with the term (:data:`TERMS`). It is reported as "no measurable gain" when its magnitude
+is at most the larger of one encoder count through gear and screw, ``p / (N counts)`` of
+leg length (:func:`count_um`), and the run-to-run floor: runs repeat bit for bit, so the
+floor is measured as the change of the figure when the plant's timestep is halved (the
+``mujoco`` variant, :func:`floor_item`), the part of a figure the integration does not
+resolve.
+
+The runs are work items on :func:`nsrt_sim.jobs.executors.run_items`; completed items are
+kept when the run is interrupted (:class:`ControlRun` ``complete`` False).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from nsrt_sim import engines
+from nsrt_sim.jobs import executors
+from nsrt_sim.params import PlatformParams, load_params
+
+from . import feedforward as ffm
+from .feedforward import ControlError
+from .metrics import SCALARS, orientation_error_urad, run_metrics, vertex_error_um
+from .motions import MOTIONS, cached_motion
+
+#: (term, next simpler variant, variant with the term): the model ladder whose gains the
+#: study reports.
+TERMS = (("passive rotation", "simplified", "complete"),
+         ("cylinder spin", "complete", "exact"),
+         ("moving base", "exact-held-base", "exact"),
+         ("drive train", "exact-no-drive", "exact"),
+         ("passive-rotation command", "uncompensated", "exact"))
+#: Figures whose gains are reported.
+GAIN_FIGURES = ("rms_vertex_error_um", "max_vertex_error_um")
+#: Encoder counts per motor revolution when the parameter set gives none.
+#: ESTIMATE: a 17-bit single-turn absolute encoder, usual on servo motors of the [motor]
+#: table's frame size.
+DEFAULT_COUNTS_PER_REV = 2 ** 17
+#: Tracking-error limits of a run (m, rad): far above any variant's error, so that a run
+#: without feed-forward finishes and is measured rather than taken as unstable.
+MAX_POSITION_ERROR, MAX_ORIENTATION_ERROR = 0.05, 0.05
+#: The label of the floor item's variant (``mujoco`` at half the timestep).
+FLOOR = "floor"
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """What the study runs.
+
+    Attributes
+    ----------
+    params_file : str, parameter file (path or shipped name)
+    motions : names of :data:`nsrt_sim.studies.control.motions.MOTIONS`
+    variants : names of :data:`nsrt_sim.studies.control.feedforward.VARIANTS`
+    servo_frequency : Hz, PD bandwidth (None: the forward run's default)
+    damping_ratio : PD damping ratio (None: the forward run's default)
+    counts_per_rev : encoder counts per motor revolution, for the one-count threshold
+    """
+
+    params_file: str
+    motions: tuple[str, ...] = MOTIONS
+    variants: tuple[str, ...] = ffm.VARIANTS
+    servo_frequency: float | None = None
+    damping_ratio: float | None = None
+    counts_per_rev: int = DEFAULT_COUNTS_PER_REV
+
+    def check(self) -> PlatformParams:
+        """The parameter set, after checking every field (ControlError naming it)."""
+        bad = [m for m in self.motions if m not in MOTIONS]
+        if bad or not self.motions or len(set(self.motions)) != len(self.motions):
+            raise ControlError(f"motions {','.join(self.motions)!r}: give each of "
+                               f"{', '.join(MOTIONS)} at most once, at least one")
+        ffm.check_variants(self.variants)
+        for name in ("servo_frequency", "damping_ratio"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)
+                                      and v > 0):
+                raise ControlError(f"{name} must be a positive number, got {v!r}")
+        c = self.counts_per_rev
+        if isinstance(c, bool) or not isinstance(c, int) or c < 1:
+            raise ControlError(f"counts_per_rev must be an integer >= 1, got {c!r}")
+        params = load_params(self.params_file)
+        if params.drive is None or params.motor is None:
+            raise ControlError(f"parameter set {params.name} needs [drive] and [motor] "
+                               "tables: the study commands motor torques")
+        return params
+
+
+@dataclass
+class ControlRun:
+    """The study's outcome (filled as items complete).
+
+    Attributes
+    ----------
+    config : ControlConfig
+    metrics : {(motion, variant): RunMetrics.to_dict() + timestep_s, wall_time_s}
+    series : {(motion, variant): (t (N,) s, vertex error (N,) um, orientation error (N,)
+        urad)}
+    floors : {motion: {figure: floor}}, the timestep-halving change of each scalar figure
+    motion_names : {motion: the motion's descriptive name}
+    complete : every item ran
+    """
+
+    config: ControlConfig
+    metrics: dict[tuple[str, str], dict[str, Any]] = field(default_factory=dict)
+    series: dict[tuple[str, str], tuple[np.ndarray, ...]] = field(default_factory=dict)
+    floors: dict[str, dict[str, float]] = field(default_factory=dict)
+    motion_names: dict[str, str] = field(default_factory=dict)
+    complete: bool = False
+    wall_time_s: float = 0.0
+
+
+def count_um(params: PlatformParams, counts_per_rev: int) -> float:
+    """um, one motor-encoder count as leg length: ``1e6 p / (N counts_per_rev)``."""
+    d = params.drive
+    return 1e6 * d.screw_lead / (d.gear_ratio * counts_per_rev)
+
+
+def _simulate(params: PlatformParams, motion, cmd, config: ControlConfig,
+              timestep: float | None = None):
+    opts: dict[str, Any] = {"feedforward": cmd, "max_position_error": MAX_POSITION_ERROR,
+                            "max_orientation_error": MAX_ORIENTATION_ERROR}
+    if config.servo_frequency is not None:
+        opts["servo_frequency"] = config.servo_frequency
+    if config.damping_ratio is not None:
+        opts["damping_ratio"] = config.damping_ratio
+    if timestep is not None:
+        opts["timestep"] = timestep
+    return engines.run("mujoco-forward", "upu", params, motion, drive="table", **opts)
+
+
+def _inverse_and_rotors(params: PlatformParams, motion):
+    """The MuJoCo exact inverse of ``motion`` and the rotor hinges' qpos addresses."""
+    from nsrt_sim.multibody.forward_model import build_model
+    from nsrt_sim.multibody.index import model_index
+
+    inv = engines.run("mujoco-inverse", "upu", params, motion, drive="table")
+    return inv, model_index(build_model(params, "upu")).rotor_qpos
+
+
+def run_item(config: ControlConfig, item: tuple[str, str]) -> dict[str, Any]:
+    """One work item ``(motion, variant)`` (``variant`` :data:`FLOOR`: :func:`floor_item`):
+    the run's figures, its error against time and its timestep. Module-level (it is
+    pickled to the workers)."""
+    params = load_params(config.params_file)
+    name, variant = item
+    motion = cached_motion(config.params_file, params.sha256, name)
+    vertex = params.workspace.vertex if params.workspace is not None else np.zeros(3)
+    inv, rotors = _inverse_and_rotors(params, motion)
+    if variant == FLOOR:
+        return floor_item(params, motion, inv, rotors, config, vertex)
+    t0 = time.perf_counter()
+    ff = ffm.feedforward(params, motion, variant)
+    res = _simulate(params, motion, ffm.command(params, inv, ff, rotors), config)
+    met = run_metrics(res, motion, vertex, params.motor.peak_torque).to_dict()
+    met.update(timestep_s=res.meta["timestep"], wall_time_s=time.perf_counter() - t0)
+    ev = np.linalg.norm(vertex_error_um(res, motion, vertex), axis=1)
+    return {"metrics": met, "motion_name": motion.name,
+            "series": (np.array(motion.t), ev, orientation_error_urad(res, motion))}
+
+
+def floor_item(params: PlatformParams, motion, inv, rotors, config: ControlConfig,
+               vertex: np.ndarray) -> dict[str, Any]:
+    """The run-to-run floor of one motion: ``|figure(h / 2) - figure(h)|`` of each scalar
+    figure of the ``mujoco`` variant, ``h`` the timestep the run picks."""
+    cmd = ffm.command(params, inv, ffm.feedforward(params, motion, "mujoco"), rotors)
+    a = _simulate(params, motion, cmd, config)
+    b = _simulate(params, motion, cmd, config, timestep=0.5 * a.meta["timestep"])
+    ma, mb = (run_metrics(r, motion, vertex, params.motor.peak_torque).to_dict()
+              for r in (a, b))
+    return {"floor": {k: abs(mb[k] - ma[k]) for k in SCALARS}, "motion_name": motion.name}
+
+
+def work_items(config: ControlConfig) -> list[tuple[str, str]]:
+    """(motion, variant) items, longest motions first, plus one :data:`FLOOR` item per
+    motion."""
+    return [(m, v) for m in config.motions for v in (*config.variants, FLOOR)]
+
+
+def study(config: ControlConfig, jobs: int = 1, scheduler: str | None = None,
+          progress: bool = True, scratch: str | None = None) -> ControlRun:
+    """Run every item of ``config`` (:func:`work_items`) on the executors.
+
+    Parameters
+    ----------
+    config : ControlConfig
+    jobs : int >= 1, worker processes; scheduler : None, "local" or a dask address
+    progress : a tqdm bar on stderr
+    scratch : a LocalCluster's scratch folder
+
+    Returns
+    -------
+    ControlRun, ``complete`` True. On Ctrl-C the items done so far are in the
+    :class:`ControlRun` attached to the KeyboardInterrupt as ``.partial`` before it is
+    re-raised.
+    """
+    from tqdm import tqdm
+
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ControlError(f"--jobs must be an integer >= 1, got {jobs!r}")
+    params = config.check()
+    for m in config.motions:  # a motion the set cannot run fails before any work
+        cached_motion(config.params_file, params.sha256, m)
+    out = ControlRun(config)
+    items = work_items(config)
+    bar = tqdm(total=len(items), unit="run", disable=not progress, desc="control")
+    t0 = time.perf_counter()
+
+    def done(item: tuple[str, str], value: dict[str, Any]) -> None:
+        out.motion_names[item[0]] = value["motion_name"]
+        if item[1] == FLOOR:
+            out.floors[item[0]] = value["floor"]
+        else:
+            out.metrics[item] = value["metrics"]
+            out.series[item] = value["series"]
+        bar.update(1)
+
+    try:
+        executors.run_items(run_item, items, jobs, done, config, scheduler=scheduler,
+                            scratch=scratch)
+    except KeyboardInterrupt as e:
+        out.wall_time_s = time.perf_counter() - t0
+        e.partial = out
+        raise
+    finally:
+        bar.close()
+    out.complete = True
+    out.wall_time_s = time.perf_counter() - t0
+    return out
+
+
+def verdict(gain: float, threshold: float) -> str:
+    """"gain" when ``gain > threshold``, "loss" when ``gain < -threshold``, else "no
+    measurable gain" (module docstring)."""
+    if gain > threshold:
+        return "gain"
+    if gain < -threshold:
+        return "loss"
+    return "no measurable gain"
+
+
+def gains(run: ControlRun, params: PlatformParams) -> list[dict[str, Any]]:
+    """The gain of each term of :data:`TERMS` on each motion where both its variants ran:
+    one record per (motion, term, figure) with the two figures, the gain, the count and
+    floor thresholds (um) and the verdict (:func:`verdict`)."""
+    count = count_um(params, run.config.counts_per_rev)
+    out = []
+    for motion in run.config.motions:
+        floor = run.floors.get(motion)
+        for term, simpler, richer in TERMS:
+            a, b = run.metrics.get((motion, simpler)), run.metrics.get((motion, richer))
+            if a is None or b is None:
+                continue
+            for fig in GAIN_FIGURES:
+                g = a[fig] - b[fig]
+                fl = math.nan if floor is None else floor[fig]
+                thr = count if floor is None else max(count, fl)
+                out.append({"motion": motion, "term": term, "simpler": simpler,
+                            "with_term": richer, "figure": fig, "simpler_value": a[fig],
+                            "with_term_value": b[fig], "gain": g, "count_um": count,
+                            "floor": fl, "verdict": verdict(g, thr)})
+    return out
