@@ -69,6 +69,8 @@ class ControlConfig:
     servo_frequency : Hz, PD bandwidth (None: the forward run's default)
     damping_ratio : PD damping ratio (None: the forward run's default)
     counts_per_rev : encoder counts per motor revolution, for the one-count threshold
+    servo : ((field, value), ...) overrides of the parameter set's digital-servo settings
+        (``simulate(..., servo=)``); empty: the continuous PD of the forward run
     """
 
     params_file: str
@@ -77,6 +79,7 @@ class ControlConfig:
     servo_frequency: float | None = None
     damping_ratio: float | None = None
     counts_per_rev: int = DEFAULT_COUNTS_PER_REV
+    servo: tuple[tuple[str, float], ...] = ()
 
     def check(self) -> PlatformParams:
         """The parameter set, after checking every field (ControlError naming it)."""
@@ -140,7 +143,24 @@ def _simulate(params: PlatformParams, motion, cmd, config: ControlConfig,
         opts["damping_ratio"] = config.damping_ratio
     if timestep is not None:
         opts["timestep"] = timestep
+    if config.servo:
+        opts["servo"] = servo_spec(params, config.servo)
     return engines.run("mujoco-forward", "upu", params, motion, drive="table", **opts)
+
+
+def servo_spec(params: PlatformParams, overrides: tuple[tuple[str, float], ...]):
+    """The digital-servo settings of ``params`` with ``overrides`` applied; ControlError
+    when this installation's forward run has no digital servo."""
+    import inspect
+    from dataclasses import replace
+
+    from nsrt_sim import driver
+
+    if "servo" not in inspect.signature(driver.simulate).parameters:
+        raise ControlError("the digital servo (simulate(..., servo=)) is not available in "
+                           "this installation: " + ", ".join(k for k, _ in overrides)
+                           + " cannot be set")
+    return replace(params.servo, **dict(overrides))
 
 
 def _inverse_and_rotors(params: PlatformParams, motion):
