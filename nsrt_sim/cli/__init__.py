@@ -40,6 +40,7 @@ import sys
 
 from . import (
     accuracy,
+    control,
     inspect,
     model,
     montecarlo,
@@ -58,7 +59,7 @@ __all__ = ["COMMANDS", "EXIT_FAIL", "EXIT_OK", "EXIT_USAGE", "build_parser", "co
 
 #: The command modules, in the order of ``nsrt-sim --help``.
 COMMANDS = (validate, sweep, montecarlo, inspect, simulate, render, size, accuracy, stiffness,
-            wind, model)
+            wind, control, model)
 
 #: Command name -> its ``run`` (looked up when the command runs).
 _COMMANDS = {command.NAME: command.run for command in COMMANDS}

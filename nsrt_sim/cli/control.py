@@ -1,0 +1,144 @@
+"""``nsrt-sim control``: the feed-forward variants on the MuJoCo plant, the gain of each model
+term and the sensitivity to the servo's settings (:mod:`nsrt_sim.studies.control`)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from .common import (
+    EXIT_OK,
+    CLIError,
+    add_executor,
+    add_no_plots,
+    add_no_progress,
+    add_out,
+    add_params,
+    err,
+    output_folder,
+    parse_list,
+)
+
+NAME = "control"
+HELP = "tracking error of the feed-forward variants on the MuJoCo plant, gains, sensitivity"
+EPILOG = """examples:
+  nsrt-sim control                                   # four motions, every variant, --jobs 2
+  nsrt-sim control --motions move,fast --variants none,static,exact
+  nsrt-sim control --bandwidth 40 --sensitivity none --out out/ctl40
+  nsrt-sim control --sensitivity bandwidth --budget 5
+exit code: 0; 2 for bad arguments; 130 after Ctrl-C (the runs done are written)."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``nsrt-sim control``, in the order of its --help."""
+    from nsrt_sim.studies.control.feedforward import VARIANTS
+    from nsrt_sim.studies.control.motions import MOTIONS
+
+    add_params(p)
+    add_out(p, "out/control")
+    p.add_argument("--motions", default=None, metavar="LIST",
+                   help=f"comma-separated, of {', '.join(MOTIONS)} (default: all)")
+    p.add_argument("--variants", default=None, metavar="LIST",
+                   help=f"comma-separated feed-forward variants, of {', '.join(VARIANTS)} "
+                        "(default: all)")
+    p.add_argument("--bandwidth", type=float, default=None, metavar="HZ",
+                   help="servo bandwidth (default: the forward run's, 20 Hz)")
+    p.add_argument("--damping-ratio", type=float, default=None, metavar="ZETA",
+                   help="servo damping ratio (default: the forward run's, 1)")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help="digital servo update rate (needs the digital servo)")
+    p.add_argument("--counts-per-rev", type=int, default=None, metavar="N",
+                   help="motor encoder counts per revolution: the one-count threshold of "
+                        "the gains (default: 2^17) and, with the digital servo, its "
+                        "quantisation")
+    p.add_argument("--sensitivity", default="bandwidth,rate,counts_per_rev", metavar="LIST",
+                   help="settings swept at the worst motion, of bandwidth, rate, "
+                        "counts_per_rev, or 'none' (default: %(default)s)")
+    p.add_argument("--budget", type=float, default=10.0, metavar="UM",
+                   help="largest vertex error allowed in the sensitivity (um; default: "
+                        "%(default)s)")
+    add_executor(p)
+    p.set_defaults(jobs=2)
+    add_no_plots(p)
+    add_no_progress(p)
+
+
+def _positive(value: float | None, option: str) -> None:
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise CLIError(f"{option} must be a positive number, got {value:g}")
+
+
+def _config(args: argparse.Namespace):
+    """The study's configuration from the options (CLIError naming a bad one)."""
+    from nsrt_sim.studies.control import feedforward, motions, study
+
+    for opt, v in (("--bandwidth", args.bandwidth), ("--damping-ratio", args.damping_ratio),
+                   ("--rate", args.rate), ("--budget", args.budget)):
+        _positive(v, opt)
+    if args.counts_per_rev is not None and args.counts_per_rev < 1:
+        raise CLIError(f"--counts-per-rev must be >= 1, got {args.counts_per_rev}")
+    servo: list[tuple[str, float]] = []
+    if args.rate is not None:
+        servo.append(("rate", args.rate))
+    counts = args.counts_per_rev or study.DEFAULT_COUNTS_PER_REV
+    return study.ControlConfig(
+        params_file=args.params,
+        motions=parse_list(args.motions, "--motions") or motions.MOTIONS,
+        variants=parse_list(args.variants, "--variants") or feedforward.VARIANTS,
+        servo_frequency=args.bandwidth, damping_ratio=args.damping_ratio,
+        counts_per_rev=counts, servo=tuple(servo))
+
+
+def _settings(text: str) -> tuple[str, ...]:
+    if text.strip() == "none":
+        return ()
+    return parse_list(text, "--sensitivity") or ()
+
+
+def _worst(run) -> str:
+    """The motion with the largest max vertex error of the best model variant run."""
+    from nsrt_sim.studies.control.sensitivity import VARIANT
+
+    def err_of(m: str) -> float:
+        rec = run.metrics.get((m, VARIANT)) or run.metrics.get((m, "mujoco"))
+        return -1.0 if rec is None else rec["max_vertex_error_um"]
+
+    return max(run.config.motions, key=err_of)
+
+
+def run(args: argparse.Namespace) -> int:
+    """``nsrt-sim control`` with the parsed ``args``; the exit code."""
+    from nsrt_sim.studies.control import report, sensitivity, study
+
+    config = _config(args)
+    params = config.check()
+    settings = _settings(args.sensitivity)
+    sensitivity.items("", settings)  # unknown settings fail before any work
+    sensitivity.check_budget(args.budget)
+    if config.servo:
+        study.servo_spec(params, config.servo)
+    kw = {"jobs": args.jobs, "scheduler": args.scheduler, "progress": not args.no_progress}
+    with output_folder(args.out, NAME) as folder:
+        run_, sens = None, None
+        try:
+            run_ = study.study(config, **kw)
+            if settings:
+                sens = sensitivity.sensitivity(config, _worst(run_), settings, args.budget,
+                                               **kw)
+        except KeyboardInterrupt as e:  # keep what was done
+            part = getattr(e, "partial", None)
+            if run_ is None:
+                run_ = part
+            else:
+                sens = part
+            if run_ is not None:
+                data = report.summary(run_, params, study.gains(run_, params), sens)
+                report.write_outputs(args.out, run_, data, plot=False)
+                err(f"nsrt-sim: the runs done are in {args.out}")
+            raise
+        data = report.summary(run_, params, study.gains(run_, params), sens)
+        files = report.write_outputs(args.out, run_, data, plot=not args.no_plots)
+        folder.finish()
+    print(report.format_table(data))
+    print(f"files in {args.out}: " + ", ".join(files))
+    return EXIT_OK

@@ -1,0 +1,137 @@
+"""The control study's printed table and files: ``control.json``, ``control.csv`` (one row
+per motion and variant), ``gains.csv`` (one row per motion, model term and figure),
+``sensitivity.csv`` (one row per setting and value) and ``plots/error_<motion>.png``
+(docs/guide/control.md, "Outputs")."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from nsrt_sim.outputs import write_csv_table
+from nsrt_sim.params import PlatformParams
+from nsrt_sim.results import io as result_io
+
+from .metrics import SCALARS
+from .study import ControlRun, count_um
+
+#: control.csv's columns after motion and variant (units in the names).
+CSV_COLUMNS = (*SCALARS, *(f"rms_leg{i}_error_um" for i in range(1, 7)), "timestep_s")
+_HEAD = ("variant", "rms vertex um", "max vertex um", "rms tilt urad", "max leg um",
+         "peak T N m", "rms T N m", "sat s")
+
+
+def summary(run: ControlRun, params: PlatformParams, gains: list[dict[str, Any]],
+            sensitivity: dict[str, Any] | None) -> dict[str, Any]:
+    """The JSON-ready record of the study: ``motions`` {motion: {name, floor, variants
+    {variant: figures}}}, ``gains``, ``count_um``, ``sensitivity``, ``complete``."""
+    motions: dict[str, Any] = {}
+    for m in run.config.motions:
+        variants = {v: run.metrics[(m, v)] for v in run.config.variants
+                    if (m, v) in run.metrics}
+        motions[m] = {"name": run.motion_names.get(m), "floor": run.floors.get(m),
+                      "variants": variants}
+    return {"params": {"name": params.name, "source": str(params.source),
+                       "sha256": params.sha256},
+            "config": asdict(run.config), "count_um": count_um(params,
+                                                                run.config.counts_per_rev),
+            "motions": motions, "gains": gains, "sensitivity": sensitivity,
+            "complete": run.complete, "wall_time_s": run.wall_time_s}
+
+
+def format_table(data: dict[str, Any]) -> str:
+    """The printed report of :func:`summary`'s record: per motion the variant table and
+    the gains, then the sensitivity."""
+    lines = []
+    widths = (16, 14, 14, 14, 11, 11, 11, 8)
+    for m, rec in data["motions"].items():
+        lines.append(f"{m}: {rec['name']}")
+        lines.append("  " + "".join(h.rjust(w) if k else h.ljust(w)
+                                    for k, (h, w) in enumerate(zip(_HEAD, widths,
+                                                                   strict=True))))
+        for v, f in rec["variants"].items():
+            cells = [f[k] for k in ("rms_vertex_error_um", "max_vertex_error_um",
+                                    "rms_orientation_error_urad", "max_leg_error_um",
+                                    "peak_motor_torque_nm", "rms_motor_torque_nm",
+                                    "saturation_time_s")]
+            lines.append("  " + v.ljust(widths[0]) + "".join(
+                f"{c:.4g}".rjust(w) for c, w in zip(cells, widths[1:], strict=True)))
+        fl = rec["floor"]
+        if fl is not None:
+            lines.append(f"  run-to-run floor (timestep halved): rms vertex "
+                         f"{fl['rms_vertex_error_um']:.3g} um, max vertex "
+                         f"{fl['max_vertex_error_um']:.3g} um")
+    lines.append(f"gains (one encoder count = {data['count_um']:.3g} um of leg length):")
+    for g in data["gains"]:
+        lines.append(f"  {g['motion']:6s} {g['term']:25s} {g['figure']:20s} "
+                     f"{g['gain']:+.3g} um: {g['verdict']}")
+    lines += format_sensitivity(data["sensitivity"])
+    if not data["complete"]:
+        lines.append("INTERRUPTED: the figures above are the runs that completed")
+    return "\n".join(lines)
+
+
+def format_sensitivity(sens: dict[str, Any] | None) -> list[str]:
+    """The sensitivity lines of the printed report ([] without one)."""
+    if sens is None:
+        return []
+    out = [f"sensitivity at {sens['motion']} (exact feed-forward), budget "
+           f"{sens['budget_um']:g} um of the largest vertex error:"]
+    for s, r in sens["settings"].items():
+        pts = ", ".join(f"{v:g}: {e:.3g}" for v, e in zip(r["values"],
+                                                           r["max_vertex_error_um"],
+                                                           strict=True))
+        out.append(f"  {s} ({r['unit']}: max vertex um) {pts}; lowest within the "
+                   f"budget: {r['threshold']}")
+    for s in sens["unavailable"]:
+        out.append(f"  {s}: not available (needs the digital servo, simulate(servo=))")
+    return out
+
+
+def _rows(data: dict[str, Any]) -> list[list[Any]]:
+    rows = []
+    for m, rec in data["motions"].items():
+        for v, f in rec["variants"].items():
+            rows.append([m, v, *(f[k] for k in SCALARS), *f["rms_leg_error_um"],
+                         f["timestep_s"]])
+    return rows
+
+
+def write_outputs(out: str | Path, run: ControlRun, data: dict[str, Any],
+                  plot: bool = True) -> list[str]:
+    """Write the study's files into ``out`` (module docstring); their names relative to
+    ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv_table(out / "control.csv", ("motion", "variant", *CSV_COLUMNS), _rows(data))
+    g_cols = ("motion", "term", "simpler", "with_term", "figure", "simpler_value_um",
+              "with_term_value_um", "gain_um", "count_um", "floor_um", "verdict")
+    write_csv_table(out / "gains.csv", g_cols,
+                    [[g[k] for k in ("motion", "term", "simpler", "with_term", "figure",
+                                     "simpler_value", "with_term_value", "gain",
+                                     "count_um", "floor", "verdict")]
+                     for g in data["gains"]])
+    files = ["control.csv", "gains.csv"]
+    sens = data["sensitivity"]
+    if sens is not None:
+        rows = [[s, r["unit"], v, a, b] for s, r in sens["settings"].items()
+                for v, a, b in zip(r["values"], r["rms_vertex_error_um"],
+                                   r["max_vertex_error_um"], strict=True)]
+        write_csv_table(out / "sensitivity.csv", ("setting", "unit", "value",
+                                                  "rms_vertex_error_um",
+                                                  "max_vertex_error_um"), rows)
+        files.append("sensitivity.csv")
+    if plot:
+        from . import plots
+
+        for m in run.config.motions:
+            series = {v: run.series[(m, v)] for v in run.config.variants
+                      if (m, v) in run.series}
+            if series:
+                p = plots.error_vs_time(out / "plots" / f"error_{m}.png", series,
+                                        f"{data['params']['name']}: tracking error, "
+                                        f"{run.motion_names.get(m, m)}")
+                files.append(str(p.relative_to(out)))
+    result_io.write_json(out / "control.json", data)
+    return [*files, "control.json"]
