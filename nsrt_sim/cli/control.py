@@ -49,8 +49,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="digital servo update rate (needs the digital servo)")
     p.add_argument("--counts-per-rev", type=int, default=None, metavar="N",
                    help="motor encoder counts per revolution: the one-count threshold of "
-                        "the gains (default: 2^17) and, with the digital servo, its "
-                        "quantisation")
+                        "the gains (default: the [servo] table's, else 2^17) and, with the "
+                        "digital servo, its quantisation")
     p.add_argument("--sensitivity", default="bandwidth,rate,counts_per_rev", metavar="LIST",
                    help="settings swept at the worst motion, of bandwidth, rate, "
                         "counts_per_rev, or 'none' (default: %(default)s)")
@@ -80,13 +80,12 @@ def _config(args: argparse.Namespace):
     servo: list[tuple[str, float]] = []
     if args.rate is not None:
         servo.append(("rate", args.rate))
-    counts = args.counts_per_rev or study.DEFAULT_COUNTS_PER_REV
     return study.ControlConfig(
         params_file=args.params,
         motions=parse_list(args.motions, "--motions") or motions.MOTIONS,
         variants=parse_list(args.variants, "--variants") or feedforward.VARIANTS,
         servo_frequency=args.bandwidth, damping_ratio=args.damping_ratio,
-        counts_per_rev=counts, servo=tuple(servo))
+        counts_per_rev=args.counts_per_rev, servo=tuple(servo))
 
 
 def _settings(text: str) -> tuple[str, ...]:

@@ -24,9 +24,9 @@ mount-drive torques (N m, ``drive_torque``):
   (``nsrt-sim accuracy``'s uncompensated command).
 
 The analytic variants run through the dispatcher :func:`nsrt_sim.engines.run` (this study
-sits above both engines); :func:`command` turns a variant into the feed-forward Result that
-:func:`nsrt_sim.driver.simulate` takes (setpoints and start state from the MuJoCo exact
-inverse, torques from the variant).
+sits above both engines); :func:`command` turns a variant into the inputs of
+:func:`nsrt_sim.driver.simulate`: the setpoints and start state from the MuJoCo exact
+inverse (``feedforward=``), the torques from the variant (``feedforward_torque=``).
 """
 
 from __future__ import annotations
@@ -147,12 +147,23 @@ def feedforward(params: PlatformParams, motion: Motion, variant: str) -> Feedfor
                        else np.array(r.drive_torque), variant != "uncompensated")
 
 
+def torque_table(params: PlatformParams, ff: Feedforward, inverse: Result) -> np.ndarray:
+    """The ``feedforward_torque`` of :func:`nsrt_sim.driver.simulate`: (N, 6) motor torques
+    (N m) for a fixed mount, (N, 8) with the elevation and azimuth drive torques (N m)
+    otherwise (the exact inverse's ``inverse.drive_torque`` where the variant has none)."""
+    if params.fixed_mount:
+        return np.array(ff.motor_torque)
+    drive = inverse.drive_torque if ff.drive_torque is None else ff.drive_torque
+    return np.concatenate([ff.motor_torque, drive], axis=1)
+
+
 def command(params: PlatformParams, inverse: Result, ff: Feedforward,
-            rotor_qpos: np.ndarray) -> Result:
-    """The feed-forward Result of one run: ``inverse`` (the MuJoCo exact inverse of the
-    motion, whose setpoints and start state the run keeps) with the variant's torques and,
-    for an uncompensated variant, the motor-angle setpoints ``N (2 pi / p)(l - l_home)`` and
-    rates ``N (2 pi / p) ldot``.
+            rotor_qpos: np.ndarray) -> tuple[Result, np.ndarray]:
+    """The inputs of one run: the setpoint source and the ``feedforward_torque``.
+
+    The setpoints and start state are those of ``inverse`` (the MuJoCo exact inverse of the
+    motion); for an uncompensated variant the motor-angle setpoints become
+    ``N (2 pi / p)(l - l_home)`` and their rates ``N (2 pi / p) ldot``.
 
     Parameters
     ----------
@@ -160,6 +171,11 @@ def command(params: PlatformParams, inverse: Result, ff: Feedforward,
     inverse : Result of :func:`nsrt_sim.driver.inverse` (variant upu) on the motion
     ff : Feedforward on the same samples
     rotor_qpos : (6,) int, the rotor hinges' addresses in ``inverse.extras["qpos"]``
+
+    Returns
+    -------
+    (Result for simulate's ``feedforward=``, (N, 6) or (N, 8) array for its
+    ``feedforward_torque=``, :func:`torque_table`)
 
     Raises
     ------
@@ -169,13 +185,12 @@ def command(params: PlatformParams, inverse: Result, ff: Feedforward,
     if ff.motor_torque.shape != inverse.leg_length.shape:
         raise ControlError(f"feed-forward {ff.variant}: motor torque of shape "
                            f"{ff.motor_torque.shape}, the motion has {inverse.leg_length.shape}")
-    drive = inverse.drive_torque if ff.drive_torque is None else ff.drive_torque
-    out = replace(inverse, motor_torque=ff.motor_torque, drive_torque=drive)
+    table = torque_table(params, ff, inverse)
     if ff.compensated:
-        return out
+        return inverse, table
     d = params.drive
     k = d.screw_lead / (2.0 * math.pi)
     qpos = np.array(inverse.extras["qpos"])
     qpos[:, rotor_qpos] = d.gear_ratio * (inverse.leg_length - params.home_leg_lengths) / k
-    return replace(out, motor_speed=d.gear_ratio * inverse.leg_rate / k,
-                   extras={**inverse.extras, "qpos": qpos})
+    return replace(inverse, motor_speed=d.gear_ratio * inverse.leg_rate / k,
+                   extras={**inverse.extras, "qpos": qpos}), table

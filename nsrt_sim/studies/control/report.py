@@ -14,7 +14,7 @@ from nsrt_sim.params import PlatformParams
 from nsrt_sim.results import io as result_io
 
 from .metrics import SCALARS
-from .study import ControlRun, count_um
+from .study import ControlRun, count_um, counts_per_rev
 
 #: control.csv's columns after motion and variant (units in the names).
 CSV_COLUMNS = (*SCALARS, *(f"rms_leg{i}_error_um" for i in range(1, 7)), "timestep_s")
@@ -34,8 +34,9 @@ def summary(run: ControlRun, params: PlatformParams, gains: list[dict[str, Any]]
                       "variants": variants}
     return {"params": {"name": params.name, "source": str(params.source),
                        "sha256": params.sha256},
-            "config": asdict(run.config), "count_um": count_um(params,
-                                                                run.config.counts_per_rev),
+            "config": asdict(run.config),
+            "counts_per_rev": counts_per_rev(params, run.config),
+            "count_um": count_um(params, counts_per_rev(params, run.config)),
             "motions": motions, "gains": gains, "sensitivity": sensitivity,
             "complete": run.complete, "wall_time_s": run.wall_time_s}
 

@@ -122,11 +122,11 @@ def sensitivity_item(config: ControlConfig, motion: str, item: tuple[str, float]
     Module-level (pickled to the workers)."""
     setting, value = item
     fieldname = SETTINGS[setting][2]
-    if fieldname in ("servo_frequency", "counts_per_rev"):
-        v: Any = int(value) if fieldname == "counts_per_rev" else value
-        cfg = replace(config, **{fieldname: v})
-    else:
-        cfg = replace(config, servo=(*config.servo, (fieldname, value)))
+    if fieldname == "servo_frequency":
+        cfg = replace(config, servo_frequency=value)
+    else:  # a digital-servo field; the encoder's counts are the gains' threshold too
+        extra = {"counts_per_rev": int(value)} if fieldname == "counts_per_rev" else {}
+        cfg = replace(config, servo=(*config.servo, (fieldname, value)), **extra)
     return run_item(cfg, (motion, VARIANT))["metrics"]
 
 

@@ -68,7 +68,8 @@ class ControlConfig:
     variants : names of :data:`nsrt_sim.studies.control.feedforward.VARIANTS`
     servo_frequency : Hz, PD bandwidth (None: the forward run's default)
     damping_ratio : PD damping ratio (None: the forward run's default)
-    counts_per_rev : encoder counts per motor revolution, for the one-count threshold
+    counts_per_rev : encoder counts per motor revolution, for the one-count threshold (None:
+        the ``[servo]`` table's, else :data:`DEFAULT_COUNTS_PER_REV`)
     servo : ((field, value), ...) overrides of the parameter set's digital-servo settings
         (``simulate(..., servo=)``); empty: the continuous PD of the forward run
     """
@@ -78,7 +79,7 @@ class ControlConfig:
     variants: tuple[str, ...] = ffm.VARIANTS
     servo_frequency: float | None = None
     damping_ratio: float | None = None
-    counts_per_rev: int = DEFAULT_COUNTS_PER_REV
+    counts_per_rev: int | None = None
     servo: tuple[tuple[str, float], ...] = ()
 
     def check(self) -> PlatformParams:
@@ -94,7 +95,7 @@ class ControlConfig:
                                       and v > 0):
                 raise ControlError(f"{name} must be a positive number, got {v!r}")
         c = self.counts_per_rev
-        if isinstance(c, bool) or not isinstance(c, int) or c < 1:
+        if c is not None and (isinstance(c, bool) or not isinstance(c, int) or c < 1):
             raise ControlError(f"counts_per_rev must be an integer >= 1, got {c!r}")
         params = load_params(self.params_file)
         if params.drive is None or params.motor is None:
@@ -127,15 +128,27 @@ class ControlRun:
     wall_time_s: float = 0.0
 
 
-def count_um(params: PlatformParams, counts_per_rev: int) -> float:
-    """um, one motor-encoder count as leg length: ``1e6 p / (N counts_per_rev)``."""
+def counts_per_rev(params: PlatformParams, config: ControlConfig) -> float:
+    """The encoder counts per motor revolution of the study: the configuration's, else the
+    ``[servo]`` table's, else :data:`DEFAULT_COUNTS_PER_REV`."""
+    if config.counts_per_rev is not None:
+        return config.counts_per_rev
+    servo = getattr(params, "servo", None)
+    if servo is not None and servo.counts_per_rev is not None:
+        return servo.counts_per_rev
+    return DEFAULT_COUNTS_PER_REV
+
+
+def count_um(params: PlatformParams, counts: float) -> float:
+    """um, one motor-encoder count as leg length: ``1e6 p / (N counts)``."""
     d = params.drive
-    return 1e6 * d.screw_lead / (d.gear_ratio * counts_per_rev)
+    return 1e6 * d.screw_lead / (d.gear_ratio * counts)
 
 
-def _simulate(params: PlatformParams, motion, cmd, config: ControlConfig,
+def _simulate(params: PlatformParams, motion, cmd: tuple, config: ControlConfig,
               timestep: float | None = None):
-    opts: dict[str, Any] = {"feedforward": cmd, "max_position_error": MAX_POSITION_ERROR,
+    opts: dict[str, Any] = {"feedforward": cmd[0], "feedforward_torque": cmd[1],
+                            "max_position_error": MAX_POSITION_ERROR,
                             "max_orientation_error": MAX_ORIENTATION_ERROR}
     if config.servo_frequency is not None:
         opts["servo_frequency"] = config.servo_frequency
@@ -277,7 +290,7 @@ def gains(run: ControlRun, params: PlatformParams) -> list[dict[str, Any]]:
     """The gain of each term of :data:`TERMS` on each motion where both its variants ran:
     one record per (motion, term, figure) with the two figures, the gain, the count and
     floor thresholds (um) and the verdict (:func:`verdict`)."""
-    count = count_um(params, run.config.counts_per_rev)
+    count = count_um(params, counts_per_rev(params, run.config))
     out = []
     for motion in run.config.motions:
         floor = run.floors.get(motion)
