@@ -14,9 +14,9 @@ mount-drive torques (N m, ``drive_torque``):
   spins) with the screw drive train (docs/drivetrain-notes.md);
 - ``exact-held-base``: ``exact`` with the base held at each sample's angles (no elevation
   or azimuth rate: the moving base's terms left out);
-- ``exact-no-drive``: ``exact`` with ideal prismatic legs, the leg force turned into motor
-  torque by the lossless static screw relation ``T = p F / (2 pi N)`` (the rotor's and the
-  screw's inertia left out);
+- ``exact-no-drive``: ``exact`` with the drive train's kinematics (lead, gear ratio) but
+  zero rotor and screw inertia (:func:`nsrt_sim.engines.drive_params` mode "pitch": the
+  drive train's dynamic terms left out);
 - ``mujoco``: the MuJoCo exact closed-chain inverse (the plant's own model: the reference
   the forward run uses by default);
 - ``uncompensated``: the ``exact`` torques with the motor-angle setpoints taken from the leg
@@ -105,13 +105,6 @@ def at_rest(motion: Motion) -> Motion:
     return Motion(**kw, name=motion.name + " (at rest)")
 
 
-def screw_torque(params: PlatformParams, force: np.ndarray) -> np.ndarray:
-    """Lossless static motor torque (N m) of an axial leg force (N):
-    ``T = p F / (2 pi N)`` (docs/drivetrain-notes.md section 5)."""
-    d = params.drive
-    return np.asarray(force, dtype=float) * d.screw_lead / (2.0 * math.pi * d.gear_ratio)
-
-
 def feedforward(params: PlatformParams, motion: Motion, variant: str) -> Feedforward:
     """The feed-forward of ``variant`` along ``motion`` (module docstring).
 
@@ -140,10 +133,9 @@ def feedforward(params: PlatformParams, motion: Motion, variant: str) -> Feedfor
         r = engines.run("mujoco-inverse", "upu", params, motion, drive="table")
         return Feedforward(variant, r.motor_torque, r.drive_torque)
     m = {"static": at_rest, "exact-held-base": hold_base}.get(variant, lambda x: x)(motion)
-    mode = "ignored" if variant == "exact-no-drive" else "table"
+    mode = "pitch" if variant == "exact-no-drive" else "table"
     r = engines.run("analytic", _ANALYTIC[variant], params, m, drive=mode, **_FORCES_ONLY)
-    torque = screw_torque(params, r.actuator_force) if mode == "ignored" else r.motor_torque
-    return Feedforward(variant, np.array(torque), None if r.drive_torque is None
+    return Feedforward(variant, np.array(r.motor_torque), None if r.drive_torque is None
                        else np.array(r.drive_torque), variant != "uncompensated")
 
 
