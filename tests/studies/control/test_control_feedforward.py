@@ -11,7 +11,7 @@ from nsrt_sim.params import load_params
 from nsrt_sim.studies.control import feedforward as ffm
 from nsrt_sim.studies.control.motions import mid_elevation, study_motion
 
-PARAMS = load_params("models/nsrt.toml")
+PARAMS = load_params("nsrt")
 #: The validation suite's tolerance of the drive train's motor torque, analytic exact vs
 #: MuJoCo inverse, relative to the peak (validation/cases.py, "drive"); measured here 3.2e-13
 #: (exact, move) and 3.5e-13 (static, move at rest).

@@ -10,7 +10,7 @@ from nsrt_sim.params import load_params
 from nsrt_sim.results import Result
 from nsrt_sim.studies.control.metrics import run_metrics, time_weights
 
-PARAMS = load_params("models/nsrt.toml")
+PARAMS = load_params("nsrt")
 VERTEX = np.array([0.0, 0.0, 0.25])
 
 

@@ -1,0 +1,47 @@
+"""``nsrt-sim control``: one small run in this process, and its bad inputs as one-line
+errors."""
+
+import json
+
+import pytest
+from cli_checks import one_line_error, run
+
+
+def test_control_small_run(tmp_path, capsys):
+    out = tmp_path / "ctl"
+    rc, stdout, err = run(["control", "--motions", "move", "--variants", "none,static,exact",
+                           "--sensitivity", "bandwidth", "--jobs", "1", "--no-progress",
+                           "--out", out], capsys)
+    assert rc == 0, err
+    data = json.loads((out / "control.json").read_text())
+    rec = data["motions"]["move"]["variants"]
+    assert set(rec) == {"none", "static", "exact"}
+    for v in rec.values():
+        assert v["rms_vertex_error_um"] <= v["max_vertex_error_um"]
+    # more model, less error: exact < static < none (the PD alone sags under the weight)
+    rms = {v: rec[v]["rms_vertex_error_um"] for v in rec}
+    assert rms["exact"] < rms["static"] < rms["none"]
+    head = (out / "control.csv").read_text().splitlines()[0].split(",")
+    assert head[:4] == ["motion", "variant", "rms_vertex_error_um", "max_vertex_error_um"]
+    assert all(h in ("motion", "variant") or h.rsplit("_", 1)[-1] in ("um", "urad", "nm", "s")
+               for h in head)
+    assert (out / "plots" / "error_move.png").stat().st_size > 0
+    assert "bandwidth" in data["sensitivity"]["settings"]
+    assert "lowest within the budget" in stdout and "none" in stdout
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--motions", "walk"], ("motions 'walk'",)),
+    (["--variants", "best"], ("unknown feed-forward variant 'best'",)),
+    (["--variants", "exact,"], ("--variants", "empty item")),
+    (["--budget", "-1"], ("--budget must be a positive number",)),
+    (["--bandwidth", "0"], ("--bandwidth must be a positive number",)),
+    (["--rate", "nan"], ("--rate must be a positive number",)),
+    (["--counts-per-rev", "0"], ("--counts-per-rev must be >= 1",)),
+    (["--sensitivity", "gain"], ("unknown sensitivity setting 'gain'",)),
+    (["--jobs", "0"], ("--jobs",)),
+    (["--params", "nosuch.toml"], ("nosuch.toml",)),
+])
+def test_control_bad_inputs(argv, words, tmp_path, capsys):
+    rc, _, err = run(["control", *argv, "--out", tmp_path / "o", "--no-progress"], capsys)
+    one_line_error(rc, err, *words)
