@@ -39,6 +39,9 @@ Opt-in group (``--only montecarlo``; slow, minutes):
   (the CPU figure is per worker: divide by it for the workers a throughput needs). One
   run per figure (not a median).
 
+- ``control``: ``nsrt-sim control`` with its defaults (2 local workers), wall seconds
+  against the 3-minute target; one run.
+
 - ``profile``: where the time goes (:mod:`benchmarks.profile`): each targeted call once
   under cProfile, the functions with the largest own time as shares of it, and the stages
   of one ``mj_step`` of the forward model (us). Write it to its own file
@@ -348,10 +351,33 @@ def bench_montecarlo() -> list[Figure]:
     return figs
 
 
+#: Target of the control figure: ``nsrt-sim control`` with its defaults within 3 minutes.
+TARGET_CONTROL_S = 180.0
+
+
+def bench_control() -> list[Figure]:
+    """``nsrt-sim control`` with its defaults (four motions, every variant, the
+    sensitivity; 2 local workers), one run: wall seconds."""
+    import tempfile
+
+    from nsrt_sim import cli
+
+    with tempfile.TemporaryDirectory() as tmp:
+        load = load_average()
+        t0, c0 = time.perf_counter(), time.process_time()
+        rc = cli.main(["control", "--out", str(Path(tmp) / "control"), "--no-plots",
+                       "--no-progress"])
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        assert rc == 0, f"nsrt-sim control exited {rc}"
+    return [Figure("control_defaults", "nsrt-sim control with its defaults (4 motions x 9 "
+                   "variants + floors + sensitivity, 2 workers), one run", "s", wall, (wall,),
+                   cpu, TARGET_CONTROL_S, False, load, {})]
+
+
 GROUPS = {"simulate": bench_simulate, "inverse": bench_inverse, "calls": bench_calls,
           "analytic": bench_analytic, "elastic": bench_elastic}
 #: Groups run only when named with --only (slow).
-OPT_IN = {"montecarlo": bench_montecarlo,
+OPT_IN = {"montecarlo": bench_montecarlo, "control": bench_control,
           "profile": lambda: bench_profile(INVERSE_SAMPLES, INVERSE_RATE, ANALYTIC_SAMPLES,
                                            ANALYTIC_RATE)}
 

@@ -1,0 +1,129 @@
+"""The control study's NSRT figures for docs/guide/control.md.
+
+``python -m nsrt_sim.studies.control.docs`` runs ``nsrt-sim control`` with its defaults on
+``models/nsrt.toml`` and writes its ``control.json`` to :data:`FIGURES` (committed) and the
+Markdown of :func:`figures_md` to ``docs/_generated/control.md``; the docs build writes the
+same Markdown from the committed JSON (docs/_ext/nsrt_generate.py), so every number on the
+page comes from one run of the study.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+#: The committed figures, relative to the repository.
+FIGURES = "docs/data/control_nsrt.json"
+#: The answer's terms: (label on the page, term of :data:`.study.TERMS`).
+CLAIMS = (("passive rotation in the feed-forward (simplified -> complete)", "passive rotation"),
+          ("cylinder spin in the feed-forward (complete -> exact)", "cylinder spin"),
+          ("elevation motion in the feed-forward (exact-held-base -> exact)", "moving base"),
+          ("drive train in the feed-forward (exact-no-drive -> exact)", "drive train"),
+          ("passive rotation in the command (uncompensated -> exact)",
+           "passive-rotation command"))
+
+
+def _f(x: float | None) -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3g}"
+
+
+def variant_table(data: dict[str, Any]) -> list[str]:
+    """Markdown table: one row per variant, per motion the RMS / max vertex error (um)."""
+    motions = list(data["motions"])
+    variants: list[str] = []
+    for rec in data["motions"].values():
+        variants += [v for v in rec["variants"] if v not in variants]
+    out = ["| variant | " + " | ".join(f"{m}: RMS / max (µm)" for m in motions) + " |",
+           "|---|" + "---|" * len(motions)]
+    for v in variants:
+        cells = []
+        for m in motions:
+            f = data["motions"][m]["variants"].get(v)
+            cells.append("-" if f is None else
+                         f"{_f(f['rms_vertex_error_um'])} / {_f(f['max_vertex_error_um'])}")
+        out.append(f"| `{v}` | " + " | ".join(cells) + " |")
+    floors = [data["motions"][m]["floor"] for m in motions]
+    out.append("| floor (timestep halved) | " + " | ".join(
+        "-" if fl is None else f"{_f(fl['rms_vertex_error_um'])} / "
+        f"{_f(fl['max_vertex_error_um'])}" for fl in floors) + " |")
+    return out
+
+
+def claim_lines(data: dict[str, Any]) -> list[str]:
+    """One bullet per term of :data:`CLAIMS`: its largest gain over the motions and both
+    figures, where, and whether any motion measures it."""
+    out = []
+    for label, term in CLAIMS:
+        rows = [g for g in data["gains"] if g["term"] == term]
+        if not rows:
+            continue
+        best = max(rows, key=lambda g: abs(g["gain"]))
+        measured = sorted({g["motion"] for g in rows if g["verdict"] != "no measurable gain"})
+        where = (f"measurable on {', '.join(measured)}" if measured
+                 else "no measurable gain on any motion")
+        out.append(f"- **{label}**: largest change {best['gain']:+.3g} µm of "
+                   f"{best['figure'].replace('_', ' ')} ({best['motion']}; one count "
+                   f"{best['count_um']:.2g} µm, floor {_f(best['floor'])} µm): {where}.")
+    return out
+
+
+def sensitivity_lines(sens: dict[str, Any] | None) -> list[str]:
+    """One bullet per setting of the sensitivity: its errors and its threshold."""
+    if sens is None:
+        return ["No sensitivity was run."]
+    out = [f"At the worst motion, `{sens['motion']}`, with the `exact` feed-forward, budget "
+           f"{sens['budget_um']:g} µm of the largest vertex error:", ""]
+    for s, r in sens["settings"].items():
+        pts = ", ".join(f"{v:g} {r['unit']}: {_f(e)} µm" for v, e in
+                        zip(r["values"], r["max_vertex_error_um"], strict=True))
+        out.append(f"- `{s}`: {pts}; lowest within the budget: **{r['threshold']}**.")
+    for s in sens["unavailable"]:
+        out.append(f"- `{s}`: not run, the forward simulation of this build has no digital "
+                   "servo (`simulate(..., servo=)`).")
+    return out
+
+
+def figures_md(name: str, data: dict[str, Any]) -> str:
+    """The Markdown of the figures page (:data:`FIGURES`'s JSON ``data``; ``name`` the file
+    it came from)."""
+    cfg = data["config"]
+    bw = "20 Hz (default)" if cfg["servo_frequency"] is None else f"{cfg['servo_frequency']} Hz"
+    head = [f"From `{name}` (parameter set {data['params']['name']}, sha256 "
+            f"`{data['params']['sha256'][:12]}`; servo bandwidth {bw}, "
+            f"{data['counts_per_rev']:g} counts per motor revolution; "
+            f"{'complete' if data['complete'] else 'INTERRUPTED'}, "
+            f"{data['wall_time_s']:.0f} s).", "",
+            "Vertex tracking error against the commanded pose:", ""]
+    return "\n".join([*head, *variant_table(data), "", "The model terms:", "",
+                      *claim_lines(data), "", *sensitivity_lines(data["sensitivity"])]) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the default study (2 workers) and write :data:`FIGURES` and the page's
+    Markdown; the repository root is the current folder."""
+    from nsrt_sim import cli
+    from nsrt_sim.results import io as result_io
+
+    root = Path.cwd()
+    with tempfile.TemporaryDirectory() as tmp:
+        rc = cli.main(["control", "--out", str(Path(tmp) / "control"), "--no-plots",
+                       *(argv or [])])
+        if rc != 0:
+            return rc
+        dest = root / FIGURES
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(Path(tmp) / "control" / "control.json", dest)
+    data = result_io.read_json(dest)
+    gen = root / "docs" / "_generated"
+    gen.mkdir(parents=True, exist_ok=True)
+    (gen / "control.md").write_text(figures_md(FIGURES, data), encoding="utf-8")
+    print(f"wrote {FIGURES} and docs/_generated/control.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
