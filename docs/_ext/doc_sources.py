@@ -50,6 +50,11 @@ BENCHMARK_FILES = ("benchmarks/results.json", "benchmarks/montecarlo.json")
 #: docs/guide/stiffness.md.
 STIFFNESS_FIGURES = "docs/data/stiffness_nsrt.json"
 
+#: The control study's NSRT figures (``control.json`` of ``nsrt-sim control``, written by
+#: ``python -m nsrt_sim.studies.control.docs``, committed), relative to the repository: the
+#: figures of docs/guide/control.md.
+CONTROL_FIGURES = "docs/data/control_nsrt.json"
+
 #: The change log, relative to the repository; the page says so when it does not exist.
 CHANGELOG = "CHANGELOG.md"
 
@@ -82,5 +87,12 @@ API_MODULES = (
     "nsrt_sim.studies.stiffness.report",
     "nsrt_sim.studies.stiffness.bandwidth",
     "nsrt_sim.studies.stiffness.animation",
+    "nsrt_sim.studies.control.feedforward",
+    "nsrt_sim.studies.control.metrics",
+    "nsrt_sim.studies.control.motions",
+    "nsrt_sim.studies.control.study",
+    "nsrt_sim.studies.control.sensitivity",
+    "nsrt_sim.studies.control.report",
+    "nsrt_sim.studies.control.docs",
     "validation.platforms",
 )

@@ -14,7 +14,10 @@ On ``builder-inited`` it writes, under ``docs/_generated/``:
 - ``result_fields.rst``: every field of the result type with its unit;
 - ``cli.rst``: the sphinx-argparse directive of :data:`doc_sources.CLI_PARSER`;
 - ``stiffness.md``: the stiffness study's NSRT figures from the committed JSON
-  :data:`doc_sources.STIFFNESS_FIGURES` (docs/guide/stiffness.md includes it).
+  :data:`doc_sources.STIFFNESS_FIGURES` (docs/guide/stiffness.md includes it);
+- ``control.md``: the control study's NSRT figures from the committed JSON
+  :data:`doc_sources.CONTROL_FIGURES` (docs/guide/control.md includes it;
+  :func:`nsrt_sim.studies.control.docs.figures_md`).
 
 It also escapes the ``|`` of the package's docstrings (``|x|`` for absolute values, which
 reStructuredText reads as substitutions) before numpydoc reads them, and hands sphinx-argparse
@@ -463,6 +466,17 @@ def stiffness_page() -> str:
                         json.loads(path.read_text(encoding="utf-8")))
 
 
+def control_page() -> str:
+    """The generated part of docs/guide/control.md (:data:`doc_sources.CONTROL_FIGURES`)."""
+    from nsrt_sim.studies.control.docs import figures_md
+
+    path = REPO / doc_sources.CONTROL_FIGURES
+    if not path.exists():
+        return (f"`{doc_sources.CONTROL_FIGURES}` does not exist: run `python -m "
+                "nsrt_sim.studies.control.docs`.\n")
+    return figures_md(doc_sources.CONTROL_FIGURES, json.loads(path.read_text(encoding="utf-8")))
+
+
 def changelog_md() -> str:
     """The change-log page's Markdown: a copy of ``CHANGELOG.md`` (under a ``# Changelog``
     title when it has no title of its own), or a sentence that there is none."""
@@ -552,6 +566,7 @@ def generate(app: Any = None) -> None:
     _write(OUT / "benchmarks.rst", benchmarks_rst())
     _write(OUT / "changelog.md", changelog_md())
     _write(OUT / "stiffness.md", stiffness_page())
+    _write(OUT / "control.md", control_page())
     _write(OUT / "cli.rst", cli_rst())
     _write(OUT / "validation.rst", validation_rst())
     _write(OUT / "tolerances.rst", validation_tolerances_rst())

@@ -65,9 +65,41 @@ def claim_lines(data: dict[str, Any]) -> list[str]:
         measured = sorted({g["motion"] for g in rows if g["verdict"] != "no measurable gain"})
         where = (f"measurable on {', '.join(measured)}" if measured
                  else "no measurable gain on any motion")
+        fig = best["figure"].removesuffix("_um").replace("_", " ")
         out.append(f"- **{label}**: largest change {best['gain']:+.3g} µm of "
-                   f"{best['figure'].replace('_', ' ')} ({best['motion']}; one count "
+                   f"{fig} ({best['motion']}; one count "
                    f"{best['count_um']:.2g} µm, floor {_f(best['floor'])} µm): {where}.")
+    return out
+
+
+def _measured(data: dict[str, Any], term: str) -> list[str]:
+    """The motions on which ``term`` has a measurable gain (either figure)."""
+    return sorted({g["motion"] for g in data["gains"]
+                   if g["term"] == term and g["verdict"] != "no measurable gain"})
+
+
+def answer_lines(data: dict[str, Any]) -> list[str]:
+    """The answer to the paper's claim ("passive rotation and elevation motion are not
+    ignorable for precise control"), from the verdicts of the gains."""
+    def said(term: str, what: str) -> str:
+        on = _measured(data, term)
+        if not any(g["term"] == term for g in data["gains"]):
+            return f"{what}: not run"
+        return (f"{what}: **measurable** on {', '.join(on)}" if on
+                else f"{what}: **no measurable gain** on any motion run")
+
+    out = ["- " + said("passive rotation", "The passive rotation in the feed-forward torque"),
+           "- " + said("passive-rotation command",
+                       "The passive rotation in the motor-angle command"),
+           "- " + said("moving base", "The elevation motion in the feed-forward torque"),
+           "- " + said("drive train", "The drive train's inertia in the feed-forward torque")]
+    sens = data.get("sensitivity")
+    if sens is not None:
+        for s in ("rate", "counts_per_rev"):
+            r = sens["settings"].get(s)
+            label = {"rate": "Servo rate", "counts_per_rev": "Encoder resolution"}[s]
+            out.append(f"- {label} within the {sens['budget_um']:g} µm budget: " +
+                       (r["threshold"] if r is not None else "not run (no digital servo)"))
     return out
 
 
@@ -99,7 +131,9 @@ def figures_md(name: str, data: dict[str, Any]) -> str:
             f"{data['wall_time_s']:.0f} s).", "",
             "Vertex tracking error against the commanded pose:", ""]
     return "\n".join([*head, *variant_table(data), "", "The model terms:", "",
-                      *claim_lines(data), "", *sensitivity_lines(data["sensitivity"])]) + "\n"
+                      *claim_lines(data), "", *sensitivity_lines(data["sensitivity"]), "",
+                      "What this says about the paper's claim:", "",
+                      *answer_lines(data)]) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
