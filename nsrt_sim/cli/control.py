@@ -41,19 +41,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--variants", default=None, metavar="LIST",
                    help=f"comma-separated feed-forward variants, of {', '.join(VARIANTS)} "
                         "(default: all)")
+    p.add_argument("--continuous", action="store_true",
+                   help="the forward run's continuous PD instead of the [servo] table's "
+                        "digital servo (no sampling, encoder, saturation or friction)")
     p.add_argument("--bandwidth", type=float, default=None, metavar="HZ",
-                   help="servo bandwidth (default: the forward run's, 20 Hz)")
+                   help="servo bandwidth (default: the [servo] table's, else 20 Hz)")
     p.add_argument("--damping-ratio", type=float, default=None, metavar="ZETA",
-                   help="servo damping ratio (default: the forward run's, 1)")
+                   help="servo damping ratio (default: the [servo] table's, else 1)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
-                   help="digital servo update rate (needs the digital servo)")
+                   help="digital servo update rate (default: the [servo] table's)")
     p.add_argument("--counts-per-rev", type=int, default=None, metavar="N",
-                   help="motor encoder counts per revolution: the one-count threshold of "
-                        "the gains (default: the [servo] table's, else 2^17) and, with the "
-                        "digital servo, its quantisation")
-    p.add_argument("--sensitivity", default="bandwidth,rate,counts_per_rev", metavar="LIST",
+                   help="motor encoder counts per revolution: the digital servo's encoder "
+                        "and the one-count threshold of the gains (default: the [servo] "
+                        "table's, else 2^17)")
+    p.add_argument("--friction-compensation", choices=("on", "off"), default=None,
+                   help="digital servo: add the friction law to the command (default: the "
+                        "[servo] table's)")
+    p.add_argument("--sensitivity", default="bandwidth,rate,counts_per_rev,"
+                   "friction_compensation", metavar="LIST",
                    help="settings swept at the worst motion, of bandwidth, rate, "
-                        "counts_per_rev, or 'none' (default: %(default)s)")
+                        "counts_per_rev, friction_compensation, or 'none' (default: all)")
     p.add_argument("--budget", type=float, default=10.0, metavar="UM",
                    help="largest vertex error allowed in the sensitivity (um; default: "
                         "%(default)s)")
@@ -77,15 +84,18 @@ def _config(args: argparse.Namespace):
         _positive(v, opt)
     if args.counts_per_rev is not None and args.counts_per_rev < 1:
         raise CLIError(f"--counts-per-rev must be >= 1, got {args.counts_per_rev}")
-    servo: list[tuple[str, float]] = []
+    servo: list[tuple[str, object]] = []
     if args.rate is not None:
         servo.append(("rate", args.rate))
+    if args.friction_compensation is not None:
+        servo.append(("friction_compensation", args.friction_compensation == "on"))
     return study.ControlConfig(
         params_file=args.params,
         motions=parse_list(args.motions, "--motions") or motions.MOTIONS,
         variants=parse_list(args.variants, "--variants") or feedforward.VARIANTS,
         servo_frequency=args.bandwidth, damping_ratio=args.damping_ratio,
-        counts_per_rev=args.counts_per_rev, servo=tuple(servo))
+        counts_per_rev=args.counts_per_rev, servo=tuple(servo),
+        digital=not args.continuous)
 
 
 def _settings(text: str) -> tuple[str, ...]:
@@ -112,10 +122,9 @@ def run(args: argparse.Namespace) -> int:
     config = _config(args)
     params = config.check()
     settings = _settings(args.sensitivity)
-    sensitivity.items("", settings)  # unknown settings fail before any work
+    sensitivity.check_settings(settings)  # unknown settings fail before any work
     sensitivity.check_budget(args.budget)
-    if config.servo:
-        study.servo_spec(params, config.servo)
+    digital = study.servo_spec(params, config) is not None
     kw = {"jobs": args.jobs, "scheduler": args.scheduler, "progress": not args.no_progress}
     with output_folder(args.out, NAME) as folder:
         run_, sens = None, None
@@ -123,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
             run_ = study.study(config, **kw)
             if settings:
                 sens = sensitivity.sensitivity(config, _worst(run_), settings, args.budget,
-                                               **kw)
+                                               digital, **kw)
         except KeyboardInterrupt as e:  # keep what was done
             part = getattr(e, "partial", None)
             if run_ is None:

@@ -10,7 +10,8 @@ from cli_checks import one_line_error, run
 def test_control_small_run(tmp_path, capsys):
     out = tmp_path / "ctl"
     rc, stdout, err = run(["control", "--motions", "move", "--variants", "none,static,exact",
-                           "--sensitivity", "bandwidth", "--jobs", "1", "--no-progress",
+                           "--sensitivity", "friction_compensation", "--jobs", "1",
+                           "--no-progress",
                            "--out", out], capsys)
     assert rc == 0, err
     data = json.loads((out / "control.json").read_text())
@@ -26,8 +27,10 @@ def test_control_small_run(tmp_path, capsys):
     assert all(h in ("motion", "variant") or h.rsplit("_", 1)[-1] in ("um", "urad", "nm", "s")
                for h in head)
     assert (out / "plots" / "error_move.png").stat().st_size > 0
-    assert "bandwidth" in data["sensitivity"]["settings"]
-    assert "lowest within the budget" in stdout and "none" in stdout
+    assert data["servo"]["rate"] == 1000.0  # the [servo] table's digital servo ran
+    fc = data["sensitivity"]["settings"]["friction_compensation"]["max_vertex_error_um"]
+    assert fc[1] < fc[0]  # compensating the plant's friction law removes most of the error
+    assert "servo: digital" in stdout and "friction_compensation" in stdout
 
 
 @pytest.mark.parametrize("argv, words", [
@@ -39,6 +42,8 @@ def test_control_small_run(tmp_path, capsys):
     (["--rate", "nan"], ("--rate must be a positive number",)),
     (["--counts-per-rev", "0"], ("--counts-per-rev must be >= 1",)),
     (["--sensitivity", "gain"], ("unknown sensitivity setting 'gain'",)),
+    (["--continuous", "--rate", "500"], ("rate: the digital servo needs",)),
+    (["--friction-compensation", "yes"], ("--friction-compensation", "invalid choice")),
     (["--jobs", "0"], ("--jobs",)),
     (["--params", "nosuch.toml"], ("nosuch.toml",)),
 ])

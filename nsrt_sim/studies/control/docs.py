@@ -100,6 +100,11 @@ def answer_lines(data: dict[str, Any]) -> list[str]:
             label = {"rate": "Servo rate", "counts_per_rev": "Encoder resolution"}[s]
             out.append(f"- {label} within the {sens['budget_um']:g} µm budget: " +
                        (r["threshold"] if r is not None else "not run (no digital servo)"))
+        r = sens["settings"].get("friction_compensation")
+        if r is not None:
+            e = r["max_vertex_error_um"]
+            out.append(f"- Friction compensation: largest vertex error {_f(e[0])} µm off, "
+                       f"{_f(e[1])} µm on")
     return out
 
 
@@ -114,19 +119,21 @@ def sensitivity_lines(sens: dict[str, Any] | None) -> list[str]:
                         zip(r["values"], r["max_vertex_error_um"], strict=True))
         out.append(f"- `{s}`: {pts}; lowest within the budget: **{r['threshold']}**.")
     for s in sens["unavailable"]:
-        out.append(f"- `{s}`: not run, the forward simulation of this build has no digital "
-                   "servo (`simulate(..., servo=)`).")
+        out.append(f"- `{s}`: not run (the continuous PD ran, no digital servo).")
     return out
 
 
 def figures_md(name: str, data: dict[str, Any]) -> str:
     """The Markdown of the figures page (:data:`FIGURES`'s JSON ``data``; ``name`` the file
     it came from)."""
-    cfg = data["config"]
-    bw = "20 Hz (default)" if cfg["servo_frequency"] is None else f"{cfg['servo_frequency']} Hz"
+    sv = data.get("servo")
+    servo = ("the continuous PD" if sv is None else
+             f"the digital servo at {sv['rate']:g} Hz, {sv['counts_per_rev']:g} counts per "
+             f"motor revolution, bandwidth {sv['bandwidth']:g} Hz, damping ratio "
+             f"{sv['damping_ratio']:g}, friction compensation "
+             f"{'on' if sv['friction_compensation'] else 'off'}")
     head = [f"From `{name}` (parameter set {data['params']['name']}, sha256 "
-            f"`{data['params']['sha256'][:12]}`; servo bandwidth {bw}, "
-            f"{data['counts_per_rev']:g} counts per motor revolution; "
+            f"`{data['params']['sha256'][:12]}`; {servo}; "
             f"{'complete' if data['complete'] else 'INTERRUPTED'}, "
             f"{data['wall_time_s']:.0f} s).", "",
             "Vertex tracking error against the commanded pose:", ""]

@@ -14,12 +14,17 @@ from nsrt_sim.params import PlatformParams
 from nsrt_sim.results import io as result_io
 
 from .metrics import SCALARS
-from .study import ControlRun, count_um, counts_per_rev
+from .study import ControlRun, count_um, counts_per_rev, servo_spec
 
 #: control.csv's columns after motion and variant (units in the names).
 CSV_COLUMNS = (*SCALARS, *(f"rms_leg{i}_error_um" for i in range(1, 7)), "timestep_s")
 _HEAD = ("variant", "rms vertex um", "max vertex um", "rms tilt urad", "max leg um",
          "peak T N m", "rms T N m", "sat s")
+
+
+def _servo_dict(params: PlatformParams, run: ControlRun) -> dict[str, Any] | None:
+    spec = servo_spec(params, run.config)
+    return None if spec is None else asdict(spec)
 
 
 def summary(run: ControlRun, params: PlatformParams, gains: list[dict[str, Any]],
@@ -34,7 +39,7 @@ def summary(run: ControlRun, params: PlatformParams, gains: list[dict[str, Any]]
                       "variants": variants}
     return {"params": {"name": params.name, "source": str(params.source),
                        "sha256": params.sha256},
-            "config": asdict(run.config),
+            "config": asdict(run.config), "servo": _servo_dict(params, run),
             "counts_per_rev": counts_per_rev(params, run.config),
             "count_um": count_um(params, counts_per_rev(params, run.config)),
             "motions": motions, "gains": gains, "sensitivity": sensitivity,
@@ -44,7 +49,12 @@ def summary(run: ControlRun, params: PlatformParams, gains: list[dict[str, Any]]
 def format_table(data: dict[str, Any]) -> str:
     """The printed report of :func:`summary`'s record: per motion the variant table and
     the gains, then the sensitivity."""
-    lines = []
+    sv = data["servo"]
+    lines = ["servo: " + ("continuous PD (no sampling, encoder, saturation or friction)"
+                          if sv is None else
+                          f"digital, {sv['rate']:g} Hz, {sv['counts_per_rev']:g} counts/rev, "
+                          f"bandwidth {sv['bandwidth']:g} Hz, friction compensation "
+                          f"{'on' if sv['friction_compensation'] else 'off'}")]
     widths = (16, 14, 14, 14, 11, 11, 11, 8)
     for m, rec in data["motions"].items():
         lines.append(f"{m}: {rec['name']}")
@@ -86,7 +96,7 @@ def format_sensitivity(sens: dict[str, Any] | None) -> list[str]:
         out.append(f"  {s} ({r['unit']}: max vertex um) {pts}; lowest within the "
                    f"budget: {r['threshold']}")
     for s in sens["unavailable"]:
-        out.append(f"  {s}: not available (needs the digital servo, simulate(servo=))")
+        out.append(f"  {s}: not run (the continuous PD ran: no digital servo)")
     return out
 
 

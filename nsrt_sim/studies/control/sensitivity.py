@@ -9,14 +9,14 @@ pass keeps one noisy point from being taken as the threshold. When the lowest va
 passes the answer is "below the range tried"; when the largest fails, "not within the
 range tried".
 
-The settings that need the digital servo (sampling rate, encoder resolution, friction) run
-when :func:`nsrt_sim.driver.simulate` takes a ``servo=`` argument (:func:`digital_servo`);
-until then they are reported as not available.
+The settings of the digital servo (update rate, encoder resolution, friction
+compensation) run when the study runs the ``[servo]`` table's digital servo
+(``simulate(..., servo=)``); with the continuous PD they are reported as not run.
+Friction compensation has two values, off and on, and no threshold.
 """
 
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -27,12 +27,15 @@ from nsrt_sim.jobs import executors
 from .feedforward import ControlError
 from .study import ControlConfig, run_item
 
-#: setting -> (unit, values tried, ControlConfig field it changes, needs the digital servo).
-SETTINGS: dict[str, tuple[str, tuple[float, ...], str, bool]] = {
-    "bandwidth": ("Hz", (5.0, 10.0, 20.0, 40.0, 80.0), "servo_frequency", False),
-    "rate": ("Hz", (100.0, 200.0, 500.0, 1000.0, 2000.0, 4000.0), "rate", True),
+#: setting -> (unit, values tried, what it changes, needs the digital servo, has a
+#: threshold): "servo_frequency" and "counts_per_rev" are ControlConfig fields (the
+#: bandwidth and the encoder of whichever servo runs), the others ``[servo]`` fields.
+SETTINGS: dict[str, tuple[str, tuple[float, ...], str, bool, bool]] = {
+    "bandwidth": ("Hz", (5.0, 10.0, 20.0, 40.0, 80.0), "servo_frequency", False, True),
+    "rate": ("Hz", (100.0, 200.0, 500.0, 1000.0, 2000.0, 4000.0), "rate", True, True),
     "counts_per_rev": ("counts/rev", tuple(float(2 ** k) for k in range(8, 21, 2)),
-                       "counts_per_rev", True),
+                       "counts_per_rev", True, True),
+    "friction_compensation": ("off/on", (0.0, 1.0), "friction_compensation", True, False),
 }
 #: Default budget of the dynamic vertex error, um.
 DEFAULT_BUDGET_UM = 10.0
@@ -94,25 +97,25 @@ def threshold(values: np.ndarray, errors: np.ndarray, budget: float) -> Threshol
     return Threshold(float(v[k]), "below the range tried" if k == 0 else "found")
 
 
-def digital_servo() -> bool:
-    """True when :func:`nsrt_sim.driver.simulate` takes ``servo=`` (the digital servo)."""
-    from nsrt_sim import driver
-
-    return "servo" in inspect.signature(driver.simulate).parameters
-
-
-def available(setting: str) -> bool:
-    """Whether ``setting`` can run in this installation."""
-    return not SETTINGS[setting][3] or digital_servo()
+def available(setting: str, digital: bool) -> bool:
+    """Whether ``setting`` can run: the digital servo's settings need ``digital`` (the run
+    uses the ``[servo]`` table's digital servo)."""
+    return not SETTINGS[setting][3] or digital
 
 
-def items(motion: str, settings: tuple[str, ...]) -> list[tuple[str, float]]:
-    """(setting, value) work items of the available ``settings``."""
+def check_settings(settings: tuple[str, ...]) -> tuple[str, ...]:
+    """``settings`` if each is one of :data:`SETTINGS`, else ControlError."""
     bad = [s for s in settings if s not in SETTINGS]
     if bad:
         raise ControlError(f"unknown sensitivity setting {bad[0]!r} (known: "
                            f"{', '.join(SETTINGS)})")
-    return [(s, v) for s in settings if available(s) for v in SETTINGS[s][1]]
+    return tuple(settings)
+
+
+def items(settings: tuple[str, ...], digital: bool) -> list[tuple[str, float]]:
+    """(setting, value) work items of the available ``settings``."""
+    check_settings(settings)
+    return [(s, v) for s in settings if available(s, digital) for v in SETTINGS[s][1]]
 
 
 def sensitivity_item(config: ControlConfig, motion: str, item: tuple[str, float]
@@ -124,16 +127,26 @@ def sensitivity_item(config: ControlConfig, motion: str, item: tuple[str, float]
     fieldname = SETTINGS[setting][2]
     if fieldname == "servo_frequency":
         cfg = replace(config, servo_frequency=value)
-    else:  # a digital-servo field; the encoder's counts are the gains' threshold too
-        extra = {"counts_per_rev": int(value)} if fieldname == "counts_per_rev" else {}
-        cfg = replace(config, servo=(*config.servo, (fieldname, value)), **extra)
+    elif fieldname == "counts_per_rev":  # the servo's encoder and the one-count threshold
+        cfg = replace(config, counts_per_rev=int(value))
+    else:
+        v: Any = bool(value) if fieldname == "friction_compensation" else value
+        over = tuple(o for o in config.servo if o[0] != fieldname)
+        cfg = replace(config, servo=(*over, (fieldname, v)))
     return run_item(cfg, (motion, VARIANT))["metrics"]
 
 
 def sensitivity(config: ControlConfig, motion: str, settings: tuple[str, ...],
-                budget: float, jobs: int = 1, scheduler: str | None = None,
+                budget: float, digital: bool, jobs: int = 1, scheduler: str | None = None,
                 progress: bool = True) -> dict[str, Any]:
     """The error against each setting at ``motion`` and each setting's threshold.
+
+    Parameters
+    ----------
+    config : ControlConfig of the study; motion : a motion of it
+    settings : names of :data:`SETTINGS`; budget : um
+    digital : the runs use the digital servo (else its settings are not run)
+    jobs, scheduler, progress : as :func:`nsrt_sim.studies.control.study.study`
 
     Returns
     -------
@@ -145,7 +158,7 @@ def sensitivity(config: ControlConfig, motion: str, settings: tuple[str, ...],
     from tqdm import tqdm
 
     budget = check_budget(budget)
-    todo = items(motion, settings)
+    todo = items(settings, digital)
     done: dict[tuple[str, float], dict[str, Any]] = {}
     bar = tqdm(total=len(todo), unit="run", disable=not progress, desc="sensitivity")
 
@@ -157,25 +170,27 @@ def sensitivity(config: ControlConfig, motion: str, settings: tuple[str, ...],
         executors.run_items(sensitivity_item, todo, jobs, on_result, config, motion,
                             scheduler=scheduler)
     except KeyboardInterrupt as e:
-        e.partial = summarize(motion, settings, budget, done)
+        e.partial = summarize(motion, settings, budget, done, digital)
         raise
     finally:
         bar.close()
-    return summarize(motion, settings, budget, done)
+    return summarize(motion, settings, budget, done, digital)
 
 
 def summarize(motion: str, settings: tuple[str, ...], budget: float,
-              done: dict[tuple[str, float], dict[str, Any]]) -> dict[str, Any]:
-    """The JSON-ready summary of the runs ``done`` ((setting, value) -> figures)."""
+              done: dict[tuple[str, float], dict[str, Any]], digital: bool) -> dict[str, Any]:
+    """The JSON-ready summary of the runs ``done`` ((setting, value) -> figures);
+    ``digital`` as :func:`sensitivity`."""
     out: dict[str, Any] = {"motion": motion, "budget_um": budget, "settings": {},
-                           "unavailable": [s for s in settings if not available(s)]}
+                           "unavailable": [s for s in settings if not available(s, digital)]}
     for s in settings:
-        if not available(s):
+        if not available(s, digital):
             continue
-        unit, values, _, _ = SETTINGS[s]
+        unit, values, _, _, has_threshold = SETTINGS[s]
         rms = [done.get((s, v), {}).get("rms_vertex_error_um", float("nan")) for v in values]
         mx = [done.get((s, v), {}).get("max_vertex_error_um", float("nan")) for v in values]
-        th = threshold(np.array(values), np.array(mx), budget)
+        th = (threshold(np.array(values), np.array(mx), budget) if has_threshold
+              else Threshold(None, "no threshold (two settings compared)"))
         out["settings"][s] = {"unit": unit, "values": list(values),
                               "rms_vertex_error_um": rms, "max_vertex_error_um": mx,
                               "threshold": th.text(unit), "threshold_value": th.value,

@@ -70,8 +70,12 @@ class ControlConfig:
     damping_ratio : PD damping ratio (None: the forward run's default)
     counts_per_rev : encoder counts per motor revolution, for the one-count threshold (None:
         the ``[servo]`` table's, else :data:`DEFAULT_COUNTS_PER_REV`)
-    servo : ((field, value), ...) overrides of the parameter set's digital-servo settings
-        (``simulate(..., servo=)``); empty: the continuous PD of the forward run
+    servo : ((field, value), ...) overrides of the parameter set's ``[servo]`` table
+        (:class:`nsrt_sim.params.servo.ServoSpec` fields)
+    digital : run the digital servo of the ``[servo]`` table (``simulate(..., servo=)``;
+        ``servo_frequency``, ``damping_ratio`` and ``counts_per_rev`` then set its
+        bandwidth, damping ratio and encoder); False, or a set without the table: the
+        forward run's continuous PD
     """
 
     params_file: str
@@ -81,6 +85,7 @@ class ControlConfig:
     damping_ratio: float | None = None
     counts_per_rev: int | None = None
     servo: tuple[tuple[str, float], ...] = ()
+    digital: bool = True
 
     def check(self) -> PlatformParams:
         """The parameter set, after checking every field (ControlError naming it)."""
@@ -101,6 +106,12 @@ class ControlConfig:
         if params.drive is None or params.motor is None:
             raise ControlError(f"parameter set {params.name} needs [drive] and [motor] "
                                "tables: the study commands motor torques")
+        try:
+            servo_spec(params, self)
+        except ControlError:
+            raise
+        except ValueError as e:  # ServoSpec's own check of the overridden fields
+            raise ControlError(str(e)) from None
         return params
 
 
@@ -154,26 +165,40 @@ def _simulate(params: PlatformParams, motion, cmd: tuple, config: ControlConfig,
         opts["servo_frequency"] = config.servo_frequency
     if config.damping_ratio is not None:
         opts["damping_ratio"] = config.damping_ratio
+    from nsrt_sim.multibody.forward_model import DEFAULT_TIMESTEP
+
+    spec = servo_spec(params, config)
+    if spec is not None:
+        opts["servo"] = spec
+        if timestep is None and spec.period < DEFAULT_TIMESTEP:
+            # the largest timestep that divides the servo period
+            timestep = spec.period / math.ceil(spec.period / DEFAULT_TIMESTEP * (1 - 1e-12))
     if timestep is not None:
         opts["timestep"] = timestep
-    if config.servo:
-        opts["servo"] = servo_spec(params, config.servo)
     return engines.run("mujoco-forward", "upu", params, motion, drive="table", **opts)
 
 
-def servo_spec(params: PlatformParams, overrides: tuple[tuple[str, float], ...]):
-    """The digital-servo settings of ``params`` with ``overrides`` applied; ControlError
-    when this installation's forward run has no digital servo."""
-    import inspect
+def servo_spec(params: PlatformParams, config: ControlConfig):
+    """The digital servo of a run: the ``[servo]`` table with the configuration's overrides
+    (:class:`ControlConfig`), or None for the continuous PD (``digital`` False, or no
+    ``[servo]`` table). Raises ControlError when overrides are given without a table."""
     from dataclasses import replace
 
-    from nsrt_sim import driver
-
-    if "servo" not in inspect.signature(driver.simulate).parameters:
-        raise ControlError("the digital servo (simulate(..., servo=)) is not available in "
-                           "this installation: " + ", ".join(k for k, _ in overrides)
-                           + " cannot be set")
-    return replace(params.servo, **dict(overrides))
+    over = dict(config.servo)
+    if config.digital:
+        for name, value in (("bandwidth", config.servo_frequency),
+                            ("damping_ratio", config.damping_ratio),
+                            ("counts_per_rev", config.counts_per_rev)):
+            if value is not None:
+                over.setdefault(name, value)
+    if params.servo is None or not config.digital:
+        if config.servo:
+            raise ControlError(f"{', '.join(k for k, _ in config.servo)}: the digital servo "
+                               f"needs a [servo] table ({params.name} has "
+                               f"{'one' if params.servo is not None else 'none'}"
+                               f"{', and the run is continuous' if not config.digital else ''})")
+        return None
+    return replace(params.servo, **over)
 
 
 def _inverse_and_rotors(params: PlatformParams, motion):

@@ -68,6 +68,20 @@ def test_a_run_repeats_bit_for_bit():
             == {k: v for k, v in b["metrics"].items() if k not in drop})
 
 
+def test_servo_spec_of_a_run():
+    cfg = study.ControlConfig(FILE, servo_frequency=40.0, counts_per_rev=4096,
+                              servo=(("rate", 2000.0),))
+    spec = study.servo_spec(PARAMS, cfg)
+    assert (spec.rate, spec.bandwidth, spec.counts_per_rev) == (2000.0, 40.0, 4096)
+    assert spec.damping_ratio == PARAMS.servo.damping_ratio  # the table's, not overridden
+    assert study.servo_spec(PARAMS, study.ControlConfig(FILE, digital=False)) is None
+    with pytest.raises(ControlError, match="rate: the digital servo needs a \\[servo\\]"):
+        study.servo_spec(PARAMS, study.ControlConfig(FILE, digital=False,
+                                                     servo=(("rate", 500.0),)))
+    with pytest.raises(ControlError, match="servo rate must be a number > 0"):
+        study.ControlConfig(FILE, servo=(("rate", -5.0),)).check()
+
+
 def test_config_errors():
     with pytest.raises(ControlError, match="motions 'walk'"):
         study.ControlConfig(FILE, motions=("walk",)).check()
@@ -107,12 +121,21 @@ def test_threshold_needs_every_larger_value_to_pass():
         "below the range tried (<= 256 counts/rev)"
 
 
+def test_continuous_runs_skip_the_digital_settings():
+    todo = sens.items(("bandwidth", "rate", "counts_per_rev"), digital=False)
+    assert {s for s, _ in todo} == {"bandwidth"}
+    out = sens.summarize("move", ("bandwidth", "rate"), 10.0, {}, digital=False)
+    assert out["unavailable"] == ["rate"]
+    # nothing ran: every error NaN, so no value is within the budget
+    assert out["settings"]["bandwidth"]["status"] == "not within the range tried"
+
+
 def test_sensitivity_errors():
     with pytest.raises(ControlError, match="budget must be a positive number"):
         sens.check_budget(-1.0)
     with pytest.raises(ControlError, match="budget must be a positive number"):
         sens.check_budget(math.inf)
     with pytest.raises(ControlError, match="unknown sensitivity setting 'gain'"):
-        sens.items("move", ("gain",))
+        sens.items(("gain",), True)
     with pytest.raises(ControlError, match="must be ascending"):
         sens.threshold(VALUES[::-1], VALUES, 1.0)
