@@ -104,17 +104,6 @@ def _settings(text: str) -> tuple[str, ...]:
     return parse_list(text, "--sensitivity") or ()
 
 
-def _worst(run) -> str:
-    """The motion with the largest max vertex error of the best model variant run."""
-    from nsrt_sim.studies.control.sensitivity import VARIANT
-
-    def err_of(m: str) -> float:
-        rec = run.metrics.get((m, VARIANT)) or run.metrics.get((m, "mujoco"))
-        return -1.0 if rec is None else rec["max_vertex_error_um"]
-
-    return max(run.config.motions, key=err_of)
-
-
 def run(args: argparse.Namespace) -> int:
     """``nsrt-sim control`` with the parsed ``args``; the exit code."""
     from nsrt_sim.studies.control import report, sensitivity, study
@@ -131,8 +120,8 @@ def run(args: argparse.Namespace) -> int:
         try:
             run_ = study.study(config, **kw)
             if settings:
-                sens = sensitivity.sensitivity(config, _worst(run_), settings, args.budget,
-                                               digital, **kw)
+                sens = sensitivity.sensitivity(config, study.worst_motion(run_), settings,
+                                               args.budget, digital, **kw)
         except KeyboardInterrupt as e:  # keep what was done
             part = getattr(e, "partial", None)
             if run_ is None:

@@ -1,18 +1,16 @@
 """The control study's NSRT figures for docs/guide/control.md.
 
-``python -m nsrt_sim.studies.control.docs`` runs ``nsrt-sim control`` with its defaults on
-``models/nsrt.toml`` and writes its ``control.json`` to :data:`FIGURES` (committed) and the
-Markdown of :func:`figures_md` to ``docs/_generated/control.md``; the docs build writes the
-same Markdown from the committed JSON (docs/_ext/nsrt_generate.py), so every number on the
-page comes from one run of the study.
+``python -m nsrt_sim.studies.control.docs`` runs the study as ``nsrt-sim control`` does
+with its defaults on ``models/nsrt.toml``, writes its ``control.json`` to :data:`FIGURES`
+(committed) and the Markdown of :func:`figures_md` to ``docs/_generated/control.md``; the
+docs build writes the same Markdown from the committed JSON (docs/_ext/nsrt_generate.py),
+so every number on the page comes from one run of the study.
 """
 
 from __future__ import annotations
 
 import math
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -144,24 +142,28 @@ def figures_md(name: str, data: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the default study (2 workers) and write :data:`FIGURES` and the page's
-    Markdown; the repository root is the current folder."""
-    from nsrt_sim import cli
+    """Run the study as ``nsrt-sim control`` does with its defaults (2 workers) and write
+    :data:`FIGURES` and the page's Markdown; the repository root is the current folder."""
+    from nsrt_sim.params import DEFAULT_PARAMS
     from nsrt_sim.results import io as result_io
 
+    from . import report, sensitivity, study
+
+    config = study.ControlConfig(str(DEFAULT_PARAMS))
+    params = config.check()
+    run = study.study(config, jobs=2, progress=False)
+    digital = study.servo_spec(params, config) is not None
+    sens = sensitivity.sensitivity(config, study.worst_motion(run), tuple(sensitivity.SETTINGS),
+                                   sensitivity.DEFAULT_BUDGET_UM, digital, jobs=2,
+                                   progress=False)
+    data = report.summary(run, params, study.gains(run, params), sens)
     root = Path.cwd()
-    with tempfile.TemporaryDirectory() as tmp:
-        rc = cli.main(["control", "--out", str(Path(tmp) / "control"), "--no-plots",
-                       *(argv or [])])
-        if rc != 0:
-            return rc
-        dest = root / FIGURES
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(Path(tmp) / "control" / "control.json", dest)
-    data = result_io.read_json(dest)
+    dest = result_io.write_json(root / FIGURES, data)
     gen = root / "docs" / "_generated"
     gen.mkdir(parents=True, exist_ok=True)
-    (gen / "control.md").write_text(figures_md(FIGURES, data), encoding="utf-8")
+    (gen / "control.md").write_text(figures_md(FIGURES, result_io.read_json(dest)),
+                                    encoding="utf-8")
+    print(report.format_table(result_io.read_json(dest)))
     print(f"wrote {FIGURES} and docs/_generated/control.md")
     return 0
 

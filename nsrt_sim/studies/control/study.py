@@ -301,6 +301,16 @@ def study(config: ControlConfig, jobs: int = 1, scheduler: str | None = None,
     return out
 
 
+def worst_motion(run: ControlRun) -> str:
+    """The motion with the largest max vertex error of the ``exact`` variant (the
+    ``mujoco`` one where ``exact`` did not run): where the sensitivity runs."""
+    def err_of(m: str) -> float:
+        rec = run.metrics.get((m, "exact")) or run.metrics.get((m, "mujoco"))
+        return -1.0 if rec is None else rec["max_vertex_error_um"]
+
+    return max(run.config.motions, key=err_of)
+
+
 def verdict(gain: float, threshold: float) -> str:
     """"gain" when ``gain > threshold``, "loss" when ``gain < -threshold``, else "no
     measurable gain" (module docstring)."""
