@@ -92,12 +92,16 @@ def answer_lines(data: dict[str, Any]) -> list[str]:
            "- " + said("moving base", "The elevation motion in the feed-forward torque"),
            "- " + said("drive train", "The drive train's inertia in the feed-forward torque")]
     sens = data.get("sensitivity")
+    comp = data.get("sensitivity_friction_compensated")
     if sens is not None:
         for s in ("rate", "counts_per_rev"):
             r = sens["settings"].get(s)
             label = {"rate": "Servo rate", "counts_per_rev": "Encoder resolution"}[s]
-            out.append(f"- {label} within the {sens['budget_um']:g} µm budget: " +
-                       (r["threshold"] if r is not None else "not run (no digital servo)"))
+            text = r["threshold"] if r is not None else "not run (no digital servo)"
+            if comp is not None and s in comp["settings"]:
+                text += (", with friction compensation "
+                         + comp["settings"][s]["threshold"])
+            out.append(f"- {label} within the {sens['budget_um']:g} µm budget: {text}")
         r = sens["settings"].get("friction_compensation")
         if r is not None:
             e = r["max_vertex_error_um"]
@@ -121,6 +125,14 @@ def sensitivity_lines(sens: dict[str, Any] | None) -> list[str]:
     return out
 
 
+def _compensated_lines(data: dict[str, Any]) -> list[str]:
+    """The rate and encoder sweep with friction compensation on, when it was run."""
+    sens = data.get("sensitivity_friction_compensated")
+    if sens is None:
+        return []
+    return ["The same with friction compensation on:", "", *sensitivity_lines(sens)[2:], ""]
+
+
 def figures_md(name: str, data: dict[str, Any]) -> str:
     """The Markdown of the figures page (:data:`FIGURES`'s JSON ``data``; ``name`` the file
     it came from)."""
@@ -137,6 +149,7 @@ def figures_md(name: str, data: dict[str, Any]) -> str:
             "Vertex tracking error against the commanded pose:", ""]
     return "\n".join([*head, *variant_table(data), "", "The model terms:", "",
                       *claim_lines(data), "", *sensitivity_lines(data["sensitivity"]), "",
+                      *_compensated_lines(data),
                       "What this says about the paper's claim:", "",
                       *answer_lines(data)]) + "\n"
 
@@ -144,6 +157,8 @@ def figures_md(name: str, data: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run the study as ``nsrt-sim control`` does with its defaults (2 workers) and write
     :data:`FIGURES` and the page's Markdown; the repository root is the current folder."""
+    from dataclasses import replace
+
     from nsrt_sim.params import DEFAULT_PARAMS
     from nsrt_sim.results import io as result_io
 
@@ -157,6 +172,13 @@ def main(argv: list[str] | None = None) -> int:
                                    sensitivity.DEFAULT_BUDGET_UM, digital, jobs=2,
                                    progress=False)
     data = report.summary(run, params, study.gains(run, params), sens)
+    if digital and not study.servo_spec(params, config).friction_compensation:
+        # the rate and the encoder again with the friction law compensated: what they need
+        # once friction no longer dominates
+        fc = replace(config, servo=(*config.servo, ("friction_compensation", True)))
+        data["sensitivity_friction_compensated"] = sensitivity.sensitivity(
+            fc, sens["motion"], ("rate", "counts_per_rev"), sensitivity.DEFAULT_BUDGET_UM,
+            digital, jobs=2, progress=False)
     root = Path.cwd()
     dest = result_io.write_json(root / FIGURES, data)
     gen = root / "docs" / "_generated"

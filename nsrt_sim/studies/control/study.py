@@ -210,6 +210,19 @@ def _inverse_and_rotors(params: PlatformParams, motion):
     return inv, model_index(build_model(params, "upu")).rotor_qpos
 
 
+def _variant_run(params: PlatformParams, motion, inv, rotors, config: ControlConfig,
+                 vertex: np.ndarray, variant: str) -> tuple[Any, dict[str, Any]]:
+    """One variant's run and its item record (figures, timestep, error against time)."""
+    t0 = time.perf_counter()
+    ff = ffm.feedforward(params, motion, variant)
+    res = _simulate(params, motion, ffm.command(params, inv, ff, rotors), config)
+    met = run_metrics(res, motion, vertex, params.motor.peak_torque).to_dict()
+    met.update(timestep_s=res.meta["timestep"], wall_time_s=time.perf_counter() - t0)
+    ev = np.linalg.norm(vertex_error_um(res, motion, vertex), axis=1)
+    return res, {"metrics": met, "motion_name": motion.name,
+                 "series": (np.array(motion.t), ev, orientation_error_urad(res, motion))}
+
+
 def run_item(config: ControlConfig, item: tuple[str, str]) -> dict[str, Any]:
     """One work item ``(motion, variant)`` (``variant`` :data:`FLOOR`: :func:`floor_item`):
     the run's figures, its error against time and its timestep. Module-level (it is
@@ -221,32 +234,28 @@ def run_item(config: ControlConfig, item: tuple[str, str]) -> dict[str, Any]:
     inv, rotors = _inverse_and_rotors(params, motion)
     if variant == FLOOR:
         return floor_item(params, motion, inv, rotors, config, vertex)
-    t0 = time.perf_counter()
-    ff = ffm.feedforward(params, motion, variant)
-    res = _simulate(params, motion, ffm.command(params, inv, ff, rotors), config)
-    met = run_metrics(res, motion, vertex, params.motor.peak_torque).to_dict()
-    met.update(timestep_s=res.meta["timestep"], wall_time_s=time.perf_counter() - t0)
-    ev = np.linalg.norm(vertex_error_um(res, motion, vertex), axis=1)
-    return {"metrics": met, "motion_name": motion.name,
-            "series": (np.array(motion.t), ev, orientation_error_urad(res, motion))}
+    return _variant_run(params, motion, inv, rotors, config, vertex, variant)[1]
 
 
 def floor_item(params: PlatformParams, motion, inv, rotors, config: ControlConfig,
                vertex: np.ndarray) -> dict[str, Any]:
     """The run-to-run floor of one motion: ``|figure(h / 2) - figure(h)|`` of each scalar
-    figure of the ``mujoco`` variant, ``h`` the timestep the run picks."""
+    figure of the ``mujoco`` variant, ``h`` the timestep the run picks; the record of the
+    ``mujoco`` run at ``h`` too (``"mujoco"``: it is that variant's item)."""
+    a, rec = _variant_run(params, motion, inv, rotors, config, vertex, "mujoco")
     cmd = ffm.command(params, inv, ffm.feedforward(params, motion, "mujoco"), rotors)
-    a = _simulate(params, motion, cmd, config)
     b = _simulate(params, motion, cmd, config, timestep=0.5 * a.meta["timestep"])
-    ma, mb = (run_metrics(r, motion, vertex, params.motor.peak_torque).to_dict()
-              for r in (a, b))
-    return {"floor": {k: abs(mb[k] - ma[k]) for k in SCALARS}, "motion_name": motion.name}
+    ma = rec["metrics"]
+    mb = run_metrics(b, motion, vertex, params.motor.peak_torque).to_dict()
+    return {"floor": {k: abs(mb[k] - ma[k]) for k in SCALARS}, "motion_name": motion.name,
+            "mujoco": rec}
 
 
 def work_items(config: ControlConfig) -> list[tuple[str, str]]:
-    """(motion, variant) items, longest motions first, plus one :data:`FLOOR` item per
-    motion."""
-    return [(m, v) for m in config.motions for v in (*config.variants, FLOOR)]
+    """(motion, variant) items and one :data:`FLOOR` item per motion, which also gives the
+    ``mujoco`` variant's run (:func:`floor_item`)."""
+    return [(m, v) for m in config.motions
+            for v in (*(v for v in config.variants if v != "mujoco"), FLOOR)]
 
 
 def study(config: ControlConfig, jobs: int = 1, scheduler: str | None = None,
@@ -282,6 +291,9 @@ def study(config: ControlConfig, jobs: int = 1, scheduler: str | None = None,
         out.motion_names[item[0]] = value["motion_name"]
         if item[1] == FLOOR:
             out.floors[item[0]] = value["floor"]
+            if "mujoco" in config.variants:
+                out.metrics[(item[0], "mujoco")] = value["mujoco"]["metrics"]
+                out.series[(item[0], "mujoco")] = value["mujoco"]["series"]
         else:
             out.metrics[item] = value["metrics"]
             out.series[item] = value["series"]
