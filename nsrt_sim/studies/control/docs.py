@@ -117,9 +117,14 @@ def sensitivity_lines(sens: dict[str, Any] | None) -> list[str]:
     out = [f"At the worst motion, `{sens['motion']}`, with the `exact` feed-forward, budget "
            f"{sens['budget_um']:g} µm of the largest vertex error:", ""]
     for s, r in sens["settings"].items():
-        pts = ", ".join(f"{v:g} {r['unit']}: {_f(e)} µm" for v, e in
+        def label(v: float) -> str:
+            return ("on" if v else "off") if r["unit"] == "off/on" else f"{v:g} {r['unit']}"
+
+        pts = ", ".join(f"{label(v)}: {_f(e)} µm" for v, e in
                         zip(r["values"], r["max_vertex_error_um"], strict=True))
-        out.append(f"- `{s}`: {pts}; lowest within the budget: **{r['threshold']}**.")
+        tail = ("" if r["threshold_value"] is None and r["unit"] == "off/on"
+                else f"; lowest within the budget: **{r['threshold']}**")
+        out.append(f"- `{s}`: {pts}{tail}.")
     for s in sens["unavailable"]:
         out.append(f"- `{s}`: not run (the continuous PD ran, no digital servo).")
     return out
