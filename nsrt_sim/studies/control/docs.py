@@ -110,6 +110,11 @@ def answer_lines(data: dict[str, Any]) -> list[str]:
     return out
 
 
+def _value_label(v: float, unit: str) -> str:
+    """``'500 Hz'``, or ``'off'`` / ``'on'`` for a two-valued setting."""
+    return ("on" if v else "off") if unit == "off/on" else f"{v:g} {unit}"
+
+
 def sensitivity_lines(sens: dict[str, Any] | None) -> list[str]:
     """One bullet per setting of the sensitivity: its errors and its threshold."""
     if sens is None:
@@ -117,10 +122,7 @@ def sensitivity_lines(sens: dict[str, Any] | None) -> list[str]:
     out = [f"At the worst motion, `{sens['motion']}`, with the `exact` feed-forward, budget "
            f"{sens['budget_um']:g} µm of the largest vertex error:", ""]
     for s, r in sens["settings"].items():
-        def label(v: float) -> str:
-            return ("on" if v else "off") if r["unit"] == "off/on" else f"{v:g} {r['unit']}"
-
-        pts = ", ".join(f"{label(v)}: {_f(e)} µm" for v, e in
+        pts = ", ".join(f"{_value_label(v, r['unit'])}: {_f(e)} µm" for v, e in
                         zip(r["values"], r["max_vertex_error_um"], strict=True))
         tail = ("" if r["threshold_value"] is None and r["unit"] == "off/on"
                 else f"; lowest within the budget: **{r['threshold']}**")
