@@ -1,15 +1,17 @@
 """The digital leg servo on the MuJoCo plant: sampled PD(+I), encoder, saturation, friction.
 
-docs/physics-notes.md, "Digital servo". :class:`DigitalServo` is the controller of one
-run: it updates every ``1 / rate`` s from the plant's state and holds the motor torque
-between updates (zero-order hold); its feedback is the motor encoder, quantised to
+docs/physics-notes.md section 13. :class:`DigitalServo` is the controller of one run: it
+updates every ``1 / rate`` s from the plant's state and holds the motor torque between
+updates (zero-order hold); its feedback is the motor encoder, quantised to
 ``counts_per_rev`` (or a linear encoder on each leg), its velocity the difference of two
-readings; the command is the feed-forward plus the PD (and integral) terms in motor
-coordinates, plus the friction law when ``friction_compensation`` is on, saturated at the
-``[motor]`` peak torque. The plant's friction at each motor (:func:`friction_bound`,
-:func:`friction_torque`) is MuJoCo's friction loss on the rotor hinge (a soft constraint:
-it also holds static friction, up to the same bound) plus a viscous damper; the friction
-bound includes the drive train's load-dependent efficiency loss, set at every update.
+readings (with a linear encoder and a drive train: of two motor angles, the dual loop; the
+PD on the far side of the compliant legs alone is unstable); the command is the
+feed-forward plus the PD (and integral) terms in motor coordinates, plus the friction law
+when ``friction_compensation`` is on, saturated at the ``[motor]`` peak torque. The plant's
+friction at each motor (:func:`friction_bound`, :func:`friction_torque`) is MuJoCo's
+friction loss on the rotor hinge (a soft constraint: it also holds static friction, up to
+the same bound) plus a viscous damper; the friction bound includes the drive train's
+load-dependent efficiency loss, set at every update.
 
 :func:`run_rigid` steps the rigid plant between updates with ``mujoco.mj_step(m, d,
 nstep=k)``; :func:`nsrt_sim.multibody.elastic_forward.simulate_elastic` drives the
@@ -46,7 +48,7 @@ _FRICTION_DOF = int(mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
 
 @dataclass(frozen=True)
 class FrictionLaw:
-    """The drive train's friction at each motor (docs/physics-notes.md, "Digital servo").
+    """The drive train's friction at each motor (docs/physics-notes.md section 13).
 
     Attributes
     ----------
@@ -173,7 +175,8 @@ def _feedback(servo: ServoSpec, params: PlatformParams, ix: ModelIndex) -> _Feed
         leg_d = np.stack([ix.slide_dofs, ix.spring_dofs], -1)
     if servo.linear_encoder_resolution is not None or not ix.drive:
         return _Feedback(leg_q, leg_d, servo.linear_encoder_resolution, per_m, True, per_m)
-    step = None if servo.counts_per_rev is None else 2 * math.pi / servo.counts_per_rev
+    cpr = servo.counts_per_rev
+    step = None if cpr is None or math.isinf(cpr) else 2 * math.pi / cpr
     return _Feedback(ix.rotor_qpos[:, None], ix.rotor_dofs[:, None], step, 1.0, False,
                      per_m)
 
@@ -194,12 +197,16 @@ class DigitalServo:
     ff : (N, 6) the feed-forward at the motion's samples (N m; N without a drive train)
     steps : steps per update; timestep : s; ff_at : the integrator's feed-forward time in
         a step (:data:`.control.TIMING`)
+    inv_rotor_qpos : (6,) the rotor hinges' addresses in ``inv.extras["qpos"]`` (the rigid
+        model's), when ``m`` is another model (the elastic one); default ``ix``'s
     """
 
     def __init__(self, servo: ServoSpec, params: PlatformParams, motion: Motion, inv: Result,
                  m: mujoco.MjModel, ix: ModelIndex, kp: np.ndarray, kv: np.ndarray,
-                 ff: np.ndarray, steps: int, timestep: float, ff_at: float):
+                 ff: np.ndarray, steps: int, timestep: float, ff_at: float,
+                 inv_rotor_qpos: np.ndarray | None = None):
         self.spec, self.m, self.steps = servo, m, steps
+        self._inv_rotor = ix.rotor_qpos if inv_rotor_qpos is None else inv_rotor_qpos
         T = self.period = steps * timestep
         self.fb = _feedback(servo, params, ix)
         self.kp, self.kv = np.array(kp, dtype=float), np.array(kv, dtype=float)
@@ -215,6 +222,7 @@ class DigitalServo:
         self.t = tk
         self._tables(params, motion, inv, ff, tk, T, timestep, ff_at, ix)
         self._ix, self._h = ix, timestep
+        self._fold(ix)
         self.integral = np.zeros(6)
         self.sat = np.zeros(6, bool)
         self.sat_updates = np.zeros(6, int)
@@ -231,10 +239,16 @@ class DigitalServo:
         if self.fb.linear:
             y, ydot = inv.leg_length, inv.leg_rate
         else:
-            y, ydot = inv.extras["qpos"][:, ix.rotor_qpos], inv.motor_speed
+            y, ydot = inv.extras["qpos"][:, self._inv_rotor], inv.motor_speed
         pos, _ = hermite(t, y, ydot, tk)
         prev, _ = hermite(t, y, ydot, tk - T)
         self.pos_ref, self.vel_ref = pos, (pos - prev) / T
+        self.dual = self.fb.linear and ix.drive  # velocity from the motor (dual loop)
+        self.gv = self.fb.gain
+        if self.dual:
+            y, ydot = inv.extras["qpos"][:, self._inv_rotor], inv.motor_speed
+            self.vel_ref = (hermite(t, y, ydot, tk)[0] - hermite(t, y, ydot, tk - T)[0]) / T
+            self.gv = 1.0
         # the held torque acts in the steps' force times t_k + (ff_at + i) h, i < steps
         self.ff = spline(t, ff, tk + ff_at * timestep + (T - timestep) / 2)
         self.load = np.zeros((tk.size, 6))
@@ -244,7 +258,7 @@ class DigitalServo:
             self.load = spline(t, inv.actuator_force, tk) * d.screw_lead / (
                 2 * math.pi * d.gear_ratio)
             if self.spec.friction_compensation:
-                w_ref = hermite(t, inv.extras["qpos"][:, ix.rotor_qpos], inv.motor_speed,
+                w_ref = hermite(t, inv.extras["qpos"][:, self._inv_rotor], inv.motor_speed,
                                 tk)[1]
                 self.comp = friction_torque(self.law, self.load, w_ref)
         y0 = hermite(t, y, ydot, t[:1])[0][0]
@@ -258,34 +272,107 @@ class DigitalServo:
         if self._ix.drive and not self.law.none:
             _enable_friction(self.m, self._ix, self.law, self._h)
 
+    def _fold(self, ix: ModelIndex) -> None:
+        """The update's constant parts folded into per-update tables: with the reading r
+        and the velocity source y (the reading, or the motor angle in the dual loop) and its
+        value a period before, ``u = A_k - c_r r - c_v (y - y_prev)`` (+ the integral),
+        ``A_k = ff_k + comp_k + kp g pos_k + kv g_v vel_k``, ``c_r = kp g``, ``c_v = kv g_v
+        / T`` (:func:`servo_command`'s terms regrouped: equal to round-off)."""
+        g, gv, T = self.fb.gain, self.gv, self.period
+        self.A = (self.ff + self.comp + self.kp * g * self.pos_ref
+                  + self.kv * gv * self.vel_ref)
+        self.c_r, self.c_v = self.kp * g, self.kv * gv / T
+        bm = self.law.coulomb + self.law.motoring * np.abs(self.load)
+        bb = self.law.coulomb + self.law.backdrive * np.abs(self.load)
+        self.bound_m, self.bound_b = bm, bb
+        self.friction = bool(self.rotor_dofs.size) and not self.law.none
+        self.q1 = self.fb.qpos[:, 0] if self.fb.qpos.shape[1] == 1 else None
+        self.inv_step = None if self.fb.step is None else 1.0 / self.fb.step
+        self.angle_q = ix.rotor_qpos if ix.drive else ix.slide_qpos
+        self.work = np.zeros(6)
+        self.angle = None
+
     def read(self, d: mujoco.MjData) -> np.ndarray:
         """The encoder reading (6,) at the state of ``d``: rad, or m (linear encoder)."""
         x = d.qpos[self.fb.qpos].sum(axis=1)
         return quantise(x, self.fb.step)
 
-    def update(self, d: mujoco.MjData) -> None:
-        """The next update at the state of ``d``: reads, computes, writes the held torque
-        into ``d.ctrl`` and (friction on) the friction bound into the plant."""
-        k, T = self.k, self.period
-        r = self.read(d)
-        if self.prev is None:  # the reading a period before the start, from its velocity
+    def _start(self, d: mujoco.MjData) -> None:
+        """The velocity source a period before the start, from the start's velocity."""
+        if self.dual:
+            self.prev = d.qpos[self.angle_q] - self.period * d.qvel[self._ix.rotor_dofs]
+        else:
             x0 = d.qpos[self.fb.qpos].sum(axis=1)
             v0 = d.qvel[self.fb.dofs].sum(axis=1)
-            self.prev = quantise(x0 - T * v0, self.fb.step)
-        g = self.fb.gain
-        e = g * (self.pos_ref[k] - r)
-        edot = g * (self.vel_ref[k] - (r - self.prev) / T)
+            self.prev = quantise(x0 - self.period * v0, self.fb.step)
+        self.angle = d.qpos[self.angle_q]
+
+    def update(self, d: mujoco.MjData) -> None:
+        """The next update at the state of ``d``: reads, computes, writes the held torque
+        into ``d.ctrl`` and (friction on) the friction bound into the plant; adds the last
+        held torque's work. The folded form of :meth:`update_reference`."""
+        k = self.k
+        if self.prev is None:
+            self._start(d)
+        x = d.qpos[self.q1] if self.q1 is not None else d.qpos[self.fb.qpos].sum(axis=1)
+        r = x if self.inv_step is None else self.fb.step * np.floor(x * self.inv_step)
+        y = d.qpos[self.angle_q] if self.dual else r
+        u = self.A[k] - self.c_r * r - self.c_v * (y - self.prev)
+        if self.ki[0]:
+            if k > 0:  # conditional integration: none while saturated
+                e = self.fb.gain * (self.pos_ref[k] - r)
+                self.integral += np.where(self.sat, 0.0, self.period * e)
+            u += self.ki * self.integral
+        if self.peak != math.inf:
+            cmd = np.minimum(np.maximum(u, -self.peak), self.peak)
+            self.sat = cmd != u
+            self.sat_updates += self.sat
+        else:
+            cmd = u
+        d.ctrl[self.ff_cols] = cmd
+        if self.friction:
+            w = d.qvel[self.rotor_dofs]
+            self.m.dof_frictionloss[self.rotor_dofs] = np.where(
+                self.load[k] * w >= 0.0, self.bound_m[k], self.bound_b[k])
+        self._account(d, x)
+        self.prev, self.reading, self.command = y, r, cmd
+        self.k = k + 1
+
+    def update_reference(self, d: mujoco.MjData) -> None:
+        """:meth:`update` in its plain form (:func:`servo_command`, :func:`friction_bound`),
+        the reference the folded form is tested against."""
+        k, T = self.k, self.period
+        if self.prev is None:
+            self._start(d)
+        r = self.read(d)
+        y = d.qpos[self.angle_q] if self.dual else r
+        e = self.fb.gain * (self.pos_ref[k] - r)
+        edot = self.gv * (self.vel_ref[k] - (y - self.prev) / T)
         if self.ki[0] and k > 0:  # conditional integration: none while saturated
             self.integral += np.where(self.sat, 0.0, T * e)
         cmd, self.sat = servo_command(self.ff[k], e, edot, self.integral, self.comp[k],
                                       self.kp, self.kv, self.ki, self.peak)
         self.sat_updates += self.sat
         d.ctrl[self.ff_cols] = cmd
-        if self.rotor_dofs.size and not self.law.none:
+        if self.friction:
             self.m.dof_frictionloss[self.rotor_dofs] = friction_bound(
                 self.law, self.load[k], d.qvel[self.rotor_dofs])
-        self.prev, self.reading, self.command = r, r, cmd
+        self._account(d, d.qpos[self.fb.qpos].sum(axis=1))
+        self.prev, self.reading, self.command = y, r, cmd
         self.k = k + 1
+
+    def _account(self, d: mujoco.MjData, x: np.ndarray) -> None:
+        """Add the last held torque's work over the rotor (or slide) travel since the last
+        update; ``x`` the encoder's true position (the angle itself for a motor encoder)."""
+        angle = d.qpos[self.angle_q] if self.fb.linear else x
+        self.work += self.command * (angle - self.angle)
+        self.angle = angle
+
+    def finish(self, d: mujoco.MjData) -> None:
+        """Add the work of the last held torque up to the state of ``d`` (the run's end)."""
+        angle = d.qpos[self.angle_q]
+        self.work += self.command * (angle - self.angle)
+        self.angle = angle
 
     def leg_length_of(self, reading: np.ndarray) -> np.ndarray:
         """The leg length (m) the controller infers from readings (..., 6): the linear
@@ -399,8 +486,6 @@ def run_rigid(servo: DigitalServo, m: mujoco.MjModel, d: mujoco.MjData, ix: Mode
     cmd, read, fric = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6))
     sat = np.zeros((n, 6), bool)
     rotor = ix.rotor_dofs
-    ang = ix.rotor_qpos if ix.drive else ix.slide_qpos
-    work, theta0 = np.zeros(6), d.qpos[ang].copy()
     warn0 = d.warning.number.copy()
     for i, s in enumerate(events[:-1]):
         j1 = sample_of.get(s - 1)
@@ -408,9 +493,6 @@ def run_rigid(servo: DigitalServo, m: mujoco.MjModel, d: mujoco.MjData, ix: Mode
             qv1[j1] = d.qvel
             fric[j1] = rotor_friction(m, d, rotor) if rotor.size else 0.0
         if s % k == 0:
-            theta = d.qpos[ang]
-            work += servo.command * (theta - theta0)
-            theta0 = theta.copy()
             d.ctrl[:] = ctrl[s]
             servo.update(d)
         j = sample_of.get(s)
@@ -421,12 +503,12 @@ def run_rigid(servo: DigitalServo, m: mujoco.MjModel, d: mujoco.MjData, ix: Mode
         mujoco.mj_step(m, d, nstep=events[i + 1] - s)
     qv1[n - 1] = d.qvel
     fric[n - 1] = rotor_friction(m, d, rotor) if rotor.size else 0.0
-    work += servo.command * (d.qpos[ang] - theta0)
+    servo.finish(d)
     _check_state(d, warn0, float(t[-1]))
     qvel = qv0 - v_at * (qv1 - qv0)  # synchronised to the sample times (.rollout)
     gear = m.actuator_gear[:6, 0]
     ctrl_s[:, servo.ff_cols] = cmd + fric / gear
-    return DigitalRun(qpos, qvel, ctrl_s, cmd, read, sat, fric, work)
+    return DigitalRun(qpos, qvel, ctrl_s, cmd, read, sat, fric, servo.work.copy())
 
 
 def _check_state(d: mujoco.MjData, before: np.ndarray, t: float) -> None:

@@ -84,26 +84,29 @@ def pd_gains(m_eff: np.ndarray, servo_frequency: float,
 
 @dataclass(frozen=True)
 class ServoSpec:
-    """The digital leg servo (TOML table ``[servo]``; docs/physics-notes.md, "Digital servo").
+    """The digital leg servo (TOML table ``[servo]``; docs/physics-notes.md section 13).
 
     Attributes
     ----------
     rate : Hz, controller update rate (the motor torque is held between updates)
-    counts_per_rev : encoder counts per motor revolution, or None: infinite resolution
+    counts_per_rev : encoder counts per motor revolution, or None (or inf): infinite
+        resolution
     bandwidth : Hz, the PD bandwidth (gains :func:`pd_gains` from the effective inertia at
-        each motor), or None when ``kp`` and ``kv`` are given
+        each motor); None when ``kp`` and ``kv`` are given (not given either:
+        :data:`DEFAULT_SERVO_FREQUENCY`)
     damping_ratio : the PD damping ratio (with ``bandwidth``)
     kp, kv : explicit gains (N m/rad and N m s/rad at a motor; N/m and N s/m at a leg
         without a drive train), or None (from ``bandwidth``)
     integral : Hz, the PID's integral corner frequency ``f_i`` (``ki = kp 2 pi f_i``); 0: PD
     friction_compensation : add the plant's friction law to the command
     linear_encoder_resolution : m, a linear encoder on each leg giving the position feedback
-        instead of the motor encoder, or None
+        instead of the motor encoder (the velocity then from the motor's angle: the dual
+        loop), or None
     """
 
     rate: float
     counts_per_rev: float | None = None
-    bandwidth: float | None = DEFAULT_SERVO_FREQUENCY
+    bandwidth: float | None = None
     damping_ratio: float = DEFAULT_DAMPING_RATIO
     kp: float | None = None
     kv: float | None = None
@@ -113,6 +116,8 @@ class ServoSpec:
 
     def __post_init__(self) -> None:
         _check_servo(self)
+        if self.kp is None and self.bandwidth is None:
+            object.__setattr__(self, "bandwidth", DEFAULT_SERVO_FREQUENCY)
 
     @property
     def period(self) -> float:
@@ -142,8 +147,8 @@ def _check_servo(s: ServoSpec) -> None:
         raise ValueError(f"servo integral must be a number >= 0 (Hz), got {s.integral!r}")
     if (s.kp is None) != (s.kv is None):
         raise ValueError("servo kp and kv go together (or give bandwidth)")
-    if (s.kp is None) == (s.bandwidth is None):
-        raise ValueError("servo needs either bandwidth or kp and kv, not both")
+    if s.kp is not None and s.bandwidth is not None:
+        raise ValueError("servo takes either bandwidth or kp and kv, not both")
     if s.counts_per_rev is not None and s.linear_encoder_resolution is not None:
         raise ValueError("servo counts_per_rev and linear_encoder_resolution exclude each "
                          "other (the feedback is one encoder)")

@@ -3,7 +3,7 @@
 
 References: the continuous PD of today's forward simulation (the same plant, the same
 gains), the PD's static closed form in motor coordinates, the encoder's count through gear
-and screw, the friction law's power (docs/physics-notes.md, "Digital servo"), and a second
+and screw, the friction law's power (docs/physics-notes.md section 13), and a second
 run of the same inputs.
 """
 
@@ -205,6 +205,21 @@ def test_friction_dissipates_the_energy_its_law_says(drive, ideal, sine, every_s
     assert res.meta["servo"]["friction"]["coulomb"] == drive.motor.coulomb_torque
 
 
+def test_infinite_counts_is_no_quantisation(ideal, sine, every_step):
+    motion, inv = sine
+    res = simulate(ideal, motion, "upu", feedforward=inv,
+                   servo=ServoSpec(rate=1 / H, counts_per_rev=math.inf))
+    assert np.array_equal(res.leg_length_error, every_step.leg_length_error)
+    assert res.meta["servo"]["quantum"] is None
+
+
+def test_servo_with_an_external_wrench_is_refused(drive):
+    motion = trajectory.default_motion(drive, duration=0.05)
+    with pytest.raises(SimulationOptionError, match="servo with an external_wrench"):
+        simulate(drive, motion, "upu", servo=ServoSpec(rate=1e3),
+                 external_wrench=np.zeros((len(motion), 6)))
+
+
 def test_bit_for_bit_reproducible(drive, sine):
     motion, inv = sine
     spec = ServoSpec(rate=500.0, counts_per_rev=2 ** 16, integral=2.0,
@@ -287,3 +302,116 @@ def test_counts_per_rev_needs_a_drive_train(sine):
     motion = trajectory.default_motion(p, duration=0.05)
     with pytest.raises(SimulationOptionError, match="counts_per_rev needs a drive train"):
         simulate(p, motion, "upu", servo=ServoSpec(rate=1e3, counts_per_rev=4096))
+
+
+def test_the_folded_update_is_the_plain_one(drive, sine, monkeypatch):
+    """The fast update (terms regrouped into per-update tables) against its plain
+    reference form, with every part on (friction, compensation, integral, saturation at
+    90 % of the peak need): the same run to round-off (the loop is stable, so the
+    regrouping's 1e-16 relative differences stay at ~1e-12 of the error)."""
+    from nsrt_sim.multibody import digital
+    motion, inv = sine
+    params = dataclasses.replace(drive, motor=dataclasses.replace(
+        drive.motor, peak_torque=0.9 * np.abs(inv.motor_torque).max()))
+    spec = ServoSpec(rate=500.0, integral=2.0, friction_compensation=True)
+    fast = simulate(params, motion, "upu", feedforward=inv, servo=spec,
+                    max_position_error=1.0, max_orientation_error=1.0)
+    monkeypatch.setattr(digital.DigitalServo, "update", digital.DigitalServo.update_reference)
+    plain = simulate(params, motion, "upu", feedforward=inv, servo=spec,
+                     max_position_error=1.0, max_orientation_error=1.0)
+    assert fast.extras["saturated"].any()
+    scale = np.abs(plain.leg_length_error).max()
+    assert_allclose(fast.leg_length_error, plain.leg_length_error, rtol=0, atol=1e-9 * scale)
+    assert_allclose(fast.motor_torque, plain.motor_torque, rtol=0,
+                    atol=1e-9 * np.abs(plain.motor_torque).max())
+    assert fast.meta["servo"]["time_in_saturation_s"] == plain.meta["servo"][
+        "time_in_saturation_s"]
+
+
+# --------------------------------------------------------------------------- compliant plant
+
+@pytest.fixture(scope="module")
+def rest(ideal):
+    """1 s at rest at 45 deg, and the compliant run under the continuous PD."""
+    from nsrt_sim.multibody.elastic_forward import simulate_elastic
+    motion = trajectory.static(ideal, np.arange(101) * 0.01, elevation=np.radians(45))
+    return motion, simulate_elastic(ideal, motion)
+
+
+def test_compliant_plant_feedforward_given_reproduces_the_run(ideal, rest):
+    from nsrt_sim.multibody.elastic_forward import simulate_elastic
+    motion, cont = rest
+    inv = driver.inverse(ideal, motion, "upu")
+    again = simulate_elastic(ideal, motion, feedforward_torque=inv.motor_torque)
+    for f in ("platform_offset", "spring_extension", "motor_angle_error"):
+        assert np.array_equal(getattr(cont, f), getattr(again, f)), f
+    assert np.array_equal(cont.result.motor_torque, again.result.motor_torque)
+
+
+def test_compliant_plant_every_step_reproduces_the_continuous_pd(ideal, rest):
+    """As on the rigid plant: the one-step delay changes the platform's offset (the sag,
+    4.7e-5 m) by at most w h of it (measured 1.2e-4 of it)."""
+    from nsrt_sim.multibody.elastic_forward import simulate_elastic
+    motion, cont = rest
+    dig = simulate_elastic(ideal, motion, servo=ServoSpec(rate=1 / H))
+    wh = 2 * math.pi * BANDWIDTH * H
+    sag = np.abs(cont.platform_offset[:, :3]).max()
+    assert np.abs(dig.platform_offset - cont.platform_offset)[:, :3].max() <= wh * sag
+    assert dig.result.meta["servo"]["steps_per_update"] == 1
+    assert np.array_equal(dig.result.motor_torque, dig.result.extras["commanded_torque"])
+
+
+def test_compliant_plant_linear_encoder_removes_the_legs_compression(ideal, rest):
+    """The motor encoder cannot see the springs: at rest the leg is off its setpoint by
+    the spring's extension (to the closures' soft deflection, < 2 % of it). A linear
+    encoder on the leg (with the motor's velocity: the dual loop, stable where the
+    non-collocated PD is not) brings the leg to its setpoint: the error falls below 1e-4
+    of the extension once settled (0.9 s, 110 loop time constants)."""
+    from nsrt_sim.multibody.elastic_forward import simulate_elastic
+    motion, cont = rest
+    ext = np.abs(cont.spring_extension[-1])
+    assert_allclose(cont.result.leg_length_error[-1], cont.spring_extension[-1], rtol=0,
+                    atol=0.02 * ext.max())
+    lin = simulate_elastic(ideal, motion, servo=ServoSpec(
+        rate=1 / H, linear_encoder_resolution=1e-12))
+    assert lin.result.meta["servo"]["encoder"] == "linear"
+    assert np.abs(lin.result.leg_length_error[-10:]).max() < 1e-4 * ext.max()
+    assert np.abs(lin.spring_extension[-1]).max() > 0.5 * ext.max()  # still compressed
+
+
+def test_the_plant_friction_is_the_sizing_loss():
+    """The sizing's motor torque with losses (nsrt_sim.studies.sizing.ratings) minus the
+    ideal torque is the plant's friction torque at the motor, in both regimes and both
+    directions: one law (docs/drivetrain-notes.md section 9), to round-off."""
+    from nsrt_sim.studies.sizing.ratings import load_torque, motor_torque
+    params = load_params("nsrt")
+    motor, d = params.motor, params.drive
+    rng = np.random.default_rng(1)
+    force = rng.normal(0.0, 3e3, 200)  # N, nut forces of either sign
+    speed = rng.normal(0.0, 200.0, 200)  # rad/s, either sign
+    ideal_t = rng.normal(0.0, 0.3, 200)  # N m
+    lossy = motor_torque(ideal_t, force, speed, d.screw_lead, d.gear_ratio, motor)
+    law = friction_law(motor)
+    t_load = load_torque(force, d.screw_lead, d.gear_ratio)
+    assert_allclose(lossy - ideal_t, friction_torque(law, t_load, speed), rtol=1e-12,
+                    atol=1e-15)
+
+
+def test_integral_action_removes_the_static_error(ideal):
+    """At rest with zero feed-forward the PD leaves the load over kp (test above); the
+    integral (corner f_i = 2 Hz, a tenth of the bandwidth) drives it out. Its slowest
+    closed-loop pole lies near f_i (time constant 1 / (2 pi f_i) = 0.08 s): after 2 s (25
+    of them, e^-25 = 1.4e-11) the motor error is below 1e-9 of the PD's static error
+    (measured 1.2e-12)."""
+    motion = trajectory.static(ideal, np.linspace(0.0, 2.0, 201), elevation=np.radians(45))
+    inv = driver.inverse(ideal, motion, "upu")
+    zero = np.zeros((len(motion), 6))
+    pd = simulate(ideal, motion, "upu", feedforward=inv, servo=ServoSpec(rate=1 / H),
+                  feedforward_torque=zero)
+    pid = simulate(ideal, motion, "upu", feedforward=inv,
+                   servo=ServoSpec(rate=1 / H, integral=2.0), feedforward_torque=zero)
+    ref = _rotor_angles(ideal, inv)[-1]
+    e_pd = np.abs(pd.extras["motor_angle"][-1] - ref)
+    e_pid = np.abs(pid.extras["motor_angle"][-1] - ref)
+    assert np.all(e_pid < 1e-9 * e_pd)
+    assert pid.meta["servo"]["ki"][0] == pytest.approx(pid.meta["servo"]["kp"][0] * 4 * math.pi)
