@@ -91,6 +91,7 @@ API_MODULES = (
     "nsrt_sim.studies.control.metrics",
     "nsrt_sim.studies.control.motions",
     "nsrt_sim.studies.control.study",
+    "nsrt_sim.studies.control.compliant",
     "nsrt_sim.studies.control.sensitivity",
     "nsrt_sim.studies.control.report",
     "nsrt_sim.studies.control.docs",

@@ -40,7 +40,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"comma-separated, of {', '.join(MOTIONS)} (default: all)")
     p.add_argument("--variants", default=None, metavar="LIST",
                    help=f"comma-separated feed-forward variants, of {', '.join(VARIANTS)} "
-                        "(default: all)")
+                        "(compliant plant: deflection-corrected too, not uncompensated) "
+                        "(default: all the plant runs)")
+    p.add_argument("--plant", choices=("rigid", "compliant"), default="rigid",
+                   help="rigid legs, or the legs' springs of the [stiffness] table (slower; "
+                        "adds the dynamic error and the deflection-corrected variant) "
+                        "(default: %(default)s)")
     p.add_argument("--continuous", action="store_true",
                    help="the forward run's continuous PD instead of the [servo] table's "
                         "digital servo (no sampling, encoder, saturation or friction)")
@@ -77,7 +82,7 @@ def _positive(value: float | None, option: str) -> None:
 
 def _config(args: argparse.Namespace):
     """The study's configuration from the options (CLIError naming a bad one)."""
-    from nsrt_sim.studies.control import feedforward, motions, study
+    from nsrt_sim.studies.control import motions, study
 
     for opt, v in (("--bandwidth", args.bandwidth), ("--damping-ratio", args.damping_ratio),
                    ("--rate", args.rate), ("--budget", args.budget)):
@@ -92,9 +97,10 @@ def _config(args: argparse.Namespace):
     return study.ControlConfig(
         params_file=args.params,
         motions=parse_list(args.motions, "--motions") or motions.MOTIONS,
-        variants=parse_list(args.variants, "--variants") or feedforward.VARIANTS,
+        variants=(parse_list(args.variants, "--variants")
+                  or study.default_variants(args.plant)),
         servo_frequency=args.bandwidth, damping_ratio=args.damping_ratio,
-        counts_per_rev=args.counts_per_rev, servo=tuple(servo),
+        counts_per_rev=args.counts_per_rev, servo=tuple(servo), plant=args.plant,
         digital=not args.continuous)
 
 

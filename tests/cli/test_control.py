@@ -43,6 +43,8 @@ def test_control_small_run(tmp_path, capsys):
     (["--counts-per-rev", "0"], ("--counts-per-rev must be >= 1",)),
     (["--sensitivity", "gain"], ("unknown sensitivity setting 'gain'",)),
     (["--continuous", "--rate", "500"], ("rate: the digital servo needs",)),
+    (["--variants", "deflection-corrected"], ("compliant plant only",)),
+    (["--plant", "compliant", "--variants", "uncompensated"], ("rigid plant only",)),
     (["--friction-compensation", "yes"], ("--friction-compensation", "invalid choice")),
     (["--jobs", "0"], ("--jobs",)),
     (["--params", "nosuch.toml"], ("nosuch.toml",)),

@@ -14,10 +14,12 @@ from nsrt_sim.params import PlatformParams
 from nsrt_sim.results import io as result_io
 
 from .metrics import SCALARS
-from .study import ControlRun, count_um, counts_per_rev, servo_spec
+from .study import DYNAMIC, ControlRun, count_um, counts_per_rev, servo_spec
 
-#: control.csv's columns after motion and variant (units in the names).
-CSV_COLUMNS = (*SCALARS, *(f"rms_leg{i}_error_um" for i in range(1, 7)), "timestep_s")
+#: control.csv's columns after motion and variant (units in the names; the dynamic
+#: figures empty on the rigid plant).
+CSV_COLUMNS = (*SCALARS, *DYNAMIC, *(f"rms_leg{i}_error_um" for i in range(1, 7)),
+               "timestep_s")
 _HEAD = ("variant", "rms vertex um", "max vertex um", "rms tilt urad", "max leg um",
          "peak T N m", "rms T N m", "sat s")
 
@@ -55,7 +57,7 @@ def format_table(data: dict[str, Any]) -> str:
                           f"digital, {sv['rate']:g} Hz, {sv['counts_per_rev']:g} counts/rev, "
                           f"bandwidth {sv['bandwidth']:g} Hz, friction compensation "
                           f"{'on' if sv['friction_compensation'] else 'off'}")]
-    widths = (16, 14, 14, 14, 11, 11, 11, 8)
+    widths = (22, 14, 14, 14, 11, 11, 11, 8)
     for m, rec in data["motions"].items():
         lines.append(f"{m}: {rec['name']}")
         lines.append("  " + "".join(h.rjust(w) if k else h.ljust(w)
@@ -68,6 +70,11 @@ def format_table(data: dict[str, Any]) -> str:
                                     "saturation_time_s")]
             lines.append("  " + v.ljust(widths[0]) + "".join(
                 f"{c:.4g}".rjust(w) for c, w in zip(cells, widths[1:], strict=True)))
+        dyn = [(v, f) for v, f in rec["variants"].items() if DYNAMIC[0] in f]
+        if dyn:
+            lines.append("  dynamic vertex error (against the quasi-static equilibrium), "
+                         "rms / max um: " + ", ".join(
+                             f"{v} {f[DYNAMIC[0]]:.3g} / {f[DYNAMIC[1]]:.3g}" for v, f in dyn))
         fl = rec["floor"]
         if fl is not None:
             lines.append(f"  run-to-run floor (timestep halved): rms vertex "
@@ -104,8 +111,8 @@ def _rows(data: dict[str, Any]) -> list[list[Any]]:
     rows = []
     for m, rec in data["motions"].items():
         for v, f in rec["variants"].items():
-            rows.append([m, v, *(f[k] for k in SCALARS), *f["rms_leg_error_um"],
-                         f["timestep_s"]])
+            rows.append([m, v, *(f[k] for k in SCALARS), *(f.get(k) for k in DYNAMIC),
+                         *f["rms_leg_error_um"], f["timestep_s"]])
     return rows
 
 

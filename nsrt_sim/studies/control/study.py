@@ -30,11 +30,19 @@ import numpy as np
 
 from nsrt_sim import engines
 from nsrt_sim.jobs import executors
+from nsrt_sim.kinematics import fk
 from nsrt_sim.params import PlatformParams, load_params
 
+from . import compliant as cmp
 from . import feedforward as ffm
 from .feedforward import ControlError
-from .metrics import SCALARS, orientation_error_urad, run_metrics, vertex_error_um
+from .metrics import (
+    SCALARS,
+    orientation_error_urad,
+    run_metrics,
+    time_weights,
+    vertex_error_um,
+)
 from .motions import MOTIONS, cached_motion
 
 #: (term, next simpler variant, variant with the term): the model ladder whose gains the
@@ -43,9 +51,12 @@ TERMS = (("passive rotation", "simplified", "complete"),
          ("cylinder spin", "complete", "exact"),
          ("moving base", "exact-held-base", "exact"),
          ("drive train", "exact-no-drive", "exact"),
-         ("passive-rotation command", "uncompensated", "exact"))
-#: Figures whose gains are reported.
+         ("passive-rotation command", "uncompensated", "exact"),
+         ("deflection correction", "exact", "deflection-corrected"))
+#: Figures whose gains are reported (the dynamic ones on the compliant plant only).
 GAIN_FIGURES = ("rms_vertex_error_um", "max_vertex_error_um")
+#: The compliant plant's dynamic figures (against the quasi-static equilibrium).
+DYNAMIC = ("rms_dynamic_vertex_error_um", "max_dynamic_vertex_error_um")
 #: Encoder counts per motor revolution when the parameter set gives none.
 #: ESTIMATE: a 17-bit single-turn absolute encoder, usual on servo motors of the [motor]
 #: table's frame size.
@@ -53,6 +64,8 @@ DEFAULT_COUNTS_PER_REV = 2 ** 17
 #: Tracking-error limits of a run (m, rad): far above any variant's error, so that a run
 #: without feed-forward finishes and is measured rather than taken as unstable.
 MAX_POSITION_ERROR, MAX_ORIENTATION_ERROR = 0.05, 0.05
+#: The plants the study runs on.
+PLANTS = ("rigid", "compliant")
 #: The label of the floor item's variant (``mujoco`` at half the timestep).
 FLOOR = "floor"
 
@@ -72,6 +85,8 @@ class ControlConfig:
         the ``[servo]`` table's, else :data:`DEFAULT_COUNTS_PER_REV`)
     servo : ((field, value), ...) overrides of the parameter set's ``[servo]`` table
         (:class:`nsrt_sim.params.servo.ServoSpec` fields)
+    plant : "rigid" (:func:`nsrt_sim.driver.simulate`) or "compliant" (the legs' springs,
+        :func:`nsrt_sim.driver.simulate_elastic`; :mod:`.compliant`)
     digital : run the digital servo of the ``[servo]`` table (``simulate(..., servo=)``;
         ``servo_frequency``, ``damping_ratio`` and ``counts_per_rev`` then set its
         bandwidth, damping ratio and encoder); False, or a set without the table: the
@@ -85,15 +100,25 @@ class ControlConfig:
     damping_ratio: float | None = None
     counts_per_rev: int | None = None
     servo: tuple[tuple[str, float], ...] = ()
+    plant: str = "rigid"
     digital: bool = True
 
     def check(self) -> PlatformParams:
         """The parameter set, after checking every field (ControlError naming it)."""
+        if self.plant not in PLANTS:
+            raise ControlError(f"unknown plant {self.plant!r} (known: {', '.join(PLANTS)})")
         bad = [m for m in self.motions if m not in MOTIONS]
         if bad or not self.motions or len(set(self.motions)) != len(self.motions):
             raise ControlError(f"motions {','.join(self.motions)!r}: give each of "
                                f"{', '.join(MOTIONS)} at most once, at least one")
-        ffm.check_variants(self.variants)
+        if cmp.CORRECTED in self.variants and self.plant != "compliant":
+            raise ControlError(f"variant {cmp.CORRECTED} runs on the compliant plant only "
+                               "(--plant compliant)")
+        rest = [v for v in self.variants if v != cmp.CORRECTED]
+        if rest or not self.variants:
+            ffm.check_variants(rest)
+        if self.variants.count(cmp.CORRECTED) > 1:
+            ffm.check_variants(self.variants)  # the repeat's error
         for name in ("servo_frequency", "damping_ratio"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)
@@ -106,6 +131,8 @@ class ControlConfig:
         if params.drive is None or params.motor is None:
             raise ControlError(f"parameter set {params.name} needs [drive] and [motor] "
                                "tables: the study commands motor torques")
+        if self.plant == "compliant":
+            cmp.check_compliant(params, self.variants)
         try:
             servo_spec(params, self)
         except ControlError:
@@ -150,6 +177,13 @@ def counts_per_rev(params: PlatformParams, config: ControlConfig) -> float:
     return DEFAULT_COUNTS_PER_REV
 
 
+def default_variants(plant: str) -> tuple[str, ...]:
+    """The variants run by default on ``plant``: every one it can run."""
+    if plant == "compliant":
+        return (*(v for v in ffm.VARIANTS if v not in cmp.RIGID_ONLY), cmp.CORRECTED)
+    return ffm.VARIANTS
+
+
 def count_um(params: PlatformParams, counts: float) -> float:
     """um, one motor-encoder count as leg length: ``1e6 p / (N counts)``."""
     d = params.drive
@@ -158,6 +192,7 @@ def count_um(params: PlatformParams, counts: float) -> float:
 
 def _simulate(params: PlatformParams, motion, cmd: tuple, config: ControlConfig,
               timestep: float | None = None):
+    """One run of the rigid plant (the compliant one: :func:`_simulate_compliant`)."""
     opts: dict[str, Any] = {"feedforward": cmd[0], "feedforward_torque": cmd[1],
                             "max_position_error": MAX_POSITION_ERROR,
                             "max_orientation_error": MAX_ORIENTATION_ERROR}
@@ -176,6 +211,24 @@ def _simulate(params: PlatformParams, motion, cmd: tuple, config: ControlConfig,
     if timestep is not None:
         opts["timestep"] = timestep
     return engines.run("mujoco-forward", "upu", params, motion, drive="table", **opts)
+
+
+def _simulate_compliant(params: PlatformParams, motion, table: np.ndarray,
+                        config: ControlConfig, timestep: float | None = None):
+    """One run of the compliant plant (:func:`nsrt_sim.driver.simulate_elastic`)."""
+    from nsrt_sim.multibody.forward_model import DEFAULT_TIMESTEP
+
+    opts: dict[str, Any] = {"feedforward_torque": table}
+    for name in ("servo_frequency", "damping_ratio"):
+        if getattr(config, name) is not None:
+            opts[name] = getattr(config, name)
+    spec = servo_spec(params, config)
+    h = DEFAULT_TIMESTEP if timestep is None else timestep
+    if spec is not None:
+        opts["servo"] = spec
+        if spec.period < h:
+            h = spec.period / math.ceil(spec.period / h * (1 - 1e-12))
+    return engines.elastic_forward()(params, motion, timestep=h, **opts)
 
 
 def servo_spec(params: PlatformParams, config: ControlConfig):
@@ -210,17 +263,55 @@ def _inverse_and_rotors(params: PlatformParams, motion):
     return inv, model_index(build_model(params, "upu")).rotor_qpos
 
 
+def _record(res, motion, vertex: np.ndarray, peak: float, t0: float,
+            extra: dict[str, float] | None = None) -> dict[str, Any]:
+    """The item record of a run: figures, timestep, wall time, error against time."""
+    met = run_metrics(res, motion, vertex, peak).to_dict()
+    met.update(timestep_s=res.meta["timestep"], wall_time_s=time.perf_counter() - t0,
+               **(extra or {}))
+    ev = np.linalg.norm(vertex_error_um(res, motion, vertex), axis=1)
+    return {"metrics": met, "motion_name": motion.name,
+            "series": (np.array(motion.t), ev, orientation_error_urad(res, motion))}
+
+
 def _variant_run(params: PlatformParams, motion, inv, rotors, config: ControlConfig,
-                 vertex: np.ndarray, variant: str) -> tuple[Any, dict[str, Any]]:
+                 vertex: np.ndarray, variant: str,
+                 timestep: float | None = None) -> tuple[Any, dict[str, Any]]:
     """One variant's run and its item record (figures, timestep, error against time)."""
     t0 = time.perf_counter()
+    if config.plant == "compliant":
+        return _compliant_run(params, motion, inv, config, vertex, variant, timestep, t0)
     ff = ffm.feedforward(params, motion, variant)
-    res = _simulate(params, motion, ffm.command(params, inv, ff, rotors), config)
-    met = run_metrics(res, motion, vertex, params.motor.peak_torque).to_dict()
-    met.update(timestep_s=res.meta["timestep"], wall_time_s=time.perf_counter() - t0)
-    ev = np.linalg.norm(vertex_error_um(res, motion, vertex), axis=1)
-    return res, {"metrics": met, "motion_name": motion.name,
-                 "series": (np.array(motion.t), ev, orientation_error_urad(res, motion))}
+    res = _simulate(params, motion, ffm.command(params, inv, ff, rotors), config, timestep)
+    return res, _record(res, motion, vertex, params.motor.peak_torque, t0)
+
+
+def _compliant_run(params: PlatformParams, motion, inv, config: ControlConfig,
+                   vertex: np.ndarray, variant: str, timestep: float | None,
+                   t0: float) -> tuple[Any, dict[str, Any]]:
+    """A run of the compliant plant (:mod:`.compliant`): the absolute figures against the
+    desired motion, the dynamic vertex error against the quasi-static equilibrium."""
+    from dataclasses import replace
+
+    sag = cmp.sag_along(params, motion)
+    run_motion, ff_variant = motion, variant
+    if variant == cmp.CORRECTED:
+        run_motion, ff_variant = cmp.corrected_motion(params, motion, sag), "exact"
+        inv = engines.run("mujoco-inverse", "upu", params, run_motion, drive="table")
+        sag = cmp.sag_along(params, run_motion)
+    ff = ffm.feedforward(params, run_motion, ff_variant)
+    run = _simulate_compliant(params, run_motion, ffm.torque_table(params, ff, inv), config,
+                              timestep)
+    pos, rot = cmp.platform_pose(run, run_motion)
+    res = replace(run.result, extras={**run.result.extras, "platform_position": pos,
+                                      "platform_rotation": rot},
+                  meta={**run.result.meta, "timestep": run.timestep})
+    eq_p, eq_r = cmp.displaced(run_motion, sag)
+    dyn = np.linalg.norm(fk.pose_error(pos, rot, eq_p, eq_r, point=vertex).point_um, axis=1)
+    w = time_weights(motion.t)
+    extra = {"rms_dynamic_vertex_error_um": float(np.sqrt(w @ dyn**2 / w.sum())),
+             "max_dynamic_vertex_error_um": float(dyn.max())}
+    return res, _record(res, motion, vertex, params.motor.peak_torque, t0, extra)
 
 
 def run_item(config: ControlConfig, item: tuple[str, str]) -> dict[str, Any]:
@@ -243,11 +334,11 @@ def floor_item(params: PlatformParams, motion, inv, rotors, config: ControlConfi
     figure of the ``mujoco`` variant, ``h`` the timestep the run picks; the record of the
     ``mujoco`` run at ``h`` too (``"mujoco"``: it is that variant's item)."""
     a, rec = _variant_run(params, motion, inv, rotors, config, vertex, "mujoco")
-    cmd = ffm.command(params, inv, ffm.feedforward(params, motion, "mujoco"), rotors)
-    b = _simulate(params, motion, cmd, config, timestep=0.5 * a.meta["timestep"])
-    ma = rec["metrics"]
-    mb = run_metrics(b, motion, vertex, params.motor.peak_torque).to_dict()
-    return {"floor": {k: abs(mb[k] - ma[k]) for k in SCALARS}, "motion_name": motion.name,
+    b = _variant_run(params, motion, inv, rotors, config, vertex, "mujoco",
+                     timestep=0.5 * a.meta["timestep"])[1]
+    ma, mb = rec["metrics"], b["metrics"]
+    keys = [*SCALARS, *(k for k in DYNAMIC if k in ma)]
+    return {"floor": {k: abs(mb[k] - ma[k]) for k in keys}, "motion_name": motion.name,
             "mujoco": rec}
 
 
@@ -345,7 +436,7 @@ def gains(run: ControlRun, params: PlatformParams) -> list[dict[str, Any]]:
             a, b = run.metrics.get((motion, simpler)), run.metrics.get((motion, richer))
             if a is None or b is None:
                 continue
-            for fig in GAIN_FIGURES:
+            for fig in (*GAIN_FIGURES, *(k for k in DYNAMIC if k in a)):
                 g = a[fig] - b[fig]
                 fl = math.nan if floor is None else floor[fig]
                 thr = count if floor is None else max(count, fl)
