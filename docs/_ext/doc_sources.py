@@ -54,6 +54,9 @@ STIFFNESS_FIGURES = "docs/data/stiffness_nsrt.json"
 #: ``python -m nsrt_sim.studies.control.docs``, committed), relative to the repository: the
 #: figures of docs/guide/control.md.
 CONTROL_FIGURES = "docs/data/control_nsrt.json"
+#: The same on the compliant plant (``python -m nsrt_sim.studies.control.docs
+#: --plant-compliant``).
+CONTROL_COMPLIANT_FIGURES = "docs/data/control_nsrt_compliant.json"
 
 #: The change log, relative to the repository; the page says so when it does not exist.
 CHANGELOG = "CHANGELOG.md"

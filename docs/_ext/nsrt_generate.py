@@ -17,7 +17,8 @@ On ``builder-inited`` it writes, under ``docs/_generated/``:
   :data:`doc_sources.STIFFNESS_FIGURES` (docs/guide/stiffness.md includes it);
 - ``control.md``: the control study's NSRT figures from the committed JSON
   :data:`doc_sources.CONTROL_FIGURES` (docs/guide/control.md includes it;
-  :func:`nsrt_sim.studies.control.docs.figures_md`).
+  :func:`nsrt_sim.studies.control.docs.figures_md`), ``control_compliant.md`` the same
+  on the compliant plant (:data:`doc_sources.CONTROL_COMPLIANT_FIGURES`).
 
 It also escapes the ``|`` of the package's docstrings (``|x|`` for absolute values, which
 reStructuredText reads as substitutions) before numpydoc reads them, and hands sphinx-argparse
@@ -466,15 +467,17 @@ def stiffness_page() -> str:
                         json.loads(path.read_text(encoding="utf-8")))
 
 
-def control_page() -> str:
-    """The generated part of docs/guide/control.md (:data:`doc_sources.CONTROL_FIGURES`)."""
+def control_page(name: str = doc_sources.CONTROL_FIGURES, option: str = "") -> str:
+    """A generated part of docs/guide/control.md: the figures of the committed JSON
+    ``name`` (:data:`doc_sources.CONTROL_FIGURES`, or the compliant plant's with
+    ``option`` ``--plant-compliant``)."""
     from nsrt_sim.studies.control.docs import figures_md
 
-    path = REPO / doc_sources.CONTROL_FIGURES
+    path = REPO / name
     if not path.exists():
-        return (f"`{doc_sources.CONTROL_FIGURES}` does not exist: run `python -m "
-                "nsrt_sim.studies.control.docs`.\n")
-    return figures_md(doc_sources.CONTROL_FIGURES, json.loads(path.read_text(encoding="utf-8")))
+        return (f"`{name}` does not exist: run `python -m nsrt_sim.studies.control.docs"
+                f"{' ' + option if option else ''}`.\n")
+    return figures_md(name, json.loads(path.read_text(encoding="utf-8")))
 
 
 def changelog_md() -> str:
@@ -567,6 +570,8 @@ def generate(app: Any = None) -> None:
     _write(OUT / "changelog.md", changelog_md())
     _write(OUT / "stiffness.md", stiffness_page())
     _write(OUT / "control.md", control_page())
+    _write(OUT / "control_compliant.md", control_page(doc_sources.CONTROL_COMPLIANT_FIGURES,
+                                                      "--plant-compliant"))
     _write(OUT / "cli.rst", cli_rst())
     _write(OUT / "validation.rst", validation_rst())
     _write(OUT / "tolerances.rst", validation_tolerances_rst())

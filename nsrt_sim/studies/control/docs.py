@@ -14,15 +14,19 @@ import sys
 from pathlib import Path
 from typing import Any
 
-#: The committed figures, relative to the repository.
+#: The committed figures, relative to the repository: the rigid plant's and the compliant
+#: plant's (``--plant compliant``, no sensitivity).
 FIGURES = "docs/data/control_nsrt.json"
+COMPLIANT_FIGURES = "docs/data/control_nsrt_compliant.json"
 #: The answer's terms: (label on the page, term of :data:`.study.TERMS`).
 CLAIMS = (("passive rotation in the feed-forward (simplified -> complete)", "passive rotation"),
           ("cylinder spin in the feed-forward (complete -> exact)", "cylinder spin"),
           ("elevation motion in the feed-forward (exact-held-base -> exact)", "moving base"),
           ("drive train in the feed-forward (exact-no-drive -> exact)", "drive train"),
           ("passive rotation in the command (uncompensated -> exact)",
-           "passive-rotation command"))
+           "passive-rotation command"),
+          ("setpoints corrected by the static deflection (exact -> deflection-corrected)",
+           "deflection correction"))
 
 
 def _f(x: float | None) -> str:
@@ -41,8 +45,12 @@ def variant_table(data: dict[str, Any]) -> list[str]:
         cells = []
         for m in motions:
             f = data["motions"][m]["variants"].get(v)
-            cells.append("-" if f is None else
-                         f"{_f(f['rms_vertex_error_um'])} / {_f(f['max_vertex_error_um'])}")
+            cell = ("-" if f is None else
+                    f"{_f(f['rms_vertex_error_um'])} / {_f(f['max_vertex_error_um'])}")
+            if f is not None and "rms_dynamic_vertex_error_um" in f:
+                cell += (f" (dynamic {_f(f['rms_dynamic_vertex_error_um'])} / "
+                         f"{_f(f['max_dynamic_vertex_error_um'])})")
+            cells.append(cell)
         out.append(f"| `{v}` | " + " | ".join(cells) + " |")
     floors = [data["motions"][m]["floor"] for m in motions]
     out.append("| floor (timestep halved) | " + " | ".join(
@@ -163,7 +171,9 @@ def figures_md(name: str, data: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the study as ``nsrt-sim control`` does with its defaults (2 workers) and write
-    :data:`FIGURES` and the page's Markdown; the repository root is the current folder."""
+    :data:`FIGURES` and the page's Markdown (``argv`` ``["--plant-compliant"]``: the
+    compliant plant without the sensitivity, :data:`COMPLIANT_FIGURES`); the repository
+    root is the current folder."""
     from dataclasses import replace
 
     from nsrt_sim.params import DEFAULT_PARAMS
@@ -171,29 +181,34 @@ def main(argv: list[str] | None = None) -> int:
 
     from . import report, sensitivity, study
 
-    config = study.ControlConfig(str(DEFAULT_PARAMS))
+    compliant = bool(argv) and argv[0] == "--plant-compliant"
+    plant = "compliant" if compliant else "rigid"
+    config = study.ControlConfig(str(DEFAULT_PARAMS), plant=plant,
+                                 variants=study.default_variants(plant))
     params = config.check()
     run = study.study(config, jobs=2, progress=False)
     digital = study.servo_spec(params, config) is not None
-    sens = sensitivity.sensitivity(config, study.worst_motion(run), tuple(sensitivity.SETTINGS),
-                                   sensitivity.DEFAULT_BUDGET_UM, digital, jobs=2,
-                                   progress=False)
+    sens = None if compliant else sensitivity.sensitivity(
+        config, study.worst_motion(run), tuple(sensitivity.SETTINGS),
+        sensitivity.DEFAULT_BUDGET_UM, digital, jobs=2, progress=False)
     data = report.summary(run, params, study.gains(run, params), sens)
-    if digital and not study.servo_spec(params, config).friction_compensation:
+    if sens is not None and digital and not study.servo_spec(params,
+                                                             config).friction_compensation:
         # the rate and the encoder again with the friction law compensated: what they need
         # once friction no longer dominates
         fc = replace(config, servo=(*config.servo, ("friction_compensation", True)))
         data["sensitivity_friction_compensated"] = sensitivity.sensitivity(
             fc, sens["motion"], ("rate", "counts_per_rev"), sensitivity.DEFAULT_BUDGET_UM,
             digital, jobs=2, progress=False)
+    name, page = ((COMPLIANT_FIGURES, "control_compliant.md") if compliant
+                  else (FIGURES, "control.md"))
     root = Path.cwd()
-    dest = result_io.write_json(root / FIGURES, data)
+    dest = result_io.write_json(root / name, data)
     gen = root / "docs" / "_generated"
     gen.mkdir(parents=True, exist_ok=True)
-    (gen / "control.md").write_text(figures_md(FIGURES, result_io.read_json(dest)),
-                                    encoding="utf-8")
+    (gen / page).write_text(figures_md(name, result_io.read_json(dest)), encoding="utf-8")
     print(report.format_table(result_io.read_json(dest)))
-    print(f"wrote {FIGURES} and docs/_generated/control.md")
+    print(f"wrote {name} and docs/_generated/{page}")
     return 0
 
 
