@@ -70,3 +70,10 @@ def test_compliant_errors():
         study.ControlConfig("nsrt", plant="soft").check()
     with pytest.raises(ControlError, match="needs a \\[stiffness\\] table"):
         cmp.check_compliant(load_params("tsai2000"), ())
+
+
+def test_default_variants_per_plant():
+    rigid, soft = study.default_variants("rigid"), study.default_variants("compliant")
+    assert "uncompensated" in rigid and cmp.CORRECTED not in rigid
+    assert "uncompensated" not in soft and soft[-1] == cmp.CORRECTED
+    assert set(soft) - {cmp.CORRECTED} == set(rigid) - {"uncompensated"}
