@@ -52,6 +52,10 @@ def variant_table(data: dict[str, Any]) -> list[str]:
                          f"{_f(f['max_dynamic_vertex_error_um'])})")
             cells.append(cell)
         out.append(f"| `{v}` | " + " | ".join(cells) + " |")
+    for m in motions:
+        for v, e in data["motions"][m].get("failed", {}).items():
+            out.append(f"| `{v}` on {m} | FAILED: {e.splitlines()[0][:120]} |"
+                       + " |" * (len(motions) - 1))
     floors = [data["motions"][m]["floor"] for m in motions]
     out.append("| floor (timestep halved) | " + " | ".join(
         "-" if fl is None else f"{_f(fl['rms_vertex_error_um'])} / "

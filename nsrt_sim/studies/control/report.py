@@ -37,8 +37,9 @@ def summary(run: ControlRun, params: PlatformParams, gains: list[dict[str, Any]]
     for m in run.config.motions:
         variants = {v: run.metrics[(m, v)] for v in run.config.variants
                     if (m, v) in run.metrics}
+        failed = {v: e for (mm, v), e in run.failed.items() if mm == m}
         motions[m] = {"name": run.motion_names.get(m), "floor": run.floors.get(m),
-                      "variants": variants}
+                      "variants": variants, "failed": failed}
     return {"params": {"name": params.name, "source": str(params.source),
                        "sha256": params.sha256},
             "config": asdict(run.config), "servo": _servo_dict(params, run),
@@ -75,6 +76,8 @@ def format_table(data: dict[str, Any]) -> str:
             lines.append("  dynamic vertex error (against the quasi-static equilibrium), "
                          "rms / max um: " + ", ".join(
                              f"{v} {f[DYNAMIC[0]]:.3g} / {f[DYNAMIC[1]]:.3g}" for v, f in dyn))
+        for v, e in rec.get("failed", {}).items():
+            lines.append(f"  {v}: FAILED, the plant went unstable ({e})")
         fl = rec["floor"]
         if fl is not None:
             lines.append(f"  run-to-run floor (timestep halved): rms vertex "

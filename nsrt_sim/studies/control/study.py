@@ -154,6 +154,7 @@ class ControlRun:
         urad)}
     floors : {motion: {figure: floor}}, the timestep-halving change of each scalar figure
     motion_names : {motion: the motion's descriptive name}
+    failed : {(motion, variant or FLOOR): the error} of the runs whose plant went unstable
     complete : every item ran
     """
 
@@ -162,6 +163,7 @@ class ControlRun:
     series: dict[tuple[str, str], tuple[np.ndarray, ...]] = field(default_factory=dict)
     floors: dict[str, dict[str, float]] = field(default_factory=dict)
     motion_names: dict[str, str] = field(default_factory=dict)
+    failed: dict[tuple[str, str], str] = field(default_factory=dict)
     complete: bool = False
     wall_time_s: float = 0.0
 
@@ -323,9 +325,24 @@ def run_item(config: ControlConfig, item: tuple[str, str]) -> dict[str, Any]:
     motion = cached_motion(config.params_file, params.sha256, name)
     vertex = params.workspace.vertex if params.workspace is not None else np.zeros(3)
     inv, rotors = _inverse_and_rotors(params, motion)
-    if variant == FLOOR:
-        return floor_item(params, motion, inv, rotors, config, vertex)
-    return _variant_run(params, motion, inv, rotors, config, vertex, variant)[1]
+    try:
+        if variant == FLOOR:
+            return floor_item(params, motion, inv, rotors, config, vertex)
+        return _variant_run(params, motion, inv, rotors, config, vertex, variant)[1]
+    except _plant_failures(config) as e:  # the plant went unstable: a finding, kept
+        return {"failed": f"{type(e).__name__}: {e}", "motion_name": motion.name}
+
+
+def _plant_failures(config: ControlConfig) -> tuple[type[BaseException], ...]:
+    """The errors of a plant that went unstable under a variant: the rigid run's
+    SimulationError (a tracking error beyond the limits, a MuJoCo warning); the compliant
+    run also raises ValueError (a spring beyond its length range) and RuntimeError
+    (diverged)."""
+    from nsrt_sim.multibody.errors import SimulationError
+
+    if config.plant == "compliant":
+        return (SimulationError, ValueError, RuntimeError)
+    return (SimulationError,)
 
 
 def floor_item(params: PlatformParams, motion, inv, rotors, config: ControlConfig,
@@ -380,7 +397,9 @@ def study(config: ControlConfig, jobs: int = 1, scheduler: str | None = None,
 
     def done(item: tuple[str, str], value: dict[str, Any]) -> None:
         out.motion_names[item[0]] = value["motion_name"]
-        if item[1] == FLOOR:
+        if "failed" in value:
+            out.failed[item] = value["failed"]
+        elif item[1] == FLOOR:
             out.floors[item[0]] = value["floor"]
             if "mujoco" in config.variants:
                 out.metrics[(item[0], "mujoco")] = value["mujoco"]["metrics"]

@@ -139,3 +139,22 @@ def test_sensitivity_errors():
         sens.items(("gain",), True)
     with pytest.raises(ControlError, match="must be ascending"):
         sens.threshold(VALUES[::-1], VALUES, 1.0)
+
+
+def test_an_unstable_plant_is_recorded_not_raised():
+    from nsrt_sim import engines
+    from nsrt_sim.multibody.errors import SimulationError
+
+    def unstable(params, motion, variant, **options):
+        raise SimulationError("tracking error above the limit at t = 1 s", 1.0)
+
+    engines.register("mujoco-forward", unstable)
+    try:
+        cfg = study.ControlConfig(FILE, motions=("move",), variants=("exact",))
+        out = study.run_item(cfg, ("move", "exact"))
+        run = study.study(cfg, progress=False)
+    finally:
+        engines.register("mujoco-forward", None)
+    assert out["failed"].startswith("SimulationError: tracking error above the limit")
+    assert set(run.failed) == {("move", "exact"), ("move", study.FLOOR)}
+    assert run.metrics == {} and run.complete
