@@ -54,7 +54,9 @@ def variant_table(data: dict[str, Any]) -> list[str]:
         out.append(f"| `{v}` | " + " | ".join(cells) + " |")
     for m in motions:
         for v, e in data["motions"][m].get("failed", {}).items():
-            out.append(f"| `{v}` on {m} | FAILED: {e.splitlines()[0][:120]} |"
+            msg = e.splitlines()[0]
+            msg = msg if len(msg) <= 100 else msg[:97] + "..."
+            out.append(f"| `{v}` on {m} | FAILED: {msg} |"
                        + " |" * (len(motions) - 1))
     floors = [data["motions"][m]["floor"] for m in motions]
     out.append("| floor (timestep halved) | " + " | ".join(
