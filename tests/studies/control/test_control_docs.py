@@ -34,3 +34,13 @@ def test_the_committed_figures_render():
     for motion in data["motions"]:
         assert f"{motion}: RMS / max" in md
     assert "What this says about the paper's claim" in md
+
+
+def test_the_committed_figures_are_of_the_current_parameter_set():
+    # rerun `python -m nsrt_sim.studies.control.docs` (and with --plant-compliant) when
+    # models/nsrt.toml changes
+    from nsrt_sim.params import load_params
+
+    sha = load_params("nsrt").sha256
+    for name in (docs.FIGURES, docs.COMPLIANT_FIGURES):
+        assert json.loads((ROOT / name).read_text())["params"]["sha256"] == sha, name
