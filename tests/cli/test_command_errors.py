@@ -318,6 +318,9 @@ COMMANDS = {
              ["--mujoco-duration", "-1"], "--out"),
     "stiffness": (["--elevations", "5,45,90", "--hold", "locked", "--no-plots"], "--params",
                   ["--servo-frequency", "-1"], "--out"),
+    "control": (["--motions", "move", "--variants", "exact", "--sensitivity", "none",
+                 "--jobs", "1", "--no-plots", "--no-progress"], "--params",
+                ["--budget", "-1"], "--out"),
 }
 
 
