@@ -52,3 +52,30 @@ def test_control_small_run(tmp_path, capsys):
 def test_control_bad_inputs(argv, words, tmp_path, capsys):
     rc, _, err = run(["control", *argv, "--out", tmp_path / "o", "--no-progress"], capsys)
     one_line_error(rc, err, *words)
+
+
+def test_control_ctrl_c_keeps_the_runs_done(tmp_path, capsys):
+    # the second forward run is interrupted (as Ctrl-C would): the first one is written
+    from nsrt_sim import engines
+
+    real = engines.engine_function("mujoco-forward")
+    calls = []
+
+    def interrupted(params, motion, variant, **options):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(params, motion, variant, **options)
+
+    engines.register("mujoco-forward", interrupted)
+    out = tmp_path / "ctl"
+    try:
+        rc, _, err = run(["control", "--motions", "move", "--variants", "static,exact",
+                          "--sensitivity", "none", "--jobs", "1", "--no-progress",
+                          "--out", out], capsys)
+    finally:
+        engines.register("mujoco-forward", None)
+    assert rc == 130 and "interrupted" in err
+    data = json.loads((out / "control.json").read_text())
+    assert not data["complete"]
+    assert list(data["motions"]["move"]["variants"]) == ["static"]
