@@ -33,6 +33,8 @@ MOTIONS = ("track", "slew", "move", "fast")
 TRACK = ("3C48", 24.422083, 33.159760, "2026-10-15T18:08:22", 120.0, 10.0)
 #: Fraction of the ``[motor]`` speed and peak-torque limits the ``fast`` motion reaches.
 FAST_FRACTION = 0.9
+#: Fixed-point steps of the fast motion's scale on its peak motor speed.
+FAST_ITERATIONS = 4
 _FORCES = {"reactions": False, "extras": False, "condition_norm": None}
 
 
@@ -59,8 +61,11 @@ def worst_corner(params: PlatformParams) -> tuple[str, Motion]:
 def fast_motion(params: PlatformParams) -> Motion:
     """The default sinusoid scaled within the drive limits (module docstring).
 
-    Its amplitudes are scaled by ``k = FAST_FRACTION * min(speed_max / speed_peak,
-    1)``; the motor torque is ``gravity + k * (inertial terms linear in k) + k^2 (velocity
+    Its amplitudes are scaled by ``k`` (at most 1) whose peak motor speed is
+    ``FAST_FRACTION speed_max``: ``k = FAST_FRACTION speed_max / speed_peak(1)``, then
+    :data:`FAST_ITERATIONS` fixed-point steps ``k <- k FAST_FRACTION speed_max /
+    speed_peak(k)`` (the leg rate is nearly, not exactly, linear in the amplitude); the
+    motor torque is ``gravity + k * (inertial terms linear in k) + k^2 (velocity
     terms)``, so when it still exceeds ``FAST_FRACTION`` of the peak torque ``k`` is halved
     until it does not.
     """
@@ -74,9 +79,15 @@ def fast_motion(params: PlatformParams) -> Motion:
         return Motion(**{f: getattr(m, f) for f in trajectory.ARRAY_FIELDS},
                       name=f"fast: default sinusoid x {k:.3g}")
 
-    r = _exact(params, motion(1.0))
     speed_max = mot.max_speed_rpm * 2 * math.pi / 60.0
-    k = FAST_FRACTION * min(speed_max / float(np.abs(r.motor_speed).max()), 1.0)
+
+    def peak_speed(k: float) -> float:
+        return float(np.abs(_exact(params, motion(k)).motor_speed).max())
+
+    k = min(FAST_FRACTION * speed_max / peak_speed(1.0), 1.0)
+    for _ in range(FAST_ITERATIONS):  # the leg rate is not linear in the amplitude
+        if k < 1.0:
+            k = min(k * FAST_FRACTION * speed_max / peak_speed(k), 1.0)
     for _ in range(30):
         m = motion(k)
         if float(np.abs(_exact(params, m).motor_torque).max()) <= FAST_FRACTION * \
