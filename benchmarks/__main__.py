@@ -50,6 +50,8 @@ Opt-in group (``--only montecarlo``; slow, minutes):
   3 x 3 grid of pose counts and tracker noises, 9 calibrations per draw, 64 corner poses)
   on 2 local worker processes, the study's setup (pose selection, sag) included: seconds
   of wall time against the 1-minute target. One run (not a median).
+- ``control``: ``nsrt-sim control`` with its defaults (2 local workers), wall seconds
+  against the 3-minute target; one run.
 
 - ``profile``: where the time goes (:mod:`benchmarks.profile`): each targeted call once
   under cProfile, the functions with the largest own time as shares of it, and the stages
@@ -443,10 +445,34 @@ def bench_digital() -> list[Figure]:
                  "loop_us_per_step": 1e6 * median(loop) / steps})]
 
 
+#: Target of the control figure: ``nsrt-sim control`` with its defaults within 3 minutes.
+TARGET_CONTROL_S = 180.0
+
+
+def bench_control() -> list[Figure]:
+    """``nsrt-sim control`` with its defaults (four motions, every variant, the
+    sensitivity; 2 local workers), one run: wall seconds."""
+    import tempfile
+
+    from nsrt_sim import cli
+
+    with tempfile.TemporaryDirectory() as tmp:
+        load = load_average()
+        t0, c0 = time.perf_counter(), time.process_time()
+        rc = cli.main(["control", "--out", str(Path(tmp) / "control"), "--no-plots",
+                       "--no-progress"])
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        assert rc == 0, f"nsrt-sim control exited {rc}"
+    return [Figure("control_defaults", "nsrt-sim control with its defaults (4 motions x 9 "
+                   "variants + floors + sensitivity, 2 workers), one run", "s", wall, (wall,),
+                   cpu, TARGET_CONTROL_S, False, load, {})]
+
+
 GROUPS = {"simulate": bench_simulate, "inverse": bench_inverse, "calls": bench_calls,
           "analytic": bench_analytic, "elastic": bench_elastic, "calibrate": bench_calibrate}
 #: Groups run only when named with --only (slow).
 OPT_IN = {"montecarlo": bench_montecarlo, "calibrate_simulate": bench_calibrate_simulate,
+          "control": bench_control,
           "digital": bench_digital,
           "profile": lambda: bench_profile(INVERSE_SAMPLES, INVERSE_RATE, ANALYTIC_SAMPLES,
                                            ANALYTIC_RATE)}

@@ -53,6 +53,13 @@ STIFFNESS_FIGURES = "docs/data/stiffness_nsrt.json"
 #: The calibration figures on NSRT (``python -m nsrt_sim.studies.calibration.figures``,
 #: committed), relative to the repository: the table of docs/guide/calibrate.md.
 CALIBRATION_FIGURES = "docs/data/calibration_nsrt.json"
+#: The control study's NSRT figures (``control.json`` of ``nsrt-sim control``, written by
+#: ``python -m nsrt_sim.studies.control.docs``, committed), relative to the repository: the
+#: figures of docs/guide/control.md.
+CONTROL_FIGURES = "docs/data/control_nsrt.json"
+#: The same on the compliant plant (``python -m nsrt_sim.studies.control.docs
+#: --plant-compliant``).
+CONTROL_COMPLIANT_FIGURES = "docs/data/control_nsrt_compliant.json"
 
 #: The change log, relative to the repository; the page says so when it does not exist.
 CHANGELOG = "CHANGELOG.md"
@@ -87,6 +94,14 @@ API_MODULES = (
     "nsrt_sim.studies.stiffness.report",
     "nsrt_sim.studies.stiffness.bandwidth",
     "nsrt_sim.studies.stiffness.animation",
+    "nsrt_sim.studies.control.feedforward",
+    "nsrt_sim.studies.control.metrics",
+    "nsrt_sim.studies.control.motions",
+    "nsrt_sim.studies.control.study",
+    "nsrt_sim.studies.control.compliant",
+    "nsrt_sim.studies.control.sensitivity",
+    "nsrt_sim.studies.control.report",
+    "nsrt_sim.studies.control.docs",
     "validation.platforms",
     "nsrt_sim.studies.calibration",
     "nsrt_sim.studies.calibration.poses",

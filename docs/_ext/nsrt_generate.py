@@ -19,6 +19,10 @@ On ``builder-inited`` it writes, under ``docs/_generated/``:
   the committed record of :mod:`guide_runs` (:func:`guide_pages`).
 - ``calibration.md``: the calibration figures from the committed JSON
   :data:`doc_sources.CALIBRATION_FIGURES` (docs/guide/calibrate.md includes it).
+- ``control.md``: the control study's NSRT figures from the committed JSON
+  :data:`doc_sources.CONTROL_FIGURES` (docs/guide/control.md includes it;
+  :func:`nsrt_sim.studies.control.docs.figures_md`), ``control_compliant.md`` the same
+  on the compliant plant (:data:`doc_sources.CONTROL_COMPLIANT_FIGURES`).
 
 It also escapes the ``|`` of the package's docstrings (``|x|`` for absolute values, which
 reStructuredText reads as substitutions) before numpydoc reads them, and hands sphinx-argparse
@@ -531,6 +535,17 @@ def calibration_page() -> str:
                 "nsrt_sim.studies.calibration.figures`.\n")
     return calibration_md(doc_sources.CALIBRATION_FIGURES,
                           json.loads(path.read_text(encoding="utf-8")))
+def control_page(name: str = doc_sources.CONTROL_FIGURES, option: str = "") -> str:
+    """A generated part of docs/guide/control.md: the figures of the committed JSON
+    ``name`` (:data:`doc_sources.CONTROL_FIGURES`, or the compliant plant's with
+    ``option`` ``--plant-compliant``)."""
+    from nsrt_sim.studies.control.docs import figures_md
+
+    path = REPO / name
+    if not path.exists():
+        return (f"`{name}` does not exist: run `python -m nsrt_sim.studies.control.docs"
+                f"{' ' + option if option else ''}`.\n")
+    return figures_md(name, json.loads(path.read_text(encoding="utf-8")))
 
 
 def changelog_md() -> str:
@@ -623,6 +638,9 @@ def generate(app: Any = None) -> None:
     _write(OUT / "changelog.md", changelog_md())
     _write(OUT / "stiffness.md", stiffness_page())
     _write(OUT / "calibration.md", calibration_page())
+    _write(OUT / "control.md", control_page())
+    _write(OUT / "control_compliant.md", control_page(doc_sources.CONTROL_COMPLIANT_FIGURES,
+                                                      "--plant-compliant"))
     _write(OUT / "cli.rst", cli_rst())
     _write(OUT / "validation.rst", validation_rst())
     _write(OUT / "tolerances.rst", validation_tolerances_rst())
