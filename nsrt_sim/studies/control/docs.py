@@ -175,6 +175,15 @@ def figures_md(name: str, data: dict[str, Any]) -> str:
                       *answer_lines(data)]) + "\n"
 
 
+def _relative_paths(data: dict[str, Any], root: Path) -> None:
+    """The parameter file's paths in ``data`` relative to the repository ``root`` (the
+    committed figures name no folder of the machine that wrote them)."""
+    for table, key in (("params", "source"), ("config", "params_file")):
+        path = Path(data.get(table, {}).get(key, ""))
+        if path.is_absolute() and path.is_relative_to(root):
+            data[table][key] = path.relative_to(root).as_posix()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the study as ``nsrt-sim control`` does with its defaults (2 workers) and write
     :data:`FIGURES` and the page's Markdown (``argv`` ``["--plant-compliant"]``: the
@@ -209,6 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     name, page = ((COMPLIANT_FIGURES, "control_compliant.md") if compliant
                   else (FIGURES, "control.md"))
     root = Path.cwd()
+    _relative_paths(data, root)
     dest = result_io.write_json(root / name, data)
     gen = root / "docs" / "_generated"
     gen.mkdir(parents=True, exist_ok=True)
