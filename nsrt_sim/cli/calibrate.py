@@ -43,9 +43,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "the passive rotation) or the motor angle's alone (default: "
                         "%(default)s)")
     p.add_argument("--prior", default=None, metavar="TOL.toml",
-                   help="tolerance spec: maximum a posteriori with its base_joint, "
-                        "platform_joint and homing sigmas (needs the noise: the file's noise "
-                        "columns or --noise)")
+                   help="tolerance spec: maximum a posteriori with its base_joint and "
+                        "platform_joint sigmas, and leg_length with homing for the offsets "
+                        "(needs the noise: the file's noise columns or --noise)")
     p.add_argument("--noise", type=float, default=None, metavar="M",
                    help="standard deviation (m) of each leg residual (target mode: target "
                         "coordinate) when the file has no noise columns (default: from the "

@@ -15,7 +15,8 @@ of parameters (a right singular vector) is *unidentifiable* when its singular va
 :data:`RCOND` of the largest, or, with a known noise, when its predicted standard error
 exceeds ``max_standard_error``. Without a prior those combinations are held at the starting
 values (the solve runs on the identifiable subspace); with a prior (maximum a posteriori,
-the tolerance spec's joint and homing sigmas) the prior determines them. Either way they
+the tolerance spec's joint sigmas, and its repeatable leg-length and homing sigmas
+together for the offsets) the prior determines them. Either way they
 are listed in :attr:`Calibration.unidentifiable`, never silently absorbed.
 
 Frames: in pose mode the identified base joints are in the frame the poses are given in,
