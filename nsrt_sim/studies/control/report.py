@@ -87,6 +87,8 @@ def format_table(data: dict[str, Any]) -> str:
     for g in data["gains"]:
         lines.append(f"  {g['motion']:6s} {g['term']:25s} {g['figure']:20s} "
                      f"{g['gain']:+.3g} um: {g['verdict']}")
+    if not data["gains"]:
+        lines.append("  none: no model term's pair of variants was run (--variants)")
     lines += format_sensitivity(data["sensitivity"])
     if not data["complete"]:
         lines.append("INTERRUPTED: the figures above are the runs that completed")
