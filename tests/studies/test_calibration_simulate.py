@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
+from nsrt_sim.jobs import store
 from nsrt_sim.studies.calibration import simulate as cs
 from nsrt_sim.studies.montecarlo import draws as mc
-from nsrt_sim.studies.montecarlo import store
 
 REPEATABLE = """
 [meta]

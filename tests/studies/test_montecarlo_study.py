@@ -171,7 +171,7 @@ def test_resume(study, reference, tmp_path):
 def test_interrupt_cancels_and_keeps_finished_chunks(study, tmp_path, monkeypatch):
     # Ctrl-C after the first finished chunk: the run stops promptly (the rest of the
     # cluster's work is cancelled, the cluster closed) and the finished chunk stays.
-    from nsrt_sim.studies.montecarlo import store
+    from nsrt_sim.jobs import store
 
     real, calls = store.write_chunk, []
 

@@ -47,7 +47,6 @@ import hashlib
 import itertools
 import json
 import math
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -57,7 +56,7 @@ from typing import Any
 import numpy as np
 
 from nsrt_sim import outputs
-from nsrt_sim.jobs import executors
+from nsrt_sim.jobs import chunks
 from nsrt_sim.kinematics import fk
 from nsrt_sim.kinematics.rotations import matrix_to_rpy, rpy_to_matrix
 from nsrt_sim.params import PlatformParams, load_params
@@ -73,8 +72,6 @@ from nsrt_sim.studies.calibration.identification import CalibrationError, identi
 from nsrt_sim.studies.calibration.measurements import Measurements
 from nsrt_sim.studies.calibration.poses import select_poses
 from nsrt_sim.studies.montecarlo import draws as mc
-from nsrt_sim.studies.montecarlo import store
-from nsrt_sim.studies.montecarlo.study import chunk_ranges
 from nsrt_sim.threads import one_blas_thread
 
 #: Default numbers of measurement poses of the grid.
@@ -389,7 +386,8 @@ def simulate_draw(study: Study, draw: int) -> dict[str, np.ndarray]:
 
 
 def compute_chunk(study: Study, bounds: tuple[int, int]) -> dict[str, Any]:
-    """The per-draw table of draws lo to hi - 1 (runs on a worker), and ``"cpu_s"``."""
+    """The per-draw table of draws lo to hi - 1 (runs on a worker) under the key
+    :data:`TABLE`, and ``"cpu_s"``: the worker's CPU time for the chunk (s)."""
     t0 = time.process_time()
     try:
         with one_blas_thread():  # small matrices: BLAS threads only contend with workers
@@ -399,7 +397,7 @@ def compute_chunk(study: Study, bounds: tuple[int, int]) -> dict[str, Any]:
                             f"forward-kinematics solution ({e}); the tolerances are too "
                             "large for the mechanism") from None
     table = {k: np.concatenate([p[k] for p in parts]) for k in COLUMNS}
-    return {"table": table, "cpu_s": time.process_time() - t0}
+    return {TABLE: table, "cpu_s": time.process_time() - t0}
 
 
 @dataclass
@@ -418,26 +416,18 @@ def _rows_per_draw(study: Study) -> int:
     return len(study.config.grid) * len(prepared(study).evaluation.labels)
 
 
-def _reuse(out: Path, study: Study, draws: int, resume: bool,
-           log: Callable[[str], None]) -> list[tuple[int, int]]:
-    """The chunk ranges on disk to keep (resume), after deleting every other chunk file of
-    the table; a resume with fewer draws than the folder holds is refused first."""
-    good, bad = store.scan(out, TABLE, study.key, COLUMNS, _rows_per_draw(study))
-    if resume:
-        last = max((hi for _, hi in good), default=0)
-        if last > draws:
-            raise SimulateError(f"--resume --draws {draws}: {out} holds this study's draws "
-                                f"up to {last - 1}; give --draws {last} or more, or run "
-                                "without --resume to start over (which deletes them)")
-        for e in bad.values():
-            log(f"recomputing: {e}")
-    kept: list[tuple[int, int]] = []
-    for b in sorted(good) if resume else []:
-        if not kept or b[0] >= kept[-1][1]:
-            kept.append(b)
-    for p in list(bad) + [p for b, p in good.items() if b not in kept]:
-        p.unlink()
-    return kept
+#: The parts of a study key, as a note names them ("the seed differs").
+_KEY_NAMES = {"spec": "the spec", "spec_sha256": "the spec", "params": "the parameter set",
+              "params_sha256": "the parameter set", "poses": "the poses",
+              "noise_um": "the noise", "rotation_noise_urad_per_um": "the rotation noise",
+              "elevation_deg": "the elevation", "seed": "the seed"}
+
+
+def _chunked(study: Study) -> chunks.ChunkedStudy:
+    """The study as the chunk runner sees it (:mod:`nsrt_sim.jobs.chunks`)."""
+    return chunks.ChunkedStudy(study.key, {TABLE: (COLUMNS, _rows_per_draw(study))},
+                               compute_chunk, study, SimulateError, "calibrate --simulate",
+                               _KEY_NAMES)
 
 
 def run_simulation(study: Study, out: str | Path, draws: int = DEFAULT_DRAWS, *,
@@ -470,62 +460,22 @@ def run_simulation(study: Study, out: str | Path, draws: int = DEFAULT_DRAWS, *,
     KeyboardInterrupt
         On Ctrl-C, after the finished chunks are written.
     """
-    if log is None:
-        def log(msg: str) -> None:
-            print(msg, file=sys.stderr)
-
-    for name, v in (("--draws", draws), ("--chunk-size", chunk_size)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise SimulateError(f"{name} must be an integer >= 1, got {v!r}")
     out = Path(out)
-    executors.check_options(jobs, scheduler)
-    ex = executors.make_executor(jobs, scheduler, scratch=out / executors.SCRATCH_NAME)
-    t0, cpu = time.perf_counter(), [0.0]
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        kept = _reuse(out, study, draws, resume, log)
-        outputs.reuse(*(store.chunk_path(out, TABLE, lo, hi) for lo, hi in kept))
-        todo = chunk_ranges(draws, chunk_size, kept)
-        from tqdm import tqdm
-
-        bar = tqdm(total=draws, initial=sum(b - a for a, b in kept), unit="draw",
-                   disable=not progress, desc="calibrate --simulate")
-
-        def done(bounds: tuple[int, int], res: dict) -> None:
-            cpu[0] += res["cpu_s"]
-            store.write_chunk(store.chunk_path(out, TABLE, *bounds), res["table"], study.key)
-            bar.update(bounds[1] - bounds[0])
-
-        try:
-            with ex:
-                ex.run(compute_chunk, todo, done, study)
-        finally:
-            bar.close()
-    finally:
-        ex.close()
-    wall = time.perf_counter() - t0
+    done = chunks.run_chunks(_chunked(study), out, draws, chunk_size=chunk_size, jobs=jobs,
+                             scheduler=scheduler, resume=resume, progress=progress, log=log)
     table = read_table(study, out, draws)
     summary = summarize(study, table)
     write_summaries(out, summary)
     files = [str(write_plot(out, summary))] if plot else []
-    run = {"executor": ex.kind, "workers": ex.workers, "chunk_size": chunk_size,
-           "chunks_computed": len(todo), "chunks_resumed": len(kept),
-           "draws_computed": sum(b - a for a, b in todo), "wall_time_s": wall,
-           "worker_cpu_time_s": cpu[0], "plots": files}
+    run = {**done.run, "plots": files}
     result_io.write_json(out / "run.json", run)
-    return Outcome(summary, todo, kept, out, run)
+    return Outcome(summary, done.computed, done.kept, out, run)
 
 
 def read_table(study: Study, out: str | Path, draws: int) -> dict[str, np.ndarray]:
     """The per-draw table of draws 0 .. draws-1 on disk, sorted by draw (SimulateError if
     a draw is missing)."""
-    good, _ = store.scan(Path(out), TABLE, study.key, COLUMNS, _rows_per_draw(study))
-    ranges = sorted(b for b in good if b[1] <= draws)
-    covered = sum(hi - lo for lo, hi in ranges)
-    gaps = any(x[1] != y[0] for x, y in zip(ranges[:-1], ranges[1:], strict=True))
-    if covered != draws or gaps:
-        raise SimulateError(f"{out}: the {TABLE} table covers {covered} of {draws} draws")
-    return store.read_table([good[b] for b in ranges])
+    return chunks.read_chunks(_chunked(study), out, TABLE, draws)
 
 
 def _worst_percentile(x: np.ndarray, pose: np.ndarray, m: int, q: float) -> float:

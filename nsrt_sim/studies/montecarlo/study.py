@@ -3,12 +3,13 @@ resumable, with the error budget, the load percentiles and their plots.
 
 :func:`run_montecarlo` splits draws ``0 .. N-1`` into chunks of ``chunk_size`` draws and
 runs them on an executor (:mod:`nsrt_sim.jobs.executors`: this process, local processes or
-a Dask cluster). A worker computes a chunk's kinematic table
-(:func:`nsrt_sim.studies.montecarlo.draws.run_draws`) and, with a ``[loads]`` table in the spec, its
-load table (:func:`nsrt_sim.studies.montecarlo.loads.run_load_draws`); this process writes them
-as each chunk completes (:mod:`nsrt_sim.studies.montecarlo.store`; workers need no shared
-filesystem). With ``resume=True`` the valid chunk files on disk are kept and only the
-draws they do not cover run; damaged files, and chunks of other settings are replaced (said
+a Dask cluster) through the chunk runner (:mod:`nsrt_sim.jobs.chunks`). A worker computes
+a chunk's kinematic table (:func:`nsrt_sim.studies.montecarlo.draws.run_draws`) and, with
+a ``[loads]`` table in the spec, its load table
+(:func:`nsrt_sim.studies.montecarlo.loads.run_load_draws`); this process writes them as
+each chunk completes (:mod:`nsrt_sim.jobs.store`; workers need no shared filesystem).
+With ``resume=True`` the valid chunk files on disk are kept and only the draws they do not
+cover run; damaged files, and chunks of other settings are replaced (said
 once), and a resume with fewer draws than the folder holds is refused, deleting nothing.
 A study whose estimated memory or disk need exceeds what is free is refused before
 anything starts (:func:`check_resources`, ``--force`` to run it anyway).
@@ -26,7 +27,6 @@ import contextlib
 import hashlib
 import json
 import os
-import sys
 import threading
 import time
 from collections.abc import Callable
@@ -37,14 +37,13 @@ from typing import Any
 import numpy as np
 
 from nsrt_sim import outputs
-from nsrt_sim.jobs import executors, limits
+from nsrt_sim.jobs import chunks, limits
 from nsrt_sim.kinematics import fk
 from nsrt_sim.params import load_params
 from nsrt_sim.params.tolerances import BUDGET_SOURCES, KINEMATIC_SOURCES, load_tolerances
 from nsrt_sim.results import io as result_io
 from nsrt_sim.studies.montecarlo import draws as mc
 from nsrt_sim.studies.montecarlo import loads as mcl
-from nsrt_sim.studies.montecarlo import store
 from nsrt_sim.studies.montecarlo.plots import write_plots
 from nsrt_sim.studies.montecarlo.report import write_summaries
 
@@ -173,16 +172,6 @@ def make_study(spec_path: str | Path, *, seed: int = 0, engine: str = "analytic"
     return study
 
 
-def chunk_ranges(draws: int, size: int, covered: list[tuple[int, int]]) -> list[tuple[int, int]]:
-    """Chunks of at most ``size`` draws over 0..draws-1 outside the ``covered`` ranges."""
-    todo, start = [], 0
-    for lo, hi in sorted(covered) + [(draws, draws)]:
-        for a in range(start, lo, size):
-            todo.append((a, min(a + size, lo)))
-        start = max(start, hi)
-    return todo
-
-
 def _columns(study: Study) -> dict[str, tuple[tuple[str, ...], int]]:
     poses, case = _prepared(study)
     cols = {"kinematic": (tuple(mc.run_draws(study.spec, study.params, study.seed,
@@ -211,53 +200,10 @@ _KEY_NAMES = {"spec": "the spec", "spec_sha256": "the spec", "params": "the para
               "engine": "the engine"}
 
 
-def _reuse(out: Path, study: Study, draws: int, resume: bool, log: Callable[[str], None]
-           ) -> list[tuple[int, int]]:
-    """Valid chunks to keep (resume) after removing every other chunk file of ours.
-
-    With ``resume``, chunks of this study beyond ``draws`` are refused (MonteCarloError,
-    before anything is deleted): resuming with fewer draws never deletes finished work.
-    Chunks of another study (other spec, parameters, seed or engine) are said so once and
-    replaced; damaged chunks are named and recomputed.
-    """
-    scans = {table: store.scan(out, table, study.key, cols, rows)
-             for table, (cols, rows) in _columns(study).items()}
-    if resume:
-        last = max((b[1] for good, _ in scans.values() for b in good), default=0)
-        if last > draws:
-            raise MonteCarloError(
-                f"--resume --draws {draws}: {out} holds this study's draws up to "
-                f"{last - 1}; give --draws {last} or more to keep them, or run without "
-                "--resume to start over (which deletes them)")
-        other = {p: e for _, bad in scans.values() for p, e in bad.items()
-                 if isinstance(e, store.OtherStudy)}
-        if other:
-            names = sorted({_KEY_NAMES.get(f, f) for e in other.values() for f in e.fields})
-            log(f"recomputing: the {len({p.name for p in other})} chunk(s) in "
-                f"{out / 'draws'} are of another study ({' and '.join(names)} "
-                f"differ{'s' if len(names) == 1 else ''}); they are replaced")
-        for _, bad in scans.values():
-            for e in bad.values():
-                if not isinstance(e, store.OtherStudy):
-                    log(f"recomputing: damaged chunk {e}")
-    keep: set[tuple[int, int]] | None = None
-    files: dict[tuple[int, int], list[Path]] = {}
-    for good, bad in scans.values():
-        for p in bad:
-            p.unlink()
-        ok = set(good) if resume else set()
-        keep = ok if keep is None else keep & ok  # a chunk is done when all its tables are
-        for b, p in good.items():
-            files.setdefault(b, []).append(p)
-    kept: list[tuple[int, int]] = []
-    for b in sorted(keep or ()):
-        if not kept or b[0] >= kept[-1][1]:  # overlapping ranges: keep the first
-            kept.append(b)
-    for b, ps in files.items():
-        if b not in kept:
-            for p in ps:
-                p.unlink()
-    return kept
+def _chunked(study: Study) -> chunks.ChunkedStudy:
+    """The study as the chunk runner sees it (:mod:`nsrt_sim.jobs.chunks`)."""
+    return chunks.ChunkedStudy(study.key, _columns(study), compute_chunk, study,
+                               MonteCarloError, "montecarlo", _KEY_NAMES)
 
 
 #: Bytes per table value (8-byte numbers) for the memory and disk estimates.
@@ -341,56 +287,19 @@ def run_montecarlo(study: Study, out: str | Path, draws: int, *,
     -------
     Outcome; ``summary`` as written to ``summary.json``.
     """
-    if log is None:
-        def log(msg: str) -> None:
-            print(msg, file=sys.stderr)
-
-    for name, v in (("--draws", draws), ("--chunk-size", chunk_size)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise MonteCarloError(f"{name} must be an integer >= 1, got {v!r}")
     out = Path(out)
-    executors.check_options(jobs, scheduler)
-    check_resources(study, draws, out, force)  # before anything is deleted or started
-    ex = executors.make_executor(jobs, scheduler, processes=local_processes,
-                                 scratch=out / executors.SCRATCH_NAME)
-    t0, cpu = time.perf_counter(), [0.0]
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        kept = _reuse(out, study, draws, resume, log)
-        # The kept chunks are this run's files, though not rewritten (nsrt_sim.outputs).
-        outputs.reuse(*(store.chunk_path(out, t, lo, hi) for lo, hi in kept
-                        for t in _columns(study)))
-        todo = chunk_ranges(draws, chunk_size, kept)
-        from tqdm import tqdm
-
-        bar = tqdm(total=draws, initial=sum(b - a for a, b in kept), unit="draw",
-                   disable=not progress, desc="montecarlo")
-
-        def done(bounds: tuple[int, int], tables: dict) -> None:
-            lo, hi = bounds
-            cpu[0] += tables.pop("cpu_s")
-            for table, cols in tables.items():
-                store.write_chunk(store.chunk_path(out, table, lo, hi), cols, study.key)
-            bar.update(hi - lo)
-
-        try:
-            with ex:
-                ex.run(compute_chunk, todo, done, study)
-        finally:
-            bar.close()
-    finally:
-        ex.close()
-    wall = time.perf_counter() - t0
+    done = chunks.run_chunks(
+        _chunked(study), out, draws, chunk_size=chunk_size, jobs=jobs, scheduler=scheduler,
+        processes=local_processes, resume=resume, progress=progress, log=log,
+        # before anything is deleted or started:
+        before_start=lambda: check_resources(study, draws, out, force))
     tables = read_tables(study, out, draws, SUMMARY_COLUMNS)
     summary = summarize(study, tables)
     write_summaries(out, summary)
     summary_plots = write_plots(out, summary, tables) if plot else []
-    run = {"executor": ex.kind, "workers": ex.workers, "chunk_size": chunk_size,
-           "chunks_computed": len(todo), "chunks_resumed": len(kept),
-           "draws_computed": sum(b - a for a, b in todo), "wall_time_s": wall,
-           "worker_cpu_time_s": cpu[0], "plots": summary_plots}
+    run = {**done.run, "plots": summary_plots}
     result_io.write_json(out / "run.json", run)
-    return Outcome(summary, todo, kept, out, run, tuple(tables))
+    return Outcome(summary, done.computed, done.kept, out, run, tuple(tables))
 
 
 #: The columns the summaries and plots read (a fraction of the tables: 1e6 draws x 64
@@ -405,18 +314,10 @@ def read_tables(study: Study, out: str | Path, draws: int,
                 ) -> dict[str, dict[str, np.ndarray]]:
     """The study's per-draw tables on disk, sorted by draw (raises if a draw is missing);
     ``columns``: table -> the columns to read (default all)."""
-    tables = {}
-    for table, (cols, rows) in _columns(study).items():
-        good, _ = store.scan(Path(out), table, study.key, cols, rows)
-        ranges = sorted(b for b in good if b[1] <= draws)
-        covered = sum(b - a for a, b in ranges)
-        gaps = any(x[1] != y[0] for x, y in zip(ranges[:-1], ranges[1:], strict=True))
-        if covered != draws or gaps:
-            raise MonteCarloError(f"{out}: the {table} table covers {covered} of {draws} "
-                                  "draws")
-        tables[table] = store.read_table([good[b] for b in ranges],
-                                         None if columns is None else columns[table])
-    return tables
+    chunked = _chunked(study)
+    return {table: chunks.read_chunks(chunked, out, table, draws,
+                                      None if columns is None else columns[table])
+            for table in chunked.tables}
 
 
 def _convergence(x: np.ndarray, pcts: tuple[float, ...]) -> dict[str, list]:
