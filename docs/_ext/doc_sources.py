@@ -81,6 +81,7 @@ API_MODULES = (
     "nsrt_sim.trajectory.named",
     "validation.sweep",
     "nsrt_sim.jobs.elevations",
+    "nsrt_sim.jobs.chunks",
     "validation.inspection",
     "nsrt_sim.studies.sizing.study",
     "nsrt_sim.studies.sizing.wind",
