@@ -41,64 +41,93 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _decode_text(path: Path) -> str:
-    """The file's text, UTF-8 (a byte-order mark, Excel's "CSV UTF-8", dropped); a MotionError
+def _decode_text(path: Path, error: type[Exception], what: str) -> str:
+    """The file's text, UTF-8 (a byte-order mark, Excel's "CSV UTF-8", dropped); ``error``
     naming the file and the first bad line for UTF-16, other encodings and binary files."""
     data = path.read_bytes()
     if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        raise MotionError(f"{path}: the file is UTF-16 (a spreadsheet's 'Unicode text'); save "
-                          "it as CSV UTF-8")
+        raise error(f"{path}: the file is UTF-16 (a spreadsheet's 'Unicode text'); save "
+                    "it as CSV UTF-8")
     if b"\x00" in data:
-        raise MotionError(f"{path}: not a text file (it holds NUL bytes); a motion CSV is "
-                          "UTF-8 text")
+        raise error(f"{path}: not a text file (it holds NUL bytes); a {what} is UTF-8 text")
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         line = data[:e.start].count(b"\n") + 1
-        raise MotionError(f"{path}: line {line} is not UTF-8 (byte 0x{data[e.start]:02x}); "
-                          "save the file as UTF-8 (CSV UTF-8)") from None
+        raise error(f"{path}: line {line} is not UTF-8 (byte 0x{data[e.start]:02x}); "
+                    "save the file as UTF-8 (CSV UTF-8)") from None
 
 
-def _read_csv_table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
-    """Header, (rows, cols) values and the 1-based file line of each row."""
+def _row(path: Path, error: type[Exception], header: list[str], rec: list[str],
+         lineno: int) -> list[float]:
+    if len(rec) != len(header):
+        raise error(f"{path}: line {lineno} has {len(rec)} fields, the header "
+                    f"has {len(header)}")
+    vals = []
+    for col, cell in zip(header, rec, strict=True):
+        try:
+            v = float(cell)
+        except ValueError:
+            raise error(f"{path}: line {lineno}, column {col}: not a number: "
+                        f"{cell.strip()!r}") from None
+        if not np.isfinite(v):
+            raise error(f"{path}: line {lineno}, column {col}: {cell.strip()} is not a "
+                        "finite number")
+        vals.append(v)
+    return vals
+
+
+def read_numeric_csv(path: str | Path, error: type[Exception], what: str, columns: str
+                     ) -> tuple[list[str], np.ndarray, list[int]]:
+    """A CSV table of finite numbers under one header line (the motion files, the
+    calibration's measurement files).
+
+    UTF-8 (a byte-order mark dropped), comma-separated; blank lines and lines starting
+    with ``#`` are skipped; the first other line names the columns.
+
+    Parameters
+    ----------
+    path : the file (it must exist)
+    error : the exception type raised, with one line naming the file, the line and the
+        column
+    what : the file's kind in a message ("motion CSV")
+    columns : the columns a header names, for the message of a header line of numbers
+
+    Returns
+    -------
+    header : list of str, the column names (stripped)
+    values : (rows, columns) float array, every value finite
+    lines : list of int, the 1-based file line of each row
+    """
     import csv
 
-    if not path.is_file():
-        raise MotionError(f"{path}: motion CSV file not found")
+    path = Path(path)
     header: list[str] | None = None
     rows: list[list[float]] = []
     lines: list[int] = []
-    text = _decode_text(path)
+    text = _decode_text(path, error, what)
     for lineno, rec in enumerate(csv.reader(io.StringIO(text, newline="")), start=1):
         if not rec or all(not c.strip() for c in rec) or rec[0].lstrip().startswith("#"):
             continue
         if header is None:
             header = [c.strip() for c in rec]
             if all(_is_number(c) for c in header):
-                raise MotionError(f"{path}: line {lineno} is numbers, not a header: the "
-                                  f"first line must name the columns "
-                                  f"{','.join(CSV_POSE_COLUMNS)}[,elevation_rad,"
-                                  "azimuth_rad]")
+                raise error(f"{path}: line {lineno} is numbers, not a header: the first "
+                            f"line must name the columns {columns}")
             continue
-        if len(rec) != len(header):
-            raise MotionError(f"{path}: line {lineno} has {len(rec)} fields, the header "
-                              f"has {len(header)}")
-        vals = []
-        for col, cell in zip(header, rec, strict=True):
-            try:
-                v = float(cell)
-            except ValueError:
-                raise MotionError(f"{path}: line {lineno}, column {col}: not a number: "
-                                  f"{cell.strip()!r}") from None
-            if not np.isfinite(v):
-                raise MotionError(f"{path}: line {lineno}, column {col}: value {cell.strip()}"
-                                  " is not finite")
-            vals.append(v)
-        rows.append(vals)
+        rows.append(_row(path, error, header, rec, lineno))
         lines.append(lineno)
     if header is None:
-        raise MotionError(f"{path}: empty motion CSV (no header line)")
+        raise error(f"{path}: empty {what} (no header line)")
     return header, np.array(rows, dtype=float).reshape(len(rows), len(header)), lines
+
+
+def _read_csv_table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
+    """Header, (rows, cols) values and the 1-based file line of each row of a motion CSV."""
+    if not path.is_file():
+        raise MotionError(f"{path}: motion CSV file not found")
+    return read_numeric_csv(path, MotionError, "motion CSV",
+                            f"{','.join(CSV_POSE_COLUMNS)}[,elevation_rad,azimuth_rad]")
 
 
 def from_csv(params: PlatformParams, path: str | Path, *, t: np.ndarray | None = None,

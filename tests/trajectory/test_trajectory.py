@@ -537,7 +537,7 @@ def _rows(n=8, z=1.0):
     ([GOOD_HEADER] + _rows()[:3] + ["0.150,-1.5,0,1,0,0,0"] + _rows()[4:],
      r"line 5, column t_s: time 0.15 s does not increase"),
     ([GOOD_HEADER] + _rows()[:2] + ["0.200,-1.5,nan,1,0,0,0"] + _rows()[3:],
-     r"line 4, column y_m: value nan is not finite"),
+     r"line 4, column y_m: nan is not a finite number"),
     ([GOOD_HEADER] + _rows()[:2] + ["0.200,-1.5,abc,1,0,0,0"] + _rows()[3:],
      r"line 4, column y_m: not a number: 'abc'"),
     ([GOOD_HEADER] + _rows()[:2] + ["0.200,-1.5,0,1,0,0"] + _rows()[3:],

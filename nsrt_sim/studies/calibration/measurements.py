@@ -24,8 +24,6 @@ Lines starting with ``#`` and blank lines are skipped. Every problem is a
 
 from __future__ import annotations
 
-import csv
-import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +32,7 @@ import numpy as np
 from nsrt_sim.outputs import write_csv_table
 from nsrt_sim.params.toml_table import parse_toml
 from nsrt_sim.studies.calibration.targets import MIN_TARGETS, TargetSetup
+from nsrt_sim.trajectory.csv_files import read_numeric_csv
 
 #: The indicated leg-length columns, m.
 LEG_COLUMNS = tuple(f"leg_length_{i}_m" for i in range(1, 7))
@@ -110,50 +109,11 @@ class Measurements:
                             pick(self.sigma_targets), self.setup)
 
 
-def _decode(path: Path) -> str:
-    data = path.read_bytes()
-    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        raise MeasurementError(f"{path}: the file is UTF-16; save it as CSV UTF-8")
-    if b"\x00" in data:
-        raise MeasurementError(f"{path}: not a text file (it holds NUL bytes)")
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        line = data[:e.start].count(b"\n") + 1
-        raise MeasurementError(f"{path}: line {line} is not UTF-8 (byte "
-                               f"0x{data[e.start]:02x}); save the file as UTF-8") from None
-
-
 def _table(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
     """Header, (rows, cols) finite values, and each row's 1-based line."""
-    header: list[str] | None = None
-    rows: list[list[float]] = []
-    lines: list[int] = []
-    for lineno, rec in enumerate(csv.reader(io.StringIO(_decode(path), newline="")), 1):
-        if not rec or all(not c.strip() for c in rec) or rec[0].lstrip().startswith("#"):
-            continue
-        if header is None:
-            header = [c.strip() for c in rec]
-            continue
-        if len(rec) != len(header):
-            raise MeasurementError(f"{path}: line {lineno} has {len(rec)} fields, the "
-                                   f"header has {len(header)}")
-        vals = []
-        for col, cell in zip(header, rec, strict=True):
-            try:
-                v = float(cell)
-            except ValueError:
-                raise MeasurementError(f"{path}: line {lineno}, column {col}: not a "
-                                       f"number: {cell.strip()!r}") from None
-            if not np.isfinite(v):
-                raise MeasurementError(f"{path}: line {lineno}, column {col}: "
-                                       f"{cell.strip()} is not a finite number")
-            vals.append(v)
-        rows.append(vals)
-        lines.append(lineno)
-    if header is None:
-        raise MeasurementError(f"{path}: empty measurement file (no header line)")
-    return header, np.array(rows, dtype=float).reshape(len(rows), len(header)), lines
+    return read_numeric_csv(path, MeasurementError, "measurement file",
+                            f"{','.join(LEG_COLUMNS)} and either {','.join(POSE_COLUMNS)} "
+                            "or target_K_x_m ...")
 
 
 def _n_targets(path: Path, header: list[str]) -> int:

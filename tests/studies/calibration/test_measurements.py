@@ -43,6 +43,7 @@ def test_round_trip_with_noise_and_elevation(nsrt, tmp_path):
     (lambda h, r: (h, [r[0].replace(",", ",x", 1)] + r[1:]), "not a number"),
     (lambda h, r: (h, [r[0] + ",1"] + r[1:]), "has 13 fields"),
     (lambda h, r: (h + ",sigma_x_m", [x + ",-1" for x in r]), "must be >= 0"),
+    (lambda h, r: (r[0], r[1:]), r"line 1 is numbers, not a header: .* leg_length_1_m"),
 ])
 def test_bad_files_are_one_line_errors(nsrt, tmp_path, edit, match):
     h, r = edit(HEADER, _rows(nsrt))
@@ -63,3 +64,9 @@ def test_non_utf8_empty_and_missing_files(tmp_path):
         read_measurements(tmp_path / "empty.csv")
     with pytest.raises(MeasurementError, match="not found"):
         read_measurements(tmp_path / "none.csv")
+    (tmp_path / "utf16.csv").write_bytes(HEADER.encode("utf-16"))
+    with pytest.raises(MeasurementError, match="is UTF-16 .*save it as CSV UTF-8"):
+        read_measurements(tmp_path / "utf16.csv")
+    (tmp_path / "binary.csv").write_bytes(HEADER.encode() + b"\n\x00\n")
+    with pytest.raises(MeasurementError, match="NUL bytes.*a measurement file is UTF-8"):
+        read_measurements(tmp_path / "binary.csv")
