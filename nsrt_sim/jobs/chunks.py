@@ -84,8 +84,8 @@ class ChunkRun:
 
 
 def chunk_ranges(draws: int, size: int, covered: list[tuple[int, int]]) -> list[tuple[int, int]]:
-    """Chunks of at most ``size`` draws over ``0 .. draws-1`` outside the ``covered``
-    ranges.
+    """Chunks of at most ``size`` draws over draws 0 to ``draws - 1`` outside the
+    ``covered`` ranges.
 
     Parameters
     ----------
@@ -120,7 +120,7 @@ def run_chunks(study: ChunkedStudy, out: str | Path, draws: int, *, chunk_size: 
                resume: bool = False, progress: bool = True,
                log: Callable[[str], None] | None = None,
                before_start: Callable[[], None] | None = None) -> ChunkRun:
-    """Compute (or resume) the chunks of draws ``0 .. draws-1`` and write their tables.
+    """Compute (or resume) the chunks of draws 0 to ``draws - 1``; write their tables.
 
     Parameters
     ----------
@@ -244,7 +244,7 @@ def _reuse(out: Path, study: ChunkedStudy, draws: int, resume: bool,
 
 def read_chunks(study: ChunkedStudy, out: str | Path, table: str, draws: int,
                 columns: list[str] | None = None) -> dict[str, np.ndarray]:
-    """One table of draws ``0 .. draws-1`` on disk, sorted by draw.
+    """One table of draws 0 to ``draws - 1`` on disk, sorted by draw.
 
     Parameters
     ----------
