@@ -5,8 +5,20 @@ docs/physics-notes.md, "Elastic legs" (MuJoCo side). The elastic forward model
 :func:`.ringdown.stiffen_nut_rows`) is stepped under the forward simulation's control: each
 motor (and mount drive) a PD on the rigid exact inverse's motor angle and rate with its
 feed-forward torque (:func:`nsrt_sim.driver.inverse`; the setpoints of :mod:`.control`
-with the integrator's timing), gains from the RIGID mechanism's effective inertia at the
-first sample (:func:`.forward_model.servo_gains`, as :func:`nsrt_sim.driver.simulate`).
+with the integrator's timing), the legs' gains from the RIGID mechanism's effective inertia
+at the first sample (:func:`.forward_model.servo_gains`, as :func:`nsrt_sim.driver.simulate`).
+
+- **Mount drives' gains along the motion**: the elevation and azimuth drives' gains follow
+  the RIGID mechanism's effective inertia at every sample (:func:`mount_gains`, linearly
+  interpolated to the steps), at the same bandwidth and damping. With the first sample's
+  gains the azimuth drive's damping ``kv`` stays sized for the inertia at the first
+  elevation while that inertia falls (NSRT: 6.8e4 kg m^2 at 5 deg, 541 kg m^2 at 90 deg),
+  and in the elastic model, where the leg springs decouple the platform from the mount at
+  high frequency, the drive's overdamped local mode (rate ``kv / J_local``, ``J_local`` the
+  mount's inertia with the springs free) leaves RK4's real stability interval
+  ``h |lambda| < 2.785``: a non-oscillatory divergence (docs/physics-notes.md, "Elastic
+  legs", MuJoCo side). The legs' effective inertia (the rotor's) does not change along a
+  motion (3e-4 on the NSRT slew), so their gains stay the first sample's.
 
 - **Stiffness along the motion**: before every step each spring's ``jnt_stiffness`` is set
   to k(l) of :func:`nsrt_sim.params.stiffness.leg_stiffness` at the nut's place on the leg (the
@@ -50,7 +62,7 @@ from .index import model_index
 from .inverse import inverse
 from .ringdown import ELASTIC_INTEGRATOR, ELASTIC_TIMESTEP, stiffen_nut_rows
 
-__all__ = ["ElasticRun", "simulate_elastic"]
+__all__ = ["ElasticRun", "mount_gains", "simulate_elastic"]
 
 
 @dataclass(frozen=True)
@@ -168,8 +180,9 @@ def simulate_elastic(params: PlatformParams, motion: Motion, *,
     rig, gains, ix_r = _rigid_gains(params, inv, timestep, integrator, servo_frequency,
                                     damping_ratio)
     m = rig if rigid else _elastic_model(params, timestep, integrator)
-    m.actuator_biasprm[:, 1] = -gains.kp
-    m.actuator_biasprm[:, 2] = -gains.kv
+    kp_s, kv_s = _gain_table(rig, inv, gains, servo_frequency, damping_ratio)
+    m.actuator_biasprm[:, 1] = -kp_s[0]
+    m.actuator_biasprm[:, 2] = -kv_s[0]
     ix = model_index(m)
     d = _start(params, motion, inv, rig, m, ix, rigid, servo_frequency, damping_ratio)
     pos_at, vel_at, ff_at, _ = TIMING[integrator]
@@ -188,8 +201,9 @@ def simulate_elastic(params: PlatformParams, motion: Motion, *,
     if servo is not None:
         ctl = _digital(servo, params, motion, inv, m, ix, gains, ff_given, steps, timestep,
                        ff_at, ix_r.rotor_qpos)
-    rec = _Samples(params, motion, m, ix, gains, rigid, refs)
-    _step_all(params, m, d, ix, rigid, ctrl, xfrc, first, tau, h, rec, ctl)
+    rec = _Samples(params, motion, m, ix, gains, rigid, refs, kp_s, kv_s)
+    sched = None if ix.fixed else (_at_steps(t, kp_s, tau), _at_steps(t, kv_s, tau))
+    _step_all(params, m, d, ix, rigid, ctrl, xfrc, first, tau, h, rec, ctl, sched)
     return rec.run(params, motion, inv, timestep, integrator, servo_frequency,
                    damping_ratio, ctl)
 
@@ -213,9 +227,11 @@ def _digital(servo: ServoSpec, params: PlatformParams, motion: Motion, inv: Resu
 def _step_all(params: PlatformParams, m: mujoco.MjModel, d: mujoco.MjData, ix,
               rigid: bool, ctrl: np.ndarray, xfrc: np.ndarray | None, first: np.ndarray,
               tau: np.ndarray, h: np.ndarray, rec: _Samples,
-              ctl: DigitalServo | None) -> None:
+              ctl: DigitalServo | None,
+              sched: tuple[np.ndarray, np.ndarray] | None = None) -> None:
     """Step the model through the samples, the springs' k following the motion, under
-    the continuous PD (``ctl`` None) or the digital servo; ``rec`` records each sample."""
+    the continuous PD (``ctl`` None) or the digital servo; ``rec`` records each sample;
+    ``sched``: the mount drives' (kp, kv) at every step, (nstep, 2) each, or None."""
     spring_j = (np.array([m.dof_jntid[k] for k in ix.spring_dofs]) if not rigid
                 else np.zeros(0, int))
     k_now = np.zeros(6)
@@ -239,6 +255,9 @@ def _step_all(params: PlatformParams, m: mujoco.MjModel, d: mujoco.MjData, ix,
             d.ctrl[:] = ctrl[s]
         if xfrc is not None:
             d.xfrc_applied[ix.platform] = xfrc[s]
+        if sched is not None:
+            m.actuator_biasprm[6:8, 1] = -sched[0][s]
+            m.actuator_biasprm[6:8, 2] = -sched[1][s]
         mujoco.mj_step(m, d)
         if not np.all(np.isfinite(d.qpos)):
             raise RuntimeError(f"elastic forward run diverged at t = {tau[s] + h[s]:.6g} s")
@@ -267,6 +286,54 @@ def _rigid_gains(params: PlatformParams, inv: Result, timestep: float, integrato
     gains = forward_model.servo_gains(rig, d_r, servo_frequency=servo_frequency,
                                       damping_ratio=damping_ratio)
     return rig, gains, model_index(rig)
+
+
+def mount_gains(rig: mujoco.MjModel, qpos: np.ndarray, *, servo_frequency: float,
+                damping_ratio: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The mount drives' PD gains at each of N rigid-model states.
+
+    Parameters
+    ----------
+    rig : the rigid forward model (:func:`.forward_model.build_model`), with a mount
+    qpos : (N, nq) its states (the rigid exact inverse's ``extras["qpos"]``)
+    servo_frequency : Hz; damping_ratio : dimensionless
+
+    Returns
+    -------
+    kp : (N, 2) N m/rad; kv : (N, 2) N m s/rad; inertia : (N, 2) kg m^2, the effective
+        inertia of the elevation and azimuth drives (:func:`.forward_model.servo_gains`,
+        actuator order)
+    """
+    d = mujoco.MjData(rig)
+    inertia = np.zeros((len(qpos), 2))
+    for j, q in enumerate(qpos):
+        d.qpos[:] = q
+        inertia[j] = forward_model.servo_gains(
+            rig, d, servo_frequency=servo_frequency,
+            damping_ratio=damping_ratio).effective_inertia[6:8]
+    kp, kv = pd_gains(inertia, servo_frequency, damping_ratio)
+    return kp, kv, inertia
+
+
+def _gain_table(rig: mujoco.MjModel, inv: Result, gains, servo_frequency: float,
+                damping_ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every actuator's (kp, kv) at every sample, (N, na) each: the first sample's gains,
+    the mount drives' following the motion (:func:`mount_gains`)."""
+    qpos = inv.extras["qpos"]
+    kp = np.tile(gains.kp, (len(qpos), 1))
+    kv = np.tile(gains.kv, (len(qpos), 1))
+    if kp.shape[1] > 6:
+        kp[:, 6:8], kv[:, 6:8], _ = mount_gains(rig, qpos, servo_frequency=servo_frequency,
+                                                damping_ratio=damping_ratio)
+    return kp, kv
+
+
+def _at_steps(t: np.ndarray, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """The mount columns of ``x`` (N, na) at the step start times ``tau`` (s), linearly
+    interpolated: (nstep, 2)."""
+    if t.size == 1:
+        return np.tile(x[0, 6:8], (tau.size, 1))
+    return np.stack([np.interp(tau, t, x[:, c]) for c in (6, 7)], axis=1)
 
 
 def _elastic_model(params: PlatformParams, timestep: float, integrator: str
@@ -303,8 +370,10 @@ class _Samples:
     """The recorded samples of one run (N samples), filled by :meth:`record`."""
 
     def __init__(self, params: PlatformParams, motion: Motion, m: mujoco.MjModel, ix,
-                 gains, rigid: bool, refs: tuple[np.ndarray, np.ndarray, np.ndarray]):
+                 gains, rigid: bool, refs: tuple[np.ndarray, np.ndarray, np.ndarray],
+                 kp: np.ndarray, kv: np.ndarray):
         n = len(motion)
+        self.kp, self.kv = kp, kv  # (N, na) the gains at each sample
         self.motion, self.ix, self.gains, self.rigid = motion, ix, gains, rigid
         self.ref_pos, self.ref_vel, self.ref_ff = refs
         self.motors = ix.rotor_qpos if ix.drive else ix.slide_qpos
@@ -340,8 +409,8 @@ class _Samples:
             self.rate[j] += d.qvel[ix.spring_dofs]
             self.force[j] = -k_now * self.e[j] - self.c_spring * d.qvel[ix.spring_dofs]
         self.err[j] = d.qpos[self.motors] - self.ref_pos[j, :6]
-        self.act[j] = (self.ref_ff[j] + self.gains.kp * (self.ref_pos[j] - d.qpos[self.act_q])
-                       + self.gains.kv * (self.ref_vel[j] - d.qvel[self.act_d]))
+        self.act[j] = (self.ref_ff[j] + self.kp[j] * (self.ref_pos[j] - d.qpos[self.act_q])
+                       + self.kv[j] * (self.ref_vel[j] - d.qvel[self.act_d]))
         self.spin[j] = d.qpos[ix.leg_qpos[:, ix.spin]]
         self.spin_rate[j] = d.qvel[ix.leg_dofs[:, ix.spin]]
         if ix.drive:
