@@ -18,7 +18,7 @@ at the first sample (:func:`.forward_model.servo_gains`, as :func:`nsrt_sim.driv
   mount's inertia with the springs free) leaves RK4's real stability interval
   ``h |lambda| < 2.785``: a non-oscillatory divergence (docs/physics-notes.md, "Elastic
   legs", MuJoCo side). The legs' effective inertia (the rotor's) does not change along a
-  motion (3e-4 on the NSRT slew), so their gains stay the first sample's.
+  motion (7e-4 on the NSRT slew), so their gains stay the first sample's.
 
 - **Stiffness along the motion**: before every step each spring's ``jnt_stiffness`` is set
   to k(l) of :func:`nsrt_sim.params.stiffness.leg_stiffness` at the nut's place on the leg (the
