@@ -43,7 +43,8 @@ VALIDATION_TOLERANCES = "validation.cases"
 RESULT_FIELDS = "nsrt_sim.results:FIELD_UNITS"
 
 #: Benchmark results (``python -m benchmarks``), relative to the repository.
-BENCHMARK_FILES = ("benchmarks/results.json", "benchmarks/montecarlo.json")
+BENCHMARK_FILES = ("benchmarks/results.json", "benchmarks/montecarlo.json",
+                   "benchmarks/studies.json")
 
 #: The stiffness study's headline figures on NSRT (``figures.json`` of ``nsrt-sim
 #: stiffness --mujoco``, committed), relative to the repository: the tables of
