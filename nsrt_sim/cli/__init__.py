@@ -71,8 +71,10 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``nsrt-sim``: one subcommand per module of :data:`COMMANDS`."""
     ap = Parser(
         prog="nsrt-sim",
-        description="Inverse dynamics of the NSRT 6-UPU subreflector hexapod: analytic "
-                    "virtual-work model vs MuJoCo, validation, sweeps and inspection.",
+        description="The NSRT 6-UPU subreflector hexapod: inverse dynamics by two "
+                    "independent engines (analytic virtual work, MuJoCo) and their "
+                    "cross-validation; sizing, accuracy, Monte-Carlo tolerances, "
+                    "calibration, elastic legs, wind and control.",
         epilog="run 'nsrt-sim COMMAND --help' for the options and examples of a command",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--version", action="version", version=version_text())
