@@ -263,6 +263,7 @@ class DigitalServo:
                 self.comp = friction_torque(self.law, self.load, w_ref)
         y0 = hermite(t, y, ydot, t[:1])[0][0]
         self.leg0 = (inv.leg_length[0], y0)  # homing: the first sample's setpoint
+        self.offset = np.array(params.leg_length_offset, dtype=float)
 
     def enable_friction(self) -> None:
         """Give the plant its friction (:func:`_enable_friction`; nothing without a drive
@@ -375,14 +376,17 @@ class DigitalServo:
         self.angle = angle
 
     def leg_length_of(self, reading: np.ndarray) -> np.ndarray:
-        """The leg length (m) the controller infers from readings (..., 6): the linear
-        encoder's reading itself; the motor encoder's through gear and screw, homed at the
+        """The indicated leg length (m) the controller infers from readings (..., 6): the
+        linear encoder's reading; the motor encoder's through gear and screw, homed at the
         first sample's setpoint (``l_0 + (reading - theta_0) p / (2 pi N)``, blind to the
-        passive rotation, as ``nsrt-sim accuracy`` assumes)."""
+        passive rotation, as ``nsrt-sim accuracy`` assumes); less the parameter set's
+        ``[home] leg_length_offset`` (true = indicated + offset). The controller knows the
+        offset (a calibrated controller): it commands and reads indicated lengths alike, so
+        the offset shifts what it reports and not the motion."""
         if self.fb.linear:
-            return reading
+            return reading - self.offset
         l0, y0 = self.leg0
-        return l0 + (reading - y0) / self.fb.per_m
+        return l0 + (reading - y0) / self.fb.per_m - self.offset
 
     def meta(self) -> dict:
         """``Result.meta["servo"]``: the spec, the gains and the plant's limits used."""

@@ -232,6 +232,22 @@ def test_bit_for_bit_reproducible(drive, sine):
         assert np.array_equal(a.extras[k], b.extras[k]), k
 
 
+def test_homing_offset_shifts_the_indicated_length_only(drive, sine):
+    """[home] leg_length_offset (true = indicated + offset): the calibrated controller
+    commands and reads indicated lengths alike, so the run is the same bit for bit and the
+    reported encoder length is the true one less the offset, exactly."""
+    motion, inv = sine
+    spec = ServoSpec(rate=500.0, counts_per_rev=2 ** 16)
+    offset = np.array([1e-5, -2e-5, 3e-5, 0.0, 5e-6, -4e-5])
+    a = simulate(drive, motion, "upu", feedforward=inv, servo=spec)
+    b = simulate(dataclasses.replace(drive, leg_length_offset=offset), motion, "upu",
+                 feedforward=inv, servo=spec)
+    assert np.array_equal(a.leg_length, b.leg_length)
+    assert np.array_equal(a.extras["encoder_reading"], b.extras["encoder_reading"])
+    assert_allclose(b.extras["encoder_leg_length"], a.extras["encoder_leg_length"] - offset,
+                    rtol=0, atol=1e-15)
+
+
 def test_friction_compensation_and_integral_reduce_the_friction_error(drive, sine):
     """With friction, the plain PD leaves an error of the friction over kp; adding the
     model's friction to the command removes most of it (the model is the plant's law)."""
