@@ -48,6 +48,9 @@ def test_control_small_run(tmp_path, capsys):
     (["--friction-compensation", "yes"], ("--friction-compensation", "invalid choice")),
     (["--jobs", "0"], ("--jobs",)),
     (["--params", "nosuch.toml"], ("nosuch.toml",)),
+    # the sampling theorem: the 1 kHz [servo] loop acts on nothing above 500 Hz
+    (["--bandwidth", "500"], ("bandwidth 500 Hz must be below the Nyquist", "(500 Hz)")),
+    (["--rate", "30"], ("bandwidth 20 Hz must be below the Nyquist", "(15 Hz)")),
 ])
 def test_control_bad_inputs(argv, words, tmp_path, capsys):
     rc, _, err = run(["control", *argv, "--out", tmp_path / "o", "--no-progress"], capsys)

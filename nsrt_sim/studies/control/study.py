@@ -134,11 +134,12 @@ class ControlConfig:
         if self.plant == "compliant":
             cmp.check_compliant(params, self.variants)
         try:
-            servo_spec(params, self)
+            spec = servo_spec(params, self)
         except ControlError:
             raise
         except ValueError as e:  # ServoSpec's own check of the overridden fields
             raise ControlError(str(e)) from None
+        _check_nyquist(spec)
         return params
 
 
@@ -231,6 +232,21 @@ def _simulate_compliant(params: PlatformParams, motion, table: np.ndarray,
         if spec.period < h:
             h = spec.period / math.ceil(spec.period / h * (1 - 1e-12))
     return engines.elastic_forward()(params, motion, timestep=h, **opts)
+
+
+def _check_nyquist(spec) -> None:
+    """ControlError when the digital servo's bandwidth is not below its Nyquist frequency.
+
+    A loop sampled at ``rate`` sees nothing above ``rate / 2`` (the sampling theorem), so a
+    PD bandwidth at or above it cannot be what the servo does: the held torque saturates and
+    the run's figures describe an unstable loop, not the feed-forward.
+    """
+    if spec is None or spec.bandwidth is None:
+        return
+    if not spec.bandwidth < spec.rate / 2:
+        raise ControlError(f"servo bandwidth {spec.bandwidth:g} Hz must be below the "
+                           f"Nyquist frequency of the {spec.rate:g} Hz update rate "
+                           f"({spec.rate / 2:g} Hz): lower --bandwidth or raise --rate")
 
 
 def servo_spec(params: PlatformParams, config: ControlConfig):
