@@ -116,3 +116,47 @@ def test_the_calibrated_file_never_overwrites_an_input(measured, tmp_path, capsy
                       tmp_path / "o"], capsys)
     one_line_error(rc, err, "is the input file of --params")
     assert params.read_text() == before
+
+
+def test_the_guides_synthetic_measurement_file_calibrates(tmp_path, capsys, monkeypatch):
+    """docs/guide/calibrate.md: the snippet that makes a synthetic measurement file from the
+    pose list runs as printed, and the file calibrates (one-line errors otherwise)."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "docs/guide/calibrate.md").read_text()
+    snippet = text.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = run(["calibrate", "--select-poses", "12", "--out", "out/cal"], capsys)
+    assert rc == 0, err
+    exec(compile(snippet, "calibrate.md", "exec"), {})
+    rc, _, err = run(["calibrate", "measured.csv", "-o", "cal.toml", "--out", "out/cal",
+                      "--no-plots", "--folds", "0"], capsys)
+    assert rc == 0, err
+    assert len(list(csv.DictReader(open("measured.csv")))) == 12
+
+
+@pytest.mark.parametrize("column, scale", [
+    ("roll_rad", 180 / np.pi),   # angles in degrees
+    ("leg_length_1_m", 1e3),     # lengths in mm
+])
+def test_a_unit_mistake_is_one_line(measured, tmp_path, capsys, column, scale):
+    # a degree for a radian moves the pose, a mm for a m the length, by far more than the
+    # centimetres of joint error the identification starts from (its 0.1 m gap)
+    rows = list(csv.DictReader(measured[0].open()))
+    for r in rows:
+        r[column] = repr(float(r[column]) * scale)
+    f = tmp_path / "units.csv"
+    with f.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    rc, _, err = run(["calibrate", f, "-o", tmp_path / "c.toml", "--out", tmp_path / "o"],
+                     capsys)
+    one_line_error(rc, err, "units.csv: pose ", "are the lengths in m and the angles in rad")
+    assert not (tmp_path / "c.toml").exists()
+
+
+def test_a_folder_for_the_measurement_file_is_one_line(tmp_path, capsys):
+    rc, _, err = run(["calibrate", tmp_path, "-o", tmp_path / "c.toml", "--out",
+                      tmp_path / "o"], capsys)
+    one_line_error(rc, err, "is a folder, not a measurement file")

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from nsrt_sim.kinematics import fk
 from nsrt_sim.kinematics.rotations import matrix_to_rpy, rpy_to_matrix
 from nsrt_sim.params import PlatformParams, home_condition
 from nsrt_sim.params.tolerances import ToleranceSpec
@@ -59,6 +60,12 @@ MAX_TERMS = 6
 ENCODERS = ("controller", "motor")
 #: Largest condition of J_p at a measured pose (the loader's home limit).
 MAX_POSE_CONDITION = 1e8
+#: m: the largest gap allowed between a pose's indicated leg length and the nominal set's
+#: length at its measured pose before the identification starts. The least squares starts
+#: from the nominal set and takes the joints to be within centimetres of it; a gap of a
+#: decimetre is not a joint error but a unit (mm for m, deg for rad), a file of another
+#: platform or a column in the wrong place.
+MAX_START_GAP = 0.1
 
 
 class CalibrationError(ValueError):
@@ -196,6 +203,16 @@ def check_poses(params: PlatformParams, m: Measurements) -> None:
                                    f"(condition of J_p {cond:.3g} above "
                                    f"{MAX_POSE_CONDITION:.0e}): the leg lengths do not "
                                    "determine it")
+    gap = np.abs(m.indicated + np.asarray(params.leg_length_offset)
+                 - fk.leg_lengths(b, a, p, R))
+    if not np.all(gap <= MAX_START_GAP):
+        k, leg = np.unravel_index(int(np.argmax(np.where(np.isfinite(gap), gap, np.inf))),
+                                  gap.shape)
+        raise CalibrationError(f"{m.source or 'measurements'}: pose {k + 1}: indicated "
+                               f"leg_length_{leg + 1}_m is {gap[k, leg]:.3g} m from the "
+                               f"nominal set's length at the measured pose (more than "
+                               f"{MAX_START_GAP:g} m): are the lengths in m and the angles "
+                               "in rad, and the file of this parameter set?")
 
 
 def corrections(params: PlatformParams, m: Measurements, encoder: str = "controller"

@@ -277,6 +277,8 @@ def read_measurements(path: str | Path, targets: str | Path | None = None) -> Me
         a bad target file.
     """
     p = Path(path)
+    if p.is_dir():
+        raise MeasurementError(f"{p}: is a folder, not a measurement file")
     if not p.is_file():
         raise MeasurementError(f"{p}: measurement file not found")
     header, data, lines = _table(p)
