@@ -112,9 +112,12 @@ def run_parallel(fn: Callable[..., Any], items: Iterable[Any], jobs: int,
 
     ``on_result(item, value)`` is called in the main process as each item completes (in
     completion order). The first exception of a worker, an interrupt or SIGTERM cancels
-    the pending items, ends the workers and is re-raised.
+    the pending items, ends the workers and is re-raised. No more workers start than there
+    are items (a worker without an item would only be forked and ended).
     """
-    pool = cf.ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init)
+    items = list(items)
+    pool = cf.ProcessPoolExecutor(max_workers=max(1, min(jobs, len(items))),
+                                  initializer=_worker_init)
     try:
         futs = {pool.submit(fn, *args, it): it for it in items}
         for fut in cf.as_completed(futs):
