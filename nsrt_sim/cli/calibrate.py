@@ -8,6 +8,7 @@ import argparse
 import math
 import time
 
+from .calibrate_simulate import DEFAULTS as SIMULATE_DEFAULTS
 from .calibrate_simulate import EPILOG as SIMULATE_EPILOG
 from .calibrate_simulate import add_simulate_arguments, run_simulate
 from .common import EXIT_OK, CLIError, add_no_plots, add_out, add_params, output_folder
@@ -64,6 +65,52 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_simulate_arguments(p)
 
 
+#: Options of one mode only, with their defaults: (option, attribute, default, the modes
+#: that take it: "select" --select-poses, "file" MEASUREMENTS, "simulate" --simulate).
+_MODE_OPTIONS = (
+    ("-o", "output", None, ("file",)),
+    ("--targets", "targets", None, ("file",)),
+    ("--prior", "prior", None, ("file",)),
+    ("--encoder", "encoder", "controller", ("file",)),
+    ("--outlier-sigma", "outlier_sigma", 3.0, ("file",)),
+    ("--folds", "folds", 5, ("file",)),
+    ("--index", "index", "product", ("select",)),
+    ("--noise", "noise", None, ("file", "select")),
+    ("--seed", "seed", 0, ("select", "simulate")),
+    ("--draws", "draws", SIMULATE_DEFAULTS["draws"], ("simulate",)),
+    ("--poses", "poses", list(SIMULATE_DEFAULTS["poses"]), ("simulate",)),
+    ("--noise-um", "noise_um", list(SIMULATE_DEFAULTS["noise_um"]), ("simulate",)),
+    ("--rotation-noise", "rotation_noise", SIMULATE_DEFAULTS["rotation_noise"],
+     ("simulate",)),
+    ("--elevation", "elevation", f"{SIMULATE_DEFAULTS['elevation']:g}", ("simulate",)),
+    ("--chunk-size", "chunk_size", SIMULATE_DEFAULTS["chunk_size"], ("simulate",)),
+    ("--jobs", "jobs", 1, ("simulate",)),
+    ("--scheduler", "scheduler", None, ("simulate",)),
+    ("--resume", "resume", False, ("simulate",)),
+    ("--no-progress", "no_progress", False, ("simulate",)),
+)
+
+
+def check_mode_options(args: argparse.Namespace) -> None:
+    """CLIError for an option given in a mode that does not use it (it would be ignored):
+    the modes are --select-poses N, MEASUREMENTS.csv and --simulate SPEC."""
+    modes = [m for m, on in (("select", args.select_poses is not None),
+                             ("simulate", args.simulate is not None),
+                             ("file", args.measurements is not None)) if on]
+    if len(modes) > 1:
+        names = {"select": "--select-poses N", "simulate": "--simulate SPEC",
+                 "file": "MEASUREMENTS.csv"}
+        raise CLIError(f"give one of {', '.join(names.values())}, not "
+                       f"{' and '.join(names[m] for m in modes)}")
+    mode = modes[0] if modes else "file"
+    for option, attr, default, used in _MODE_OPTIONS:
+        if mode not in used and getattr(args, attr, default) != default:
+            where = {"select": "--select-poses", "simulate": "--simulate",
+                     "file": "a calibration of MEASUREMENTS.csv"}
+            raise CLIError(f"{option} is not used by {where[mode]} (it applies to "
+                           f"{' and '.join(where[u] for u in used)})")
+
+
 def _check(args: argparse.Namespace) -> None:
     if args.noise is not None and not (math.isfinite(args.noise) and args.noise > 0):
         raise CLIError(f"--noise {args.noise}: must be a length > 0 m")
@@ -118,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
     """``nsrt-sim calibrate`` with the parsed ``args``; the exit code."""
     from nsrt_sim.params import load_params
 
+    check_mode_options(args)
     if args.simulate is not None:
         return run_simulate(args)
     _check(args)

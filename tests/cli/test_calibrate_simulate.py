@@ -71,7 +71,7 @@ def test_simulate_writes_the_study(tmp_path, capsys):
     (["--elevation", "120"], ["--elevation must be in [-90, 90] deg"]),
     (["--draws", "0"], ["--draws must be an integer >= 1"]),
     (["--jobs", "0"], ["--jobs"]),
-    (["measured.csv"], ["--simulate SPEC runs the study"]),
+    (["measured.csv"], ["not --simulate SPEC and MEASUREMENTS.csv"]),
 ])
 def test_one_line_errors(tmp_path, capsys, extra, words):
     rc, _, err = run(["calibrate", "--simulate", "nsrt_tolerances", "--out",
