@@ -430,6 +430,34 @@ def _chunked(study: Study) -> chunks.ChunkedStudy:
                                _KEY_NAMES)
 
 
+def _available_memory() -> float:
+    """Bytes of memory available to a new allocation (MemAvailable, else free pages)."""
+    import contextlib
+    import os
+
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return float(line.split()[1]) * 1024
+    return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+
+
+def check_memory(study: Study, draws: object) -> None:
+    """SimulateError naming ``--draws`` when the table alone would not fit in the free
+    memory: :func:`read_table` holds all of it (``draws`` x grid points x evaluation poses
+    rows of :data:`COLUMNS`, 8 bytes a value) for the summaries, so a larger study can only
+    end killed by the system after its chunks have run. A bad ``draws`` is left to the
+    chunk runner's check."""
+    if isinstance(draws, bool) or not isinstance(draws, int) or draws < 1:
+        return
+    need = float(draws) * _rows_per_draw(study) * len(COLUMNS) * 8
+    free = _available_memory()
+    if need > free:
+        raise SimulateError(f"--draws {draws}: the study's table alone needs "
+                            f"{need / 1e9:.3g} GB of memory, {free / 1e9:.3g} GB are free; "
+                            "lower --draws")
+
+
 def run_simulation(study: Study, out: str | Path, draws: int = DEFAULT_DRAWS, *,
                    chunk_size: int = DEFAULT_CHUNK, jobs: int = 1,
                    scheduler: str | None = None, resume: bool = False, plot: bool = True,
@@ -461,6 +489,7 @@ def run_simulation(study: Study, out: str | Path, draws: int = DEFAULT_DRAWS, *,
         On Ctrl-C, after the finished chunks are written.
     """
     out = Path(out)
+    check_memory(study, draws)
     done = chunks.run_chunks(_chunked(study), out, draws, chunk_size=chunk_size, jobs=jobs,
                              scheduler=scheduler, resume=resume, progress=progress, log=log)
     table = read_table(study, out, draws)
