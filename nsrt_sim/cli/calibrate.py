@@ -126,11 +126,20 @@ def _check(args: argparse.Namespace) -> None:
         if args.select_poses < 7:
             raise CLIError(f"--select-poses {args.select_poses}: need at least 7 poses "
                            "(each leg has 7 parameters)")
+        _check_most(args.select_poses, "--select-poses")
         return
     if args.measurements is None:
         raise CLIError("give MEASUREMENTS.csv (or --select-poses N)")
     if args.output is None:
         raise CLIError("give -o CALIBRATED.toml, the calibrated parameter file to write")
+
+
+def _check_most(n: int, option: str) -> None:
+    from nsrt_sim.studies.calibration.poses import DEFAULT_CANDIDATES, MAX_SELECTED
+
+    if n > MAX_SELECTED:
+        raise CLIError(f"{option} {n}: at most {MAX_SELECTED} poses (half of the "
+                       f"{DEFAULT_CANDIDATES} candidate poses the selection chooses from)")
 
 
 def _select(args: argparse.Namespace, params) -> int:
@@ -167,6 +176,8 @@ def run(args: argparse.Namespace) -> int:
 
     check_mode_options(args)
     if args.simulate is not None:
+        for n in args.poses:
+            _check_most(n, "--poses")
         return run_simulate(args)
     _check(args)
     params = load_params(args.params)

@@ -70,6 +70,11 @@ def test_select_poses_writes_a_measurable_list(tmp_path, capsys):
     (["calibrate", "--simulate", "nsrt_tolerances", "--folds", "3"],
      ["--folds is not used by --simulate"]),
     (["calibrate", "--select-poses", "5"], ["at least 7 poses"]),
+    # the cap is half of poses.DEFAULT_CANDIDATES (600): a choice among fewer than twice
+    # as many poses is no selection (3000 ran for minutes)
+    (["calibrate", "--select-poses", "301"], ["--select-poses 301: at most 300 poses"]),
+    (["calibrate", "--simulate", "nsrt_tolerances", "--poses", "12", "3000"],
+     ["--poses 3000: at most 300 poses"]),
     (["calibrate", "missing.csv", "-o", "c.toml"], ["measurement file not found"]),
     (["calibrate", "MEAS", "-o", "c.toml", "--folds", "1"], ["--folds 1"]),
     (["calibrate", "MEAS", "-o", "c.toml", "--prior", "nsrt_tolerances"],

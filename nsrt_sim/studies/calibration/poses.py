@@ -26,6 +26,10 @@ from nsrt_sim.studies.calibration import model
 INDICES = ("product", "min", "condition")
 #: Candidate poses drawn when none are given.
 DEFAULT_CANDIDATES = 600
+#: Most poses the command line selects: half the default candidates. A choice of more than
+#: half of them is hardly a selection, and beyond it the candidates grow with the count
+#: (2 N) and the exchange with their product.
+MAX_SELECTED = DEFAULT_CANDIDATES // 2
 #: Largest tilt and rotation offset (rad) of the candidates; the stroke and the joint
 #: limits reject most beyond ~0.1 rad on NSRT, so this bound only limits wasted draws.
 MAX_ANGLE = 0.3
