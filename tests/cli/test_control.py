@@ -42,6 +42,7 @@ def test_control_small_run(tmp_path, capsys):
     (["--rate", "nan"], ("--rate must be a positive number",)),
     (["--counts-per-rev", "0"], ("--counts-per-rev must be >= 1",)),
     (["--sensitivity", "gain"], ("unknown sensitivity setting 'gain'",)),
+    (["--sensitivity", "rate,rate"], ("sensitivity setting 'rate' given twice",)),
     (["--continuous", "--rate", "500"], ("rate: the digital servo needs",)),
     (["--variants", "deflection-corrected"], ("compliant plant only",)),
     (["--plant", "compliant", "--variants", "uncompensated"], ("rigid plant only",)),

@@ -104,11 +104,14 @@ def available(setting: str, digital: bool) -> bool:
 
 
 def check_settings(settings: tuple[str, ...]) -> tuple[str, ...]:
-    """``settings`` if each is one of :data:`SETTINGS`, else ControlError."""
+    """``settings`` if each is one of :data:`SETTINGS`, given once, else ControlError."""
     bad = [s for s in settings if s not in SETTINGS]
     if bad:
         raise ControlError(f"unknown sensitivity setting {bad[0]!r} (known: "
                            f"{', '.join(SETTINGS)})")
+    twice = [s for i, s in enumerate(settings) if s in settings[:i]]
+    if twice:
+        raise ControlError(f"sensitivity setting {twice[0]!r} given twice: give each once")
     return tuple(settings)
 
 
