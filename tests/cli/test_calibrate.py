@@ -55,8 +55,26 @@ def test_select_poses_writes_a_measurable_list(tmp_path, capsys):
 @pytest.mark.parametrize("argv, words", [
     (["calibrate"], ["give MEASUREMENTS.csv"]),
     (["calibrate", "m.csv"], ["give -o CALIBRATED.toml"]),
-    (["calibrate", "m.csv", "--select-poses", "10"], ["not both"]),
+    (["calibrate", "m.csv", "--select-poses", "10"],
+     ["not --select-poses N and MEASUREMENTS.csv"]),
+    # an option of another mode would be ignored: each is named
+    (["calibrate", "MEAS", "-o", "c.toml", "--resume"],
+     ["--resume is not used by a calibration of MEASUREMENTS.csv", "applies to --simulate"]),
+    (["calibrate", "MEAS", "-o", "c.toml", "--jobs", "4"], ["--jobs is not used"]),
+    (["calibrate", "MEAS", "-o", "c.toml", "--index", "min"],
+     ["--index is not used", "applies to --select-poses"]),
+    (["calibrate", "--select-poses", "10", "--prior", "nsrt_tolerances"],
+     ["--prior is not used by --select-poses"]),
+    (["calibrate", "--simulate", "nsrt_tolerances", "--select-poses", "10"],
+     ["not --select-poses N and --simulate SPEC"]),
+    (["calibrate", "--simulate", "nsrt_tolerances", "--folds", "3"],
+     ["--folds is not used by --simulate"]),
     (["calibrate", "--select-poses", "5"], ["at least 7 poses"]),
+    # the cap is half of poses.DEFAULT_CANDIDATES (600): a choice among fewer than twice
+    # as many poses is no selection (3000 ran for minutes)
+    (["calibrate", "--select-poses", "301"], ["--select-poses 301: at most 300 poses"]),
+    (["calibrate", "--simulate", "nsrt_tolerances", "--poses", "12", "3000"],
+     ["--poses 3000: at most 300 poses"]),
     (["calibrate", "missing.csv", "-o", "c.toml"], ["measurement file not found"]),
     (["calibrate", "MEAS", "-o", "c.toml", "--folds", "1"], ["--folds 1"]),
     (["calibrate", "MEAS", "-o", "c.toml", "--prior", "nsrt_tolerances"],
@@ -116,3 +134,47 @@ def test_the_calibrated_file_never_overwrites_an_input(measured, tmp_path, capsy
                       tmp_path / "o"], capsys)
     one_line_error(rc, err, "is the input file of --params")
     assert params.read_text() == before
+
+
+def test_the_guides_synthetic_measurement_file_calibrates(tmp_path, capsys, monkeypatch):
+    """docs/guide/calibrate.md: the snippet that makes a synthetic measurement file from the
+    pose list runs as printed, and the file calibrates (one-line errors otherwise)."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "docs/guide/calibrate.md").read_text()
+    snippet = text.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = run(["calibrate", "--select-poses", "12", "--out", "out/cal"], capsys)
+    assert rc == 0, err
+    exec(compile(snippet, "calibrate.md", "exec"), {})
+    rc, _, err = run(["calibrate", "measured.csv", "-o", "cal.toml", "--out", "out/cal",
+                      "--no-plots", "--folds", "0"], capsys)
+    assert rc == 0, err
+    assert len(list(csv.DictReader(open("measured.csv")))) == 12
+
+
+@pytest.mark.parametrize("column, scale", [
+    ("roll_rad", 180 / np.pi),   # angles in degrees
+    ("leg_length_1_m", 1e3),     # lengths in mm
+])
+def test_a_unit_mistake_is_one_line(measured, tmp_path, capsys, column, scale):
+    # a degree for a radian moves the pose, a mm for a m the length, by far more than the
+    # centimetres of joint error the identification starts from (its 0.1 m gap)
+    rows = list(csv.DictReader(measured[0].open()))
+    for r in rows:
+        r[column] = repr(float(r[column]) * scale)
+    f = tmp_path / "units.csv"
+    with f.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    rc, _, err = run(["calibrate", f, "-o", tmp_path / "c.toml", "--out", tmp_path / "o"],
+                     capsys)
+    one_line_error(rc, err, "units.csv: pose ", "are the lengths in m and the angles in rad")
+    assert not (tmp_path / "c.toml").exists()
+
+
+def test_a_folder_for_the_measurement_file_is_one_line(tmp_path, capsys):
+    rc, _, err = run(["calibrate", tmp_path, "-o", tmp_path / "c.toml", "--out",
+                      tmp_path / "o"], capsys)
+    one_line_error(rc, err, "is a folder, not a measurement file")

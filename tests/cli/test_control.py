@@ -42,12 +42,16 @@ def test_control_small_run(tmp_path, capsys):
     (["--rate", "nan"], ("--rate must be a positive number",)),
     (["--counts-per-rev", "0"], ("--counts-per-rev must be >= 1",)),
     (["--sensitivity", "gain"], ("unknown sensitivity setting 'gain'",)),
+    (["--sensitivity", "rate,rate"], ("sensitivity setting 'rate' given twice",)),
     (["--continuous", "--rate", "500"], ("rate: the digital servo needs",)),
     (["--variants", "deflection-corrected"], ("compliant plant only",)),
     (["--plant", "compliant", "--variants", "uncompensated"], ("rigid plant only",)),
     (["--friction-compensation", "yes"], ("--friction-compensation", "invalid choice")),
     (["--jobs", "0"], ("--jobs",)),
     (["--params", "nosuch.toml"], ("nosuch.toml",)),
+    # the sampling theorem: the 1 kHz [servo] loop acts on nothing above 500 Hz
+    (["--bandwidth", "500"], ("bandwidth 500 Hz must be below the Nyquist", "(500 Hz)")),
+    (["--rate", "30"], ("bandwidth 20 Hz must be below the Nyquist", "(15 Hz)")),
 ])
 def test_control_bad_inputs(argv, words, tmp_path, capsys):
     rc, _, err = run(["control", *argv, "--out", tmp_path / "o", "--no-progress"], capsys)
