@@ -508,7 +508,8 @@ def run_rigid(servo: DigitalServo, m: mujoco.MjModel, d: mujoco.MjData, ix: Mode
     qv1[n - 1] = d.qvel
     fric[n - 1] = rotor_friction(m, d, rotor) if rotor.size else 0.0
     servo.finish(d)
-    _check_state(d, warn0, float(t[-1]))
+    # d is the steps beyond the last sample past it (the last sample's synchronised rate)
+    _check_state(d, warn0, float(t[-1]) + (events[-1] - S) * m.opt.timestep)
     qvel = qv0 - v_at * (qv1 - qv0)  # synchronised to the sample times (.rollout)
     gear = m.actuator_gear[:6, 0]
     ctrl_s[:, servo.ff_cols] = cmd + fric / gear
@@ -517,7 +518,13 @@ def run_rigid(servo: DigitalServo, m: mujoco.MjModel, d: mujoco.MjData, ix: Mode
 
 def _check_state(d: mujoco.MjData, before: np.ndarray, t: float) -> None:
     """Raise SimulationError if MuJoCo warned since the start (warning counters above
-    ``before``) or the state is not finite, at sample time ``t`` (s)."""
+    ``before``), reset the simulation (its time is not the sample's: an unstable step
+    resets the data, counters included) or the state is not finite, at sample time ``t``
+    (s)."""
+    if abs(d.time - t) > 1e-6 * max(1.0, abs(t)):
+        raise SimulationError(f"simulate: MuJoCo reset the simulation before t = {t:.6g} s "
+                              f"(its time is {d.time:.6g} s): the simulation is unstable "
+                              "(lower the gains or raise the servo rate)", t)
     now = d.warning.number
     if np.any(now > before):
         names = [mujoco.mjtWarning(int(i)).name for i in np.flatnonzero(now > before)]

@@ -258,8 +258,10 @@ def _step_all(params: PlatformParams, m: mujoco.MjModel, d: mujoco.MjData, ix,
         if sched is not None:
             m.actuator_biasprm[6:8, 1] = -sched[0][s]
             m.actuator_biasprm[6:8, 2] = -sched[1][s]
+        t_before = d.time
         mujoco.mj_step(m, d)
-        if not np.all(np.isfinite(d.qpos)):
+        # an unstable step makes MuJoCo reset the data (its time goes back to 0)
+        if not np.all(np.isfinite(d.qpos)) or not d.time > t_before:
             raise RuntimeError(f"elastic forward run diverged at t = {tau[s] + h[s]:.6g} s")
     if ctl is not None:
         ctl.finish(d)

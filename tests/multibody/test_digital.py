@@ -12,12 +12,13 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import mujoco
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
 from nsrt_sim import driver, trajectory
-from nsrt_sim.driver import SimulationOptionError, simulate
+from nsrt_sim.driver import SimulationError, SimulationOptionError, simulate
 from nsrt_sim.multibody.digital import (
     friction_bound,
     friction_law,
@@ -246,6 +247,28 @@ def test_homing_offset_shifts_the_indicated_length_only(drive, sine):
     assert np.array_equal(a.extras["encoder_reading"], b.extras["encoder_reading"])
     assert_allclose(b.extras["encoder_leg_length"], a.extras["encoder_leg_length"] - offset,
                     rtol=0, atol=1e-15)
+
+
+def test_an_unstable_servo_is_an_error(drive, sine):
+    """A damping ratio of 1e6 makes the sampled PD unstable: the run says so."""
+    motion, inv = sine
+    with pytest.raises(SimulationError, match="unstable"):
+        simulate(drive, motion, "upu", feedforward=inv,
+                 servo=ServoSpec(rate=1000.0, damping_ratio=1e6))
+
+
+def test_a_reset_simulation_is_an_error(drive):
+    """An unstable step makes MuJoCo reset the data, warning counters with it: a state
+    whose time is not the sample's is refused, not recorded."""
+    from nsrt_sim.multibody.digital import _check_state
+
+    m = build_model(drive, "upu")
+    d = mujoco.MjData(m)
+    d.time = 1.0
+    _check_state(d, d.warning.number.copy(), 1.0)  # in time: accepted
+    d.time = 0.0  # what mj_resetData leaves
+    with pytest.raises(SimulationError, match="reset the simulation before t = 1 s"):
+        _check_state(d, d.warning.number.copy(), 1.0)
 
 
 def test_friction_compensation_and_integral_reduce_the_friction_error(drive, sine):
