@@ -261,6 +261,15 @@ def check_output_folder(folder: str | Path, option: str = "--out") -> Path:
     return folder
 
 
+def available_memory_bytes() -> float:
+    """Bytes of memory available to a new allocation (MemAvailable, else free pages)."""
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return float(line.split()[1]) * 1024
+    return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+
+
 def free_disk_bytes(folder: str | Path) -> int:
     """Free bytes on the file system that holds ``folder`` (or would: its nearest existing
     parent)."""

@@ -90,7 +90,7 @@ def test_a_study_larger_than_the_memory_is_one_line(tmp_path, capsys, monkeypatc
     (draws x grid points x evaluation poses rows) is checked against the free memory
     first; here 1 kB free, less than one draw's 64 corner rows of 8-byte values."""
 
-    monkeypatch.setattr(cs, "_available_memory", lambda: 1e3)
+    monkeypatch.setattr(cs.outputs, "available_memory_bytes", lambda: 1e3)
     rc, _, err = run(["calibrate", "--simulate", "nsrt_tolerances", "--draws", "1",
                       "--poses", "12", "--no-progress", "--out", tmp_path / "o"], capsys)
     one_line_error(rc, err, "--draws 1: the study's table alone needs", "lower --draws")

@@ -430,17 +430,6 @@ def _chunked(study: Study) -> chunks.ChunkedStudy:
                                _KEY_NAMES)
 
 
-def _available_memory() -> float:
-    """Bytes of memory available to a new allocation (MemAvailable, else free pages)."""
-    import contextlib
-    import os
-
-    with contextlib.suppress(OSError, ValueError, IndexError):
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemAvailable:"):
-                return float(line.split()[1]) * 1024
-    return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-
 
 def check_memory(study: Study, draws: object) -> None:
     """SimulateError naming ``--draws`` when the table alone would not fit in the free
@@ -451,7 +440,7 @@ def check_memory(study: Study, draws: object) -> None:
     if isinstance(draws, bool) or not isinstance(draws, int) or draws < 1:
         return
     need = float(draws) * _rows_per_draw(study) * len(COLUMNS) * 8
-    free = _available_memory()
+    free = outputs.available_memory_bytes()
     if need > free:
         raise SimulateError(f"--draws {draws}: the study's table alone needs "
                             f"{need / 1e9:.3g} GB of memory, {free / 1e9:.3g} GB are free; "

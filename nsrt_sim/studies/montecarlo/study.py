@@ -23,10 +23,8 @@ What is not (timings, workers, chunks computed) goes to ``run.json``.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
-import os
 import threading
 import time
 from collections.abc import Callable
@@ -228,14 +226,6 @@ def estimate_bytes(study: Study, draws: int) -> tuple[float, float]:
     return mem, disk
 
 
-def _available_memory() -> float:
-    """Bytes of memory available to a new allocation (MemAvailable, else free pages)."""
-    with contextlib.suppress(OSError, ValueError, IndexError):
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemAvailable:"):
-                return float(line.split()[1]) * 1024
-    return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-
 
 def _tree_bytes(folder: Path) -> int:
     return sum(p.stat().st_size for p in folder.rglob("*") if p.is_file()) \
@@ -253,7 +243,7 @@ def check_resources(study: Study, draws: int, out: str | Path, force: bool = Fal
         return
     mem, disk = estimate_bytes(study, draws)
     free_disk = outputs.free_disk_bytes(out) + _tree_bytes(Path(out) / "draws")
-    free_mem = _available_memory()
+    free_mem = outputs.available_memory_bytes()
     for what, need, free in (("memory", mem, free_mem), ("disk space", disk, free_disk)):
         if need > free:
             raise MonteCarloError(
